@@ -1,0 +1,45 @@
+// Backend plugins are the world the tree acts in: a simulator or a robot.
+// They report entity poses (hand.* mapped to the robot's gripper: wrist = end
+// effector minus an offset, thumb/index = the two fingers, paper §4.3.3) and
+// run the task's actions as reactive primitives.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+#include <yaml-cpp/yaml.h>
+
+#include "ilbert/pipeline.hpp"
+#include "ilbert/plugin.hpp"
+#include "ilbert/pose_track.hpp"
+#include "ilbert/status.hpp"
+
+namespace ilbert {
+
+class Backend : public Plugin {
+ public:
+  static constexpr PluginKind kKind = PluginKind::Backend;
+
+  /// The task's actions, once after configure. Throws InputError (at the
+  /// action's location) for an unknown primitive or bad primitive params.
+  virtual void bind_actions(const std::vector<ActionSpec>& actions) = 0;
+
+  /// Starts a new episode: draws the start state from `seed`.
+  virtual void reset(std::uint64_t seed) = 0;
+
+  /// Current poses of `entities` (the pipeline's order).
+  virtual PoseFrame observe(const std::vector<std::string>& entities) const = 0;
+
+  /// Action `action` (index into the bound actions): start it, keep it
+  /// going, or stop it. start/update return Running while busy, then Success
+  /// or Failure. halt leaves the robot where it is.
+  virtual Status start(int action) = 0;
+  virtual Status update(int action) = 0;
+  virtual void halt(int action) = 0;
+
+  /// Advances the world by dt seconds (a robot backend waits).
+  virtual void step(double dt) = 0;
+  virtual double time() const = 0;
+};
+
+}  // namespace ilbert

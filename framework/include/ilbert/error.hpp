@@ -1,0 +1,68 @@
+// Errors that cross the kernel boundary.
+//
+// Two families, as in BehaviorTree.CPP: an InputError means the user's data is
+// wrong (a pipeline, world, recording, model folder, plugin library or request)
+// and maps to exit code 2; a LogicError means the code is wrong. Every
+// InputError carries the place it refers to, so the CLI prints
+// "FILE:LINE:COL: message" on one line.
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace ilbert {
+
+/// A position in a user file. line and column are 1-based; 0 means unknown.
+struct SourceLocation {
+  std::string file;
+  int line = 0;
+  int column = 0;
+
+  /// "file:line:col", "file:line" or "file", whichever is known.
+  std::string str() const;
+};
+
+/// Bad input: the data is wrong, not the code. Exit code 2.
+class InputError : public std::runtime_error {
+ public:
+  InputError(SourceLocation where, const std::string& message);
+  explicit InputError(const std::string& message);
+
+  const SourceLocation& where() const { return where_; }
+  /// The message without the location prefix.
+  const std::string& message() const { return message_; }
+
+ private:
+  SourceLocation where_;
+  std::string message_;
+};
+
+/// Several input problems found at once (validation reports all, not the first).
+class InputErrors : public InputError {
+ public:
+  explicit InputErrors(std::vector<InputError> errors);
+  const std::vector<InputError>& errors() const { return errors_; }
+  /// Every error, one per line.
+  const char* what() const noexcept override;
+
+ private:
+  std::vector<InputError> errors_;
+  std::string what_;
+};
+
+/// A bug or a broken contract between kernel and plugin. Fix the code.
+class LogicError : public std::logic_error {
+ public:
+  using std::logic_error::logic_error;
+};
+
+/// A task or run failed (no tree could be built, the goal was not reached).
+/// Exit code 1.
+class TaskError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace ilbert

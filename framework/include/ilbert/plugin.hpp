@@ -1,0 +1,92 @@
+// The plugin contract: a shared library exports one C entry point,
+// `ilbert_plugin_manifest`, returning a PluginManifest. The only place a plugin
+// is named is its ILBERT_REGISTER_PLUGIN line.
+//
+//   class MySegmenter : public ilbert::Segmenter { ... };
+//   ILBERT_REGISTER_PLUGIN(MySegmenter, "my_segmenter", "1.0.0", R"({"type":"object"})")
+//
+// Life cycle: constructed with no arguments, then configure(params, context)
+// with params already validated against the schema (defaults filled in);
+// destroyed by the library that created it, which stays loaded until then.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <yaml-cpp/yaml.h>
+
+#include "ilbert/error.hpp"
+
+namespace ilbert {
+
+/// Bumped whenever a public interface or value type changes layout.
+inline constexpr std::uint32_t kAbiVersion = 1;
+
+enum class PluginKind { DemoSource, Extractor, Segmenter, ConditionLearner, Planner, Backend, Teacher };
+
+/// "demo_source", "extractor", "segmenter", "condition_learner", "planner", "backend", "teacher"
+const char* kind_name(PluginKind kind);
+std::optional<PluginKind> parse_kind(std::string_view name);
+/// The stage role that takes a plugin of `kind` ("demos", "extractor", "learner" ...).
+const char* stage_role(PluginKind kind);
+
+struct Pipeline;
+
+/// What a plugin learns about where it runs, at configure time.
+struct PluginContext {
+  const Pipeline* pipeline = nullptr;  // null when used outside a pipeline (conformance kit)
+  std::string role;                    // the stage role it fills
+  std::filesystem::path base_dir;      // resolve relative params against this
+  SourceLocation where;                // of its params, for the plugin's own errors
+};
+
+class Plugin {
+ public:
+  virtual ~Plugin() = default;
+  /// Receives the validated params (schema defaults filled in). Throws
+  /// InputError for a value the schema cannot express as wrong.
+  virtual void configure(const YAML::Node& params, const PluginContext& context) {
+    (void)params;
+    (void)context;
+  }
+};
+
+}  // namespace ilbert
+
+extern "C" {
+/// Stable C layout. abi_version stays the first field forever, so a kernel can
+/// reject any library built against another ABI before touching the rest.
+struct IlbertPluginManifest {
+  std::uint32_t abi_version;
+  const char* name;
+  const char* kind;
+  const char* version;
+  const char* params_schema;  // JSON Schema (draft 7) of the params, as text
+  ilbert::Plugin* (*create)();
+  void (*destroy)(ilbert::Plugin*);
+};
+}
+
+#define ILBERT_PLUGIN_EXPORT __attribute__((visibility("default")))
+
+/// Registers `Class` as the plugin of this library. Class must derive from one
+/// of the kind interfaces (which define kKind) and be default-constructible.
+#define ILBERT_REGISTER_PLUGIN(Class, Name, Version, SchemaJson)                                 \
+  static_assert(std::is_base_of_v<::ilbert::Plugin, Class>,                                      \
+                #Class " must derive from an ilbert plugin interface (ilbert::Segmenter, ...)"); \
+  static_assert(std::is_default_constructible_v<Class>,                                          \
+                #Class " needs a default constructor; take params in configure()");             \
+  extern "C" ILBERT_PLUGIN_EXPORT const IlbertPluginManifest* ilbert_plugin_manifest() {        \
+    static const IlbertPluginManifest manifest{                                                  \
+        ::ilbert::kAbiVersion,                                                                   \
+        Name,                                                                                    \
+        ::ilbert::kind_name(Class::kKind),                                                       \
+        Version,                                                                                 \
+        SchemaJson,                                                                              \
+        []() -> ::ilbert::Plugin* { return new Class(); },                                       \
+        [](::ilbert::Plugin* p) { delete p; }};                                                  \
+    return &manifest;                                                                            \
+  }

@@ -1,0 +1,47 @@
+// JSON Schema (draft 7, via valijson) applied to YAML documents, with every
+// problem reported at the YAML line and column it concerns.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+#include <yaml-cpp/yaml.h>
+
+#include "ilbert/error.hpp"
+
+namespace ilbert {
+
+class JsonSchema {
+ public:
+  /// Parses schema text. `name` appears in errors about the schema itself.
+  /// Throws InputError if the text is not a valid JSON Schema.
+  static JsonSchema parse(std::string_view json, const std::string& name);
+
+  JsonSchema();
+  ~JsonSchema();
+  JsonSchema(JsonSchema&&) noexcept;
+  JsonSchema& operator=(JsonSchema&&) noexcept;
+
+  /// Every violation in `doc`, each located in `file` at the offending node
+  /// (for an unknown key: at the key). Plain YAML scalars are typed by the
+  /// YAML 1.2 core schema (1 is an integer, 1.5 a number, true a boolean,
+  /// ~ null); quoted scalars are strings.
+  std::vector<InputError> validate(const YAML::Node& doc, const std::string& file) const;
+
+  /// `doc` with the schema's `default`s filled in for absent object members,
+  /// recursively. Does not validate.
+  YAML::Node with_defaults(const YAML::Node& doc) const;
+
+  /// The schema text it was parsed from.
+  const std::string& text() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The YAML mark of `node` as a location in `file` (1-based line/column).
+SourceLocation location_of(const YAML::Node& node, const std::string& file);
+
+}  // namespace ilbert

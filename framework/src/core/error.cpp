@@ -1,0 +1,40 @@
+#include "ilbert/error.hpp"
+
+namespace ilbert {
+
+std::string SourceLocation::str() const {
+  std::string s = file.empty() ? std::string("<input>") : file;
+  if (line > 0) {
+    s += ":" + std::to_string(line);
+    if (column > 0) s += ":" + std::to_string(column);
+  }
+  return s;
+}
+
+namespace {
+std::string join_errors(const std::vector<InputError>& errors) {
+  std::string s;
+  for (const auto& e : errors) {
+    if (!s.empty()) s += "\n";
+    s += e.what();
+  }
+  return s;
+}
+}  // namespace
+
+InputError::InputError(SourceLocation where, const std::string& message)
+    : std::runtime_error(where.str() + ": " + message), where_(std::move(where)), message_(message) {}
+
+InputError::InputError(const std::string& message)
+    : std::runtime_error(message), message_(message) {}
+
+InputErrors::InputErrors(std::vector<InputError> errors)
+    : InputError(errors.empty() ? SourceLocation{} : errors.front().where(),
+                 errors.empty() ? std::string("no errors") : errors.front().message()),
+      errors_(std::move(errors)) {
+  what_ = join_errors(errors_);
+}
+
+const char* InputErrors::what() const noexcept { return what_.c_str(); }
+
+}  // namespace ilbert

@@ -1,0 +1,109 @@
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "ilbert/error.hpp"
+#include "ilbert/files.hpp"
+
+namespace ilbert {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void fail(const fs::path& path, const std::string& what) {
+  throw InputError(SourceLocation{path.string()}, what + ": " + std::strerror(errno));
+}
+
+void write_all(int fd, std::string_view content, const fs::path& path) {
+  const char* p = content.data();
+  size_t left = content.size();
+  while (left > 0) {
+    ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      int saved = errno;
+      ::close(fd);
+      errno = saved;
+      fail(path, "cannot write");
+    }
+    p += n;
+    left -= static_cast<size_t>(n);
+  }
+}
+
+void fsync_dir(const fs::path& dir) {
+  int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+}  // namespace
+
+void write_file_atomic(const fs::path& path, std::string_view content) {
+  const fs::path dir = path.parent_path();
+  std::error_code ec;
+  if (!dir.empty()) fs::create_directories(dir, ec);
+  static thread_local std::mt19937_64 rng{std::random_device{}()};
+  const fs::path tmp = path.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rng() % 1000000);
+  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail(tmp, "cannot create");
+  write_all(fd, content, tmp);
+  if (::fsync(fd) != 0) {
+    ::close(fd);
+    fail(tmp, "cannot fsync");
+  }
+  ::close(fd);
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    int saved = errno;
+    ::unlink(tmp.c_str());
+    errno = saved;
+    fail(path, "cannot rename into place");
+  }
+  fsync_dir(dir);
+}
+
+void append_line_durable(const fs::path& path, std::string_view line) {
+  std::error_code ec;
+  if (!path.parent_path().empty()) fs::create_directories(path.parent_path(), ec);
+  int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) fail(path, "cannot open for append");
+  std::string buf(line);
+  buf.push_back('\n');
+  write_all(fd, buf, path);
+  if (::fsync(fd) != 0) {
+    ::close(fd);
+    fail(path, "cannot fsync");
+  }
+  ::close(fd);
+}
+
+std::string read_file(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(SourceLocation{path.string()}, "no such file");
+  if (fs::is_directory(path, ec)) throw InputError(SourceLocation{path.string()}, "is a directory, expected a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(path, "cannot read");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+YAML::Node load_yaml_file(const fs::path& path) {
+  const std::string text = read_file(path);
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(SourceLocation{path.string(), e.mark.line + 1, e.mark.column + 1},
+                     "YAML syntax error: " + e.msg);
+  }
+}
+
+}  // namespace ilbert

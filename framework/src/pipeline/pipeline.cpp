@@ -1,0 +1,313 @@
+// Reading a pipeline file: schema first, then cross references, every problem
+// collected with its line and column.
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "core/embedded_schemas.hpp"
+#include "ilbert/files.hpp"
+#include "ilbert/pipeline.hpp"
+#include "ilbert/plugin_registry.hpp"
+#include "ilbert/schema.hpp"
+#include "ilbert/world.hpp"
+
+namespace ilbert {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string>& stage_roles() {
+  static const std::vector<std::string> roles = {"demos",   "extractor", "segmenter", "learner",
+                                                 "planner", "backend",   "teacher"};
+  return roles;
+}
+
+namespace {
+
+PluginKind kind_for_role(const std::string& role) {
+  for (PluginKind k : {PluginKind::DemoSource, PluginKind::Extractor, PluginKind::Segmenter,
+                       PluginKind::ConditionLearner, PluginKind::Planner, PluginKind::Backend,
+                       PluginKind::Teacher})
+    if (role == stage_role(k)) return k;
+  throw LogicError("unknown stage role " + role);
+}
+
+FeatureUse parse_use(const std::string& s) {
+  if (s == "classifier") return FeatureUse::Classifier;
+  if (s == "both") return FeatureUse::Both;
+  if (s == "check") return FeatureUse::Check;
+  return FeatureUse::Condition;
+}
+
+Range parse_range(const YAML::Node& n) { return Range{n[0].as<double>(), n[1].as<double>()}; }
+
+class Checker {
+ public:
+  explicit Checker(std::string file) : file_(std::move(file)) {}
+  void add(const YAML::Node& at, const std::string& msg) { errors_.emplace_back(location_of(at, file_), msg); }
+  void add(InputError e) { errors_.push_back(std::move(e)); }
+  void add_all(const std::vector<InputError>& es) { errors_.insert(errors_.end(), es.begin(), es.end()); }
+  bool empty() const { return errors_.empty(); }
+  [[noreturn]] void raise() {
+    std::stable_sort(errors_.begin(), errors_.end(), [](const InputError& a, const InputError& b) {
+      return std::tuple(a.where().file, a.where().line, a.where().column) <
+             std::tuple(b.where().file, b.where().line, b.where().column);
+    });
+    throw InputErrors(std::move(errors_));
+  }
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+  std::vector<InputError> errors_;
+};
+
+}  // namespace
+
+Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
+  Pipeline p;
+  std::error_code ec;
+  p.file = fs::absolute(path, ec);
+  p.dir = p.file.parent_path();
+  const std::string file = path.string();
+  p.root = load_yaml_file(path);
+  Checker check(file);
+
+  static const JsonSchema schema = JsonSchema::parse(k_pipeline_schema, "pipeline.schema.json");
+  auto schema_errors = schema.validate(p.root, file);
+  if (!schema_errors.empty()) {
+    // The structure is wrong; cross references would only repeat the problem.
+    check.add_all(schema_errors);
+    check.raise();
+  }
+  const YAML::Node& root = p.root;
+  p.task = root["task"].as<std::string>();
+  if (root["description"]) p.description = root["description"].as<std::string>();
+
+  // Entities.
+  std::set<std::string> names;
+  auto add_entities = [&](const YAML::Node& list, bool hand) {
+    if (!list) return;
+    for (const auto& n : list) {
+      std::string name = n.as<std::string>();
+      if (!names.insert(name).second) check.add(n, "duplicate entity '" + name + "'");
+      p.entities.push_back(EntitySpec{name, hand, location_of(n, file)});
+    }
+  };
+  add_entities(root["entities"]["objects"], false);
+  add_entities(root["entities"]["hand"], true);
+
+  // Features.
+  std::set<std::string> feature_names;
+  for (const auto& f : root["features"]) {
+    FeatureSpec spec;
+    spec.name = f["name"].as<std::string>();
+    spec.kind = f["kind"].as<std::string>();
+    spec.where = location_of(f, file);
+    if (!feature_names.insert(spec.name).second) check.add(f["name"], "duplicate feature '" + spec.name + "'");
+    const size_t want = spec.kind == "velocity" ? 1 : 2;
+    if (f["of"].size() != want)
+      check.add(f["of"], "feature '" + spec.name + "' of kind " + spec.kind + " takes " +
+                             std::to_string(want) + " entit" + (want == 1 ? "y" : "ies") + ", got " +
+                             std::to_string(f["of"].size()));
+    for (const auto& o : f["of"]) {
+      std::string e = o.as<std::string>();
+      spec.of.push_back(e);
+      int idx = p.entity_index(e);
+      if (idx < 0) check.add(o, "feature '" + spec.name + "' uses unknown entity '" + e + "'");
+      spec.operands.push_back(idx);
+    }
+    if (f["use"]) spec.use = parse_use(f["use"].as<std::string>());
+    if (f["clamp"]) spec.clamp = parse_range(f["clamp"]);
+    if (f["valid"]) spec.valid = parse_range(f["valid"]);
+    for (auto [key, r] : {std::pair{"clamp", spec.clamp}, std::pair{"valid", spec.valid}})
+      if (r && r->lo > r->hi) check.add(f[key], std::string(key) + " range has lo > hi");
+    if (f["tau"]) spec.tau = f["tau"].as<double>();
+    spec.smooth = f["smooth"] ? f["smooth"].as<int>() : 5;
+    if (f["contact_margin"]) spec.contact_margin = f["contact_margin"].as<double>();
+    p.features.push_back(std::move(spec));
+  }
+  if (p.condition_features().empty())
+    check.add(root["features"], "no feature has use condition or both: nothing to learn conditions on");
+
+  // Actions.
+  std::set<std::string> action_names;
+  for (const auto& a : root["actions"]) {
+    ActionSpec spec;
+    spec.name = a["name"].as<std::string>();
+    spec.primitive = a["primitive"].as<std::string>();
+    spec.params = a["params"] ? a["params"] : YAML::Node(YAML::NodeType::Map);
+    if (a["info"]) spec.info = a["info"].as<std::string>();
+    spec.where = location_of(a, file);
+    if (!action_names.insert(spec.name).second) check.add(a["name"], "duplicate action '" + spec.name + "'");
+    p.actions.push_back(std::move(spec));
+  }
+
+  // World.
+  if (root["world"]) {
+    p.world = p.resolve(root["world"].as<std::string>());
+    if (!fs::is_regular_file(p.world, ec)) {
+      check.add(root["world"], "world file not found: " + root["world"].as<std::string>());
+    } else {
+      try {
+        World world = World::load(p.world);
+        for (const auto& f : p.features) {
+          if (f.kind != "clearance" && f.kind != "contact" && f.kind != "containment") continue;
+          for (const auto& e : f.of) {
+            const WorldEntity* we = world.find(e);
+            if (!we || !we->shape)
+              check.add(InputError(f.where, "feature '" + f.name + "' of kind " + f.kind +
+                                                " needs a collision shape for '" + e + "' in " +
+                                                p.world.filename().string()));
+          }
+        }
+      } catch (const InputErrors& e) {
+        check.add_all(e.errors());
+      } catch (const InputError& e) {
+        check.add(e);
+      }
+    }
+  } else {
+    for (const auto& f : p.features)
+      if (f.kind == "clearance" || f.kind == "contact" || f.kind == "containment")
+        check.add(InputError(f.where, "feature '" + f.name + "' of kind " + f.kind + " needs a world file"));
+  }
+
+  // Stages.
+  for (const auto& kv : root["stages"]) {
+    StageSpec s;
+    s.role = kv.first.as<std::string>();
+    s.plugin = kv.second["plugin"].as<std::string>();
+    s.params = kv.second["params"] ? kv.second["params"] : YAML::Node(YAML::NodeType::Map);
+    s.where = location_of(kv.second, file);
+    s.params_where = kv.second["params"] ? location_of(kv.second["params"], file) : s.where;
+    if (registry) {
+      const PluginInfo* info = registry->find(s.plugin);
+      const PluginKind want = kind_for_role(s.role);
+      if (!info) {
+        check.add(kv.second["plugin"], "unknown " + std::string(kind_name(want)) + " plugin '" + s.plugin +
+                                           "' (known: " + registry->names_of(want) + ")");
+      } else if (info->kind != want) {
+        check.add(kv.second["plugin"], "stage " + s.role + " needs a " + kind_name(want) + " plugin; '" +
+                                           s.plugin + "' is a " + kind_name(info->kind));
+      } else {
+        check.add_all(registry->check_params(s.plugin, s.params, file));
+      }
+    }
+    p.stages[s.role] = std::move(s);
+  }
+
+  // Demonstrations and execution.
+  if (const auto& d = root["demonstrations"]) {
+    if (d["per_participant"]) p.demos_per_participant = d["per_participant"].as<int>();
+  }
+  std::set<std::string> checked;
+  if (const auto& e = root["execution"]) {
+    if (e["tick_hz"]) p.execution.tick_hz = e["tick_hz"].as<double>();
+    if (e["max_ticks"]) p.execution.max_ticks = e["max_ticks"].as<int>();
+    for (const auto& s : e["success"]) {
+      std::string f = s["feature"].as<std::string>();
+      int idx = p.feature_index(f);
+      if (idx < 0) {
+        check.add(s["feature"], "success check uses unknown feature '" + f + "'");
+        continue;
+      }
+      Range r = parse_range(s["range"]);
+      if (r.lo > r.hi) check.add(s["range"], "range has lo > hi");
+      p.execution.success.push_back(Condition{idx, r});
+      p.execution.success_features.push_back(f);
+      checked.insert(f);
+    }
+  }
+  for (const auto& f : p.features)
+    if (f.use == FeatureUse::Check && !checked.count(f.name))
+      check.add(InputError(f.where, "feature '" + f.name +
+                                        "' has use: check but execution.success does not refer to it"));
+
+  // Scenarios.
+  std::set<std::string> scenario_names;
+  for (const auto& s : root["scenarios"]) {
+    ScenarioSpec sc;
+    sc.name = s["name"].as<std::string>();
+    if (s["description"]) sc.description = s["description"].as<std::string>();
+    sc.backend = s["backend"];
+    sc.teacher = s["teacher"];
+    sc.where = location_of(s, file);
+    if (!scenario_names.insert(sc.name).second) check.add(s["name"], "duplicate scenario '" + sc.name + "'");
+    for (const auto& [role, overrides] : {std::pair{"backend", sc.backend}, std::pair{"teacher", sc.teacher}}) {
+      if (!overrides) continue;
+      const StageSpec* stage = p.stage(role);
+      if (!stage) {
+        check.add(s[role], std::string("scenario overrides stage ") + role + ", which the pipeline does not declare");
+        continue;
+      }
+      if (registry && registry->find(stage->plugin))
+        check.add_all(registry->check_params(stage->plugin, merge_yaml(stage->params, overrides), file));
+    }
+    p.scenarios.push_back(std::move(sc));
+  }
+
+  if (!check.empty()) check.raise();
+  return p;
+}
+
+int Pipeline::entity_index(const std::string& name) const {
+  for (size_t i = 0; i < entities.size(); ++i)
+    if (entities[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+int Pipeline::feature_index(const std::string& name) const {
+  for (size_t i = 0; i < features.size(); ++i)
+    if (features[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+int Pipeline::action_index(const std::string& name) const {
+  for (size_t i = 0; i < actions.size(); ++i)
+    if (actions[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+const StageSpec* Pipeline::stage(const std::string& role) const {
+  auto it = stages.find(role);
+  return it == stages.end() ? nullptr : &it->second;
+}
+
+const ScenarioSpec* Pipeline::scenario(const std::string& name) const {
+  for (const auto& s : scenarios)
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+std::vector<std::string> Pipeline::condition_features() const {
+  std::vector<std::string> out;
+  for (const auto& f : features)
+    if (f.for_conditions()) out.push_back(f.name);
+  return out;
+}
+
+std::vector<std::string> Pipeline::classifier_features() const {
+  std::vector<std::string> out;
+  for (const auto& f : features)
+    if (f.for_classifier()) out.push_back(f.name);
+  return out;
+}
+
+fs::path Pipeline::resolve(const std::string& relative) const {
+  fs::path r(relative);
+  return r.is_absolute() ? r : (dir / r).lexically_normal();
+}
+
+YAML::Node merge_yaml(const YAML::Node& base, const YAML::Node& overrides) {
+  if (!overrides || overrides.IsNull()) return YAML::Clone(base);
+  if (!base || !base.IsMap() || !overrides.IsMap()) return YAML::Clone(overrides);
+  YAML::Node out = YAML::Clone(base);
+  for (const auto& kv : overrides) {
+    const std::string key = kv.first.as<std::string>();
+    const YAML::Node& view = out;
+    out[key] = view[key] ? merge_yaml(view[key], kv.second) : YAML::Clone(kv.second);
+  }
+  return out;
+}
+
+}  // namespace ilbert

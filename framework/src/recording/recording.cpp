@@ -1,0 +1,251 @@
+// Recording folders: meta.yaml, poses.csv, labels.csv (see recording.hpp).
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "ilbert/error.hpp"
+#include "ilbert/files.hpp"
+#include "ilbert/recording.hpp"
+#include "ilbert/schema.hpp"
+
+namespace ilbert {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::stringstream ss(line);
+  while (std::getline(ss, cell, ',')) {
+    while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
+    size_t start = cell.find_first_not_of(' ');
+    out.push_back(start == std::string::npos ? std::string() : cell.substr(start));
+  }
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+double parse_number(const std::string& s, const SourceLocation& where, const char* column) {
+  if (s == "nan" || s == "NaN" || s.empty()) return std::nan("");
+  double v = 0;
+  auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || ptr != s.data() + s.size())
+    throw InputError(where, std::string("column ") + column + ": '" + s + "' is not a number");
+  return v;
+}
+
+int parse_int(const std::string& s, const SourceLocation& where, const char* column) {
+  int v = 0;
+  auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || ptr != s.data() + s.size())
+    throw InputError(where, std::string("column ") + column + ": '" + s + "' is not an integer");
+  return v;
+}
+
+template <class T>
+T get(const YAML::Node& n, const char* key, const std::string& file) {
+  if (!n[key]) throw InputError(location_of(n, file), std::string("missing key '") + key + "'");
+  try {
+    return n[key].as<T>();
+  } catch (const YAML::Exception&) {
+    throw InputError(location_of(n[key], file), std::string("key '") + key + "' has the wrong type");
+  }
+}
+
+std::string number(double v) {
+  if (std::isnan(v)) return "nan";
+  std::ostringstream ss;
+  ss << std::setprecision(9) << v;
+  return ss.str();
+}
+
+}  // namespace
+
+std::string Recording::id() const { return meta.participant + "_d" + std::to_string(meta.demo); }
+
+Recording Recording::load(const fs::path& dir) {
+  Recording r;
+  r.dir = dir;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(SourceLocation{dir.string()}, "not a recording folder");
+  const fs::path meta_file = dir / "meta.yaml";
+  const std::string mf = meta_file.string();
+  YAML::Node meta = load_yaml_file(meta_file);
+  if (!meta.IsMap()) throw InputError(SourceLocation{mf, 1, 1}, "meta.yaml must be a map");
+  const int version = get<int>(meta, "ilbert_recording", mf);
+  if (version != kRecordingVersion)
+    throw InputError(location_of(meta["ilbert_recording"], mf),
+                     "unknown recording format version " + std::to_string(version) + " (this ilbert reads " +
+                         std::to_string(kRecordingVersion) + ")");
+  static const std::set<std::string> kKeys = {"ilbert_recording", "task", "participant", "demo", "fps",
+                                               "frames", "entities", "camera", "profile"};
+  for (const auto& kv : meta)
+    if (!kKeys.count(kv.first.as<std::string>()))
+      throw InputError(location_of(kv.first, mf), "unknown key '" + kv.first.as<std::string>() + "'");
+  r.meta.task = get<std::string>(meta, "task", mf);
+  r.meta.participant = get<std::string>(meta, "participant", mf);
+  r.meta.demo = get<int>(meta, "demo", mf);
+  r.meta.fps = get<double>(meta, "fps", mf);
+  if (!(r.meta.fps > 0)) throw InputError(location_of(meta["fps"], mf), "fps must be positive");
+  r.meta.frames = get<int>(meta, "frames", mf);
+  if (r.meta.frames < 0) throw InputError(location_of(meta["frames"], mf), "frames must not be negative");
+  r.meta.entities = get<std::vector<std::string>>(meta, "entities", mf);
+  if (meta["profile"]) r.meta.profile = get<std::string>(meta, "profile", mf);
+  if (const auto& c = meta["camera"]) {
+    CameraIntrinsics cam;
+    cam.width = get<int>(c, "width", mf);
+    cam.height = get<int>(c, "height", mf);
+    cam.fx = get<double>(c, "fx", mf);
+    cam.fy = get<double>(c, "fy", mf);
+    cam.cx = get<double>(c, "cx", mf);
+    cam.cy = get<double>(c, "cy", mf);
+    if (cam.width <= 0 || cam.height <= 0 || cam.fx <= 0 || cam.fy <= 0)
+      throw InputError(location_of(c, mf), "camera width, height, fx and fy must be positive");
+    if (c["position"]) {
+      auto v = get<std::vector<double>>(c, "position", mf);
+      if (v.size() != 3) throw InputError(location_of(c["position"], mf), "position needs 3 numbers");
+      cam.position = Eigen::Vector3d(v[0], v[1], v[2]);
+    }
+    if (c["orientation"]) {
+      auto v = get<std::vector<double>>(c, "orientation", mf);
+      if (v.size() != 4) throw InputError(location_of(c["orientation"], mf), "orientation needs qx qy qz qw");
+      cam.orientation = Eigen::Quaterniond(v[3], v[0], v[1], v[2]).normalized();
+    }
+    r.meta.camera = cam;
+  }
+  r.has_frames = fs::is_directory(dir / "color", ec) && fs::is_directory(dir / "depth", ec);
+
+  const fs::path poses_file = dir / "poses.csv";
+  if (fs::exists(poses_file, ec)) {
+    std::ifstream in(poses_file);
+    const std::string pf = poses_file.string();
+    std::string line;
+    int lineno = 0;
+    PoseTrack track = PoseTrack::missing(r.meta.entities, r.meta.frames, r.meta.fps);
+    while (std::getline(in, line)) {
+      ++lineno;
+      if (line.empty() || line == "\r") continue;
+      auto cells = split_csv(line);
+      const SourceLocation where{pf, lineno, 0};
+      if (lineno == 1) {
+        if (cells.empty() || cells[0] != "frame")
+          throw InputError(where, "expected the header frame,entity,x,y,z,qx,qy,qz,qw");
+        continue;
+      }
+      if (cells.size() != 9)
+        throw InputError(where, "expected 9 columns (frame,entity,x,y,z,qx,qy,qz,qw), got " + std::to_string(cells.size()));
+      int frame = parse_int(cells[0], where, "frame");
+      if (frame < 0 || frame >= r.meta.frames)
+        throw InputError(where, "frame " + cells[0] + " outside 0.." + std::to_string(r.meta.frames - 1) +
+                                    " (meta.yaml frames: " + std::to_string(r.meta.frames) + ")");
+      int e = track.entity_index(cells[1]);
+      if (e < 0) throw InputError(where, "entity '" + cells[1] + "' is not listed in meta.yaml");
+      Pose pose;
+      pose.position = Eigen::Vector3d(parse_number(cells[2], where, "x"), parse_number(cells[3], where, "y"),
+                                      parse_number(cells[4], where, "z"));
+      Eigen::Quaterniond q(parse_number(cells[8], where, "qw"), parse_number(cells[5], where, "qx"),
+                           parse_number(cells[6], where, "qy"), parse_number(cells[7], where, "qz"));
+      pose.orientation = q.coeffs().allFinite() && q.norm() > 1e-9 ? q.normalized() : Eigen::Quaterniond::Identity();
+      track.set_pose(frame, e, pose);
+    }
+    r.poses = std::move(track);
+  }
+
+  const fs::path labels_file = dir / "labels.csv";
+  if (fs::exists(labels_file, ec)) {
+    std::ifstream in(labels_file);
+    const std::string lf = labels_file.string();
+    std::string line;
+    int lineno = 0;
+    Segmentation segs;
+    while (std::getline(in, line)) {
+      ++lineno;
+      if (line.empty() || line == "\r") continue;
+      auto cells = split_csv(line);
+      const SourceLocation where{lf, lineno, 0};
+      if (lineno == 1) {
+        if (cells.empty() || cells[0] != "first") throw InputError(where, "expected the header first,last,action");
+        continue;
+      }
+      if (cells.size() != 3) throw InputError(where, "expected 3 columns (first,last,action)");
+      Segment s{cells[2], parse_int(cells[0], where, "first"), parse_int(cells[1], where, "last")};
+      if (s.first < 0 || s.last < s.first || s.last >= r.meta.frames)
+        throw InputError(where, "segment " + cells[0] + ".." + cells[1] + " is not within 0.." +
+                                    std::to_string(r.meta.frames - 1));
+      if (!segs.empty() && s.first <= segs.back().last)
+        throw InputError(where, "segment overlaps the previous one (starts at " + cells[0] + ")");
+      if (s.action.empty()) throw InputError(where, "empty action name");
+      segs.push_back(s);
+    }
+    r.labels = std::move(segs);
+  }
+  return r;
+}
+
+void Recording::save(const fs::path& out) const {
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  YAML::Emitter y;
+  y << YAML::BeginMap;
+  y << YAML::Key << "ilbert_recording" << YAML::Value << kRecordingVersion;
+  y << YAML::Key << "task" << YAML::Value << meta.task;
+  y << YAML::Key << "participant" << YAML::Value << meta.participant;
+  y << YAML::Key << "demo" << YAML::Value << meta.demo;
+  y << YAML::Key << "fps" << YAML::Value << meta.fps;
+  const int frames = poses ? poses->frames() : meta.frames;
+  y << YAML::Key << "frames" << YAML::Value << frames;
+  y << YAML::Key << "entities" << YAML::Value << YAML::Flow << meta.entities;
+  if (!meta.profile.empty()) y << YAML::Key << "profile" << YAML::Value << meta.profile;
+  if (meta.camera) {
+    const auto& c = *meta.camera;
+    y << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
+    y << YAML::Key << "width" << YAML::Value << c.width << YAML::Key << "height" << YAML::Value << c.height;
+    y << YAML::Key << "fx" << YAML::Value << c.fx << YAML::Key << "fy" << YAML::Value << c.fy;
+    y << YAML::Key << "cx" << YAML::Value << c.cx << YAML::Key << "cy" << YAML::Value << c.cy;
+    y << YAML::Key << "position" << YAML::Value << YAML::Flow
+      << std::vector<double>{c.position.x(), c.position.y(), c.position.z()};
+    y << YAML::Key << "orientation" << YAML::Value << YAML::Flow
+      << std::vector<double>{c.orientation.x(), c.orientation.y(), c.orientation.z(), c.orientation.w()};
+    y << YAML::EndMap;
+  }
+  y << YAML::EndMap;
+  write_file_atomic(out / "meta.yaml", std::string(y.c_str()) + "\n");
+
+  if (poses) {
+    std::string csv = "frame,entity,x,y,z,qx,qy,qz,qw\n";
+    csv.reserve(static_cast<size_t>(poses->frames()) * poses->entities.size() * 64);
+    for (int f = 0; f < poses->frames(); ++f)
+      for (int e = 0; e < static_cast<int>(poses->entities.size()); ++e) {
+        const auto row = poses->data.row(f);
+        csv += std::to_string(f) + "," + poses->entities[e];
+        for (int k = 0; k < 7; ++k) csv += "," + number(row(7 * e + k));
+        csv += "\n";
+      }
+    write_file_atomic(out / "poses.csv", csv);
+  }
+  if (labels) {
+    std::string csv = "first,last,action\n";
+    for (const auto& s : *labels) csv += std::to_string(s.first) + "," + std::to_string(s.last) + "," + s.action + "\n";
+    write_file_atomic(out / "labels.csv", csv);
+  }
+}
+
+std::vector<fs::path> find_recordings(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(SourceLocation{dir.string()}, "not a folder of recordings");
+  if (fs::exists(dir / "meta.yaml", ec)) return {dir};
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_directory() && fs::exists(e.path() / "meta.yaml")) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  if (out.empty()) throw InputError(SourceLocation{dir.string()}, "holds no recording (no meta.yaml in it or its subfolders)");
+  return out;
+}
+
+}  // namespace ilbert

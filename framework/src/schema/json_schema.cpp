@@ -1,0 +1,254 @@
+// JSON Schema validation of YAML documents.
+//
+// The YAML is converted to JSON with YAML 1.2 core-schema typing (so `1.5` is a
+// number and `"1.5"` a string, which valijson's own yaml-cpp adapter cannot
+// tell apart: it calls every scalar a string), validated by valijson with
+// strong types, and each error's context path is walked back through the YAML
+// to the node it names, whose mark gives line and column.
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <valijson/adapters/nlohmann_json_adapter.hpp>
+#include <valijson/schema.hpp>
+#include <valijson/schema_parser.hpp>
+#include <valijson/validator.hpp>
+
+#include "ilbert/schema.hpp"
+
+namespace ilbert {
+
+namespace {
+
+using json = nlohmann::json;
+
+/// YAML 1.2 core schema resolution of a plain scalar.
+json scalar_to_json(const YAML::Node& node) {
+  const std::string& s = node.Scalar();
+  if (node.Tag() == "!" || node.Tag() == "tag:yaml.org,2002:str") return s;  // quoted
+  static const std::regex kInt(R"([-+]?[0-9]+)");
+  static const std::regex kFloat(R"([-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?)");
+  if (s.empty() || s == "~" || s == "null" || s == "Null" || s == "NULL") return nullptr;
+  if (s == "true" || s == "True" || s == "TRUE") return true;
+  if (s == "false" || s == "False" || s == "FALSE") return false;
+  if (std::regex_match(s, kInt)) {
+    try {
+      return std::stoll(s);
+    } catch (const std::out_of_range&) {
+      return std::stod(s);
+    }
+  }
+  if (std::regex_match(s, kFloat)) return std::stod(s);
+  if (s == ".inf" || s == "+.inf" || s == ".Inf") return std::numeric_limits<double>::infinity();
+  if (s == "-.inf" || s == "-.Inf") return -std::numeric_limits<double>::infinity();
+  return s;
+}
+
+json to_json(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Null:
+    case YAML::NodeType::Undefined:
+      return nullptr;
+    case YAML::NodeType::Scalar:
+      return scalar_to_json(node);
+    case YAML::NodeType::Sequence: {
+      json a = json::array();
+      for (const auto& item : node) a.push_back(to_json(item));
+      return a;
+    }
+    case YAML::NodeType::Map: {
+      json o = json::object();
+      for (const auto& kv : node) o[kv.first.as<std::string>()] = to_json(kv.second);
+      return o;
+    }
+  }
+  return nullptr;
+}
+
+/// The YAML node (or map key) a valijson context path names, as far as it
+/// can be followed.
+struct Located {
+  YAML::Node node;
+  bool found_key = false;
+};
+
+Located follow(const YAML::Node& doc, const std::vector<std::string>& context) {
+  YAML::Node cur = doc;
+  for (size_t i = 1; i < context.size(); ++i) {  // [0] is "<root>"
+    const std::string& el = context[i];
+    if (el.size() < 2 || el.front() != '[' || el.back() != ']') break;
+    const std::string key = el.substr(1, el.size() - 2);
+    if (cur.IsSequence()) {
+      size_t idx = 0;
+      try {
+        idx = std::stoul(key);
+      } catch (...) {
+        break;
+      }
+      if (idx >= cur.size()) break;
+      cur.reset(cur[idx]);
+    } else if (cur.IsMap()) {
+      YAML::Node next;
+      bool ok = false;
+      for (const auto& kv : cur)
+        if (kv.first.Scalar() == key) {
+          next.reset(kv.second);
+          ok = true;
+          break;
+        }
+      if (!ok) break;
+      cur.reset(next);
+    } else {
+      break;
+    }
+  }
+  return {cur, false};
+}
+
+/// For "...: 'name'." messages about unknown keys: the key node's mark.
+std::optional<YAML::Mark> unknown_key_mark(const YAML::Node& map, const std::string& description,
+                                           std::string* key_out) {
+  static const std::regex kUnwanted(R"(could not be validated using 'properties' or 'additionalProperties' constraints: '(.*)'\.)");
+  std::smatch m;
+  if (!map.IsMap() || !std::regex_search(description, m, kUnwanted)) return std::nullopt;
+  for (const auto& kv : map)
+    if (kv.first.Scalar() == m[1].str()) {
+      *key_out = m[1].str();
+      return kv.first.Mark();
+    }
+  return std::nullopt;
+}
+
+std::string path_string(const std::vector<std::string>& context) {
+  std::string s;
+  for (size_t i = 1; i < context.size(); ++i) {
+    std::string key = context[i].substr(1, context[i].size() - 2);
+    bool index = !key.empty() && std::all_of(key.begin(), key.end(), ::isdigit);
+    if (index)
+      s += "[" + key + "]";
+    else
+      s += (s.empty() ? "" : ".") + key;
+  }
+  return s.empty() ? "document" : s;
+}
+
+/// valijson's descriptions, made shorter and phrased for a YAML author.
+std::string humane(const std::string& description) {
+  static const std::vector<std::pair<std::regex, std::string>> kRewrites = {
+      {std::regex(R"(Object contains a property that could not be validated using 'properties' or 'additionalProperties' constraints: '(.*)'\.)"),
+       "unknown key '$1'"},
+      {std::regex(R"(Missing required property '(.*)'\.)"), "missing required key '$1'"},
+      {std::regex(R"(Value type not permitted by 'type' constraint\.)"), "wrong type"},
+      {std::regex(R"(Failed to match against any enum values\.)"), "value is not one of the allowed values"},
+  };
+  for (const auto& [re, out] : kRewrites)
+    if (std::regex_search(description, re)) return std::regex_replace(description, re, out);
+  return description;
+}
+
+YAML::Node fill_defaults(const YAML::Node& doc, const json& schema) {
+  YAML::Node out = YAML::Clone(doc);
+  if (!schema.is_object()) return out;
+  if (schema.contains("properties") && (out.IsMap() || out.IsNull() || !out.IsDefined())) {
+    if (!out.IsMap()) out = YAML::Node(YAML::NodeType::Map);
+    for (const auto& [key, sub] : schema["properties"].items()) {
+      const YAML::Node& view = out;
+      if (view[key]) {
+        out[key] = fill_defaults(view[key], sub);
+      } else if (sub.is_object() && sub.contains("default")) {
+        out[key] = YAML::Load(sub["default"].dump());
+      }
+    }
+  }
+  if (schema.contains("items") && schema["items"].is_object() && out.IsSequence()) {
+    for (size_t i = 0; i < out.size(); ++i) out[i] = fill_defaults(out[i], schema["items"]);
+  }
+  return out;
+}
+
+}  // namespace
+
+struct JsonSchema::Impl {
+  std::string text;
+  json doc;
+  valijson::Schema schema;
+};
+
+JsonSchema::JsonSchema() : impl_(std::make_unique<Impl>()) {}
+JsonSchema::~JsonSchema() = default;
+JsonSchema::JsonSchema(JsonSchema&&) noexcept = default;
+JsonSchema& JsonSchema::operator=(JsonSchema&&) noexcept = default;
+
+JsonSchema JsonSchema::parse(std::string_view text, const std::string& name) {
+  JsonSchema s;
+  s.impl_->text = std::string(text);
+  try {
+    s.impl_->doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError(SourceLocation{name, 0, 0}, std::string("params schema is not JSON: ") + e.what());
+  }
+  try {
+    valijson::SchemaParser parser;
+    valijson::adapters::NlohmannJsonAdapter adapter(s.impl_->doc);
+    parser.populateSchema(adapter, s.impl_->schema);
+  } catch (const std::exception& e) {
+    throw InputError(SourceLocation{name, 0, 0}, std::string("not a valid JSON Schema: ") + e.what());
+  }
+  return s;
+}
+
+std::vector<InputError> JsonSchema::validate(const YAML::Node& doc, const std::string& file) const {
+  json target = to_json(doc);
+  valijson::Validator validator(valijson::Validator::kStrongTypes);
+  valijson::ValidationResults results;
+  valijson::adapters::NlohmannJsonAdapter adapter(target);
+  if (validator.validate(impl_->schema, adapter, &results)) return {};
+
+  std::vector<valijson::ValidationResults::Error> errors;
+  valijson::ValidationResults::Error e;
+  while (results.popError(e)) errors.push_back(e);
+  // valijson reports a failing leaf and then every enclosing property again
+  // ("Failed to validate against schema associated with property name ...");
+  // keep only the deepest error of each path.
+  auto is_prefix = [](const std::vector<std::string>& a, const std::vector<std::string>& b) {
+    return a.size() < b.size() && std::equal(a.begin(), a.end(), b.begin());
+  };
+  std::vector<InputError> out;
+  for (size_t i = 0; i < errors.size(); ++i) {
+    bool shadowed = false;
+    for (size_t j = 0; j < errors.size() && !shadowed; ++j)
+      shadowed = j != i && is_prefix(errors[i].context, errors[j].context);
+    const std::string& d = errors[i].description;
+    const bool wrapper = d.rfind("Failed to validate against schema associated with property", 0) == 0 ||
+                         d.rfind("Failed to validate item #", 0) == 0 ||
+                         d.rfind("Failed to validate against child schema", 0) == 0;
+    if (shadowed || (wrapper && errors.size() > 1)) continue;
+    Located at = follow(doc, errors[i].context);
+    std::string key;
+    SourceLocation where = location_of(at.node, file);
+    if (auto mark = unknown_key_mark(at.node, d, &key)) {
+      where = SourceLocation{file, mark->line + 1, mark->column + 1};
+    }
+    std::string msg = path_string(errors[i].context) + ": " + humane(d);
+    bool dup = false;
+    for (const auto& o : out) dup = dup || (o.message() == msg && o.where().line == where.line);
+    if (!dup) out.emplace_back(where, msg);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const InputError& a, const InputError& b) {
+    return std::pair(a.where().line, a.where().column) < std::pair(b.where().line, b.where().column);
+  });
+  return out;
+}
+
+YAML::Node JsonSchema::with_defaults(const YAML::Node& doc) const {
+  return fill_defaults(doc, impl_->doc);
+}
+
+const std::string& JsonSchema::text() const { return impl_->text; }
+
+SourceLocation location_of(const YAML::Node& node, const std::string& file) {
+  if (!node.IsDefined()) return SourceLocation{file, 0, 0};
+  const YAML::Mark m = node.Mark();
+  if (m.is_null()) return SourceLocation{file, 0, 0};
+  return SourceLocation{file, m.line + 1, m.column + 1};
+}
+
+}  // namespace ilbert
