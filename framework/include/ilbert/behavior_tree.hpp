@@ -1,0 +1,235 @@
+// The Behavior Tree value type (paper §3.2.2, Figure 6A) and its reactive
+// runtime.
+//
+// A BehaviorTree is a flat vector of nodes; children are NodeIds into it. The
+// planner builds trees of this shape for every action a:
+//
+//   ReactiveFallback                      "the subtree of a"
+//     <post-conditions of a>              (one RangeCondition, or a Sequence of them)
+//     Sequence                            achievers, run one after the other
+//       <subtree of another action>...    (only when some pre-condition needs one)
+//       ReactiveSequence                  "the guard of a"
+//         RangeCondition...               every pre-condition of a
+//         Action a
+//
+// Every pre-condition stays in the guard, so it is re-checked on every tick
+// while a runs and a is halted the tick it stops holding (paper §4.3.5). Only
+// the last child of a ReactiveSequence and of a ReactiveFallback can be
+// RUNNING, which is what BehaviorTree.CPP 4 requires (its issues #573, #586,
+// #755).
+//
+// Semantics of every node type follow BehaviorTree.CPP 4.x exactly (Sequence
+// and Fallback resume at their running child; the reactive variants re-tick
+// from the first child and halt the others when one is RUNNING; Inverter
+// swaps Success and Failure), so a tree exported with to_btcpp_xml behaves the
+// same there. Export/import: ilbert/bt_export.hpp.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "ilbert/range.hpp"
+#include "ilbert/status.hpp"
+
+namespace ilbert {
+
+/// Index of a node in BehaviorTree::nodes. -1 = none.
+using NodeId = int;
+
+enum class NodeKind : std::uint8_t {
+  Sequence,          // BT.CPP "Sequence": resumes at the running child
+  Fallback,          // BT.CPP "Fallback": resumes at the running child
+  ReactiveSequence,  // re-ticks all children every tick
+  ReactiveFallback,  // re-ticks all children every tick
+  Inverter,          // one child; Success <-> Failure
+  RangeCondition,    // Success iff lo <= features[feature] <= hi (NaN fails)
+  Action,            // stateful: start, then update while RUNNING, halt
+  RequestFeatures,   // Figure 6A's first root step; Success (features are read per tick)
+};
+
+/// "Sequence", "Fallback", ... as in BehaviorTree.CPP's XML.
+const char* node_kind_name(NodeKind kind);
+bool is_control(NodeKind kind);  // Sequence, Fallback and their reactive variants
+
+struct BtNode {
+  NodeKind kind = NodeKind::Sequence;
+  std::string name;  // instance name (XML `name`); may be empty
+  std::vector<NodeId> children;
+  // RangeCondition: the condition; `feature` is its feature name.
+  Condition condition;
+  std::string feature;
+  // Action: index into the task's action list, and its name.
+  int action = -1;
+  std::string action_name;
+
+  bool operator==(const BtNode&) const = default;
+};
+
+/// A tree. `root` indexes `nodes`. Nodes not reachable from the root are
+/// allowed (editing leaves them behind); compacted() drops them.
+struct BehaviorTree {
+  std::string id = "MainTree";  // XML BehaviorTree ID
+  std::vector<BtNode> nodes;
+  NodeId root = -1;
+
+  int size() const { return static_cast<int>(nodes.size()); }
+  const BtNode& node(NodeId id) const { return nodes.at(static_cast<std::size_t>(id)); }
+  BtNode& node(NodeId id) { return nodes.at(static_cast<std::size_t>(id)); }
+
+  /// Appends a node and returns its id.
+  NodeId add(BtNode node);
+  NodeId add_control(NodeKind kind, std::vector<NodeId> children, std::string name = {});
+  NodeId add_condition(const Condition& condition, std::string feature_name, std::string name = {});
+  NodeId add_action(int action, std::string action_name, std::string name = {});
+
+  /// parent[id] for every node reachable from the root (-1 for the root and
+  /// for unreachable nodes).
+  std::vector<NodeId> parents() const;
+  /// Nodes reachable from the root, in depth-first pre-order.
+  std::vector<NodeId> preorder() const;
+  /// The same tree with only the reachable nodes, renumbered in pre-order.
+  BehaviorTree compacted() const;
+  /// Throws LogicError if ids are out of range, a node is reached twice (a
+  /// cycle or a shared child), a leaf has children, an Inverter does not have
+  /// exactly one child or a control node has none.
+  void validate() const;
+
+  /// Structural equality of the reachable trees (ids may differ).
+  bool same_shape(const BehaviorTree& other) const;
+  bool operator==(const BehaviorTree&) const = default;
+};
+
+/// What a RangeCondition means in the planner's tree shape (see the top).
+enum class ConditionRole : std::uint8_t {
+  Goal,   // not inside any action subtree: part of G
+  Pre,    // a child of the guard of `action`
+  Post,   // in the post-condition child of the subtree of `action`
+  Other,  // anywhere else (hand-written trees)
+};
+
+struct ConditionContext {
+  ConditionRole role = ConditionRole::Other;
+  int action = -1;      // the action the role refers to (-1 for Goal/Other)
+  NodeId subtree = -1;  // the enclosing action subtree (its Fallback), or -1
+};
+
+/// Role of every node (meaningful for RangeConditions), indexed by NodeId.
+std::vector<ConditionContext> classify_conditions(const BehaviorTree& tree);
+
+/// The action a (Reactive)Fallback node is the subtree of, or -1: its last
+/// child leads, through last children of sequences, to the guard of an action.
+int subtree_action(const BehaviorTree& tree, NodeId fallback);
+
+// ---------------------------------------------------------------------------
+// Runtime
+
+/// Runs the task's actions (a backend, a simulator, a test double). Indices
+/// are the tree's Action::action values.
+class ActionRunner {
+ public:
+  virtual ~ActionRunner() = default;
+  /// The action is ticked for the first time (or again after it finished or
+  /// was halted). Running while busy, else Success or Failure.
+  virtual Status start(int action) = 0;
+  /// The action is ticked again while it is Running.
+  virtual Status update(int action) = 0;
+  /// A Running action is stopped (a pre-condition failed, a post-condition
+  /// started to hold, or the executor is halted). Never called otherwise.
+  virtual void halt(int action) = 0;
+};
+
+/// What happened during the last tick, for the refinement engine.
+struct TickReport {
+  Status status = Status::Idle;  // of the root
+  long tick = 0;                 // 1 for the first tick
+  /// The last RangeCondition that returned Failure during the tick: when the
+  /// root fails, the one that made it fail. Its context says whether it is a
+  /// pre-condition (of which action), a post-condition or part of the goal.
+  NodeId failed_condition = -1;
+  ConditionContext failed_context;
+  /// The action Running after the tick (-1 if none) and its node.
+  int running_action = -1;
+  NodeId running_node = -1;
+  /// The last action that returned Success during the tick (-1 if none).
+  int succeeded_action = -1;
+  NodeId succeeded_node = -1;
+  /// Actions halted during the tick (node ids), in order.
+  std::vector<NodeId> halted;
+};
+
+/// Ticks a BehaviorTree against a flat feature vector (indexed by
+/// Condition::feature). The tree is copied and compiled into a compact form;
+/// the hot path touches no strings and allocates nothing.
+class TreeExecutor {
+ public:
+  /// Throws LogicError if the tree is invalid (BehaviorTree::validate), has a
+  /// RangeCondition whose feature is outside [0, feature_count) or an Action
+  /// with a negative index.
+  TreeExecutor(const BehaviorTree& tree, int feature_count);
+
+  /// One tick from the root. `features` holds feature_count values. When the
+  /// root returns Success or Failure the whole tree is reset to Idle, so the
+  /// next tick starts afresh (BT.CPP's tickOnce). Throws LogicError, like
+  /// BT.CPP with its exception enabled, when a second child of a reactive
+  /// node returns Running while another one is running (strict mode, default).
+  Status tick(const double* features, ActionRunner& runner);
+
+  /// Halts the running action, if any, and resets every node to Idle.
+  void halt(ActionRunner& runner);
+
+  const TickReport& last_tick() const { return report_; }
+  /// Status of node `id` after the last tick (Idle once reset).
+  Status status(NodeId id) const;
+  const BehaviorTree& tree() const { return tree_; }
+  const std::vector<ConditionContext>& contexts() const { return contexts_; }
+  void set_strict(bool strict) { strict_ = strict; }
+
+ private:
+  struct Compiled {
+    NodeKind kind;
+    std::int32_t first_child;  // into child_ids_
+    std::int32_t child_count;
+    std::int32_t feature;
+    std::int32_t action;
+    double lo, hi;
+  };
+  Status tick_node(std::int32_t n);
+  void halt_node(std::int32_t n);
+  void halt_children_except(std::int32_t n, std::int32_t keep);
+
+  BehaviorTree tree_;
+  std::vector<ConditionContext> contexts_;
+  std::vector<Compiled> nodes_;  // by NodeId (unreachable ones never ticked)
+  std::vector<std::int32_t> child_ids_;
+  std::vector<Status> status_;
+  std::vector<std::int32_t> cursor_;  // Sequence/Fallback: current child; reactive: running child
+  const double* features_ = nullptr;
+  ActionRunner* runner_ = nullptr;
+  TickReport report_;
+  bool strict_ = true;
+};
+
+/// How run_tree ticks.
+struct RunOptions {
+  double tick_hz = 30.0;  // ticks per (simulated) second; paper §4.3.2 uses 0.1 Hz on the robot
+  long max_ticks = 6000;
+  bool stop_on_failure = false;  // else a failed root is simply ticked again
+};
+
+struct RunResult {
+  Status status = Status::Idle;  // Success, Failure (stop_on_failure) or Running (out of ticks)
+  long ticks = 0;
+};
+
+/// Ticks until the root succeeds (or fails, with stop_on_failure) or
+/// max_ticks: per tick observe(features) fills the feature vector, the tree
+/// is ticked, then step(1 / tick_hz) advances the world. `on_tick` (may be
+/// empty) sees every report.
+RunResult run_tree(TreeExecutor& executor, ActionRunner& runner, int feature_count,
+                   const std::function<void(double* features)>& observe,
+                   const std::function<void(double dt)>& step, const RunOptions& options,
+                   const std::function<void(const TickReport&)>& on_tick = {});
+
+}  // namespace ilbert

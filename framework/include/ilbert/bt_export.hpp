@@ -1,0 +1,58 @@
+// Writing and reading BehaviorTrees: BehaviorTree.CPP format 4 XML (Groot2
+// opens it), Graphviz DOT and a self-laid-out SVG.
+//
+// The XML follows the brief's "BehaviorTree.CPP 4 XML" rules: <root
+// BTCPP_format="4" main_tree_to_execute=ID>, one <BehaviorTree ID>, custom
+// leaves in the compact form (<RangeCondition feature=".." lo=".." hi=".."/>,
+// <move_to_trash/>), a <TreeNodesModel> declaring RangeCondition (ports
+// feature, lo, hi), RequestFeatures and every action, one element per line.
+// Numbers are written in the shortest form that reads back to the same
+// double, so export -> import -> export is byte-identical.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ilbert/behavior_tree.hpp"
+
+namespace ilbert {
+
+/// The tree as BT.CPP 4 XML. Feature names come from feature_names[feature]
+/// (or the node's `feature` when the index is out of range), action names
+/// from action_names[action] (or the node's `action_name`). The
+/// TreeNodesModel declares every name of action_names in order (so import
+/// restores the indices), then any other action used. Throws LogicError if
+/// a name is not a plain identifier (BT.CPP's rule for node IDs).
+std::string to_btcpp_xml(const BehaviorTree& tree, const std::vector<std::string>& feature_names,
+                         const std::vector<std::string>& action_names);
+
+/// Reads XML written by to_btcpp_xml (and hand-written files of the same
+/// subset: the node types of NodeKind, compact or <Action ID=".."/> /
+/// <Condition ID="RangeCondition"/> forms, comments). Action indices are the
+/// order of the <Action> declarations in TreeNodesModel (RequestFeatures
+/// excluded); feature indices are left -1 (see bind_names). Throws InputError
+/// at file:line:column for malformed XML, an unknown node type, an unknown
+/// or missing attribute, a bad number, or a missing main tree.
+BehaviorTree from_btcpp_xml(std::string_view text, const std::string& file);
+
+/// Sets every RangeCondition's feature index and every Action's index from
+/// its name. Throws InputError (naming `file` and the unknown name) if a
+/// name is not in the lists.
+void bind_names(BehaviorTree& tree, const std::vector<std::string>& feature_names,
+                const std::vector<std::string>& action_names, const std::string& file);
+
+/// Graphviz DOT: control nodes as their BT symbols (->, ?, R->, R?, !),
+/// conditions as ellipses "feature in [lo, hi]", actions as boxes.
+std::string to_dot(const BehaviorTree& tree, const std::vector<std::string>& feature_names,
+                   const std::vector<std::string>& action_names);
+
+/// A standalone SVG drawing, laid out as a tidy tree (children left to right
+/// in subtree-width slots, parents centred above them).
+std::string to_svg(const BehaviorTree& tree, const std::vector<std::string>& feature_names,
+                   const std::vector<std::string>& action_names);
+
+/// Shortest decimal text that reads back to exactly `v` ("inf", "-inf", "nan").
+std::string format_double(double v);
+
+}  // namespace ilbert
