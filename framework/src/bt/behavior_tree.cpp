@@ -1,0 +1,231 @@
+// BehaviorTree value type: construction helpers, validation, structure queries.
+#include "ilbert/behavior_tree.hpp"
+
+#include <string>
+
+#include "ilbert/error.hpp"
+
+namespace ilbert {
+
+const char* node_kind_name(NodeKind kind) {
+  switch (kind) {
+    case NodeKind::Sequence:
+      return "Sequence";
+    case NodeKind::Fallback:
+      return "Fallback";
+    case NodeKind::ReactiveSequence:
+      return "ReactiveSequence";
+    case NodeKind::ReactiveFallback:
+      return "ReactiveFallback";
+    case NodeKind::Inverter:
+      return "Inverter";
+    case NodeKind::RangeCondition:
+      return "RangeCondition";
+    case NodeKind::Action:
+      return "Action";
+    case NodeKind::RequestFeatures:
+      return "RequestFeatures";
+  }
+  return "?";
+}
+
+bool is_control(NodeKind kind) {
+  return kind == NodeKind::Sequence || kind == NodeKind::Fallback ||
+         kind == NodeKind::ReactiveSequence || kind == NodeKind::ReactiveFallback;
+}
+
+static bool is_sequence(NodeKind k) {
+  return k == NodeKind::Sequence || k == NodeKind::ReactiveSequence;
+}
+static bool is_fallback(NodeKind k) {
+  return k == NodeKind::Fallback || k == NodeKind::ReactiveFallback;
+}
+
+NodeId BehaviorTree::add(BtNode n) {
+  nodes.push_back(std::move(n));
+  return size() - 1;
+}
+
+NodeId BehaviorTree::add_control(NodeKind kind, std::vector<NodeId> children, std::string name) {
+  BtNode n;
+  n.kind = kind;
+  n.children = std::move(children);
+  n.name = std::move(name);
+  return add(std::move(n));
+}
+
+NodeId BehaviorTree::add_condition(const Condition& condition, std::string feature_name,
+                                   std::string name) {
+  BtNode n;
+  n.kind = NodeKind::RangeCondition;
+  n.condition = condition;
+  n.feature = std::move(feature_name);
+  n.name = std::move(name);
+  return add(std::move(n));
+}
+
+NodeId BehaviorTree::add_action(int action, std::string action_name, std::string name) {
+  BtNode n;
+  n.kind = NodeKind::Action;
+  n.action = action;
+  n.action_name = std::move(action_name);
+  n.name = std::move(name);
+  return add(std::move(n));
+}
+
+std::vector<NodeId> BehaviorTree::preorder() const {
+  std::vector<NodeId> order;
+  if (root < 0 || root >= size()) return order;
+  std::vector<NodeId> stack{root};
+  std::vector<char> seen(nodes.size(), 0);
+  while (!stack.empty()) {
+    NodeId id = stack.back();
+    stack.pop_back();
+    if (id < 0 || id >= size() || seen[static_cast<std::size_t>(id)]) continue;
+    seen[static_cast<std::size_t>(id)] = 1;
+    order.push_back(id);
+    const auto& ch = node(id).children;
+    for (auto it = ch.rbegin(); it != ch.rend(); ++it) stack.push_back(*it);
+  }
+  return order;
+}
+
+std::vector<NodeId> BehaviorTree::parents() const {
+  std::vector<NodeId> parent(nodes.size(), -1);
+  for (NodeId id : preorder())
+    for (NodeId c : node(id).children)
+      if (c >= 0 && c < size()) parent[static_cast<std::size_t>(c)] = id;
+  return parent;
+}
+
+BehaviorTree BehaviorTree::compacted() const {
+  BehaviorTree out;
+  out.id = id;
+  std::vector<NodeId> order = preorder();
+  std::vector<NodeId> renumber(nodes.size(), -1);
+  for (std::size_t i = 0; i < order.size(); ++i)
+    renumber[static_cast<std::size_t>(order[i])] = static_cast<NodeId>(i);
+  for (NodeId old : order) {
+    BtNode n = node(old);
+    for (NodeId& c : n.children) c = renumber[static_cast<std::size_t>(c)];
+    out.nodes.push_back(std::move(n));
+  }
+  out.root = order.empty() ? -1 : 0;
+  return out;
+}
+
+void BehaviorTree::validate() const {
+  if (root < 0 || root >= size())
+    throw LogicError("behavior tree '" + id + "' has no root (root " + std::to_string(root) +
+                     " of " + std::to_string(size()) + " nodes)");
+  std::vector<char> seen(nodes.size(), 0);
+  std::vector<NodeId> stack{root};
+  while (!stack.empty()) {
+    NodeId id = stack.back();
+    stack.pop_back();
+    if (seen[static_cast<std::size_t>(id)])
+      throw LogicError("behavior tree node " + std::to_string(id) +
+                       " is reached twice (a cycle or a shared child)");
+    seen[static_cast<std::size_t>(id)] = 1;
+    const BtNode& n = node(id);
+    const std::string what = std::string(node_kind_name(n.kind)) + " node " + std::to_string(id);
+    if (is_control(n.kind) && n.children.empty()) throw LogicError(what + " has no children");
+    if (n.kind == NodeKind::Inverter && n.children.size() != 1)
+      throw LogicError(what + " must have exactly one child");
+    if (!is_control(n.kind) && n.kind != NodeKind::Inverter && !n.children.empty())
+      throw LogicError(what + " is a leaf but has children");
+    for (NodeId c : n.children) {
+      if (c < 0 || c >= size())
+        throw LogicError(what + " has child " + std::to_string(c) + " out of range");
+      stack.push_back(c);
+    }
+  }
+}
+
+static bool same_subtree(const BehaviorTree& a, NodeId x, const BehaviorTree& b, NodeId y) {
+  const BtNode& n = a.node(x);
+  const BtNode& m = b.node(y);
+  if (n.kind != m.kind || n.name != m.name || n.condition != m.condition ||
+      n.feature != m.feature || n.action != m.action || n.action_name != m.action_name ||
+      n.children.size() != m.children.size())
+    return false;
+  for (std::size_t i = 0; i < n.children.size(); ++i)
+    if (!same_subtree(a, n.children[i], b, m.children[i])) return false;
+  return true;
+}
+
+bool BehaviorTree::same_shape(const BehaviorTree& other) const {
+  if (root < 0 || other.root < 0) return root < 0 && other.root < 0;
+  return same_subtree(*this, root, other, other.root);
+}
+
+// The Action leaf of the guard reached from `fallback`'s last child through
+// last children of sequences (the planner's shape), or -1.
+static NodeId subtree_action_leaf(const BehaviorTree& t, NodeId fallback) {
+  const BtNode& n = t.node(fallback);
+  if (!is_fallback(n.kind) || n.children.size() < 2) return -1;
+  NodeId cur = n.children.back();
+  for (int depth = 0; depth < 8; ++depth) {
+    const BtNode& c = t.node(cur);
+    if (!is_sequence(c.kind) || c.children.empty()) return -1;
+    NodeId last = c.children.back();
+    if (t.node(last).kind == NodeKind::Action) return last;
+    cur = last;
+  }
+  return -1;
+}
+
+int subtree_action(const BehaviorTree& tree, NodeId fallback) {
+  NodeId leaf = subtree_action_leaf(tree, fallback);
+  return leaf < 0 ? -1 : tree.node(leaf).action;
+}
+
+std::vector<ConditionContext> classify_conditions(const BehaviorTree& tree) {
+  std::vector<ConditionContext> ctx(tree.nodes.size());
+  if (tree.root < 0) return ctx;
+  // Depth-first, carrying the innermost enclosing action subtree and whether
+  // we are inside its post-condition (first) child.
+  struct Frame {
+    NodeId id;
+    NodeId subtree;
+    int action;
+    bool in_post;
+  };
+  std::vector<Frame> stack{{tree.root, -1, -1, false}};
+  std::vector<char> seen(tree.nodes.size(), 0);
+  while (!stack.empty()) {
+    Frame f = stack.back();
+    stack.pop_back();
+    if (seen[static_cast<std::size_t>(f.id)]) continue;
+    seen[static_cast<std::size_t>(f.id)] = 1;
+    const BtNode& n = tree.node(f.id);
+    ConditionContext& c = ctx[static_cast<std::size_t>(f.id)];
+    c.subtree = f.subtree;
+    if (n.kind == NodeKind::RangeCondition && c.role != ConditionRole::Pre) {
+      if (f.in_post) {
+        c.role = ConditionRole::Post;
+        c.action = f.action;
+      } else {
+        c.role = f.subtree < 0 ? ConditionRole::Goal : ConditionRole::Other;
+      }
+    }
+    NodeId leaf = is_fallback(n.kind) ? subtree_action_leaf(tree, f.id) : -1;
+    const bool guard = is_sequence(n.kind) && !n.children.empty() &&
+                       tree.node(n.children.back()).kind == NodeKind::Action;
+    for (std::size_t i = n.children.size(); i-- > 0;) {
+      NodeId child = n.children[i];
+      if (leaf >= 0)
+        stack.push_back({child, f.id, tree.node(leaf).action, i == 0});
+      else
+        stack.push_back({child, f.subtree, f.action, f.in_post});
+      if (guard && tree.node(child).kind == NodeKind::RangeCondition) {
+        ConditionContext& cc = ctx[static_cast<std::size_t>(child)];
+        cc.role = ConditionRole::Pre;
+        cc.action = tree.node(n.children.back()).action;
+      }
+    }
+  }
+  return ctx;
+}
+
+}  // namespace ilbert
