@@ -58,7 +58,8 @@ endif()
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/ilbertConfig.cmake.in
   ${PROJECT_BINARY_DIR}/ilbertConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ilbert)
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ilbert
+  PATH_VARS ILBERT_PLUGIN_INSTALL_DIR)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/ilbertConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/ilbertConfig.cmake ${PROJECT_BINARY_DIR}/ilbertConfigVersion.cmake

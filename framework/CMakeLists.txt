@@ -8,7 +8,7 @@ set(ILBERT_EMBEDDED_SCHEMAS "")
 foreach(schema pipeline world)
   file(READ ${PROJECT_SOURCE_DIR}/schemas/${schema}.schema.json content)
   string(APPEND ILBERT_EMBEDDED_SCHEMAS
-    "const char* const k_${schema}_schema = R\"ILBERTSCHEMA(${content})ILBERTSCHEMA\";\n")
+    "extern const char* const k_${schema}_schema;\nconst char* const k_${schema}_schema = R\"ILBERTSCHEMA(${content})ILBERTSCHEMA\";\n")
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/schemas/${schema}.schema.json)
 endforeach()
 configure_file(src/embedded_schemas.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_schemas.cpp @ONLY)
@@ -26,11 +26,14 @@ target_compile_definitions(ilbert_kernel PRIVATE
   ILBERT_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/${ILBERT_PLUGIN_INSTALL_DIR}"
   ILBERT_VERSION="${PROJECT_VERSION}")
 add_library(ilbert::kernel ALIAS ilbert_kernel)
+# A missing symbol is a link error here, not a dlopen failure later.
+target_link_options(ilbert_kernel PRIVATE -Wl,--no-undefined)
+set_target_properties(ilbert_kernel PROPERTIES EXPORT_NAME kernel)
 
-add_executable(ilbert_cli ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-target_sources(ilbert_cli PRIVATE ${cli_sources})
+add_executable(ilbert_cli ${cli_sources})
 set_target_properties(ilbert_cli PROPERTIES OUTPUT_NAME ilbert)
+target_compile_definitions(ilbert_cli PRIVATE ILBERT_VERSION_STRING="${PROJECT_VERSION}")
 target_link_libraries(ilbert_cli PRIVATE ilbert_kernel CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)
 
 install(TARGETS ilbert_kernel EXPORT ilbertTargets

@@ -1,0 +1,51 @@
+# Thin wrapper over CMake. On a fresh Debian 12 machine:
+#   make demo   - installs what is missing, builds, runs the trash-disposal task end to end
+#   make test   - installs what is missing, builds, checks formatting, runs the whole suite
+BUILD   ?= build
+JOBS    ?= $(shell nproc)
+PREFIX  ?= /usr/local
+
+DEBIAN_PACKAGES := cmake g++ make pkg-config clang-format \
+  libeigen3-dev libopencv-dev libopencv-contrib-dev libyaml-cpp-dev libfcl-dev \
+  catch2 libvalijson-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev \
+  libcpp-httplib-dev libbenchmark-dev
+
+SOURCES = $(shell git ls-files '*.cpp' '*.hpp' 2>/dev/null)
+
+.PHONY: setup configure build demo test bench install format format-check clean
+
+setup:
+	@missing=$$(for p in $(DEBIAN_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q "install ok installed" || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing: $$missing"; \
+	  SUDO=$$([ "$$(id -u)" -eq 0 ] || echo sudo); \
+	  $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q --no-install-recommends $$missing; \
+	fi
+
+configure: setup
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+
+build: configure
+	cmake --build $(BUILD) -j$(JOBS)
+
+demo: build
+	$(BUILD)/bin/ilbert run pipelines/trash_disposal.yaml --out out/demo
+
+test: build format-check
+	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+
+bench: build
+	$(BUILD)/bin/ilbert_bench --benchmark_counters_tabular=true
+
+install: build
+	cmake --install $(BUILD) --prefix $(PREFIX)
+
+format:
+	clang-format -i $(SOURCES)
+
+format-check:
+	@clang-format --dry-run --Werror $(SOURCES) || { echo "unformatted code: run 'make format'"; exit 1; }
+
+clean:
+	rm -rf $(BUILD)

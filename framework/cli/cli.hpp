@@ -1,0 +1,38 @@
+// Shared pieces of the `ilbert` commands: output mode, progress bar, exit codes.
+// Nothing below the CLI includes this file.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "ilbert/plugin_registry.hpp"
+#include "ilbert/progress.hpp"
+
+namespace ilbert::cli {
+
+enum ExitCode { kOk = 0, kTaskFailed = 1, kBadInput = 2 };
+
+struct Options {
+  bool json = false;
+  bool quiet = false;
+};
+
+/// A progress bar on stderr when it is a terminal; silent when piped or --json.
+class TerminalProgress final : public Progress {
+ public:
+  explicit TerminalProgress(const Options& o);
+  ~TerminalProgress() override;
+  void update(std::string_view what, long done, long total) override;
+
+ private:
+  bool enabled_;
+  bool drawn_ = false;
+};
+
+/// Loads plugins and reports load errors on stderr (one line each).
+std::unique_ptr<PluginRegistry> load_registry(const Options& o, bool report_errors = true);
+
+/// Prints the --json summary (one object on stdout) or the human text.
+void emit(const Options& o, const nlohmann::json& summary, const std::string& human);
+
+}  // namespace ilbert::cli

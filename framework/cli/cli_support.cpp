@@ -1,0 +1,45 @@
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "cli.hpp"
+
+namespace ilbert::cli {
+
+TerminalProgress::TerminalProgress(const Options& o) : enabled_(!o.json && !o.quiet && ::isatty(STDERR_FILENO)) {}
+
+TerminalProgress::~TerminalProgress() {
+  if (drawn_) std::fputs("\n", stderr);
+}
+
+void TerminalProgress::update(std::string_view what, long done, long total) {
+  if (!enabled_ || total <= 0) return;
+  const int width = 30;
+  const int filled = static_cast<int>(width * std::min(done, total) / total);
+  std::string bar(filled, '#');
+  bar.resize(width, '.');
+  std::fprintf(stderr, "\r  [%s] %ld/%ld %.*s   ", bar.c_str(), done, total, static_cast<int>(what.size()), what.data());
+  std::fflush(stderr);
+  drawn_ = true;
+  if (done >= total) {
+    std::fputs("\n", stderr);
+    drawn_ = false;
+  }
+}
+
+std::unique_ptr<PluginRegistry> load_registry(const Options& o, bool report_errors) {
+  auto reg = PluginRegistry::discover();
+  if (report_errors && !o.quiet)
+    for (const auto& e : reg->errors()) std::cerr << "warning: plugin " << e.str() << "\n";
+  return reg;
+}
+
+void emit(const Options& o, const nlohmann::json& summary, const std::string& human) {
+  if (o.json)
+    std::cout << summary.dump() << std::endl;
+  else if (!human.empty())
+    std::cout << human << (human.back() == '\n' ? "" : "\n");
+}
+
+}  // namespace ilbert::cli

@@ -1,0 +1,116 @@
+// The pipeline as a whole: the stages of one pipeline file instantiated from
+// the registry and run in the brief's data-flow order. The CLI's demos, learn,
+// execute and run commands are thin wrappers around a Session.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ilbert/action_model.hpp"
+#include "ilbert/backend.hpp"
+#include "ilbert/behavior_tree.hpp"
+#include "ilbert/condition_learner.hpp"
+#include "ilbert/demo_source.hpp"
+#include "ilbert/extractor.hpp"
+#include "ilbert/pipeline.hpp"
+#include "ilbert/planner.hpp"
+#include "ilbert/plugin_registry.hpp"
+#include "ilbert/progress.hpp"
+#include "ilbert/recording.hpp"
+#include "ilbert/segmenter.hpp"
+#include "ilbert/world.hpp"
+
+namespace ilbert {
+
+/// A learned model: the conditions and the tree built from them.
+struct LearnedModel {
+  std::string task;
+  TaskModel model;
+  BehaviorTree tree;
+};
+
+/// Model folder format version (conditions.yaml `ilbert_model:`).
+inline constexpr int kModelVersion = 1;
+
+/// Writes conditions.yaml, bt.xml, bt.dot and bt.svg into `dir`, each
+/// atomically (history.jsonl is the refinement engine's, append-only).
+void save_model(const LearnedModel& model, const std::filesystem::path& dir);
+/// Reads a model folder written by save_model. Throws InputError naming the
+/// file and line if it is missing, corrupt, or learned on other features.
+LearnedModel load_model(const std::filesystem::path& dir, const Pipeline& pipeline);
+
+struct ExecuteOptions {
+  std::string scenario;     // empty = none
+  std::uint64_t seed = 1;   // start state
+  long max_ticks = 0;       // 0 = the pipeline's execution.max_ticks
+  /// Every tick's report and feature vector (may be empty).
+  std::function<void(const TickReport&, const std::vector<double>&)> on_tick;
+};
+
+struct ExecutionReport {
+  Status status = Status::Idle;  // the tree's: Success, Failure (stuck) or Running (out of ticks)
+  bool success = false;          // the ground-truth check (execution.success) after settling
+  long ticks = 0;
+  double seconds = 0;            // simulated time
+  std::vector<std::string> actions_started;  // in order
+  std::vector<std::string> halted;           // actions halted mid-way, in order
+  std::string failure;           // why it stopped, if it did not succeed
+  std::vector<std::string> feature_names;
+  std::vector<double> final_features;
+};
+
+class Session {
+ public:
+  /// `registry` and `progress` must outlive the session.
+  Session(Pipeline pipeline, const PluginRegistry& registry, Progress& progress);
+  ~Session();
+
+  const Pipeline& pipeline() const { return pipeline_; }
+  const World* world() const { return world_ ? &*world_ : nullptr; }
+
+  /// stages.demos: writes recordings, returns their folders.
+  std::vector<std::filesystem::path> make_demos(const DemoRequest& request);
+  /// extractor -> condition and classifier features -> segmenter.
+  Demonstration prepare(const Recording& recording);
+  std::vector<Demonstration> prepare_all(const std::vector<std::filesystem::path>& recordings);
+  /// stages.learner, then stages.planner.
+  LearnedModel learn(const std::vector<Demonstration>& demos);
+  /// Runs the model's tree on stages.backend (with the scenario's overrides).
+  ExecutionReport execute(const LearnedModel& model, const ExecuteOptions& options);
+
+  /// The stage plugins, created on first use. Throw InputError if the
+  /// pipeline lacks the stage.
+  DemoSource& demo_source();
+  Extractor& extractor();
+  Segmenter& segmenter();
+  ConditionLearner& learner();
+  Planner& planner();
+  /// A fresh backend configured for `scenario` (empty = none), actions bound.
+  PluginPtr<Backend> make_backend(const std::string& scenario);
+
+ private:
+  template <class T>
+  PluginPtr<T> make(const std::string& role, const YAML::Node* overrides = nullptr);
+
+  Pipeline pipeline_;
+  const PluginRegistry& registry_;
+  Progress& progress_;
+  std::optional<World> world_;
+  PluginPtr<DemoSource> demos_;
+  PluginPtr<Extractor> extractor_;
+  PluginPtr<Segmenter> segmenter_;
+  PluginPtr<ConditionLearner> learner_;
+  PluginPtr<Planner> planner_;
+};
+
+/// Instantiates every declared stage (so each plugin's configure checks its
+/// params) and binds the actions to the backend, collecting every InputError.
+/// Throws InputErrors if there were any.
+void validate_with_plugins(const Pipeline& pipeline, const PluginRegistry& registry);
+
+}  // namespace ilbert

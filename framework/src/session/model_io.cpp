@@ -1,0 +1,146 @@
+// The learned model folder: conditions.yaml, bt.xml, bt.dot, bt.svg.
+#include <cmath>
+#include <limits>
+
+#include "ilbert/bt_export.hpp"
+#include "ilbert/files.hpp"
+#include "ilbert/schema.hpp"
+#include "ilbert/session.hpp"
+
+namespace ilbert {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void emit_set(YAML::Emitter& y, const ConditionSet& set, const std::vector<std::string>& features) {
+  y << YAML::BeginMap;
+  for (const auto& c : set) {
+    y << YAML::Key << features.at(c.feature) << YAML::Value << YAML::Flow << YAML::BeginSeq
+      << format_double(c.range.lo) << format_double(c.range.hi) << YAML::EndSeq;
+  }
+  y << YAML::EndMap;
+}
+
+double parse_bound(const YAML::Node& n, const std::string& file) {
+  const std::string s = n.as<std::string>();
+  if (s == "-inf" || s == "-.inf") return -std::numeric_limits<double>::infinity();
+  if (s == "inf" || s == ".inf") return std::numeric_limits<double>::infinity();
+  try {
+    size_t used = 0;
+    double v = std::stod(s, &used);
+    if (used == s.size()) return v;
+  } catch (...) {
+  }
+  throw InputError(location_of(n, file), "'" + s + "' is not a number");
+}
+
+ConditionSet parse_set(const YAML::Node& n, const std::vector<std::string>& features, const std::string& file) {
+  ConditionSet set;
+  if (!n || n.IsNull()) return set;
+  if (!n.IsMap()) throw InputError(location_of(n, file), "expected a map of feature: [lo, hi]");
+  for (const auto& kv : n) {
+    const std::string f = kv.first.as<std::string>();
+    auto it = std::find(features.begin(), features.end(), f);
+    if (it == features.end()) throw InputError(location_of(kv.first, file), "unknown feature '" + f + "'");
+    if (!kv.second.IsSequence() || kv.second.size() != 2)
+      throw InputError(location_of(kv.second, file), "expected [lo, hi]");
+    Range r{parse_bound(kv.second[0], file), parse_bound(kv.second[1], file)};
+    if (!(r.lo <= r.hi)) throw InputError(location_of(kv.second, file), "range has lo > hi");
+    set.push_back(Condition{static_cast<int>(it - features.begin()), r});
+  }
+  return set;
+}
+
+std::vector<std::string> action_names(const TaskModel& m) {
+  std::vector<std::string> names;
+  for (const auto& a : m.actions) names.push_back(a.name);
+  return names;
+}
+
+}  // namespace
+
+void save_model(const LearnedModel& m, const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(SourceLocation{dir.string()}, "cannot create the model folder: " + ec.message());
+  const auto& features = m.model.features;
+  YAML::Emitter y;
+  y << YAML::BeginMap;
+  y << YAML::Key << "ilbert_model" << YAML::Value << kModelVersion;
+  y << YAML::Key << "task" << YAML::Value << m.task;
+  y << YAML::Key << "features" << YAML::Value << YAML::Flow << features;
+  y << YAML::Key << "actions" << YAML::Value << YAML::BeginSeq;
+  for (const auto& a : m.model.actions) {
+    y << YAML::BeginMap << YAML::Key << "name" << YAML::Value << a.name;
+    y << YAML::Key << "pre" << YAML::Value;
+    emit_set(y, a.pre, features);
+    y << YAML::Key << "post" << YAML::Value;
+    emit_set(y, a.post, features);
+    y << YAML::EndMap;
+  }
+  y << YAML::EndSeq;
+  y << YAML::Key << "starts" << YAML::Value << YAML::BeginSeq;
+  for (const auto& s : m.model.starts) emit_set(y, s, features);
+  y << YAML::EndSeq;
+  y << YAML::Key << "goal" << YAML::Value;
+  emit_set(y, m.model.goal, features);
+  y << YAML::Key << "sequences" << YAML::Value << YAML::BeginSeq;
+  for (const auto& s : m.model.sequences) y << YAML::Flow << s;
+  y << YAML::EndSeq;
+  y << YAML::EndMap;
+  const auto names = action_names(m.model);
+  // bt.xml last: a folder whose bt.xml is new holds conditions of the same change.
+  write_file_atomic(dir / "conditions.yaml", std::string(y.c_str()) + "\n");
+  write_file_atomic(dir / "bt.dot", to_dot(m.tree, features, names));
+  write_file_atomic(dir / "bt.svg", to_svg(m.tree, features, names));
+  write_file_atomic(dir / "bt.xml", to_btcpp_xml(m.tree, features, names));
+}
+
+LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError(SourceLocation{dir.string()}, "not a model folder");
+  const fs::path cf = dir / "conditions.yaml";
+  const std::string file = cf.string();
+  YAML::Node root = load_yaml_file(cf);
+  if (!root.IsMap() || !root["ilbert_model"])
+    throw InputError(SourceLocation{file, 1, 1}, "not an ilbert model (no 'ilbert_model:' version key)");
+  LearnedModel m;
+  try {
+    const int version = root["ilbert_model"].as<int>();
+    if (version != kModelVersion)
+      throw InputError(location_of(root["ilbert_model"], file),
+                       "model format version " + std::to_string(version) + " (this ilbert reads " +
+                           std::to_string(kModelVersion) + ")");
+    m.task = root["task"].as<std::string>();
+    if (m.task != pipeline.task)
+      throw InputError(location_of(root["task"], file),
+                       "model learned for task '" + m.task + "', the pipeline is '" + pipeline.task + "'");
+    m.model.features = root["features"].as<std::vector<std::string>>();
+    if (m.model.features != pipeline.condition_features())
+      throw InputError(location_of(root["features"], file),
+                       "model learned on other features than the pipeline's condition features");
+    for (const auto& a : root["actions"]) {
+      ActionModel am;
+      am.name = a["name"].as<std::string>();
+      if (pipeline.action_index(am.name) < 0)
+        throw InputError(location_of(a["name"], file), "action '" + am.name + "' is not in the pipeline");
+      am.pre = parse_set(a["pre"], m.model.features, file);
+      am.post = parse_set(a["post"], m.model.features, file);
+      m.model.actions.push_back(std::move(am));
+    }
+    for (const auto& s : root["starts"]) m.model.starts.push_back(parse_set(s, m.model.features, file));
+    m.model.goal = parse_set(root["goal"], m.model.features, file);
+    for (const auto& s : root["sequences"]) m.model.sequences.push_back(s.as<std::vector<std::string>>());
+  } catch (const YAML::Exception& e) {
+    throw InputError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1}, "malformed model: " + e.msg);
+  }
+  const fs::path xf = dir / "bt.xml";
+  m.tree = from_btcpp_xml(read_file(xf), xf.string());
+  std::vector<std::string> names;
+  for (const auto& a : m.model.actions) names.push_back(a.name);
+  bind_names(m.tree, m.model.features, names, xf.string());
+  return m;
+}
+
+}  // namespace ilbert

@@ -1,0 +1,25 @@
+# Unit and integration tests (Catch2 v2). Every tests/unit/*.cpp and
+# tests/support/*.cpp is part of one executable; the algorithm libraries of
+# in-tree plugins are linked so their internals can be tested directly.
+file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_executable(ilbert_unit_tests ${unit_sources})
+target_include_directories(ilbert_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/plugins)
+target_link_libraries(ilbert_unit_tests PRIVATE ilbert_kernel Catch2::Catch2 nlohmann_json::nlohmann_json)
+foreach(core ilbert_conditions_core backchaining_core tabletop_common segmentation_core aruco_rgbd_core refinement_core)
+  if(TARGET ${core})
+    target_link_libraries(ilbert_unit_tests PRIVATE ${core})
+  endif()
+endforeach()
+target_compile_definitions(ilbert_unit_tests PRIVATE
+  ILBERT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  ILBERT_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  ILBERT_CLI="$<TARGET_FILE:ilbert_cli>"
+  ILBERT_PLUGIN_DIR="${ILBERT_PLUGIN_OUTPUT_DIR}")
+add_dependencies(ilbert_unit_tests ilbert_cli)
+add_test(NAME unit COMMAND ilbert_unit_tests --order rand --rng-seed 1)
+set_tests_properties(unit PROPERTIES TIMEOUT 1200)
+
+add_subdirectory(fixtures)
+
+add_test(NAME out_of_tree_plugin COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree/run.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

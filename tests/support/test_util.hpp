@@ -1,0 +1,39 @@
+// Helpers shared by the unit tests: temporary folders and running the CLI.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace ilbert::test {
+
+/// A fresh folder under the system temp dir, removed when the object dies.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag);
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+/// Runs build/bin/ilbert with `args` (a shell-quoted string), optionally with
+/// extra environment assignments ("ILBERT_PLUGIN_PATH=... ").
+CommandResult run_cli(const std::string& args, const std::string& env = {});
+
+/// Writes `text` to `path` (creating folders).
+void write_text(const std::filesystem::path& path, const std::string& text);
+
+/// The source tree (for shipped pipelines and fixtures).
+std::filesystem::path source_dir();
+
+}  // namespace ilbert::test

@@ -1,0 +1,114 @@
+// Pipeline DSL: every problem reported with the right line and column.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "ilbert/pipeline.hpp"
+#include "ilbert/plugin_registry.hpp"
+#include "support/test_util.hpp"
+
+using namespace ilbert;
+
+namespace {
+// Line numbers matter: the mistakes are on lines 7, 9, 11 and 14.
+const char* kThreeMistakes = R"(ilbert: 1
+task: reach
+entities:
+  objects: [cube]
+  hand: [hand.wrist]
+features:
+  - {name: dis_hand_cube, kind: distance, of: [hand.wrist, cuboid]}
+  - name: dis_cube_hand
+    smooth: five
+    kind: distance
+    of: [cube, hand.wrist]
+actions:
+  - {name: reach_cube, primitive: move_to}
+colour: blue
+stages:
+  segmenter: {plugin: ground_truth_labels}
+)";
+
+std::vector<std::string> messages(const InputErrors& e) {
+  std::vector<std::string> out;
+  for (const auto& one : e.errors()) out.push_back(one.what());
+  return out;
+}
+}  // namespace
+
+TEST_CASE("schema errors are all reported, each at its line and column", "[pipeline]") {
+  test::TempDir dir("pipe");
+  test::write_text(dir / "p.yaml", kThreeMistakes);
+  auto reg = PluginRegistry::discover();
+  try {
+    load_pipeline(dir / "p.yaml", reg.get());
+    FAIL("no error");
+  } catch (const InputErrors& e) {
+    auto m = messages(e);
+    REQUIRE(m.size() == 2);  // the schema pass stops before cross references
+    const std::string f = (dir / "p.yaml").string();
+    CHECK(m[0] == f + ":9:13: features[1].smooth: wrong type");
+    CHECK(m[1] == f + ":14:1: document: unknown key 'colour'");
+  }
+}
+
+TEST_CASE("reference errors are all reported, each at its line and column", "[pipeline]") {
+  test::TempDir dir("pipe");
+  std::string text = kThreeMistakes;
+  text.replace(text.find("    smooth: five\n"), 17, "    smooth: 5\n");
+  text.replace(text.find("colour: blue\n"), 13, "description: fine\n");
+  text.replace(text.find("ground_truth_labels"), 19, "ground_truth_lables");
+  text += "  extractor: {plugin: pose_track_import, params: {smoothing: 2}}\n";
+  test::write_text(dir / "p.yaml", text);
+  auto reg = PluginRegistry::discover();
+  try {
+    load_pipeline(dir / "p.yaml", reg.get());
+    FAIL("no error");
+  } catch (const InputErrors& e) {
+    auto m = messages(e);
+    const std::string f = (dir / "p.yaml").string();
+    REQUIRE(m.size() == 3);
+    CHECK(m[0] == f + ":7:60: feature 'dis_hand_cube' uses unknown entity 'cuboid'");
+    CHECK(m[1].rfind(f + ":16:23: unknown segmenter plugin 'ground_truth_lables' (known: ", 0) == 0);
+    CHECK(m[2] == f + ":17:51: params: unknown key 'smoothing'");
+  }
+}
+
+TEST_CASE("ilbert validate prints FILE:LINE:COL for every problem and exits 2", "[pipeline][cli]") {
+  test::TempDir dir("pipe-cli");
+  test::write_text(dir / "p.yaml", kThreeMistakes);
+  auto r = test::run_cli("validate " + (dir / "p.yaml").string());
+  CHECK(r.exit_code == 2);
+  CHECK(r.err.find("p.yaml:9:13: features[1].smooth: wrong type") != std::string::npos);
+  CHECK(r.err.find("p.yaml:14:1: document: unknown key 'colour'") != std::string::npos);
+  auto j = test::run_cli("--json validate " + (dir / "p.yaml").string());
+  CHECK(j.exit_code == 2);
+  CHECK(nlohmann::json::parse(j.out)["errors"].size() == 2);
+}
+
+TEST_CASE("a YAML syntax error names its line; a missing file names the file", "[pipeline]") {
+  test::TempDir dir("pipe-syntax");
+  test::write_text(dir / "p.yaml", "ilbert: 1\ntask: [unclosed\n");
+  CHECK_THROWS_WITH(load_pipeline(dir / "p.yaml", nullptr), Catch::Contains("p.yaml:3:1: YAML syntax error"));
+  CHECK_THROWS_WITH(load_pipeline(dir / "none.yaml", nullptr), Catch::Contains("none.yaml: no such file"));
+  auto r = test::run_cli("validate " + (dir / "none.yaml").string());
+  CHECK(r.exit_code == 2);
+}
+
+TEST_CASE("an unknown DSL version is an error", "[pipeline]") {
+  test::TempDir dir("pipe-version");
+  std::string text = kThreeMistakes;
+  text.replace(0, 9, "ilbert: 2");
+  test::write_text(dir / "p.yaml", text);
+  CHECK_THROWS_WITH(load_pipeline(dir / "p.yaml", nullptr), Catch::Contains(":1:9: ilbert:"));
+}
+
+TEST_CASE("the conformance fixture pipeline is valid and resolves paths against itself", "[pipeline]") {
+  auto reg = PluginRegistry::discover();
+  Pipeline p = load_pipeline(test::source_dir() / "tests/conformance/pipelines/minimal.yaml", reg.get());
+  CHECK(p.task == "reach");
+  CHECK(p.entity_index("hand.wrist") == 1);
+  CHECK(p.features[0].operands == std::vector<int>{1, 0});
+  CHECK(p.features[0].smooth == 1);
+  CHECK(p.resolve("recordings") == test::source_dir() / "tests/conformance/pipelines/recordings");
+  CHECK(p.stage("demos")->plugin == "recorded_demos");
+}
