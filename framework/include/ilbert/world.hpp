@@ -29,6 +29,7 @@ struct Shape {
   std::filesystem::path mesh;                       // mesh
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   bool hollow = false;  // an open container (trashcan): containment = inside its volume
+  double wall = 0.005;  // hollow only: thickness of the walls and the bottom (metres)
 };
 
 struct WorldEntity {
