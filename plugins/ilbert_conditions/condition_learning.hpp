@@ -1,0 +1,162 @@
+// The paper's Algorithm 1 (§3.2.1): continuous pre- and post-conditions of
+// every demonstrated action, start conditions S(d) and goal G, from segmented
+// demonstrations. Every number of the paper is a parameter with the paper's
+// value as default. Choices where the paper is ambiguous are documented in
+// docs/algorithms.md, next to the equation they concern.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ilbert/action_model.hpp"
+
+namespace ilbert::conditions {
+
+/// How eq. 4 decides that a frame "changes" the feature.
+enum class M2Threshold {
+  MeanRate,       // |central difference| > R / mean steps: faster than the average pace
+                  // needed to cross the value range R within an occurrence (default)
+  RangeFraction,  // |central difference| > m2_range_fraction * R
+  Literal,        // |central difference| > 1 / R, as printed (unit-dependent)
+};
+
+/// Which features Alg. 1's adjacency step widens in the next action's pre.
+enum class AdaptScope {
+  AllFeatures,  // every feature of the next action's pre-condition (default)
+  NextPost,     // only f in F_post(next action), as printed in Alg. 1
+};
+
+/// Which features become post-conditions.
+enum class Relevance {
+  Paper,              // eq. 6 only (default)
+  PaperOrConsistent,  // eq. 6, or a consistent start/end cluster separation (extension)
+};
+
+struct LearnerParams {
+  double m1_min = 0.33;  // m1^-  (eq. 6)
+  double m2_min = 0.2;   // m2^-
+  double m2_max = 0.8;   // m2^+
+  double m3_max = 0.2;   // m3^+
+  int delta = 3;         // frames at the end of an occurrence that form the post-condition (eq. 7)
+  double percentile_low = 5.0;    // outliers: values below this percentile ...
+  double percentile_high = 95.0;  // ... or above this one are removed
+  double tau = 0.015;             // tau(f): minimum initial range width (feature units)
+  std::vector<std::string> tau_exempt{"dis_fingers"};  // features without tau widening
+  M2Threshold m2_threshold = M2Threshold::MeanRate;
+  double m2_range_fraction = 0.02;  // for M2Threshold::RangeFraction
+  /// m1 and m3 compare values normalised by the feature's value range over
+  /// all demonstrations, but by at least this much (feature units).
+  double scale_floor = 0.05;
+  AdaptScope adapt_scope = AdaptScope::AllFeatures;
+  Relevance relevance = Relevance::Paper;
+  /// Extension: minimum normalised distance between the start and end
+  /// cluster means for a consistent change.
+  double consistent_min_change = 0.05;
+  /// Segments of these actions (case-insensitive) are not actions of the task.
+  std::vector<std::string> ignore_actions{"nothing"};
+};
+
+/// Per-feature settings from the pipeline (FeatureSpec): a tau override and
+/// the value constraints omega1(f), omega2(f).
+struct FeatureParams {
+  std::string name;
+  std::optional<double> tau;
+  std::optional<Range> valid;
+};
+
+/// One feature's values over one action occurrence, in frame order.
+using Occurrence = std::vector<double>;
+
+// ---- Building blocks, each one step of Alg. 1 --------------------------------
+
+/// The p-th percentile (0..100) by linear interpolation between closest
+/// ranks (numpy's default). Throws LogicError on an empty input.
+double percentile(std::vector<double> values, double p);
+
+/// Drops NaN, values outside `valid` (omega1, omega2) and then values below
+/// the p_low-th or above the p_high-th percentile of all remaining values of
+/// all occurrences. Occurrences keep their order; removed frames are skipped.
+std::vector<Occurrence> remove_outliers(const std::vector<Occurrence>& occurrences,
+                                        const std::optional<Range>& valid, double p_low,
+                                        double p_high);
+
+struct Metrics {
+  double m1 = 0, m2 = 0, m3 = 0;
+};
+
+/// eq. 3: mean |end - start| over occurrences, divided by `scale`.
+double metric_m1(const std::vector<Occurrence>& occurrences, double scale);
+/// eq. 4: mean over occurrences of the fraction of inner frames whose central
+/// difference exceeds the threshold (see M2Threshold). 0 if the values never vary.
+double metric_m2(const std::vector<Occurrence>& occurrences, M2Threshold mode,
+                 double range_fraction);
+/// eq. 5: population variance of the end values, divided by scale^2.
+double metric_m3(const std::vector<Occurrence>& occurrences, double scale);
+/// eq. 6.
+bool paper_relevant(const Metrics& m, const LearnerParams& p);
+/// Extension: the end values (mean of the last delta) and start values (mean
+/// of the first delta) form disjoint clusters over the occurrences, and their
+/// means differ by more than min_change * scale.
+bool consistent_change(const std::vector<Occurrence>& occurrences, int delta, double scale,
+                       double min_change);
+
+/// eq. 7: [min, max] of all values but the last delta of each occurrence
+/// (pre), of the last delta (post). nullopt if there are no such values.
+std::optional<Range> pre_range(const std::vector<Occurrence>& occurrences, int delta);
+std::optional<Range> post_range(const std::vector<Occurrence>& occurrences, int delta);
+
+/// Non-overlap post-processing: cuts `pre` back to its larger part outside
+/// `post`; if pre lies inside post, cuts post back instead. Returns false if
+/// the two are equal and cannot be separated.
+bool separate(Range& pre, Range& post);
+
+/// Widening below tau: a range narrower than tau grows to width tau, away
+/// from `avoid` when avoid lies on one side of it, else symmetrically.
+Range widen(Range r, double tau, const std::optional<Range>& avoid);
+
+// ---- The whole algorithm -------------------------------------------------------
+
+struct FeatureReport {
+  std::string feature;
+  Metrics metrics;
+  bool paper = false;       // eq. 6
+  bool consistent = false;  // extension criterion (computed always)
+  bool relevant = false;    // in F_post(a)
+  bool separated = true;    // pre and post could be made disjoint
+  int values = 0;           // values left after outlier removal
+};
+
+struct ActionReport {
+  std::string action;
+  int occurrences = 0;
+  std::vector<FeatureReport> features;
+};
+
+class ConditionLearning {
+ public:
+  explicit ConditionLearning(LearnerParams params = {}, std::vector<FeatureParams> features = {});
+
+  /// Alg. 1 over all demonstrations (same feature columns each). Throws
+  /// InputError naming the demonstration if it has other feature names, no
+  /// segments of a task action, or segments outside its frames.
+  TaskModel learn(const std::vector<Demonstration>& demos);
+
+  /// Alg. 1's adjacency loop over model.sequences: widens each next action's
+  /// pre-condition by the previous action's post (if it changes f) or pre.
+  void adapt_adjacent(TaskModel& model) const;
+
+  /// The metrics and decisions of the last learn(), per action and feature.
+  const std::vector<ActionReport>& report() const { return report_; }
+  const LearnerParams& params() const { return params_; }
+
+  /// tau(f) for a feature name: the pipeline override, 0 if exempt, else params.tau.
+  double tau_for(const std::string& feature) const;
+
+ private:
+  LearnerParams params_;
+  std::vector<FeatureParams> features_;
+  std::vector<ActionReport> report_;
+};
+
+}  // namespace ilbert::conditions

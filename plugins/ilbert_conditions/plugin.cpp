@@ -1,0 +1,104 @@
+// Condition learner plugin: the paper's Algorithm 1 (condition_learning.hpp).
+// Per-feature tau and omega come from the pipeline's feature declarations.
+#include "ilbert/condition_learner.hpp"
+#include "ilbert/pipeline.hpp"
+#include "ilbert_conditions/condition_learning.hpp"
+
+namespace {
+
+using namespace ilbert;
+using namespace ilbert::conditions;
+
+template <typename Enum>
+Enum parse_choice(const YAML::Node& node, const std::vector<std::pair<std::string, Enum>>& choices,
+                  const PluginContext& ctx) {
+  const auto text = node.as<std::string>();
+  for (const auto& [name, value] : choices)
+    if (name == text) return value;
+  throw InputError(ctx.where, "unknown choice '" + text + "'");
+}
+
+class IlbertConditions : public ConditionLearner {
+ public:
+  void configure(const YAML::Node& params, const PluginContext& context) override {
+    LearnerParams p;
+    auto num = [&](const char* key, double& out) {
+      if (params[key]) out = params[key].as<double>();
+    };
+    num("m1_min", p.m1_min);
+    num("m2_min", p.m2_min);
+    num("m2_max", p.m2_max);
+    num("m3_max", p.m3_max);
+    num("percentile_low", p.percentile_low);
+    num("percentile_high", p.percentile_high);
+    num("tau", p.tau);
+    num("m2_range_fraction", p.m2_range_fraction);
+    num("scale_floor", p.scale_floor);
+    num("consistent_min_change", p.consistent_min_change);
+    if (params["delta"]) p.delta = params["delta"].as<int>();
+    if (params["tau_exempt"]) p.tau_exempt = params["tau_exempt"].as<std::vector<std::string>>();
+    if (params["ignore_actions"])
+      p.ignore_actions = params["ignore_actions"].as<std::vector<std::string>>();
+    if (params["m2_threshold"])
+      p.m2_threshold = parse_choice<M2Threshold>(params["m2_threshold"],
+                                                 {{"mean_rate", M2Threshold::MeanRate},
+                                                  {"range_fraction", M2Threshold::RangeFraction},
+                                                  {"literal", M2Threshold::Literal}},
+                                                 context);
+    if (params["adapt_scope"])
+      p.adapt_scope = parse_choice<AdaptScope>(
+          params["adapt_scope"],
+          {{"all_features", AdaptScope::AllFeatures}, {"next_post", AdaptScope::NextPost}},
+          context);
+    if (params["relevance"])
+      p.relevance = parse_choice<Relevance>(
+          params["relevance"],
+          {{"paper", Relevance::Paper}, {"paper_or_consistent", Relevance::PaperOrConsistent}},
+          context);
+    std::vector<FeatureParams> features;
+    if (context.pipeline)
+      for (const auto& f : context.pipeline->features)
+        if (f.for_conditions()) features.push_back(FeatureParams{f.name, f.tau, f.valid});
+    try {
+      learning_ = ConditionLearning(p, features);
+    } catch (const InputError& e) {
+      throw InputError(context.where, e.message());
+    }
+  }
+
+  TaskModel learn(const std::vector<Demonstration>& demos) override {
+    return learning_.learn(demos);
+  }
+
+  void adapt_adjacent(TaskModel& model) const override { learning_.adapt_adjacent(model); }
+
+ private:
+  ConditionLearning learning_;
+};
+
+}  // namespace
+
+ILBERT_REGISTER_PLUGIN(IlbertConditions, "ilbert_conditions", "1.0.0", R"json({
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "ilbert_conditions params (paper Alg. 1)",
+  "type": "object",
+  "additionalProperties": false,
+  "properties": {
+    "m1_min": {"type": "number", "default": 0.33, "description": "m1^- of eq. 6: minimum mean normalised start-end change."},
+    "m2_min": {"type": "number", "default": 0.2, "description": "m2^- of eq. 6: minimum fraction of changing frames."},
+    "m2_max": {"type": "number", "default": 0.8, "description": "m2^+ of eq. 6: maximum fraction of changing frames (above: noise)."},
+    "m3_max": {"type": "number", "default": 0.2, "description": "m3^+ of eq. 6: maximum variance of the normalised end values."},
+    "delta": {"type": "integer", "minimum": 1, "default": 3, "description": "Frames at the end of an occurrence that form the post-condition (eq. 7)."},
+    "percentile_low": {"type": "number", "minimum": 0, "maximum": 100, "default": 5, "description": "Outlier removal: values below this percentile are dropped."},
+    "percentile_high": {"type": "number", "minimum": 0, "maximum": 100, "default": 95, "description": "Outlier removal: values above this percentile are dropped."},
+    "tau": {"type": "number", "minimum": 0, "default": 0.015, "description": "tau(f): minimum width of an initial range (feature units, m); a feature's own tau in the pipeline overrides it."},
+    "tau_exempt": {"type": "array", "items": {"type": "string"}, "default": ["dis_fingers"], "description": "Features whose ranges are never widened (the paper exempts the finger distance)."},
+    "m2_threshold": {"type": "string", "enum": ["mean_rate", "range_fraction", "literal"], "default": "mean_rate", "description": "Eq. 4's change threshold: R / mean occurrence length, m2_range_fraction * R, or the printed 1 / R (docs/algorithms.md)."},
+    "m2_range_fraction": {"type": "number", "minimum": 0, "default": 0.02, "description": "Threshold fraction of the value range for m2_threshold: range_fraction."},
+    "scale_floor": {"type": "number", "exclusiveMinimum": 0, "default": 0.05, "description": "m1 and m3 use values divided by the feature's range over all demonstrations, but at least this (feature units)."},
+    "adapt_scope": {"type": "string", "enum": ["all_features", "next_post"], "default": "all_features", "description": "Features of the next action's pre-condition widened by the adjacency step of Alg. 1 (next_post = as printed)."},
+    "relevance": {"type": "string", "enum": ["paper", "paper_or_consistent"], "default": "paper", "description": "Post-condition relevance: eq. 6, or eq. 6 or a consistent start/end cluster separation (extension, docs/algorithms.md)."},
+    "consistent_min_change": {"type": "number", "minimum": 0, "default": 0.05, "description": "Extension: minimum normalised distance between start and end cluster means."},
+    "ignore_actions": {"type": "array", "items": {"type": "string"}, "default": ["nothing"], "description": "Segment labels that are not task actions (case-insensitive)."}
+  }
+})json")
