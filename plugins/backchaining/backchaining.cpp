@@ -1,0 +1,452 @@
+// Algorithm 2 (paper §3.2.2). See backchaining.hpp and docs/algorithms.md.
+#include "backchaining/backchaining.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "ilbert/error.hpp"
+#include "ilbert/planner.hpp"
+
+namespace ilbert::backchain {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool inside(const Range& box, const Range& r) { return box.lo >= r.lo && box.hi <= r.hi; }
+
+std::string range_text(const Range& r) {
+  std::ostringstream s;
+  s << "[" << r.lo << ", " << r.hi << "]";
+  return s.str();
+}
+
+bool is_seq(NodeKind k) { return k == NodeKind::Sequence || k == NodeKind::ReactiveSequence; }
+
+// A guard: a sequence whose last child is an Action, or the goal check (a
+// ReactiveSequence of conditions only, last child of the root sequence).
+bool is_guard(const BehaviorTree& t, NodeId id) {
+  const BtNode& n = t.node(id);
+  if (!is_seq(n.kind) || n.children.empty()) return false;
+  if (t.node(n.children.back()).kind == NodeKind::Action) return true;
+  return n.kind == NodeKind::ReactiveSequence &&
+         std::all_of(n.children.begin(), n.children.end(),
+                     [&](NodeId c) { return t.node(c).kind == NodeKind::RangeCondition; });
+}
+
+// The condition on `feature` that the Fallback `x` achieves, if its first
+// child (the post side) has one inside `r`.
+bool achieves(const BehaviorTree& t, NodeId x, int feature, const Range& r) {
+  const BtNode& n = t.node(x);
+  if (n.kind != NodeKind::ReactiveFallback || n.children.empty()) return false;
+  std::vector<NodeId> stack{n.children.front()};
+  while (!stack.empty()) {
+    const BtNode& c = t.node(stack.back());
+    stack.pop_back();
+    if (c.kind == NodeKind::RangeCondition && c.condition.feature == feature &&
+        inside(c.condition.range, r))
+      return true;
+    for (NodeId k : c.children) stack.push_back(k);
+  }
+  return false;
+}
+
+std::string guard_owner(const BehaviorTree& t, NodeId guard) {
+  const BtNode& n = t.node(guard);
+  const BtNode& last = t.node(n.children.back());
+  return last.kind == NodeKind::Action ? "the pre-condition of " + last.action_name : "the goal";
+}
+
+}  // namespace
+
+struct Backchainer::Failure {
+  NodeId condition = -1;
+  NodeId guard = -1;
+  std::vector<NodeId> writer;  // per feature: Action node that last set it
+};
+
+// One tick with instantaneous actions over a symbolic state.
+struct Backchainer::Sim {
+  const BehaviorTree& t;
+  const TaskModel& m;
+  const std::vector<NodeId>& parent;
+  SymbolicState box;
+  std::vector<NodeId> writer;
+  std::vector<char>* entered = nullptr;  // Fallbacks whose second child was ticked
+  Failure failure;
+
+  Sim(const BehaviorTree& tree, const TaskModel& model, const std::vector<NodeId>& parents,
+      const ConditionSet& start)
+      : t(tree), m(model), parent(parents) {
+    box.assign(m.features.size(), Range{-kInf, kInf});
+    writer.assign(m.features.size(), -1);
+    for (const auto& c : start) box[static_cast<std::size_t>(c.feature)] = c.range;
+  }
+
+  Status eval(NodeId id) {
+    const BtNode& n = t.node(id);
+    switch (n.kind) {
+      case NodeKind::RangeCondition: {
+        const bool ok =
+            inside(box[static_cast<std::size_t>(n.condition.feature)], n.condition.range);
+        const NodeId p = parent[static_cast<std::size_t>(id)];
+        if (!ok && failure.condition < 0 && p >= 0 && is_guard(t, p)) {
+          failure.condition = id;
+          failure.guard = p;
+          failure.writer = writer;
+        }
+        return ok ? Status::Success : Status::Failure;
+      }
+      case NodeKind::RequestFeatures:
+        return Status::Success;
+      case NodeKind::Action: {
+        const ActionModel& a = m.actions.at(static_cast<std::size_t>(n.action));
+        for (const auto& c : a.post) {
+          box[static_cast<std::size_t>(c.feature)] = c.range;
+          writer[static_cast<std::size_t>(c.feature)] = id;
+        }
+        return Status::Success;
+      }
+      case NodeKind::Inverter:
+        return eval(n.children[0]) == Status::Success ? Status::Failure : Status::Success;
+      case NodeKind::Sequence:
+      case NodeKind::ReactiveSequence:
+        for (NodeId c : n.children)
+          if (eval(c) == Status::Failure) return Status::Failure;
+        return Status::Success;
+      case NodeKind::Fallback:
+      case NodeKind::ReactiveFallback:
+        for (std::size_t i = 0; i < n.children.size(); ++i) {
+          if (i > 0 && entered) (*entered)[static_cast<std::size_t>(id)] = 1;
+          if (eval(n.children[i]) == Status::Success) return Status::Success;
+        }
+        return Status::Failure;
+    }
+    return Status::Failure;
+  }
+};
+
+Backchainer::Backchainer(PlannerParams params) : params_(params) {}
+
+Status Backchainer::simulate(const BehaviorTree& tree, const TaskModel& model,
+                             const ConditionSet& start) const {
+  const auto parents = tree.parents();
+  Sim sim(tree, model, parents, start);
+  return sim.eval(tree.root);
+}
+
+NodeId Backchainer::make_subtree(BehaviorTree& t, const TaskModel& m, int action,
+                                 const Condition& target, NodeId guard) const {
+  const ActionModel& a = m.actions.at(static_cast<std::size_t>(action));
+  auto condition_node = [&](const Condition& c) {
+    return t.add_condition(c, m.features.at(static_cast<std::size_t>(c.feature)));
+  };
+  // The post side: the action's post-conditions that the guard it serves
+  // needs (Figure 6A), i.e. those inside the guard's condition on the same
+  // feature. Side effects the guard does not ask for (or contradicts) stay
+  // out, so a later action undoing them does not make this one run again.
+  std::vector<Condition> left{target};
+  if (params_.post_conditions_left) {
+    left.clear();
+    for (const auto& c : a.post) {
+      bool needed = c.feature == target.feature;
+      for (NodeId k : t.node(guard).children) {
+        const BtNode& g = t.node(k);
+        if (g.kind == NodeKind::RangeCondition && g.condition.feature == c.feature &&
+            inside(c.range, g.condition.range))
+          needed = true;
+      }
+      if (needed) left.push_back(c);
+    }
+  }
+  NodeId left_node;
+  if (left.size() > 1) {
+    std::vector<NodeId> posts;
+    for (const auto& c : left) posts.push_back(condition_node(c));
+    left_node = t.add_control(NodeKind::Sequence, posts, a.name + "_done");
+  } else {
+    left_node = condition_node(left.front());
+  }
+  std::vector<NodeId> pre;
+  for (const auto& c : a.pre) pre.push_back(condition_node(c));
+  pre.push_back(t.add_action(action, a.name));
+  const NodeId g = t.add_control(NodeKind::ReactiveSequence, pre, a.name + "_pre");
+  return t.add_control(NodeKind::ReactiveFallback, {left_node, g}, a.name);
+}
+
+// The achievers sequence in front of `guard`, created if missing.
+static NodeId achievers_of(BehaviorTree& t, NodeId guard) {
+  const auto parents = t.parents();
+  const NodeId p = parents[static_cast<std::size_t>(guard)];
+  if (p >= 0 && t.node(p).kind == NodeKind::Sequence && t.node(p).children.back() == guard)
+    return p;
+  const NodeId s = t.add_control(NodeKind::Sequence, {guard});
+  if (p < 0) {
+    t.root = s;
+  } else {
+    for (NodeId& c : t.node(p).children)
+      if (c == guard) c = s;
+  }
+  return s;
+}
+
+bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
+  const BtNode& cn = t.node(f.condition);
+  const int feature = cn.condition.feature;
+  const Range need = cn.condition.range;
+  const std::string what =
+      "'" + cn.feature + "' in " + range_text(need) + " (" + guard_owner(t, f.guard) + ")";
+  const auto parents = t.parents();
+  const NodeId p = parents[static_cast<std::size_t>(f.guard)];
+  const bool has_seq =
+      p >= 0 && t.node(p).kind == NodeKind::Sequence && t.node(p).children.back() == f.guard;
+
+  // An achiever for this condition already ran before the guard: a later
+  // sibling undid it. Move that sibling left of the achiever (Safronov et al.).
+  if (has_seq) {
+    auto& kids = t.node(p).children;
+    auto x = std::find_if(kids.begin(), kids.end() - 1,
+                          [&](NodeId k) { return achieves(t, k, feature, need); });
+    if (x != kids.end() - 1) {
+      const NodeId breaker = f.writer[static_cast<std::size_t>(feature)];
+      NodeId y = breaker;
+      while (y >= 0 && parents[static_cast<std::size_t>(y)] != p)
+        y = parents[static_cast<std::size_t>(y)];
+      const NodeId xid = *x;
+      const std::string breaker_name = breaker >= 0 ? t.node(breaker).action_name : "?";
+      if (y < 0 || y == xid || y == f.guard)
+        throw PlanningError("conflict on " + what + ": it is achieved by " + t.node(xid).name +
+                            " but undone by " + breaker_name + " outside the same sequence");
+      const bool tried_reverse =
+          std::find(moves_.begin(), moves_.end(), std::make_pair(xid, y)) != moves_.end();
+      if (!tried_reverse) {
+        kids.erase(std::find(kids.begin(), kids.end(), y));
+        kids.insert(std::find(kids.begin(), kids.end(), xid), y);
+        moves_.emplace_back(y, xid);
+        ++stats_.conflicts_resolved;
+        return true;
+      }
+      // Left did not help (each undoes the other): move up, in front of the
+      // subtree that owns this sequence.
+      const NodeId owner = parents[static_cast<std::size_t>(p)];
+      const NodeId up = owner >= 0 ? parents[static_cast<std::size_t>(owner)] : -1;
+      if (up >= 0 && t.node(up).kind == NodeKind::Sequence &&
+          std::find(moves_.begin(), moves_.end(), std::make_pair(y, owner)) == moves_.end()) {
+        kids.erase(std::find(kids.begin(), kids.end(), y));
+        auto& upper = t.node(up).children;
+        upper.insert(std::find(upper.begin(), upper.end(), owner), y);
+        moves_.emplace_back(y, owner);
+        ++stats_.conflicts_resolved;
+        return true;
+      }
+      throw PlanningError("unresolvable conflict on " + what + ": " + t.node(xid).name +
+                          " achieves it, " + breaker_name +
+                          " undoes it, and neither order nor moving up resolves it");
+    }
+  }
+
+  // Expand: an action whose post-condition satisfies the failed condition.
+  // Actions whose subtree already encloses the guard are excluded (no
+  // action may need itself).
+  std::vector<int> enclosing;
+  for (NodeId a = f.guard; a >= 0; a = parents[static_cast<std::size_t>(a)]) {
+    const BtNode& n = t.node(a);
+    if (is_seq(n.kind) && !n.children.empty() && t.node(n.children.back()).kind == NodeKind::Action)
+      enclosing.push_back(t.node(n.children.back()).action);
+  }
+  const BtNode& last = t.node(t.node(f.guard).children.back());
+  const std::string next = last.kind == NodeKind::Action ? last.action_name : std::string();
+  std::vector<std::pair<int, int>> ranked;  // (rank, action)
+  for (int a = 0; a < static_cast<int>(m.actions.size()); ++a) {
+    const Condition* post = find_condition(m.actions[static_cast<std::size_t>(a)].post, feature);
+    if (!post || !inside(post->range, need)) continue;
+    if (std::find(enclosing.begin(), enclosing.end(), a) != enclosing.end()) continue;
+    // Prefer what the demonstrations showed right before (or, for the goal,
+    // as the last action), then anything shown earlier, then the rest.
+    int rank = 2;
+    for (const auto& seq : m.sequences) {
+      for (std::size_t i = 0; i < seq.size(); ++i) {
+        if (seq[i] != m.actions[static_cast<std::size_t>(a)].name) continue;
+        const bool right_before =
+            next.empty() ? i + 1 == seq.size() : i + 1 < seq.size() && seq[i + 1] == next;
+        if (right_before) rank = std::min(rank, 0);
+        if (!next.empty() &&
+            std::find(seq.begin() + static_cast<long>(i), seq.end(), next) != seq.end())
+          rank = std::min(rank, 1);
+      }
+    }
+    ranked.emplace_back(rank, a);
+  }
+  if (ranked.empty()) {
+    std::string changers;
+    for (const auto& a : m.actions)
+      if (const Condition* c = find_condition(a.post, feature))
+        changers += (changers.empty() ? "" : ", ") + a.name + " -> " + range_text(c->range);
+    throw PlanningError("no action achieves " + what +
+                        (changers.empty() ? std::string(": no action changes '") + cn.feature + "'"
+                                          : "; post-conditions on it: " + changers));
+  }
+  std::stable_sort(ranked.begin(), ranked.end());
+  const NodeId seq = achievers_of(t, f.guard);
+  const NodeId sub = make_subtree(t, m, ranked.front().second, cn.condition, f.guard);
+  auto& kids = t.node(seq).children;
+  kids.insert(kids.end() - 1, sub);
+  ++stats_.expansions;
+  return true;
+}
+
+void Backchainer::solve(BehaviorTree& t, NodeId top, const TaskModel& m,
+                        const std::vector<ConditionSet>& starts) {
+  (void)top;
+  if (starts.empty()) throw PlanningError("no start states S(d) to simulate from");
+  for (int iter = 0; iter <= params_.max_iterations; ++iter) {
+    bool changed = false;
+    for (const auto& start : starts) {
+      const auto parents = t.parents();
+      Sim sim(t, m, parents, start);
+      ++stats_.simulations;
+      if (sim.eval(t.root) == Status::Success) continue;
+      if (sim.failure.condition < 0)
+        throw PlanningError("self-simulation failed without a failing condition");
+      changed = step(t, m, sim.failure);
+      break;
+    }
+    if (!changed) return;
+  }
+  throw PlanningError("backchaining did not converge within " +
+                      std::to_string(params_.max_iterations) + " expansions and moves");
+}
+
+void Backchainer::prune(BehaviorTree& t, NodeId top, const TaskModel& m,
+                        const std::vector<ConditionSet>& starts) {
+  std::vector<char> entered(t.nodes.size(), 0);
+  const auto parents = t.parents();
+  for (const auto& start : starts) {
+    Sim sim(t, m, parents, start);
+    sim.entered = &entered;
+    sim.eval(t.root);
+  }
+  // Achievers (action subtrees in an achievers sequence) that never ran.
+  std::vector<NodeId> order;
+  std::vector<NodeId> stack{top};
+  while (!stack.empty()) {
+    const NodeId id = stack.back();
+    stack.pop_back();
+    order.push_back(id);
+    for (NodeId c : t.node(id).children) stack.push_back(c);
+  }
+  for (NodeId id : order) {
+    BtNode& n = t.node(id);
+    if (n.kind != NodeKind::Sequence || n.children.empty() || !is_guard(t, n.children.back()))
+      continue;
+    auto& kids = n.children;
+    const auto before = kids.size();
+    kids.erase(std::remove_if(kids.begin(), kids.end() - 1,
+                              [&](NodeId k) {
+                                return t.node(k).kind == NodeKind::ReactiveFallback &&
+                                       !entered[static_cast<std::size_t>(k)];
+                              }),
+               kids.end() - 1);
+    stats_.pruned += static_cast<int>(before - kids.size());
+  }
+  // A sequence left with only its guard is the guard.
+  const auto pp = t.parents();
+  for (NodeId id : order) {
+    BtNode& n = t.node(id);
+    if (n.kind != NodeKind::Sequence || n.children.size() != 1 || !is_guard(t, n.children[0]))
+      continue;
+    const NodeId p = pp[static_cast<std::size_t>(id)];
+    if (p < 0) continue;  // keep the root a sequence
+    for (NodeId& c : t.node(p).children)
+      if (c == id) c = n.children[0];
+  }
+}
+
+BehaviorTree Backchainer::build(const TaskModel& model) {
+  stats_ = {};
+  moves_.clear();
+  if (model.goal.empty()) throw PlanningError("the goal G is empty: nothing to plan for");
+  BehaviorTree t;
+  std::vector<NodeId> goal;
+  for (const auto& c : model.goal)
+    goal.push_back(t.add_condition(c, model.features.at(static_cast<std::size_t>(c.feature))));
+  const NodeId goal_check = t.add_control(NodeKind::ReactiveSequence, goal, "goal");
+  std::vector<NodeId> root_children;
+  if (params_.request_features) {
+    BtNode rf;
+    rf.kind = NodeKind::RequestFeatures;
+    root_children.push_back(t.add(rf));
+  }
+  root_children.push_back(goal_check);
+  t.root = t.add_control(NodeKind::Sequence, root_children, "root");
+  solve(t, t.root, model, model.starts);
+  if (params_.prune) prune(t, t.root, model, model.starts);
+  BehaviorTree out = t.compacted();
+  for (const auto& start : model.starts)
+    if (simulate(out, model, start) != Status::Success)
+      throw LogicError("backchaining produced a tree that fails in self-simulation");
+  return out;
+}
+
+void Backchainer::grow(BehaviorTree& tree, NodeId failed, const TaskModel& model) {
+  stats_ = {};
+  moves_.clear();
+  if (failed < 0 || failed >= tree.size() || tree.node(failed).kind != NodeKind::RangeCondition)
+    throw LogicError("grow: node " + std::to_string(failed) + " is not a RangeCondition");
+  const auto parents = tree.parents();
+  const NodeId guard = parents[static_cast<std::size_t>(failed)];
+  if (guard < 0 || !is_guard(tree, guard))
+    throw LogicError("grow: node " + std::to_string(failed) +
+                     " is not a pre-condition or goal condition");
+  // Backchain locally to the failed condition alone, from the new starts.
+  BehaviorTree local;
+  const BtNode& fc = tree.node(failed);
+  const NodeId target = local.add_condition(fc.condition, fc.feature);
+  const NodeId check = local.add_control(NodeKind::ReactiveSequence, {target}, "target");
+  local.root = local.add_control(NodeKind::Sequence, {check}, "grow");
+  solve(local, local.root, model, model.starts);
+  if (params_.prune) prune(local, local.root, model, model.starts);
+  // Copy the achievers into the tree in front of the guard.
+  const NodeId seq = achievers_of(tree, guard);
+  std::vector<NodeId> copied;
+  const auto& achievers = local.node(local.root).children;
+  for (std::size_t i = 0; i + 1 < achievers.size(); ++i) {
+    BehaviorTree sub = local;
+    sub.root = achievers[i];
+    sub = sub.compacted();
+    const NodeId offset = tree.size();
+    for (BtNode n : sub.nodes) {
+      for (NodeId& c : n.children) c += offset;
+      tree.add(std::move(n));
+    }
+    copied.push_back(offset + sub.root);
+  }
+  auto& kids = tree.node(seq).children;
+  kids.insert(kids.end() - 1, copied.begin(), copied.end());
+}
+
+std::vector<NodeId> reactive_violations(const BehaviorTree& tree) {
+  std::vector<char> runs(tree.nodes.size(), 0);
+  auto order = tree.preorder();
+  for (auto it = order.rbegin(); it != order.rend(); ++it) {
+    const BtNode& n = tree.node(*it);
+    bool r = n.kind == NodeKind::Action;
+    for (NodeId c : n.children) r = r || runs[static_cast<std::size_t>(c)];
+    runs[static_cast<std::size_t>(*it)] = r;
+  }
+  std::vector<NodeId> bad;
+  for (NodeId id : order) {
+    const BtNode& n = tree.node(id);
+    if (n.kind != NodeKind::ReactiveSequence && n.kind != NodeKind::ReactiveFallback) continue;
+    for (std::size_t i = 0; i + 1 < n.children.size(); ++i)
+      if (runs[static_cast<std::size_t>(n.children[i])]) {
+        bad.push_back(id);
+        break;
+      }
+  }
+  return bad;
+}
+
+}  // namespace ilbert::backchain

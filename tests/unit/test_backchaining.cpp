@@ -1,0 +1,291 @@
+// Algorithm 2 (paper §3.2.2): the trash tree of Figure 6A, conflicts, errors,
+// growing at a failed condition (§3.3.3), and the extension's effect on how
+// many trees can be built (§4.3.2).
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <map>
+
+#include "backchaining/backchaining.hpp"
+#include "ilbert/planner.hpp"
+#include "ilbert_conditions/condition_learning.hpp"
+#include "support/trash_features.hpp"
+
+using namespace ilbert;
+using namespace ilbert::backchain;
+
+namespace {
+
+// A world that is just the feature vector: each action runs `duration`
+// updates, then sets its post-condition features to the middle of their ranges.
+class ModelWorld : public ActionRunner {
+ public:
+  ModelWorld(const TaskModel& m, std::vector<double> start)
+      : model(m), features(std::move(start)) {}
+  const TaskModel& model;
+  std::vector<double> features;
+  std::vector<std::string> started;
+  std::vector<std::string> halted;
+  std::map<int, int> progress;
+  int duration = 2;
+
+  Status start(int a) override {
+    started.push_back(model.actions[static_cast<std::size_t>(a)].name);
+    progress[a] = 0;
+    return update(a);
+  }
+  Status update(int a) override {
+    if (progress[a]++ < duration) return Status::Running;
+    for (const auto& c : model.actions[static_cast<std::size_t>(a)].post)
+      features[static_cast<std::size_t>(c.feature)] = 0.5 * (c.range.lo + c.range.hi);
+    return Status::Success;
+  }
+  void halt(int a) override { halted.push_back(model.actions[static_cast<std::size_t>(a)].name); }
+};
+
+std::vector<double> middle_of(const ConditionSet& set, int features) {
+  std::vector<double> v(static_cast<std::size_t>(features), 0.0);
+  for (const auto& c : set)
+    v[static_cast<std::size_t>(c.feature)] = 0.5 * (c.range.lo + c.range.hi);
+  return v;
+}
+
+Status run(const BehaviorTree& tree, ModelWorld& world, int max_ticks = 200) {
+  TreeExecutor ex(tree, static_cast<int>(world.features.size()));
+  for (int i = 0; i < max_ticks; ++i) {
+    const std::vector<double> seen = world.features;  // observed before the tick
+    const Status s = ex.tick(seen.data(), world);
+    if (s == Status::Success) return s;
+  }
+  return Status::Running;
+}
+
+// The action subtrees (ReactiveFallbacks) directly in the achievers
+// sequence in front of `action`'s guard, by action name; "" = the goal.
+std::vector<std::string> achievers_before(const BehaviorTree& t, const std::string& action) {
+  for (NodeId id : t.preorder()) {
+    const BtNode& n = t.node(id);
+    if (n.kind != NodeKind::Sequence || n.children.empty()) continue;
+    const BtNode& guard = t.node(n.children.back());
+    if (guard.children.empty()) continue;
+    const BtNode& last = t.node(guard.children.back());
+    const bool match = action.empty() ? guard.name == "goal"
+                                      : last.kind == NodeKind::Action && last.action_name == action;
+    if (!match) continue;
+    std::vector<std::string> out;
+    for (NodeId k : n.children)
+      if (t.node(k).kind == NodeKind::ReactiveFallback) out.push_back(t.node(k).name);
+    return out;
+  }
+  return {};
+}
+
+int count_actions(const BehaviorTree& t, const std::string& name) {
+  int n = 0;
+  for (NodeId id : t.preorder())
+    n += t.node(id).kind == NodeKind::Action && t.node(id).action_name == name ? 1 : 0;
+  return n;
+}
+
+TaskModel trash_model(std::uint64_t seed = 100) {
+  return conditions::ConditionLearning().learn(testing::make_trash_demos(3, seed));
+}
+
+}  // namespace
+
+TEST_CASE("trash task: the learned tree has the shape of Figure 6A", "[backchaining]") {
+  const TaskModel m = trash_model();
+  Backchainer planner;
+  const BehaviorTree t = planner.build(m);
+  REQUIRE_NOTHROW(t.validate());
+  for (const auto& a : testing::trash_action_names()) CHECK(count_actions(t, a) == 1);
+  // Root: RequestFeatures, the release subtree, then the goal check.
+  const BtNode& root = t.node(t.root);
+  REQUIRE(root.kind == NodeKind::Sequence);
+  REQUIRE(root.children.size() == 3);
+  CHECK(t.node(root.children[0]).kind == NodeKind::RequestFeatures);
+  CHECK(t.node(root.children[2]).name == "goal");
+  CHECK(achievers_before(t, "") == std::vector<std::string>{"release_trash"});
+  // Each action as Fallback(post-conditions, Sequence(achievers, pre-conditions + action)).
+  CHECK(achievers_before(t, "release_trash") == std::vector<std::string>{"move_to_trashcan"});
+  CHECK(achievers_before(t, "move_to_trashcan") ==
+        std::vector<std::string>{"move_to_trash", "grasp_trash"});
+  CHECK(achievers_before(t, "move_to_trash").empty());
+  CHECK(reactive_violations(t).empty());  // loads and runs in BT.CPP 4
+  for (const auto& s : m.starts) CHECK(planner.simulate(t, m, s) == Status::Success);
+  // Every pre-condition of every action is in its guard (reactivity, §4.3.5).
+  auto ctx = classify_conditions(t);
+  std::map<int, int> pre_count;
+  for (NodeId id : t.preorder())
+    if (ctx[static_cast<std::size_t>(id)].role == ConditionRole::Pre)
+      ++pre_count[ctx[static_cast<std::size_t>(id)].action];
+  for (int a = 0; a < 4; ++a) CHECK(pre_count[a] == 6);
+}
+
+TEST_CASE("trash task: the tree ticks to SUCCESS from every S(d) and reacts like Figure 10",
+          "[backchaining]") {
+  const TaskModel m = trash_model();
+  const BehaviorTree t = Backchainer().build(m);
+  const int K = static_cast<int>(m.features.size());
+  for (const auto& s : m.starts) {
+    ModelWorld world(m, middle_of(s, K));
+    CHECK(run(t, world) == Status::Success);
+    CHECK(world.started == m.sequences.front());  // the demonstrated order
+    CHECK(world.halted.empty());
+  }
+  // The trash is taken out of the gripper while moving to the trashcan:
+  // move_to_trashcan is halted that tick and move_to_trash runs next.
+  ModelWorld world(m, middle_of(m.starts[0], K));
+  TreeExecutor ex(t, K);
+  const int mtc = m.action_index("move_to_trashcan");
+  const int mtt = m.action_index("move_to_trash");
+  int ticks = 0;
+  while (ex.last_tick().running_action != mtc && ticks++ < 100) {
+    const auto seen = world.features;
+    ex.tick(seen.data(), world);
+  }
+  REQUIRE(ex.last_tick().running_action == mtc);
+  world.features = middle_of(m.starts[0], K);  // the trash is back at its start, the hand open
+  auto seen = world.features;
+  CHECK(ex.tick(seen.data(), world) == Status::Failure);
+  CHECK(world.halted == std::vector<std::string>{"move_to_trashcan"});
+  CHECK(ex.last_tick().failed_context.role == ConditionRole::Pre);
+  CHECK(ex.last_tick().failed_context.action == mtc);
+  seen = world.features;
+  ex.tick(seen.data(), world);
+  CHECK(ex.last_tick().running_action == mtt);
+}
+
+namespace {
+// Two binary features A (0) and B (1); set_a makes A = 1; set_b makes B = 1
+// but knocks A back to 0 (an action that undoes an earlier-satisfied
+// condition). Goal: A and B.
+TaskModel conflict_model(bool set_a_undoes_b) {
+  TaskModel m;
+  m.features = {"A", "B"};
+  const Range any{-1, 2}, one{0.9, 1.1}, zero{-0.1, 0.1};
+  ActionModel set_a{"set_a", {{0, any}, {1, any}}, {{0, one}}};
+  if (set_a_undoes_b) set_a.post.push_back({1, zero});
+  ActionModel set_b{"set_b", {{0, any}, {1, any}}, {{0, zero}, {1, one}}};
+  m.actions = {set_a, set_b};
+  m.starts = {{{0, zero}, {1, zero}}};
+  m.goal = {{0, one}, {1, one}};
+  m.sequences = {{"set_a", "set_b"}};
+  return m;
+}
+}  // namespace
+
+TEST_CASE("a conflict is resolved by moving the conflicting subtree left", "[backchaining]") {
+  const TaskModel m = conflict_model(false);
+  Backchainer planner;
+  const BehaviorTree t = planner.build(m);
+  // Naively: set_a, then set_b (for B) undoes A. Moved left: set_b first.
+  CHECK(achievers_before(t, "") == std::vector<std::string>{"set_b", "set_a"});
+  CHECK(planner.stats().conflicts_resolved == 1);
+  CHECK(planner.simulate(t, m, m.starts[0]) == Status::Success);
+  ModelWorld world(m, {0.0, 0.0});
+  CHECK(run(t, world) == Status::Success);
+  CHECK(world.started == std::vector<std::string>{"set_b", "set_a"});
+
+  // Without conflict resolution the naive order would fail: check it.
+  BehaviorTree naive = t;
+  auto& root_kids = naive.node(naive.root).children;
+  std::swap(root_kids[1], root_kids[2]);
+  CHECK(planner.simulate(naive, m, m.starts[0]) == Status::Failure);
+}
+
+TEST_CASE("an unresolvable conflict and an unreachable condition are reported", "[backchaining]") {
+  Backchainer planner;
+  CHECK_THROWS_AS(planner.build(conflict_model(true)), PlanningError);
+  CHECK_THROWS_WITH(planner.build(conflict_model(true)), Catch::Contains("conflict"));
+
+  TaskModel m = conflict_model(false);
+  m.features.push_back("C");
+  m.goal.push_back({2, Range{5, 6}});
+  m.starts[0].push_back({2, Range{0, 0}});
+  CHECK_THROWS_WITH(planner.build(m),
+                    Catch::Contains("no action achieves 'C'") && Catch::Contains("the goal"));
+
+  m = conflict_model(false);
+  m.goal.clear();
+  CHECK_THROWS_AS(planner.build(m), PlanningError);
+}
+
+TEST_CASE("grow adds subtrees at a failed pre-condition and leaves the rest untouched",
+          "[backchaining]") {
+  // Features: lid (0: lid on the can, 1: aside), in (trash in can). The
+  // initial model only knows dispose (pre lid aside); the new demonstrations
+  // show remove_lid starting with the lid on the can (paper §3.3.3, Fig. 11).
+  TaskModel m;
+  m.features = {"lid", "in"};
+  const Range on{-0.1, 0.1}, aside{0.9, 1.1};
+  m.actions = {ActionModel{"dispose", {{0, aside}, {1, on}}, {{1, aside}}}};
+  m.starts = {{{0, aside}, {1, on}}};
+  m.goal = {{1, aside}};
+  m.sequences = {{"dispose"}};
+  Backchainer planner;
+  BehaviorTree t = planner.build(m);
+  const BehaviorTree before = t;
+  NodeId lid_pre = -1;
+  auto ctx = classify_conditions(t);
+  for (NodeId id : t.preorder())
+    if (ctx[static_cast<std::size_t>(id)].role == ConditionRole::Pre &&
+        t.node(id).condition.feature == 0)
+      lid_pre = id;
+  REQUIRE(lid_pre >= 0);
+  // The lid is on the can: the tree cannot proceed.
+  CHECK(planner.simulate(t, m, {{0, on}, {1, on}}) == Status::Failure);
+
+  TaskModel merged = m;
+  merged.actions.push_back(ActionModel{"remove_lid", {{0, on}, {1, on}}, {{0, aside}}});
+  merged.starts = {{{0, on}, {1, on}}};
+  merged.sequences = {{"remove_lid", "dispose"}};
+  planner.grow(t, lid_pre, merged);
+  CHECK(count_actions(t, "remove_lid") == 1);
+  CHECK(achievers_before(t, "dispose") == std::vector<std::string>{"remove_lid"});
+  CHECK(planner.simulate(t, merged, {{0, on}, {1, on}}) == Status::Success);
+  CHECK(planner.simulate(t, merged, m.starts[0]) == Status::Success);
+  // Old nodes keep their ids and content, except the one parent that now
+  // holds the achievers sequence.
+  int changed = 0;
+  for (NodeId id = 0; id < before.size(); ++id) changed += t.node(id) == before.node(id) ? 0 : 1;
+  CHECK(changed == 1);
+  CHECK(t.node(lid_pre) == before.node(lid_pre));
+
+  CHECK_THROWS_AS(planner.grow(t, t.root, merged), LogicError);
+}
+
+TEST_CASE("extension: the cluster criterion lets trees be built where eq. 6 misses a change",
+          "[backchaining][extension]") {
+  // Paper §4.3.2: dis_fingers missed for grasp_trash -> no tree. Measured on
+  // a cohort of 20 participants with fast finger closures.
+  // Without dis_fingers in F_post(grasp_trash), the adjacency step lets
+  // move_to_trashcan start with an open hand and the tree lacks grasp_trash:
+  // the paper's "BT only consisting of Move-to-Trash, Move-to-Target and
+  // Release-Trash". A correct tree contains all four actions.
+  int paper_built = 0, extension_built = 0;
+  for (int p = 0; p < 20; ++p) {
+    testing::TrashDemoStyle style;
+    style.grasp_frames = 40;
+    style.close_frames = 2 + p % 10;
+    const auto demos = testing::make_trash_demos(3, 1000 + 10 * p, style);
+    try {
+      const BehaviorTree t = Backchainer().build(conditions::ConditionLearning().learn(demos));
+      paper_built += count_actions(t, "grasp_trash") == 1 ? 1 : 0;
+    } catch (const PlanningError&) {
+    }
+    conditions::LearnerParams ext;
+    ext.relevance = conditions::Relevance::PaperOrConsistent;
+    const TaskModel m = conditions::ConditionLearning(ext).learn(demos);
+    const BehaviorTree t = Backchainer().build(m);
+    bool ok = true;
+    for (const auto& s : m.starts) {
+      ModelWorld world(m, middle_of(s, static_cast<int>(m.features.size())));
+      ok = ok && run(t, world) == Status::Success;
+    }
+    extension_built += ok && count_actions(t, "grasp_trash") == 1 ? 1 : 0;
+  }
+  INFO("trees built: paper " << paper_built << "/20, extension " << extension_built << "/20");
+  CHECK(paper_built < 20);
+  CHECK(paper_built >= 10);
+  CHECK(extension_built == 20);
+}
