@@ -1,0 +1,468 @@
+// BehaviorTree.CPP 4 XML: writer and a small reader for the subset we emit.
+// The rules we follow are the brief's "BehaviorTree.CPP 4 XML" section.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <string>
+
+#include "ilbert/bt_export.hpp"
+#include "ilbert/error.hpp"
+
+namespace ilbert {
+
+std::string format_double(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
+  return std::string(buf, res.ptr);
+}
+
+namespace {
+
+bool is_identifier(const std::string& s) {
+  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+  });
+}
+
+bool is_builtin(const std::string& s) {
+  static const char* names[] = {"Sequence",         "Fallback", "ReactiveSequence",
+                                "ReactiveFallback", "Inverter", "RangeCondition",
+                                "RequestFeatures",  "Action",   "Condition",
+                                "SubTree",          "root",     "BehaviorTree"};
+  return std::any_of(std::begin(names), std::end(names), [&](const char* n) { return s == n; });
+}
+
+std::string escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string feature_name(const BtNode& n, const std::vector<std::string>& names) {
+  const int f = n.condition.feature;
+  return f >= 0 && f < static_cast<int>(names.size()) ? names[static_cast<std::size_t>(f)]
+                                                      : n.feature;
+}
+
+std::string action_name(const BtNode& n, const std::vector<std::string>& names) {
+  return n.action >= 0 && n.action < static_cast<int>(names.size())
+             ? names[static_cast<std::size_t>(n.action)]
+             : n.action_name;
+}
+
+}  // namespace
+
+std::string to_btcpp_xml(const BehaviorTree& tree, const std::vector<std::string>& feature_names,
+                         const std::vector<std::string>& action_names) {
+  tree.validate();
+  if (!is_identifier(tree.id)) throw LogicError("tree ID '" + tree.id + "' is not an identifier");
+  std::vector<std::string> declared;
+  for (const auto& a : action_names) declared.push_back(a);
+  bool request_features = false;
+  for (NodeId id : tree.preorder()) {
+    const BtNode& n = tree.node(id);
+    if (n.kind == NodeKind::RequestFeatures) request_features = true;
+    if (n.kind != NodeKind::Action) continue;
+    const std::string a = action_name(n, action_names);
+    if (std::find(declared.begin(), declared.end(), a) == declared.end()) declared.push_back(a);
+  }
+  for (const auto& a : declared)
+    if (!is_identifier(a) || is_builtin(a))
+      throw LogicError("action name '" + a +
+                       "' cannot be a BehaviorTree.CPP node ID (use letters, digits, _)");
+
+  std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  out += "<root BTCPP_format=\"4\" main_tree_to_execute=\"" + tree.id + "\">\n";
+  out += "  <BehaviorTree ID=\"" + tree.id + "\">\n";
+  // Iterative pre-order with explicit close tags, one element per line.
+  struct Item {
+    NodeId id;
+    int depth;
+    bool close;
+  };
+  std::vector<Item> stack{{tree.root, 2, false}};
+  while (!stack.empty()) {
+    const Item it = stack.back();
+    stack.pop_back();
+    const BtNode& n = tree.node(it.id);
+    const std::string indent(static_cast<std::size_t>(2 * it.depth), ' ');
+    const std::string tag =
+        n.kind == NodeKind::Action ? action_name(n, action_names) : node_kind_name(n.kind);
+    if (it.close) {
+      out += indent + "</" + tag + ">\n";
+      continue;
+    }
+    std::string attrs;
+    if (!n.name.empty()) attrs += " name=\"" + escape(n.name) + "\"";
+    if (n.kind == NodeKind::RangeCondition)
+      attrs += " feature=\"" + escape(feature_name(n, feature_names)) + "\" lo=\"" +
+               format_double(n.condition.range.lo) + "\" hi=\"" +
+               format_double(n.condition.range.hi) + "\"";
+    if (n.children.empty()) {
+      out += indent + "<" + tag + attrs + "/>\n";
+      continue;
+    }
+    out += indent + "<" + tag + attrs + ">\n";
+    stack.push_back({it.id, it.depth, true});
+    for (auto c = n.children.rbegin(); c != n.children.rend(); ++c)
+      stack.push_back({*c, it.depth + 1, false});
+  }
+  out += "  </BehaviorTree>\n";
+  out += "  <TreeNodesModel>\n";
+  out += "    <Condition ID=\"RangeCondition\">\n";
+  out +=
+      "      <input_port name=\"feature\" type=\"std::string\">condition feature "
+      "name</input_port>\n";
+  out += "      <input_port name=\"lo\" type=\"double\">lower bound (inclusive)</input_port>\n";
+  out += "      <input_port name=\"hi\" type=\"double\">upper bound (inclusive)</input_port>\n";
+  out += "    </Condition>\n";
+  if (request_features) out += "    <Action ID=\"RequestFeatures\"/>\n";
+  for (const auto& a : declared) out += "    <Action ID=\"" + a + "\"/>\n";
+  out += "  </TreeNodesModel>\n";
+  out += "</root>\n";
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// Reader
+
+namespace {
+
+struct XmlElement {
+  std::string name;
+  std::vector<std::pair<std::string, std::string>> attrs;
+  std::vector<XmlElement> children;
+  int line = 0, column = 0;
+
+  const std::string* attr(const std::string& key) const {
+    for (const auto& [k, v] : attrs)
+      if (k == key) return &v;
+    return nullptr;
+  }
+};
+
+class XmlReader {
+ public:
+  XmlReader(std::string_view text, std::string file) : s_(text), file_(std::move(file)) {}
+
+  XmlElement document() {
+    skip_misc();
+    if (pos_ >= s_.size() || s_[pos_] != '<') fail("expected the <root> element");
+    XmlElement root = element();
+    skip_misc();
+    if (pos_ < s_.size()) fail("text after the root element");
+    return root;
+  }
+
+  [[noreturn]] void fail(const std::string& msg) const { fail_at(line_, col_, msg); }
+  [[noreturn]] void fail_at(int line, int col, const std::string& msg) const {
+    throw InputError(SourceLocation{file_, line, col}, msg);
+  }
+
+ private:
+  char peek() const { return pos_ < s_.size() ? s_[pos_] : '\0'; }
+  void advance(std::size_t n = 1) {
+    for (std::size_t i = 0; i < n && pos_ < s_.size(); ++i, ++pos_) {
+      if (s_[pos_] == '\n') {
+        ++line_;
+        col_ = 1;
+      } else {
+        ++col_;
+      }
+    }
+  }
+  bool starts(std::string_view p) const { return s_.substr(pos_, p.size()) == p; }
+  void skip_ws() {
+    while (pos_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[pos_]))) advance();
+  }
+  void skip_until(std::string_view end, const char* what) {
+    const std::size_t at = s_.find(end, pos_);
+    if (at == std::string_view::npos) fail(std::string("unterminated ") + what);
+    advance(at + end.size() - pos_);
+  }
+  // Whitespace, comments, declarations and (ignored) text.
+  void skip_misc() {
+    for (;;) {
+      skip_ws();
+      if (starts("<!--")) {
+        skip_until("-->", "comment");
+      } else if (starts("<?")) {
+        skip_until("?>", "declaration");
+      } else if (starts("<!")) {
+        skip_until(">", "declaration");
+      } else {
+        return;
+      }
+    }
+  }
+  std::string name_token() {
+    std::string n;
+    while (pos_ < s_.size()) {
+      const char c = s_[pos_];
+      if (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == ':' ||
+          c == '.') {
+        n += c;
+        advance();
+      } else {
+        break;
+      }
+    }
+    if (n.empty()) fail("expected a name");
+    return n;
+  }
+  std::string unescape(std::string_view v, int line, int col) const {
+    std::string out;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (v[i] != '&') {
+        out += v[i];
+        continue;
+      }
+      const std::size_t semi = v.find(';', i);
+      if (semi == std::string_view::npos) fail_at(line, col, "bad entity in attribute");
+      const std::string_view e = v.substr(i + 1, semi - i - 1);
+      if (e == "amp")
+        out += '&';
+      else if (e == "lt")
+        out += '<';
+      else if (e == "gt")
+        out += '>';
+      else if (e == "quot")
+        out += '"';
+      else if (e == "apos")
+        out += '\'';
+      else
+        fail_at(line, col, "unknown entity &" + std::string(e) + ";");
+      i = semi;
+    }
+    return out;
+  }
+  XmlElement element() {
+    XmlElement e;
+    e.line = line_;
+    e.column = col_;
+    advance();  // '<'
+    e.name = name_token();
+    for (;;) {
+      skip_ws();
+      if (starts("/>")) {
+        advance(2);
+        return e;
+      }
+      if (peek() == '>') {
+        advance();
+        break;
+      }
+      if (pos_ >= s_.size()) fail("unterminated element <" + e.name + ">");
+      const int al = line_, ac = col_;
+      std::string key = name_token();
+      skip_ws();
+      if (peek() != '=') fail("expected '=' after attribute " + key);
+      advance();
+      skip_ws();
+      const char q = peek();
+      if (q != '"' && q != '\'') fail("expected a quoted value for attribute " + key);
+      advance();
+      const std::size_t end = s_.find(q, pos_);
+      if (end == std::string_view::npos) fail("unterminated value of attribute " + key);
+      std::string value = unescape(s_.substr(pos_, end - pos_), al, ac);
+      advance(end + 1 - pos_);
+      for (const auto& [k, v] : e.attrs)
+        if (k == key) fail_at(al, ac, "duplicate attribute " + key);
+      e.attrs.emplace_back(std::move(key), std::move(value));
+    }
+    // Content: child elements and ignored text, up to the close tag.
+    for (;;) {
+      while (pos_ < s_.size() && s_[pos_] != '<') advance();
+      if (pos_ >= s_.size()) fail_at(e.line, e.column, "element <" + e.name + "> is not closed");
+      if (starts("<!--") || starts("<?")) {
+        skip_misc();
+        continue;
+      }
+      if (starts("</")) {
+        advance(2);
+        const int cl = line_, cc = col_;
+        const std::string close = name_token();
+        skip_ws();
+        if (peek() != '>') fail("expected '>'");
+        advance();
+        if (close != e.name)
+          fail_at(cl, cc,
+                  "closing </" + close + "> does not match <" + e.name + "> of line " +
+                      std::to_string(e.line));
+        return e;
+      }
+      e.children.push_back(element());
+    }
+  }
+
+  std::string_view s_;
+  std::string file_;
+  std::size_t pos_ = 0;
+  int line_ = 1, col_ = 1;
+};
+
+double parse_number(const XmlElement& e, const std::string& key, const std::string& file) {
+  const std::string* v = e.attr(key);
+  if (!v) throw InputError(SourceLocation{file, e.line, e.column}, "<" + e.name + "> needs " + key);
+  const char* begin = v->c_str();
+  char* end = nullptr;
+  const double d = std::strtod(begin, &end);
+  if (v->empty() || end != begin + v->size())
+    throw InputError(SourceLocation{file, e.line, e.column},
+                     "attribute " + key + "=\"" + *v + "\" is not a number");
+  return d;
+}
+
+}  // namespace
+
+BehaviorTree from_btcpp_xml(std::string_view text, const std::string& file) {
+  XmlReader reader(text, file);
+  const XmlElement doc = reader.document();
+  auto where = [&](const XmlElement& e) { return SourceLocation{file, e.line, e.column}; };
+  if (doc.name != "root") throw InputError(where(doc), "the document element must be <root>");
+  if (const std::string* fmt = doc.attr("BTCPP_format"); fmt && *fmt != "4")
+    throw InputError(where(doc), "BTCPP_format=\"" + *fmt + "\" is not supported (only 4)");
+  for (const auto& [k, v] : doc.attrs)
+    if (k != "BTCPP_format" && k != "main_tree_to_execute")
+      throw InputError(where(doc), "unknown attribute " + k + " of <root>");
+
+  std::vector<std::string> actions;  // declared Action IDs, in order
+  std::vector<const XmlElement*> trees;
+  for (const auto& c : doc.children) {
+    if (c.name == "BehaviorTree") {
+      trees.push_back(&c);
+    } else if (c.name == "TreeNodesModel") {
+      for (const auto& m : c.children) {
+        const std::string* id = m.attr("ID");
+        if (!id) throw InputError(where(m), "<" + m.name + "> in TreeNodesModel needs an ID");
+        if (m.name == "Action" && *id != "RequestFeatures") actions.push_back(*id);
+      }
+    } else {
+      throw InputError(where(c), "unexpected <" + c.name + "> under <root>");
+    }
+  }
+  const XmlElement* main = nullptr;
+  const std::string* main_id = doc.attr("main_tree_to_execute");
+  for (const XmlElement* t : trees) {
+    const std::string* id = t->attr("ID");
+    if (!id) throw InputError(where(*t), "<BehaviorTree> needs an ID");
+    if (!main_id || *id == *main_id) {
+      if (main && !main_id)
+        throw InputError(where(*t), "several trees and no main_tree_to_execute");
+      main = t;
+    }
+  }
+  if (!main)
+    throw InputError(where(doc), main_id ? "no BehaviorTree with ID '" + *main_id + "'"
+                                         : std::string("no BehaviorTree"));
+  if (main->children.size() != 1)
+    throw InputError(where(*main), "a BehaviorTree must have exactly one root node");
+
+  BehaviorTree tree;
+  tree.id = *main->attr("ID");
+  auto check_attrs = [&](const XmlElement& e, std::initializer_list<const char*> allowed) {
+    for (const auto& [k, v] : e.attrs)
+      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; }))
+        throw InputError(where(e), "<" + e.name + "> has no port '" + k + "'");
+  };
+  // Recursive descent over the element tree (depth is the tree's depth).
+  auto build = [&](auto&& self, const XmlElement& e) -> NodeId {
+    std::string kind = e.name;
+    const std::string* id_attr = e.attr("ID");
+    if ((kind == "Action" || kind == "Condition") && id_attr) kind = *id_attr;
+    BtNode n;
+    if (const std::string* name = e.attr("name")) n.name = *name;
+    static const std::map<std::string, NodeKind> controls{
+        {"Sequence", NodeKind::Sequence},
+        {"Fallback", NodeKind::Fallback},
+        {"ReactiveSequence", NodeKind::ReactiveSequence},
+        {"ReactiveFallback", NodeKind::ReactiveFallback},
+        {"Inverter", NodeKind::Inverter}};
+    const bool explicit_form = kind != e.name;
+    if (auto c = controls.find(kind); c != controls.end()) {
+      n.kind = c->second;
+      check_attrs(e, {"name"});
+      if (e.children.empty()) throw InputError(where(e), "<" + e.name + "> has no children");
+      if (n.kind == NodeKind::Inverter && e.children.size() != 1)
+        throw InputError(where(e), "<Inverter> must have exactly one child");
+      for (const auto& ch : e.children) n.children.push_back(self(self, ch));
+      return tree.add(std::move(n));
+    }
+    if (!e.children.empty()) throw InputError(where(e), "<" + e.name + "> is a leaf");
+    if (kind == "RangeCondition") {
+      if (explicit_form)
+        check_attrs(e, {"ID", "name", "feature", "lo", "hi"});
+      else
+        check_attrs(e, {"name", "feature", "lo", "hi"});
+      n.kind = NodeKind::RangeCondition;
+      const std::string* f = e.attr("feature");
+      if (!f) throw InputError(where(e), "<RangeCondition> needs feature");
+      n.feature = *f;
+      n.condition.range = Range{parse_number(e, "lo", file), parse_number(e, "hi", file)};
+      return tree.add(std::move(n));
+    }
+    if (kind == "RequestFeatures") {
+      explicit_form ? check_attrs(e, {"ID", "name"}) : check_attrs(e, {"name"});
+      n.kind = NodeKind::RequestFeatures;
+      return tree.add(std::move(n));
+    }
+    const auto declared = std::find(actions.begin(), actions.end(), kind);
+    if (declared == actions.end() && !(explicit_form && e.name == "Action"))
+      throw InputError(where(e), "unknown node type '" + kind +
+                                     "' (not a built-in node and not declared as an Action "
+                                     "in TreeNodesModel)");
+    explicit_form ? check_attrs(e, {"ID", "name"}) : check_attrs(e, {"name"});
+    n.kind = NodeKind::Action;
+    n.action_name = kind;
+    n.action = declared == actions.end() ? -1 : static_cast<int>(declared - actions.begin());
+    return tree.add(std::move(n));
+  };
+  tree.root = build(build, main->children.front());
+  return tree.compacted();
+}
+
+void bind_names(BehaviorTree& tree, const std::vector<std::string>& feature_names,
+                const std::vector<std::string>& action_names, const std::string& file) {
+  for (BtNode& n : tree.nodes) {
+    if (n.kind == NodeKind::RangeCondition) {
+      auto it = std::find(feature_names.begin(), feature_names.end(), n.feature);
+      if (it == feature_names.end())
+        throw InputError(SourceLocation{file, 0, 0}, "the tree uses feature '" + n.feature +
+                                                         "', which the pipeline does not declare");
+      n.condition.feature = static_cast<int>(it - feature_names.begin());
+    } else if (n.kind == NodeKind::Action) {
+      auto it = std::find(action_names.begin(), action_names.end(), n.action_name);
+      if (it == action_names.end())
+        throw InputError(SourceLocation{file, 0, 0}, "the tree uses action '" + n.action_name +
+                                                         "', which the pipeline does not declare");
+      n.action = static_cast<int>(it - action_names.begin());
+    }
+  }
+}
+
+}  // namespace ilbert
