@@ -1,0 +1,1 @@
+ilbert_add_plugin(synthetic_demos SOURCES plugin.cpp LIBRARIES tabletop_common)

@@ -1,0 +1,606 @@
+// synthetic_demos: a simulated human performing the pipeline's actions in the
+// tabletop world, recorded as a labelled pose track.
+#include "tabletop_common/demonstrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "ilbert/schema.hpp"
+
+namespace ilbert::tabletop {
+
+const char* const kSyntheticDemosSchema = R"json({
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "synthetic_demos params",
+  "description": "Synthetic human demonstrators in the tabletop world (docs/simulator.md). A cohort is N participants x demos_per_participant demonstrations, reproducible from its seed.",
+  "type": "object",
+  "additionalProperties": false,
+  "properties": {
+    "world": {"description": "World file relative to the pipeline file; empty = the pipeline's world.", "type": "string", "default": ""},
+    "profile": {"description": "Participant profile when the request names none: careful, natural, marginal_placement, robot_like, marginal_grasp, lid_user, hand_above_trash, pilot (a mixture with the pilot study's frequencies), or one of `profiles`.", "type": "string", "default": "careful"},
+    "profiles": {"description": "Custom profiles: name -> traits over a built-in base.", "type": "object", "default": {},
+      "additionalProperties": {
+        "type": "object", "additionalProperties": false,
+        "properties": {
+          "base": {"description": "Built-in profile these traits modify.", "type": "string", "default": "careful"},
+          "placement": {"description": "stratified | random | marginal placement of the randomised objects.", "type": "string", "enum": ["stratified", "random", "marginal"]},
+          "placement_noise": {"description": "Placement sd, metres.", "type": "number", "minimum": 0},
+          "marginal_window": {"description": "marginal: width of the window all placements fall in, metres.", "type": "number", "minimum": 0},
+          "speed": {"description": "Average hand speed, m/s.", "type": "number", "exclusiveMinimum": 0},
+          "speed_variation": {"description": "Relative sd of the speed per demonstration.", "type": "number", "minimum": 0},
+          "min_duration": {"description": "Shortest move, seconds.", "type": "number", "exclusiveMinimum": 0},
+          "trajectory": {"description": "straight | arc | right_angle.", "type": "string", "enum": ["straight", "arc", "right_angle"]},
+          "arc_height": {"description": "arc: extra upward bulge, metres.", "type": "number", "minimum": 0},
+          "path_deviation": {"description": "Sideways mid-path deviation sd, metres.", "type": "number", "minimum": 0},
+          "end_precision": {"description": "End point sd per axis, metres.", "type": "number", "minimum": 0},
+          "tremor": {"description": "Hand tremor sd while still, metres.", "type": "number", "minimum": 0},
+          "grasp_style": {"description": "wide | marginal finger opening.", "type": "string", "enum": ["wide", "marginal"]},
+          "open_width": {"description": "wide: thumb-index distance of the open hand, metres.", "type": "number", "exclusiveMinimum": 0},
+          "aperture_wobble": {"description": "Amplitude of the open hand's wobble, metres.", "type": "number", "minimum": 0},
+          "marginal_margin": {"description": "marginal: opening beyond the object's width, metres.", "type": "number", "minimum": 0},
+          "fingertip_pad": {"description": "Fingertip landmark beyond the object's surface, metres.", "type": "number", "minimum": 0},
+          "close_duration": {"description": "Seconds to close on an object.", "type": "number", "exclusiveMinimum": 0},
+          "open_duration": {"description": "Seconds to open on release.", "type": "number", "exclusiveMinimum": 0},
+          "hold_s": {"description": "Stillness at the end of each action, seconds.", "type": "number", "minimum": 0},
+          "lid": {"description": "never | always | alternate: demonstrations starting with the lid on the can.", "type": "string", "enum": ["never", "always", "alternate"]},
+          "start_above_first_target": {"description": "Hand starts above the first move's goal, which is skipped.", "type": "boolean"},
+          "above_height": {"description": "Height above that goal, metres.", "type": "number", "minimum": 0},
+          "fixed_start": {"description": "Start and end at the gripper's home.", "type": "boolean"},
+          "start_noise": {"description": "fixed_start: sd around home, metres.", "type": "number", "minimum": 0},
+          "start_spread": {"description": "not fixed_start: uniform half-width around home, metres.", "type": "number", "minimum": 0},
+          "release_height_variation": {"description": "Uniform +- height change before a release, metres.", "type": "number", "minimum": 0},
+          "hand_scale_variation": {"description": "Relative sd of the participant's wrist offset.", "type": "number", "minimum": 0},
+          "idle_s": {"description": "Unlabelled stillness before and after the task, seconds.", "type": "number", "minimum": 0}
+        }
+      }},
+    "pilot_mix": {"description": "Trait frequencies of the pilot mixture (paper §4.2).", "type": "object", "additionalProperties": false, "default": {},
+      "properties": {
+        "right_angle": {"description": "Fraction moving robot-like (10 of 22).", "type": "number", "minimum": 0, "maximum": 1, "default": 0.4545},
+        "marginal_placement": {"description": "Fraction placing the trash within 10 cm (3 of 20).", "type": "number", "minimum": 0, "maximum": 1, "default": 0.15},
+        "marginal_grasp": {"description": "Fraction opening the hand only marginally (9 of 20 varied their grasp).", "type": "number", "minimum": 0, "maximum": 1, "default": 0.45},
+        "lid": {"description": "Fraction using the lid in some demonstrations (4 of 20).", "type": "number", "minimum": 0, "maximum": 1, "default": 0.2}
+      }},
+    "sequence": {"description": "Actions of a demonstration (the no-lid task).", "type": "array", "items": {"type": "string"},
+                 "default": ["move_to_trash", "grasp_trash", "move_to_trashcan", "release_trash"]},
+    "lid_sequence": {"description": "Actions done first when the lid starts on the can.", "type": "array", "items": {"type": "string"},
+                     "default": ["move_to_lid", "grasp_lid", "move_to_drop_off", "release_lid"]},
+    "lid_setup": {"description": "Which entity starts on which in a lid demonstration.", "type": "object", "additionalProperties": false, "default": {},
+      "properties": {
+        "entity": {"description": "The lid.", "type": "string", "default": "lid"},
+        "on": {"description": "What it is put on.", "type": "string", "default": "trashcan"}
+      }},
+    "fps": {"description": "Frames per second of the recordings (the paper's camera: 30).", "type": "number", "exclusiveMinimum": 0, "default": 30},
+    "tracking": {"description": "Simulated tracking imperfections, smoothed later by the features' moving average.", "type": "object", "additionalProperties": false, "default": {},
+      "properties": {
+        "hand_noise": {"description": "sd of each hand landmark position, metres.", "type": "number", "minimum": 0, "default": 0.002},
+        "object_noise": {"description": "sd of each object position, metres.", "type": "number", "minimum": 0, "default": 0.0015},
+        "dropout_probability": {"description": "Chance per entity and frame that a dropout (NaN position) starts.", "type": "number", "minimum": 0, "maximum": 1, "default": 0.01},
+        "dropout_max_frames": {"description": "Longest dropout, frames (uniform from 1).", "type": "integer", "minimum": 1, "default": 3}
+      }},
+    "hand_landmarks": {"description": "Pipeline names of the hand landmarks.", "type": "object", "additionalProperties": false, "default": {},
+      "properties": {
+        "wrist": {"description": "Wrist landmark name.", "type": "string", "default": "hand.wrist"},
+        "thumb": {"description": "Thumb tip landmark name.", "type": "string", "default": "hand.thumb"},
+        "index": {"description": "Index fingertip landmark name.", "type": "string", "default": "hand.index"}
+      }},
+    "participant_prefix": {"description": "Participant ids are this prefix and a 2-digit number.", "type": "string", "default": "p"}
+  }
+})json";
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const JsonSchema& params_schema() {
+  static const JsonSchema schema =
+      JsonSchema::parse(kSyntheticDemosSchema, "synthetic_demos params");
+  return schema;
+}
+
+/// Minimum-jerk progress (Flash & Hogan): 10 t^3 - 15 t^4 + 6 t^5.
+double min_jerk(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  return t * t * t * (10.0 + t * (-15.0 + 6.0 * t));
+}
+
+enum class Landmark { Object, Wrist, Thumb, Index };
+
+// The simulated human of one demonstration: drives the scene's gripper with
+// its pinch (tool centre point = between thumb and index tips) and records
+// every frame.
+class Performer {
+ public:
+  Performer(Scene& scene, const Profile& profile, Rng& rng, double fps,
+            const Eigen::Vector3d& wrist_offset, double speed_factor,
+            const std::vector<std::pair<Landmark, int>>& recorded)
+      : scene_(scene),
+        profile_(profile),
+        rng_(rng),
+        dt_(1.0 / fps),
+        wrist_offset_(wrist_offset),
+        speed_factor_(speed_factor),
+        recorded_(recorded),
+        wobble_phase_(rng.uniform(0.0, 2.0 * std::numbers::pi)) {}
+
+  int frames() const { return static_cast<int>(frames_.size()); }
+  const std::vector<std::vector<Eigen::Vector3d>>& recorded_frames() const { return frames_; }
+
+  void begin(const Eigen::Vector3d& tcp, double aperture) {
+    tcp_ = tcp;
+    aperture_ = aperture;
+    scene_.set_tcp(tcp_);
+    scene_.set_gap(gap_of(aperture_));
+  }
+
+  /// The open hand's thumb-index distance now, given the next object to grasp.
+  double open_aperture(int next_grasp) const {
+    if (profile_.grasp_style == "marginal" && next_grasp >= 0)
+      return held_aperture(next_grasp) + profile_.marginal_margin;
+    return profile_.open_width + profile_.aperture_wobble *
+                                     std::sin(2.0 * std::numbers::pi * time_ / 1.7 + wobble_phase_);
+  }
+  double held_aperture(int object) const {
+    return scene_.model().objects()[object].grasp_width + 2.0 * profile_.fingertip_pad;
+  }
+
+  void still(double seconds, int next_grasp) {
+    const int n = static_cast<int>(std::lround(seconds / dt_));
+    const Eigen::Vector3d centre = tcp_;
+    for (int k = 0; k < n; ++k) {
+      if (scene_.held() < 0) aperture_ = open_aperture(next_grasp);
+      emit(centre + rng_.normal3(profile_.tremor));
+    }
+    tcp_ = centre;
+  }
+
+  /// A reach or transport to `goal` along the action's path (arc), as this
+  /// participant moves.
+  void move(const Eigen::Vector3d& goal, double arc, int next_grasp) {
+    const Eigen::Vector3d from = tcp_;
+    if (profile_.trajectory == "right_angle") {
+      // One axis at a time; up first when going up, down last when going down.
+      std::vector<int> order =
+          goal.z() > from.z() ? std::vector<int>{2, 0, 1} : std::vector<int>{0, 1, 2};
+      Eigen::Vector3d at = from;
+      for (int axis : order) {
+        Eigen::Vector3d next = at;
+        next[axis] = goal[axis];
+        if ((next - at).norm() > 1e-3) segment(at, next, 0.0, Eigen::Vector3d::Zero(), next_grasp);
+        at = next;
+      }
+      return;
+    }
+    const double bulge = arc + (profile_.trajectory == "arc" ? profile_.arc_height : 0.0);
+    // A sideways deviation at mid-path, perpendicular to the chord.
+    Eigen::Vector3d deviation = rng_.normal3(profile_.path_deviation);
+    const Eigen::Vector3d chord = goal - from;
+    if (chord.norm() > 1e-6) deviation -= deviation.dot(chord.normalized()) * chord.normalized();
+    segment(from, goal, bulge, deviation, next_grasp);
+  }
+
+  /// Closes the pinch on `object` (grasp) over close_duration.
+  bool close_on(int object) {
+    const double from = aperture_, to = held_aperture(object);
+    const int n = std::max(1, static_cast<int>(std::lround(profile_.close_duration / dt_)));
+    const Eigen::Vector3d centre = tcp_;
+    for (int k = 1; k <= n; ++k) {
+      aperture_ = from + (to - from) * min_jerk(static_cast<double>(k) / n);
+      scene_.set_gap(gap_of(aperture_));
+      scene_.try_hold(object);
+      emit(centre + rng_.normal3(profile_.tremor));
+    }
+    tcp_ = centre;
+    return scene_.held() == object;
+  }
+
+  /// Opens the pinch (release) and watches the object land.
+  void open_up(int next_grasp) {
+    const double from = aperture_;
+    const int n = std::max(1, static_cast<int>(std::lround(profile_.open_duration / dt_)));
+    const Eigen::Vector3d centre = tcp_;
+    for (int k = 1; k <= n; ++k) {
+      const double to = open_aperture(next_grasp);
+      aperture_ = from + (to - from) * min_jerk(static_cast<double>(k) / n);
+      scene_.set_gap(gap_of(aperture_));
+      emit(centre + rng_.normal3(profile_.tremor));
+    }
+    // Until what was let go lies still (at most 3 s: something to land on).
+    for (int k = 0; k < static_cast<int>(3.0 / dt_) && scene_.any_falling(); ++k) {
+      aperture_ = open_aperture(next_grasp);
+      emit(centre + rng_.normal3(profile_.tremor));
+    }
+    tcp_ = centre;
+  }
+
+  double duration_for(double length) {
+    const double speed = profile_.speed * speed_factor_ *
+                         std::max(0.3, 1.0 + rng_.normal(0.0, profile_.speed_variation));
+    return std::max(profile_.min_duration, length / speed);
+  }
+
+ private:
+  double gap_of(double aperture) const { return aperture - 2.0 * profile_.fingertip_pad; }
+
+  void segment(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double arc,
+               const Eigen::Vector3d& deviation, int next_grasp) {
+    const double seconds = duration_for(path_length(from, to, arc));
+    const int n = std::max(1, static_cast<int>(std::lround(seconds / dt_)));
+    for (int k = 1; k <= n; ++k) {
+      const double s = min_jerk(static_cast<double>(k) / n);
+      if (scene_.held() < 0) aperture_ = open_aperture(next_grasp);
+      emit(path_point(from, to, arc, s) + deviation * std::sin(std::numbers::pi * s));
+    }
+    tcp_ = to;
+  }
+
+  void emit(const Eigen::Vector3d& tcp) {
+    scene_.set_tcp(tcp);
+    scene_.step(dt_);
+    time_ += dt_;
+    const Eigen::Vector3d axis = scene_.model().gripper().finger_axis;
+    std::vector<Eigen::Vector3d> row(recorded_.size());
+    for (std::size_t i = 0; i < recorded_.size(); ++i) {
+      switch (recorded_[i].first) {
+        case Landmark::Object:
+          row[i] = scene_.pose(recorded_[i].second).position;
+          break;
+        case Landmark::Wrist:
+          row[i] = tcp + wrist_offset_;
+          break;
+        case Landmark::Thumb:
+          row[i] = tcp + axis * (aperture_ / 2.0);
+          break;
+        case Landmark::Index:
+          row[i] = tcp - axis * (aperture_ / 2.0);
+          break;
+      }
+    }
+    frames_.push_back(std::move(row));
+  }
+
+  Scene& scene_;
+  const Profile& profile_;
+  Rng& rng_;
+  double dt_;
+  Eigen::Vector3d wrist_offset_;
+  double speed_factor_;
+  std::vector<std::pair<Landmark, int>> recorded_;
+  double wobble_phase_;
+  Eigen::Vector3d tcp_ = Eigen::Vector3d::Zero();
+  double aperture_ = 0.0;
+  double time_ = 0.0;
+  std::vector<std::vector<Eigen::Vector3d>> frames_;
+};
+
+void settle(Scene& scene) {
+  for (int k = 0; k < 600 && scene.any_falling(); ++k) scene.step(1.0 / 60.0);
+}
+
+}  // namespace
+
+void SyntheticDemos::configure(const YAML::Node& params, const PluginContext& context) {
+  if (!context.pipeline)
+    throw InputError(context.where,
+                     "synthetic_demos runs inside a pipeline (it performs its actions)");
+  const YAML::Node full = params_schema().with_defaults(params);
+  fs::path world_file = context.pipeline->world;
+  if (const std::string w = full["world"].as<std::string>(); !w.empty())
+    world_file = context.base_dir / w;
+  if (world_file.empty())
+    throw InputError(context.where,
+                     "synthetic_demos needs a world: the pipeline's `world` or param `world`");
+  configure_with(full, SceneModel::from_world(World::load(world_file)), *context.pipeline,
+                 context.where);
+}
+
+void SyntheticDemos::configure_with(const YAML::Node& params,
+                                    std::shared_ptr<const SceneModel> model,
+                                    const Pipeline& pipeline, const SourceLocation& where) {
+  const YAML::Node full = params_schema().with_defaults(params);
+  model_ = std::move(model);
+  where_ = where;
+  task_ = pipeline.task;
+  auto located = [&](const YAML::Node& node) {
+    SourceLocation at = location_of(node, where.file);
+    return at.line > 0 ? at : where;
+  };
+  wrist_name_ = full["hand_landmarks"]["wrist"].as<std::string>();
+  thumb_name_ = full["hand_landmarks"]["thumb"].as<std::string>();
+  index_name_ = full["hand_landmarks"]["index"].as<std::string>();
+  entities_.clear();
+  for (const auto& e : pipeline.entities) {
+    const bool landmark = e.name == wrist_name_ || e.name == thumb_name_ || e.name == index_name_;
+    if (!landmark && model_->index(e.name) < 0)
+      throw InputError(e.where, "synthetic_demos: entity '" + e.name +
+                                    "' is neither in the world " + model_->file() +
+                                    " nor a hand landmark");
+    entities_.push_back(e.name);
+  }
+  actions_.clear();
+  for (const auto& a : pipeline.actions)
+    actions_.push_back(parse_primitive(a, YAML::Node(), *model_));
+  auto action_list = [&](const char* key) {
+    std::vector<std::string> names;
+    for (const auto& item : full[key]) {
+      const std::string name = item.as<std::string>();
+      if (pipeline.action_index(name) < 0)
+        throw InputError(located(item), "synthetic_demos: " + std::string(key) + " names '" + name +
+                                            "', not an action of the pipeline");
+      names.push_back(name);
+    }
+    return names;
+  };
+  sequence_ = action_list("sequence");
+  // A pipeline without lid actions keeps working as long as no profile uses the lid.
+  lid_sequence_.clear();
+  for (const auto& item : full["lid_sequence"])
+    if (pipeline.action_index(item.as<std::string>()) >= 0)
+      lid_sequence_.push_back(item.as<std::string>());
+  lid_entity_ = full["lid_setup"]["entity"].as<std::string>();
+  lid_support_ = full["lid_setup"]["on"].as<std::string>();
+  fps_ = full["fps"].as<double>();
+  tracking_.hand = full["tracking"]["hand_noise"].as<double>();
+  tracking_.object = full["tracking"]["object_noise"].as<double>();
+  tracking_.dropout_probability = full["tracking"]["dropout_probability"].as<double>();
+  tracking_.dropout_max_frames = full["tracking"]["dropout_max_frames"].as<int>();
+  participant_prefix_ = full["participant_prefix"].as<std::string>();
+  const YAML::Node mix = full["pilot_mix"];
+  pilot_mix_ = PilotMix{mix["right_angle"].as<double>(), mix["marginal_placement"].as<double>(),
+                        mix["marginal_grasp"].as<double>(), mix["lid"].as<double>()};
+  custom_profiles_.clear();
+  for (const auto& kv : full["profiles"]) {
+    const std::string name = kv.first.as<std::string>();
+    const std::string base = kv.second["base"] ? kv.second["base"].as<std::string>() : "careful";
+    const auto& builtins = builtin_profiles();
+    if (!builtins.count(base))
+      throw InputError(located(kv.second["base"]),
+                       "synthetic_demos: profile '" + name + "' has unknown base '" + base + "'");
+    Profile p = profile_from_yaml(kv.second, builtins.at(base), where.file);
+    p.name = name;
+    custom_profiles_[name] = p;
+  }
+  default_profile_ = full["profile"].as<std::string>();
+  profile_named(default_profile_);  // unknown name: an error now, not at produce
+}
+
+Profile SyntheticDemos::profile_named(const std::string& name) const {
+  if (auto it = custom_profiles_.find(name); it != custom_profiles_.end()) return it->second;
+  if (auto it = builtin_profiles().find(name); it != builtin_profiles().end()) return it->second;
+  if (name == "pilot") return builtin_profiles().at("natural");  // drawn per participant
+  std::string known = "pilot";
+  for (const auto& kv : builtin_profiles()) known += ", " + kv.first;
+  for (const auto& kv : custom_profiles_) known += ", " + kv.first;
+  throw InputError(where_,
+                   "synthetic_demos: unknown profile '" + name + "' (known: " + known + ")");
+}
+
+std::vector<DemoPlan> SyntheticDemos::plan_cohort(const DemoRequest& request) const {
+  const std::string name = request.profile.empty() ? default_profile_ : request.profile;
+  const Profile named = profile_named(name);
+  if (request.participants < 1 || request.demos_per_participant < 1)
+    throw InputError(where_,
+                     "synthetic_demos: participants and demos per participant must be >= 1");
+  std::vector<DemoPlan> plans;
+  for (int p = 0; p < request.participants; ++p) {
+    Rng rng(mix_seed(request.seed, static_cast<std::uint64_t>(p) + 1));
+    const Profile profile = name == "pilot" ? draw_pilot_participant(pilot_mix_, rng) : named;
+    const double speed_factor = std::max(0.5, 1.0 + rng.normal(0.0, profile.speed_variation));
+    const double hand_scale = std::max(0.5, 1.0 + rng.normal(0.0, profile.hand_scale_variation));
+    const int n = request.demos_per_participant;
+    std::vector<int> slots(n);
+    for (int d = 0; d < n; ++d) slots[d] = d;
+    for (int d = n - 1; d > 0; --d) std::swap(slots[d], slots[rng.integer(0, d)]);  // Fisher-Yates
+    const double window = rng.uniform();
+    char id[32];
+    std::snprintf(id, sizeof id, "%s%02d", participant_prefix_.c_str(), p + 1);
+    for (int d = 0; d < n; ++d) {
+      DemoPlan plan;
+      plan.participant = id;
+      plan.participant_index = p;
+      plan.demo = d + 1;
+      plan.demos_of_participant = n;
+      plan.placement_slot = slots[d];
+      plan.placement_window = window;
+      plan.profile = profile;
+      plan.speed_factor = speed_factor;
+      plan.hand_scale = hand_scale;
+      if (!request.actions.empty()) {
+        plan.actions = request.actions;
+      } else {
+        const bool lid = profile.lid == "always" || (profile.lid == "alternate" && d % 2 == 1);
+        if (lid && lid_sequence_.empty())
+          throw InputError(
+              where_, "synthetic_demos: profile '" + profile.name +
+                          "' uses the lid but the pipeline has none of lid_sequence's actions");
+        plan.lid_on_start = lid;
+        if (lid) plan.actions = lid_sequence_;
+        plan.actions.insert(plan.actions.end(), sequence_.begin(), sequence_.end());
+      }
+      plan.start_entities = request.start_entities;
+      plan.start_poses = request.start_poses;
+      plans.push_back(std::move(plan));
+    }
+  }
+  return plans;
+}
+
+std::uint64_t SyntheticDemos::demo_seed(std::uint64_t cohort_seed, const DemoPlan& plan) {
+  return mix_seed(mix_seed(cohort_seed, static_cast<std::uint64_t>(plan.participant_index) + 1),
+                  1000 + static_cast<std::uint64_t>(plan.demo));
+}
+
+Recording SyntheticDemos::record(const DemoPlan& plan, std::uint64_t seed) const {
+  if (!model_) throw LogicError("synthetic_demos: record before configure");
+  const Profile& profile = plan.profile;
+  const GripperConfig& gripper = model_->gripper();
+  Rng rng(seed);
+  Rng noise(mix_seed(seed, 0x6e6f697365));  // tracking noise: its own stream
+  Scene scene(model_);
+  scene.reset(rng, false);
+
+  // Before the demonstration the participant places the randomised objects
+  // in their area (§4.2), as the profile does it.
+  const auto& objects = model_->objects();
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const SceneObject& o = objects[i];
+    const Eigen::Vector3d range = o.randomize_hi - o.randomize_lo;
+    if (o.fixture || range.norm() <= 0.0) continue;
+    int long_axis = 0;
+    range.maxCoeff(&long_axis);
+    Eigen::Vector3d offset = rng.uniform3(o.randomize_lo, o.randomize_hi);
+    const double lo = o.randomize_lo[long_axis], hi = o.randomize_hi[long_axis];
+    if (profile.placement == "stratified") {
+      const int n = plan.demos_of_participant;
+      const double fraction = n > 1 ? static_cast<double>(plan.placement_slot) / (n - 1) : 0.5;
+      offset[long_axis] = lo + fraction * (hi - lo);
+    } else if (profile.placement == "marginal") {
+      const double window = std::min(profile.marginal_window, hi - lo);
+      const double centre = lo + window / 2 + plan.placement_window * (hi - lo - window);
+      offset[long_axis] = rng.uniform(centre - window / 2, centre + window / 2);
+    }
+    offset.x() += rng.normal(0.0, profile.placement_noise);
+    offset.y() += rng.normal(0.0, profile.placement_noise);
+    scene.place(static_cast<int>(i), o.initial.position + offset);
+  }
+  settle(scene);
+  if (plan.lid_on_start) {
+    const int lid = model_->index(lid_entity_), support = model_->index(lid_support_);
+    if (lid < 0 || support < 0)
+      throw InputError(where_, "synthetic_demos: lid_setup names '" + lid_entity_ + "' on '" +
+                                   lid_support_ + "', not both in the world");
+    scene.place_on(lid, support, 0.02);
+    settle(scene);
+  }
+
+  const Eigen::Vector3d wrist_offset = gripper.wrist_offset * plan.hand_scale;
+  auto hand_position = [&]() -> Eigen::Vector3d {
+    if (profile.fixed_start) return gripper.home + rng.normal3(profile.start_noise);
+    return gripper.home + rng.uniform3(Eigen::Vector3d::Constant(-profile.start_spread),
+                                       Eigen::Vector3d::Constant(profile.start_spread));
+  };
+  Eigen::Vector3d start = hand_position();
+  // An extra demonstration starts where the robot got stuck (§3.3.3).
+  for (std::size_t k = 0; k < plan.start_entities.size() && k < plan.start_poses.size(); ++k) {
+    const std::string& name = plan.start_entities[k];
+    const Pose& pose = plan.start_poses[k];
+    if (!pose.valid()) continue;
+    if (name == wrist_name_) {
+      start = pose.position - wrist_offset;
+    } else if (const int o = model_->index(name); o >= 0 && !objects[o].fixture) {
+      scene.place(o, pose.position);
+    }
+  }
+  settle(scene);
+
+  auto spec_of = [&](const std::string& name) -> const PrimitiveSpec& {
+    for (const auto& s : actions_)
+      if (s.action == name) return s;
+    throw InputError(where_, "synthetic_demos: '" + name + "' is not an action of the pipeline");
+  };
+  std::vector<const PrimitiveSpec*> steps;
+  for (const auto& name : plan.actions) steps.push_back(&spec_of(name));
+  if (profile.start_above_first_target && !steps.empty() &&
+      steps.front()->kind == PrimitiveKind::MoveTo) {
+    start = steps.front()->goal(scene) + Eigen::Vector3d(0, 0, profile.above_height) +
+            rng.normal3(profile.start_noise);
+    steps.erase(steps.begin());
+  }
+  auto next_grasp = [&](std::size_t from) {
+    for (std::size_t k = from; k < steps.size(); ++k)
+      if (steps[k]->kind == PrimitiveKind::Grasp) return steps[k]->target;
+    return -1;
+  };
+
+  std::vector<std::pair<Landmark, int>> recorded;
+  for (const auto& name : entities_) {
+    if (name == wrist_name_)
+      recorded.emplace_back(Landmark::Wrist, -1);
+    else if (name == thumb_name_)
+      recorded.emplace_back(Landmark::Thumb, -1);
+    else if (name == index_name_)
+      recorded.emplace_back(Landmark::Index, -1);
+    else
+      recorded.emplace_back(Landmark::Object, model_->index(name));
+  }
+
+  Performer human(scene, profile, rng, fps_, wrist_offset, plan.speed_factor, recorded);
+  human.begin(start, human.open_aperture(next_grasp(0)));
+  human.still(profile.idle_s, next_grasp(0));
+  Segmentation labels;
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    const PrimitiveSpec& spec = *steps[k];
+    const int first = human.frames();
+    switch (spec.kind) {
+      case PrimitiveKind::MoveTo: {
+        Eigen::Vector3d goal = spec.goal(scene) + rng.normal3(profile.end_precision);
+        if (k + 1 < steps.size() && steps[k + 1]->kind == PrimitiveKind::Release)
+          goal.z() +=
+              rng.uniform(-profile.release_height_variation, profile.release_height_variation);
+        human.move(goal, spec.arc, next_grasp(k + 1));
+        break;
+      }
+      case PrimitiveKind::Grasp:
+        if (spec.approach) human.move(spec.goal(scene), 0.0, spec.target);
+        human.close_on(spec.target);
+        break;
+      case PrimitiveKind::Release:
+        human.open_up(next_grasp(k + 1));
+        break;
+    }
+    human.still(profile.hold_s, next_grasp(k + 1));
+    labels.push_back(Segment{spec.action, first, human.frames() - 1});
+  }
+  // Back to the end position, unlabelled (the paper's "Nothing").
+  human.move(hand_position(), 0.0, -1);
+  human.still(profile.idle_s, -1);
+
+  const auto& frames = human.recorded_frames();
+  PoseTrack track = PoseTrack::missing(entities_, static_cast<int>(frames.size()), fps_);
+  for (std::size_t e = 0; e < entities_.size(); ++e) {
+    const double sd = recorded[e].first == Landmark::Object ? tracking_.object : tracking_.hand;
+    int dropout = 0;
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+      const Eigen::Vector3d jitter = noise.normal3(sd);
+      if (dropout == 0 && noise.chance(tracking_.dropout_probability))
+        dropout = noise.integer(1, tracking_.dropout_max_frames);
+      Pose pose;
+      if (dropout > 0) {
+        --dropout;  // missing: NaN position
+      } else {
+        pose.position = frames[f][e] + jitter;
+      }
+      track.set_pose(static_cast<int>(f), static_cast<int>(e), pose);
+    }
+  }
+
+  Recording rec;
+  rec.meta.task = task_;
+  rec.meta.participant = plan.participant;
+  rec.meta.demo = plan.demo;
+  rec.meta.fps = fps_;
+  rec.meta.frames = track.frames();
+  rec.meta.entities = entities_;
+  rec.meta.profile = profile.name;
+  rec.poses = std::move(track);
+  rec.labels = std::move(labels);
+  return rec;
+}
+
+std::vector<fs::path> SyntheticDemos::produce(const DemoRequest& request, Progress& progress) {
+  if (request.out_dir.empty())
+    throw InputError(where_, "synthetic_demos: the request has no output folder");
+  const std::vector<DemoPlan> plans = plan_cohort(request);
+  std::vector<fs::path> out;
+  for (std::size_t k = 0; k < plans.size(); ++k) {
+    const Recording rec = record(plans[k], demo_seed(request.seed, plans[k]));
+    const fs::path dir = request.out_dir / rec.id();
+    rec.save(dir);
+    out.push_back(dir);
+    progress.update("demonstrations", static_cast<long>(k + 1), static_cast<long>(plans.size()));
+  }
+  return out;
+}
+
+}  // namespace ilbert::tabletop

@@ -1,0 +1,86 @@
+// synthetic_demos: human demonstrations generated in the tabletop world, as
+// labelled pose tracks at `fps` with hand landmarks (wrist, thumb, index),
+// minimum-jerk hand motion, tracking noise and short dropouts (NaN). A
+// demonstrator performs the pipeline's own actions (the same primitive params
+// the robot executes), so by default humans and robot end where the other
+// ends. Written with Recording::save: learning reads them like any recording.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ilbert/demo_source.hpp"
+#include "ilbert/pipeline.hpp"
+#include "ilbert/recording.hpp"
+#include "tabletop_common/primitives.hpp"
+#include "tabletop_common/profiles.hpp"
+#include "tabletop_common/scene.hpp"
+
+namespace ilbert::tabletop {
+
+extern const char* const kSyntheticDemosSchema;
+
+struct TrackingNoise {
+  double hand = 0.002;                // sd of every hand landmark position, metres
+  double object = 0.0015;             // sd of every object position, metres
+  double dropout_probability = 0.01;  // per entity and frame: a dropout starts
+  int dropout_max_frames = 3;         // its length, uniform 1..max frames
+};
+
+/// What one demonstration is: who, which actions, from which start.
+struct DemoPlan {
+  std::string participant;    // "p01"
+  int participant_index = 0;  // 0-based in the cohort
+  int demo = 1;               // 1-based within the participant
+  int demos_of_participant = 3;
+  int placement_slot = 0;         // stratified placement: this demo's slot
+  double placement_window = 0.0;  // marginal placement: window centre (0..1 of the area)
+  Profile profile;
+  double speed_factor = 1.0;  // participant's
+  double hand_scale = 1.0;    // participant's
+  std::vector<std::string> actions;
+  bool lid_on_start = false;                // the lid starts on its support (lid_setup)
+  std::vector<std::string> start_entities;  // DemoRequest overrides
+  std::vector<Pose> start_poses;
+};
+
+class SyntheticDemos : public DemoSource {
+ public:
+  void configure(const YAML::Node& params, const PluginContext& context) override;
+  /// For tests: an explicit world model and pipeline (kept by pointer).
+  void configure_with(const YAML::Node& params, std::shared_ptr<const SceneModel> model,
+                      const Pipeline& pipeline, const SourceLocation& where);
+
+  std::vector<std::filesystem::path> produce(const DemoRequest& request,
+                                             Progress& progress) override;
+
+  /// One demonstration in memory (produce = plans + record + save). `seed`
+  /// fixes every draw of this demonstration.
+  Recording record(const DemoPlan& plan, std::uint64_t seed) const;
+  /// The seed produce uses for a plan of a cohort drawn from `cohort_seed`.
+  static std::uint64_t demo_seed(std::uint64_t cohort_seed, const DemoPlan& plan);
+  /// The plans of a cohort, as produce draws them.
+  std::vector<DemoPlan> plan_cohort(const DemoRequest& request) const;
+
+ private:
+  Profile profile_named(const std::string& name) const;
+
+  std::shared_ptr<const SceneModel> model_;
+  std::string task_;
+  std::vector<std::string> entities_;   // the pipeline's, recorded in this order
+  std::vector<PrimitiveSpec> actions_;  // the pipeline's actions, parsed
+  std::string default_profile_;
+  std::map<std::string, Profile> custom_profiles_;
+  PilotMix pilot_mix_;
+  std::vector<std::string> sequence_, lid_sequence_;
+  std::string lid_entity_, lid_support_;
+  double fps_ = 30.0;
+  TrackingNoise tracking_;
+  std::string wrist_name_, thumb_name_, index_name_;
+  std::string participant_prefix_ = "p";
+  SourceLocation where_;
+};
+
+}  // namespace ilbert::tabletop
