@@ -270,22 +270,6 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
     model.sequences.push_back(std::move(seq));
   }
 
-  // Normalisation scale of each feature for m1 and m3: its value range over
-  // all demonstrations (omega-valid values), at least scale_floor.
-  std::vector<double> scale(static_cast<std::size_t>(K), params_.scale_floor);
-  for (int f = 0; f < K; ++f) {
-    double lo = kInf, hi = -kInf;
-    const auto valid = valid_of(f);
-    for (const auto& d : demos)
-      for (int r = 0; r < d.features.frames(); ++r) {
-        const double x = d.features.values(r, f);
-        if (std::isnan(x) || (valid && !valid->contains(x))) continue;
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
-      }
-    if (hi > lo) scale[static_cast<std::size_t>(f)] = std::max(hi - lo, params_.scale_floor);
-  }
-
   report_.clear();
   for (const auto& name : actions) {
     ActionModel am;
@@ -306,7 +290,17 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
         }
       const auto occ =
           remove_outliers(raw, valid_of(f), params_.percentile_low, params_.percentile_high);
-      const double sc = scale[static_cast<std::size_t>(f)];
+      // Normalisation for m1 and m3: the value range R of f over this
+      // action's occurrences (eq. 4's max - min), at least scale_floor, so
+      // a change counts relative to how far the feature moves in this
+      // action, and sensor noise (R tiny) stays far below the thresholds.
+      double lo = kInf, hi = -kInf;
+      for (const auto& o : occ)
+        for (double x : o) {
+          lo = std::min(lo, x);
+          hi = std::max(hi, x);
+        }
+      const double sc = std::max(hi > lo ? hi - lo : 0.0, params_.scale_floor);
       FeatureReport fr;
       fr.feature = model.features[static_cast<std::size_t>(f)];
       for (const auto& o : occ) fr.values += static_cast<int>(o.size());

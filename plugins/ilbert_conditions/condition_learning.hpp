@@ -46,7 +46,7 @@ struct LearnerParams {
   M2Threshold m2_threshold = M2Threshold::MeanRate;
   double m2_range_fraction = 0.02;  // for M2Threshold::RangeFraction
   /// m1 and m3 compare values normalised by the feature's value range over
-  /// all demonstrations, but by at least this much (feature units).
+  /// the action's occurrences, but by at least this much (feature units).
   double scale_floor = 0.05;
   AdaptScope adapt_scope = AdaptScope::AllFeatures;
   Relevance relevance = Relevance::Paper;

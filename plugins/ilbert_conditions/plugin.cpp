@@ -95,7 +95,7 @@ ILBERT_REGISTER_PLUGIN(IlbertConditions, "ilbert_conditions", "1.0.0", R"json({
     "tau_exempt": {"type": "array", "items": {"type": "string"}, "default": ["dis_fingers"], "description": "Features whose ranges are never widened (the paper exempts the finger distance)."},
     "m2_threshold": {"type": "string", "enum": ["mean_rate", "range_fraction", "literal"], "default": "mean_rate", "description": "Eq. 4's change threshold: R / mean occurrence length, m2_range_fraction * R, or the printed 1 / R (docs/algorithms.md)."},
     "m2_range_fraction": {"type": "number", "minimum": 0, "default": 0.02, "description": "Threshold fraction of the value range for m2_threshold: range_fraction."},
-    "scale_floor": {"type": "number", "exclusiveMinimum": 0, "default": 0.05, "description": "m1 and m3 use values divided by the feature's range over all demonstrations, but at least this (feature units)."},
+    "scale_floor": {"type": "number", "exclusiveMinimum": 0, "default": 0.05, "description": "m1 and m3 use values divided by the feature's range over the action's occurrences, but at least this (feature units)."},
     "adapt_scope": {"type": "string", "enum": ["all_features", "next_post"], "default": "all_features", "description": "Features of the next action's pre-condition widened by the adjacency step of Alg. 1 (next_post = as printed)."},
     "relevance": {"type": "string", "enum": ["paper", "paper_or_consistent"], "default": "paper", "description": "Post-condition relevance: eq. 6, or eq. 6 or a consistent start/end cluster separation (extension, docs/algorithms.md)."},
     "consistent_min_change": {"type": "number", "minimum": 0, "default": 0.05, "description": "Extension: minimum normalised distance between start and end cluster means."},

@@ -254,7 +254,9 @@ TEST_CASE("trash task: each action's post-conditions are the features it changes
     return names;
   };
   REQUIRE(m.actions.size() == 4);  // "nothing" segments are not actions
-  CHECK(posts("move_to_trash") == std::vector<std::string>{"dis_hand_trash"});
+  // Paper §4.3.2: "during the Move-to-Trash action, the distance between
+  // hand and trash and hand and lid decreases".
+  CHECK(posts("move_to_trash") == std::vector<std::string>{"dis_hand_trash", "dis_hand_lid"});
   CHECK(posts("grasp_trash") == std::vector<std::string>{"dis_fingers"});
   CHECK(posts("move_to_trashcan") ==
         std::vector<std::string>{"dis_xy_trash_trashcan", "dis_z_trash_trashcan", "dis_hand_lid"});
