@@ -69,7 +69,7 @@ TEST_CASE("reference errors are all reported, each at its line and column", "[pi
     REQUIRE(m.size() == 3);
     CHECK(m[0] == f + ":7:60: feature 'dis_hand_cube' uses unknown entity 'cuboid'");
     CHECK(m[1].rfind(f + ":16:23: unknown segmenter plugin 'ground_truth_lables' (known: ", 0) == 0);
-    CHECK(m[2] == f + ":17:51: params: unknown key 'smoothing'");
+    CHECK(m[2] == f + ":17:51: stages.extractor.params: unknown key 'smoothing'");
   }
 }
 

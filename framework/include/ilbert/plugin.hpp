@@ -19,6 +19,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "ilbert/error.hpp"
+#include "ilbert/pipeline.hpp"
 
 namespace ilbert {
 

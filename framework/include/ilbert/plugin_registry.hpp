@@ -73,9 +73,10 @@ class PluginRegistry {
   std::string names_of(PluginKind kind) const;
 
   /// Every problem with `params` for plugin `name` (unknown keys, wrong
-  /// types ...), located in `file`. Empty if fine.
+  /// types ...), located in `file`; messages start with `path` (e.g.
+  /// "stages.learner.params"). Empty if fine.
   std::vector<InputError> check_params(const std::string& name, const YAML::Node& params,
-                                       const std::string& file) const;
+                                       const std::string& file, const std::string& path = "params") const;
 
   /// Validates params, fills schema defaults, constructs and configures.
   /// Throws InputError: unknown name (listing the known ones), wrong kind,

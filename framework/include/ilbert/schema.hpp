@@ -26,8 +26,10 @@ class JsonSchema {
   /// Every violation in `doc`, each located in `file` at the offending node
   /// (for an unknown key: at the key). Plain YAML scalars are typed by the
   /// YAML 1.2 core schema (1 is an integer, 1.5 a number, true a boolean,
-  /// ~ null); quoted scalars are strings.
-  std::vector<InputError> validate(const YAML::Node& doc, const std::string& file) const;
+  /// ~ null); quoted scalars are strings. Messages name the offending path,
+  /// prefixed with `path_prefix` ("stages.learner.params") if given.
+  std::vector<InputError> validate(const YAML::Node& doc, const std::string& file,
+                                   const std::string& path_prefix = {}) const;
 
   /// `doc` with the schema's `default`s filled in for absent object members,
   /// recursively. Does not validate.

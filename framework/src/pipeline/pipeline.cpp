@@ -190,7 +190,7 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
         check.add(kv.second["plugin"], "stage " + s.role + " needs a " + kind_name(want) + " plugin; '" +
                                            s.plugin + "' is a " + kind_name(info->kind));
       } else {
-        check.add_all(registry->check_params(s.plugin, s.params, file));
+        check.add_all(registry->check_params(s.plugin, s.params, file, "stages." + s.role + ".params"));
       }
     }
     p.stages[s.role] = std::move(s);
@@ -241,7 +241,8 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
         continue;
       }
       if (registry && registry->find(stage->plugin))
-        check.add_all(registry->check_params(stage->plugin, merge_yaml(stage->params, overrides), file));
+        check.add_all(registry->check_params(stage->plugin, merge_yaml(stage->params, overrides), file,
+                                               "scenarios." + sc.name + "." + role));
     }
     p.scenarios.push_back(std::move(sc));
   }

@@ -98,7 +98,7 @@ bool PluginRegistry::load(const fs::path& file) {
     return false;
   };
   std::error_code ec;
-  fs::path path = fs::absolute(file, ec);
+  fs::path path = fs::weakly_canonical(fs::absolute(file, ec), ec);
   if (!fs::exists(path, ec)) return fail("no such file");
   dlerror();
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
@@ -161,10 +161,10 @@ std::string PluginRegistry::names_of(PluginKind kind) const {
 const JsonSchema& PluginRegistry::schema_of(const std::string& name) const { return schemas_.at(name); }
 
 std::vector<InputError> PluginRegistry::check_params(const std::string& name, const YAML::Node& params,
-                                                     const std::string& file) const {
+                                                     const std::string& file, const std::string& path) const {
   if (!find(name)) return {};
   YAML::Node p = params.IsDefined() && !params.IsNull() ? params : YAML::Node(YAML::NodeType::Map);
-  return schema_of(name).validate(p, file);
+  return schema_of(name).validate(p, file, path);
 }
 
 PluginPtr<Plugin> PluginRegistry::create_plugin(const std::string& name, PluginKind kind,

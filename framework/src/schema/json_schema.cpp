@@ -117,8 +117,8 @@ std::optional<YAML::Mark> unknown_key_mark(const YAML::Node& map, const std::str
   return std::nullopt;
 }
 
-std::string path_string(const std::vector<std::string>& context) {
-  std::string s;
+std::string path_string(const std::vector<std::string>& context, const std::string& prefix) {
+  std::string s = prefix;
   for (size_t i = 1; i < context.size(); ++i) {
     std::string key = context[i].substr(1, context[i].size() - 2);
     bool index = !key.empty() && std::all_of(key.begin(), key.end(), ::isdigit);
@@ -195,7 +195,8 @@ JsonSchema JsonSchema::parse(std::string_view text, const std::string& name) {
   return s;
 }
 
-std::vector<InputError> JsonSchema::validate(const YAML::Node& doc, const std::string& file) const {
+std::vector<InputError> JsonSchema::validate(const YAML::Node& doc, const std::string& file,
+                                             const std::string& path_prefix) const {
   json target = to_json(doc);
   valijson::Validator validator(valijson::Validator::kStrongTypes);
   valijson::ValidationResults results;
@@ -205,29 +206,24 @@ std::vector<InputError> JsonSchema::validate(const YAML::Node& doc, const std::s
   std::vector<valijson::ValidationResults::Error> errors;
   valijson::ValidationResults::Error e;
   while (results.popError(e)) errors.push_back(e);
-  // valijson reports a failing leaf and then every enclosing property again
-  // ("Failed to validate against schema associated with property name ...");
-  // keep only the deepest error of each path.
-  auto is_prefix = [](const std::vector<std::string>& a, const std::vector<std::string>& b) {
-    return a.size() < b.size() && std::equal(a.begin(), a.end(), b.begin());
-  };
+  // valijson reports a failing leaf and then each enclosing property and
+  // item again ("Failed to validate against schema associated with property
+  // name ..."); those wrappers only repeat the leaf, so they are dropped.
   std::vector<InputError> out;
   for (size_t i = 0; i < errors.size(); ++i) {
-    bool shadowed = false;
-    for (size_t j = 0; j < errors.size() && !shadowed; ++j)
-      shadowed = j != i && is_prefix(errors[i].context, errors[j].context);
     const std::string& d = errors[i].description;
     const bool wrapper = d.rfind("Failed to validate against schema associated with property", 0) == 0 ||
                          d.rfind("Failed to validate item #", 0) == 0 ||
-                         d.rfind("Failed to validate against child schema", 0) == 0;
-    if (shadowed || (wrapper && errors.size() > 1)) continue;
+                         d.rfind("Failed to validate against child schema", 0) == 0 ||
+                         d.rfind("Failed to validate against schema associated with additional", 0) == 0;
+    if (wrapper && errors.size() > 1) continue;
     Located at = follow(doc, errors[i].context);
     std::string key;
     SourceLocation where = location_of(at.node, file);
     if (auto mark = unknown_key_mark(at.node, d, &key)) {
       where = SourceLocation{file, mark->line + 1, mark->column + 1};
     }
-    std::string msg = path_string(errors[i].context) + ": " + humane(d);
+    std::string msg = path_string(errors[i].context, path_prefix) + ": " + humane(d);
     bool dup = false;
     for (const auto& o : out) dup = dup || (o.message() == msg && o.where().line == where.line);
     if (!dup) out.emplace_back(where, msg);
