@@ -7,7 +7,8 @@
 
 namespace ilbert::cli {
 
-TerminalProgress::TerminalProgress(const Options& o) : enabled_(!o.json && !o.quiet && ::isatty(STDERR_FILENO)) {}
+TerminalProgress::TerminalProgress(const Options& o)
+    : enabled_(!o.json && !o.quiet && ::isatty(STDERR_FILENO)) {}
 
 TerminalProgress::~TerminalProgress() {
   if (drawn_) std::fputs("\n", stderr);
@@ -19,7 +20,8 @@ void TerminalProgress::update(std::string_view what, long done, long total) {
   const int filled = static_cast<int>(width * std::min(done, total) / total);
   std::string bar(filled, '#');
   bar.resize(width, '.');
-  std::fprintf(stderr, "\r  [%s] %ld/%ld %.*s   ", bar.c_str(), done, total, static_cast<int>(what.size()), what.data());
+  std::fprintf(stderr, "\r  [%s] %ld/%ld %.*s   ", bar.c_str(), done, total,
+               static_cast<int>(what.size()), what.data());
   std::fflush(stderr);
   drawn_ = true;
   if (done >= total) {

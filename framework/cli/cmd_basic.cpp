@@ -22,7 +22,8 @@ void register_commands(CLI::App& app, Options& opts, std::function<int()>& run) 
 }
 
 void register_validate(CLI::App& app, Options& opts, std::function<int()>& run) {
-  auto* cmd = app.add_subcommand("validate", "Check a pipeline file: schema, references, plugins and their params");
+  auto* cmd = app.add_subcommand(
+      "validate", "Check a pipeline file: schema, references, plugins and their params");
   auto file = std::make_shared<std::string>();
   cmd->add_option("PIPELINE", *file, "Pipeline YAML file")->required();
   cmd->callback([&opts, &run, file] {
@@ -31,29 +32,39 @@ void register_validate(CLI::App& app, Options& opts, std::function<int()>& run) 
       Pipeline p = load_pipeline(*file, registry.get());
       // The backend checks the actions' primitives and params; that needs an instance.
       validate_with_plugins(p, *registry);
-      nlohmann::json j{{"ok", true}, {"pipeline", p.file.string()}, {"task", p.task},
-                       {"features", p.features.size()}, {"actions", p.actions.size()},
+      nlohmann::json j{{"ok", true},
+                       {"pipeline", p.file.string()},
+                       {"task", p.task},
+                       {"features", p.features.size()},
+                       {"actions", p.actions.size()},
                        {"scenarios", p.scenarios.size()}};
-      emit(opts, j, *file + ": ok (" + std::to_string(p.features.size()) + " features, " +
-                        std::to_string(p.actions.size()) + " actions, " + std::to_string(p.stages.size()) + " stages)");
+      emit(opts, j,
+           *file + ": ok (" + std::to_string(p.features.size()) + " features, " +
+               std::to_string(p.actions.size()) + " actions, " + std::to_string(p.stages.size()) +
+               " stages)");
       return kOk;
     };
   });
 }
 
 void register_plugins(CLI::App& app, Options& opts, std::function<int()>& run) {
-  auto* cmd = app.add_subcommand("plugins", "List discovered plugins (ILBERT_PLUGIN_PATH, then the built-in folder)");
+  auto* cmd = app.add_subcommand(
+      "plugins", "List discovered plugins (ILBERT_PLUGIN_PATH, then the built-in folder)");
   auto schemas = std::make_shared<std::string>();
-  cmd->add_option("--dump-schemas", *schemas, "Write each plugin's params schema to DIR/NAME.schema.json");
+  cmd->add_option("--dump-schemas", *schemas,
+                  "Write each plugin's params schema to DIR/NAME.schema.json");
   cmd->callback([&opts, &run, schemas] {
     run = [&opts, schemas] {
       auto registry = load_registry(opts, false);
       nlohmann::json list = nlohmann::json::array();
       std::ostringstream human;
       for (const auto& p : registry->plugins()) {
-        list.push_back({{"name", p.name}, {"kind", kind_name(p.kind)}, {"version", p.version},
+        list.push_back({{"name", p.name},
+                        {"kind", kind_name(p.kind)},
+                        {"version", p.version},
                         {"library", p.library.string()}});
-        human << p.name << "  " << kind_name(p.kind) << "  " << p.version << "  " << p.library.string() << "\n";
+        human << p.name << "  " << kind_name(p.kind) << "  " << p.version << "  "
+              << p.library.string() << "\n";
       }
       nlohmann::json errors = nlohmann::json::array();
       for (const auto& e : registry->errors()) {
@@ -72,7 +83,8 @@ void register_plugins(CLI::App& app, Options& opts, std::function<int()>& run) {
 }
 
 void register_demos(CLI::App& app, Options& opts, std::function<int()>& run) {
-  auto* cmd = app.add_subcommand("demos", "Write demonstration recordings (a seeded cohort) with the pipeline's demo source");
+  auto* cmd = app.add_subcommand(
+      "demos", "Write demonstration recordings (a seeded cohort) with the pipeline's demo source");
   struct Args {
     std::string pipeline, out, profile;
     int participants = 1;
@@ -81,7 +93,8 @@ void register_demos(CLI::App& app, Options& opts, std::function<int()>& run) {
   auto a = std::make_shared<Args>();
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file")->required();
   cmd->add_option("--out", a->out, "Output folder")->required();
-  cmd->add_option("--participants", a->participants, "Participants in the cohort")->check(CLI::PositiveNumber);
+  cmd->add_option("--participants", a->participants, "Participants in the cohort")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", a->seed, "Cohort seed (same seed, same bytes)");
   cmd->add_option("--profile", a->profile, "Participant profile of the demo source");
   cmd->callback([&opts, &run, a] {

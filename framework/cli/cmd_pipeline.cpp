@@ -13,20 +13,21 @@ namespace {
 nlohmann::json model_summary(const LearnedModel& m) {
   nlohmann::json actions = nlohmann::json::array();
   for (const auto& a : m.model.actions) actions.push_back(a.name);
-  return {{"actions", actions}, {"tree_nodes", m.tree.compacted().size()}, {"demonstrations", m.model.starts.size()}};
+  return {{"actions", actions},
+          {"tree_nodes", m.tree.compacted().size()},
+          {"demonstrations", m.model.starts.size()}};
 }
 
 nlohmann::json execution_summary(const ExecutionReport& r) {
-  return {{"success", r.success},         {"tree_status", status_name(r.status)},
-          {"ticks", r.ticks},             {"seconds", r.seconds},
-          {"actions_started", r.actions_started}, {"halted", r.halted},
+  return {{"success", r.success}, {"tree_status", status_name(r.status)}, {"ticks", r.ticks},
+          {"seconds", r.seconds}, {"actions_started", r.actions_started}, {"halted", r.halted},
           {"failure", r.failure}};
 }
 
 std::string human_execution(const ExecutionReport& r) {
   std::ostringstream s;
-  s << (r.success ? "task done" : "task NOT done") << " after " << r.ticks << " ticks (" << r.seconds
-    << " s simulated); actions:";
+  s << (r.success ? "task done" : "task NOT done") << " after " << r.ticks << " ticks ("
+    << r.seconds << " s simulated); actions:";
   for (const auto& a : r.actions_started) s << " " << a;
   if (!r.halted.empty()) {
     s << "; halted:";
@@ -58,8 +59,9 @@ void register_learn(CLI::App& app, Options& opts, std::function<int()>& run) {
       nlohmann::json j = model_summary(m);
       j["ok"] = true;
       j["model"] = a->out;
-      emit(opts, j, "learned " + std::to_string(m.model.actions.size()) + " actions, tree of " +
-                        std::to_string(m.tree.compacted().size()) + " nodes -> " + a->out);
+      emit(opts, j,
+           "learned " + std::to_string(m.model.actions.size()) + " actions, tree of " +
+               std::to_string(m.tree.compacted().size()) + " nodes -> " + a->out);
       return kOk;
     };
   });
@@ -89,10 +91,12 @@ void register_execute(CLI::App& app, Options& opts, std::function<int()>& run) {
           list.push_back({{"name", s.name}, {"description", s.description}});
           human += s.name + "  " + s.description + "\n";
         }
-        emit(opts, {{"ok", true}, {"scenarios", list}}, human.empty() ? "no scenarios declared" : human);
+        emit(opts, {{"ok", true}, {"scenarios", list}},
+             human.empty() ? "no scenarios declared" : human);
         return kOk;
       }
-      if (a->model.empty()) throw InputError("execute: --model DIR is required (or --list-scenarios)");
+      if (a->model.empty())
+        throw InputError("execute: --model DIR is required (or --list-scenarios)");
       TerminalProgress progress(opts);
       Session session(p, *registry, progress);
       LearnedModel m = load_model(a->model, session.pipeline());
@@ -110,7 +114,8 @@ void register_execute(CLI::App& app, Options& opts, std::function<int()>& run) {
 }
 
 void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
-  auto* cmd = app.add_subcommand("run", "The whole pipeline: demonstrations -> learning -> execution");
+  auto* cmd =
+      app.add_subcommand("run", "The whole pipeline: demonstrations -> learning -> execution");
   struct Args {
     std::string pipeline, out, scenario, profile;
     std::uint64_t seed = 1;
@@ -118,7 +123,8 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file")->required();
-  cmd->add_option("--out", a->out, "Output folder (recordings/ and model/ inside); default out/TASK");
+  cmd->add_option("--out", a->out,
+                  "Output folder (recordings/ and model/ inside); default out/TASK");
   cmd->add_option("--scenario", a->scenario, "Execute in this scenario");
   cmd->add_option("--seed", a->seed, "Seed of the demonstrations and of the start state");
   cmd->add_option("--profile", a->profile, "Participant profile of the demo source");
@@ -149,9 +155,12 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
       j["recordings"] = (out / "recordings").string();
       j["model"] = (out / "model").string();
       std::ostringstream h;
-      h << p.task << ": " << recordings.size() << " demonstrations -> " << m.model.actions.size() << " actions (";
-      for (size_t i = 0; i < m.model.actions.size(); ++i) h << (i ? ", " : "") << m.model.actions[i].name;
-      h << "), tree of " << m.tree.compacted().size() << " nodes\n" << human_execution(r) << "\nmodel: " << (out / "model").string();
+      h << p.task << ": " << recordings.size() << " demonstrations -> " << m.model.actions.size()
+        << " actions (";
+      for (size_t i = 0; i < m.model.actions.size(); ++i)
+        h << (i ? ", " : "") << m.model.actions[i].name;
+      h << "), tree of " << m.tree.compacted().size() << " nodes\n"
+        << human_execution(r) << "\nmodel: " << (out / "model").string();
       emit(opts, j, h.str());
       return r.success ? kOk : kTaskFailed;
     };

@@ -19,8 +19,9 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("%^%l%$: %v");
   spdlog::set_level(spdlog::level::warn);
 
-  CLI::App app{"ilbert: learn a robot task as a reactive Behavior Tree from a few demonstrations, "
-               "and refine it while the robot runs."};
+  CLI::App app{
+      "ilbert: learn a robot task as a reactive Behavior Tree from a few demonstrations, "
+      "and refine it while the robot runs."};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(ILBERT_VERSION_STRING));
   Options opts;
@@ -45,18 +46,25 @@ int main(int argc, char** argv) {
   } catch (const InputErrors& e) {
     for (const auto& one : e.errors()) std::cerr << one.what() << "\n";
     if (opts.json) {
-      nlohmann::json j{{"ok", false}, {"exit_code", kBadInput}, {"errors", nlohmann::json::array()}};
+      nlohmann::json j{
+          {"ok", false}, {"exit_code", kBadInput}, {"errors", nlohmann::json::array()}};
       for (const auto& one : e.errors()) j["errors"].push_back(one.what());
       std::cout << j.dump() << std::endl;
     }
     return kBadInput;
   } catch (const InputError& e) {
     std::cerr << e.what() << "\n";
-    if (opts.json) std::cout << nlohmann::json{{"ok", false}, {"exit_code", kBadInput}, {"errors", {e.what()}}}.dump() << std::endl;
+    if (opts.json)
+      std::cout
+          << nlohmann::json{{"ok", false}, {"exit_code", kBadInput}, {"errors", {e.what()}}}.dump()
+          << std::endl;
     return kBadInput;
   } catch (const TaskError& e) {
     std::cerr << "error: " << e.what() << "\n";
-    if (opts.json) std::cout << nlohmann::json{{"ok", false}, {"exit_code", kTaskFailed}, {"errors", {e.what()}}}.dump() << std::endl;
+    if (opts.json)
+      std::cout << nlohmann::json{{"ok", false}, {"exit_code", kTaskFailed}, {"errors", {e.what()}}}
+                       .dump()
+                << std::endl;
     return kTaskFailed;
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";

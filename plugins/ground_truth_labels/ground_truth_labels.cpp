@@ -15,17 +15,22 @@ class GroundTruthLabels : public ilbert::Segmenter {
     }
   }
 
-  ilbert::Segmentation segment(const ilbert::FeatureSeries& features, const ilbert::Recording& recording) override {
+  ilbert::Segmentation segment(const ilbert::FeatureSeries& features,
+                               const ilbert::Recording& recording) override {
     const ilbert::SourceLocation where{(recording.dir / "labels.csv").string()};
-    if (!recording.labels) throw ilbert::InputError(where, "recording has no labels.csv (ground_truth_labels needs one)");
+    if (!recording.labels)
+      throw ilbert::InputError(where,
+                               "recording has no labels.csv (ground_truth_labels needs one)");
     ilbert::Segmentation out;
     for (const auto& s : *recording.labels) {
       if (ignore_.count(s.action)) continue;
       if (!known_.empty() && !known_.count(s.action))
-        throw ilbert::InputError(where, "label '" + s.action + "' is not an action of the pipeline");
+        throw ilbert::InputError(where,
+                                 "label '" + s.action + "' is not an action of the pipeline");
       if (s.last >= features.frames())
-        throw ilbert::InputError(where, "segment " + s.action + " ends at frame " + std::to_string(s.last) +
-                                            " but the recording has " + std::to_string(features.frames()) + " frames");
+        throw ilbert::InputError(where, "segment " + s.action + " ends at frame " +
+                                            std::to_string(s.last) + " but the recording has " +
+                                            std::to_string(features.frames()) + " frames");
       out.push_back(s);
     }
     return out;

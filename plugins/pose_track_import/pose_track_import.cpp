@@ -11,17 +11,20 @@ class PoseTrackImport : public ilbert::Extractor {
     allow_missing_entities_ = params["allow_missing_entities"].as<bool>();
   }
 
-  ilbert::PoseTrack extract(const ilbert::Recording& recording, const std::vector<std::string>& entities,
+  ilbert::PoseTrack extract(const ilbert::Recording& recording,
+                            const std::vector<std::string>& entities,
                             ilbert::Progress& progress) override {
     const ilbert::SourceLocation where{(recording.dir / "poses.csv").string()};
-    if (!recording.poses) throw ilbert::InputError(where, "recording has no poses.csv (pose_track_import needs one)");
+    if (!recording.poses)
+      throw ilbert::InputError(where, "recording has no poses.csv (pose_track_import needs one)");
     const ilbert::PoseTrack& in = *recording.poses;
     ilbert::PoseTrack out = ilbert::PoseTrack::missing(entities, in.frames(), in.fps);
     for (size_t e = 0; e < entities.size(); ++e) {
       const int src = in.entity_index(entities[e]);
       if (src < 0) {
         if (allow_missing_entities_) continue;  // stays NaN: missing, not zero
-        throw ilbert::InputError(where, "entity '" + entities[e] + "' of the pipeline is not in the recording");
+        throw ilbert::InputError(
+            where, "entity '" + entities[e] + "' of the pipeline is not in the recording");
       }
       out.data.middleCols(7 * static_cast<int>(e), 7) = in.data.middleCols(7 * src, 7);
     }

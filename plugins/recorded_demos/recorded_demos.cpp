@@ -19,7 +19,8 @@ class RecordedDemos : public ilbert::DemoSource {
     where_ = context.where;
   }
 
-  std::vector<fs::path> produce(const ilbert::DemoRequest& request, ilbert::Progress& progress) override {
+  std::vector<fs::path> produce(const ilbert::DemoRequest& request,
+                                ilbert::Progress& progress) override {
     (void)request;  // recorded demonstrations are what they are: no seed, no profile
     std::vector<fs::path> out;
     for (const auto& dir : ilbert::find_recordings(dir_)) {
@@ -29,7 +30,9 @@ class RecordedDemos : public ilbert::DemoSource {
       }
       out.push_back(dir);
     }
-    if (out.empty()) throw ilbert::InputError(where_, "no recording of the selected participants under " + dir_.string());
+    if (out.empty())
+      throw ilbert::InputError(where_,
+                               "no recording of the selected participants under " + dir_.string());
     progress.update("recordings", static_cast<long>(out.size()), static_cast<long>(out.size()));
     return out;
   }

@@ -88,7 +88,8 @@ TEST_CASE("an extractor returns one pose per entity per frame", "[extractor]") {
   }
 }
 
-TEST_CASE("a segmenter's segments are ordered, non-overlapping and inside the recording", "[segmenter]") {
+TEST_CASE("a segmenter's segments are ordered, non-overlapping and inside the recording",
+          "[segmenter]") {
   auto recs = fixture_recordings();
   REQUIRE_FALSE(recs.empty());
   auto& c = config();
@@ -102,7 +103,8 @@ TEST_CASE("a segmenter's segments are ordered, non-overlapping and inside the re
     for (const auto& dir : recs) {
       Recording r = Recording::load(dir);
       REQUIRE(r.labels);
-      examples.push_back({r.meta.participant, fc.compute(s.extractor().extract(r, entities, quiet)), *r.labels});
+      examples.push_back(
+          {r.meta.participant, fc.compute(s.extractor().extract(r, entities, quiet)), *r.labels});
     }
     segmenter->train(examples);
   }
@@ -113,7 +115,8 @@ TEST_CASE("a segmenter's segments are ordered, non-overlapping and inside the re
   }
 }
 
-TEST_CASE("a demo source is reproducible from its seed and writes loadable recordings", "[demo_source]") {
+TEST_CASE("a demo source is reproducible from its seed and writes loadable recordings",
+          "[demo_source]") {
   auto& c = config();
   auto a = make_plugin<DemoSource>();
   auto b = make_plugin<DemoSource>();
@@ -132,11 +135,13 @@ TEST_CASE("a demo source is reproducible from its seed and writes loadable recor
     Recording r = Recording::load(first[i]);
     CHECK(r.meta.frames > 0);
     CHECK(r.meta.task == c.loaded->task);
-    for (const char* f : {"poses.csv", "labels.csv"}) CHECK(file_bytes(first[i] / f) == file_bytes(second[i] / f));
+    for (const char* f : {"poses.csv", "labels.csv"})
+      CHECK(file_bytes(first[i] / f) == file_bytes(second[i] / f));
   }
 }
 
-TEST_CASE("a condition learner models every shown action with ordered ranges", "[condition_learner]") {
+TEST_CASE("a condition learner models every shown action with ordered ranges",
+          "[condition_learner]") {
   auto demos = fixture_demos();
   REQUIRE_FALSE(demos.empty());
   auto learner = make_plugin<ConditionLearner>();
@@ -192,7 +197,8 @@ class ModelWorld final : public ActionRunner {
 };
 }  // namespace
 
-TEST_CASE("a planner's tree ticks to SUCCESS from every start state it was built from", "[planner]") {
+TEST_CASE("a planner's tree ticks to SUCCESS from every start state it was built from",
+          "[planner]") {
   auto demos = fixture_demos();
   REQUIRE_FALSE(demos.empty());
   auto& c = config();
@@ -216,7 +222,8 @@ TEST_CASE("a planner's tree ticks to SUCCESS from every start state it was built
   }
 }
 
-TEST_CASE("a backend's actions report RUNNING then SUCCESS or FAILURE, and can be halted", "[backend]") {
+TEST_CASE("a backend's actions report RUNNING then SUCCESS or FAILURE, and can be halted",
+          "[backend]") {
   auto& c = config();
   auto backend = make_plugin<Backend>();
   backend->bind_actions(c.loaded->actions);

@@ -11,9 +11,9 @@
 namespace ilbert::conformance {
 
 struct KitConfig {
-  std::string plugin;    // library path
-  std::string pipeline;  // fixture pipeline
-  std::string error;     // why the kit cannot run
+  std::string plugin;                        // library path
+  std::string pipeline;                      // fixture pipeline
+  std::string error;                         // why the kit cannot run
   std::unique_ptr<PluginRegistry> registry;  // the built-in plugins plus the one under test
   std::unique_ptr<Pipeline> loaded;
   std::string name;
@@ -29,7 +29,8 @@ template <class T>
 PluginPtr<T> make_plugin(const YAML::Node* overrides = nullptr) {
   auto& c = config();
   const StageSpec* stage = c.loaded->stage(stage_role(T::kKind));
-  YAML::Node params = stage && stage->plugin == c.name ? stage->params : YAML::Node(YAML::NodeType::Map);
+  YAML::Node params =
+      stage && stage->plugin == c.name ? stage->params : YAML::Node(YAML::NodeType::Map);
   if (overrides) params = merge_yaml(params, *overrides);
   PluginContext ctx{c.loaded.get(), stage_role(T::kKind), c.loaded->dir,
                     stage ? stage->params_where : SourceLocation{c.loaded->file.string()}};

@@ -27,7 +27,8 @@ int main(int argc, char** argv) {
     }
   }
   if (config().plugin.empty() || config().pipeline.empty()) {
-    std::cerr << "usage: ilbert_conformance --plugin LIB.so --pipeline PIPELINE.yaml [catch2 options]\n";
+    std::cerr
+        << "usage: ilbert_conformance --plugin LIB.so --pipeline PIPELINE.yaml [catch2 options]\n";
     return 2;
   }
   ilbert::conformance::load_kit();

@@ -49,8 +49,9 @@ fs::path temp_dir(const std::string& tag) {
       for (const auto& d : made) fs::remove_all(d, ec);
     }
   } cleanup;
-  fs::path d = fs::temp_directory_path() / ("ilbert-conf-" + tag + "-" + std::to_string(::getpid()) + "-" +
-                                            std::to_string(made.size()));
+  fs::path d =
+      fs::temp_directory_path() /
+      ("ilbert-conf-" + tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(made.size()));
   fs::create_directories(d);
   made.push_back(d);
   return d;

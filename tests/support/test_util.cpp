@@ -14,7 +14,8 @@ namespace fs = std::filesystem;
 
 TempDir::TempDir(const std::string& tag) {
   static std::mt19937_64 rng{std::random_device{}()};
-  path_ = fs::temp_directory_path() / ("ilbert-test-" + tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(rng() % 1000000));
+  path_ = fs::temp_directory_path() / ("ilbert-test-" + tag + "-" + std::to_string(::getpid()) +
+                                       "-" + std::to_string(rng() % 1000000));
   fs::create_directories(path_);
 }
 
@@ -34,8 +35,8 @@ std::string slurp(const fs::path& p) {
 
 CommandResult run_cli(const std::string& args, const std::string& env) {
   TempDir tmp("cli");
-  const std::string cmd = env + " " + ILBERT_CLI + " " + args + " >" + (tmp / "out").string() + " 2>" +
-                          (tmp / "err").string() + " </dev/null";
+  const std::string cmd = env + " " + ILBERT_CLI + " " + args + " >" + (tmp / "out").string() +
+                          " 2>" + (tmp / "err").string() + " </dev/null";
   int rc = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;

@@ -68,7 +68,8 @@ TEST_CASE("reference errors are all reported, each at its line and column", "[pi
     const std::string f = (dir / "p.yaml").string();
     REQUIRE(m.size() == 3);
     CHECK(m[0] == f + ":7:60: feature 'dis_hand_cube' uses unknown entity 'cuboid'");
-    CHECK(m[1].rfind(f + ":16:23: unknown segmenter plugin 'ground_truth_lables' (known: ", 0) == 0);
+    CHECK(m[1].rfind(f + ":16:23: unknown segmenter plugin 'ground_truth_lables' (known: ", 0) ==
+          0);
     CHECK(m[2] == f + ":17:51: stages.extractor.params: unknown key 'smoothing'");
   }
 }
@@ -88,8 +89,10 @@ TEST_CASE("ilbert validate prints FILE:LINE:COL for every problem and exits 2", 
 TEST_CASE("a YAML syntax error names its line; a missing file names the file", "[pipeline]") {
   test::TempDir dir("pipe-syntax");
   test::write_text(dir / "p.yaml", "ilbert: 1\ntask: [unclosed\n");
-  CHECK_THROWS_WITH(load_pipeline(dir / "p.yaml", nullptr), Catch::Contains("p.yaml:3:1: YAML syntax error"));
-  CHECK_THROWS_WITH(load_pipeline(dir / "none.yaml", nullptr), Catch::Contains("none.yaml: no such file"));
+  CHECK_THROWS_WITH(load_pipeline(dir / "p.yaml", nullptr),
+                    Catch::Contains("p.yaml:3:1: YAML syntax error"));
+  CHECK_THROWS_WITH(load_pipeline(dir / "none.yaml", nullptr),
+                    Catch::Contains("none.yaml: no such file"));
   auto r = test::run_cli("validate " + (dir / "none.yaml").string());
   CHECK(r.exit_code == 2);
 }
@@ -102,9 +105,11 @@ TEST_CASE("an unknown DSL version is an error", "[pipeline]") {
   CHECK_THROWS_WITH(load_pipeline(dir / "p.yaml", nullptr), Catch::Contains(":1:9: ilbert:"));
 }
 
-TEST_CASE("the conformance fixture pipeline is valid and resolves paths against itself", "[pipeline]") {
+TEST_CASE("the conformance fixture pipeline is valid and resolves paths against itself",
+          "[pipeline]") {
   auto reg = PluginRegistry::discover();
-  Pipeline p = load_pipeline(test::source_dir() / "tests/conformance/pipelines/minimal.yaml", reg.get());
+  Pipeline p =
+      load_pipeline(test::source_dir() / "tests/conformance/pipelines/minimal.yaml", reg.get());
   CHECK(p.task == "reach");
   CHECK(p.entity_index("hand.wrist") == 1);
   CHECK(p.features[0].operands == std::vector<int>{1, 0});

@@ -2,9 +2,9 @@
 // may crash the kernel, each is one line naming the file and the reason.
 #include <catch2/catch.hpp>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-#include <nlohmann/json.hpp>
 
 #include "ilbert/extractor.hpp"
 #include "ilbert/plugin_registry.hpp"
@@ -61,7 +61,8 @@ TEST_CASE("corrupt, entry-less and wrong-ABI libraries give one error each", "[l
   CHECK(reg.find("ground_truth_labels"));
 }
 
-TEST_CASE("ilbert plugins reports bad libraries on ILBERT_PLUGIN_PATH and lists the good ones", "[loader][cli]") {
+TEST_CASE("ilbert plugins reports bad libraries on ILBERT_PLUGIN_PATH and lists the good ones",
+          "[loader][cli]") {
   test::TempDir dir("badplugins-cli");
   make_bad_plugin_dir(dir.path());
   auto r = test::run_cli("plugins --json", "ILBERT_PLUGIN_PATH=" + dir.path().string());
@@ -78,7 +79,8 @@ TEST_CASE("ilbert plugins reports bad libraries on ILBERT_PLUGIN_PATH and lists 
   std::istringstream err(r.err);
   for (std::string line; std::getline(err, line);) {
     ++lines;
-    CHECK((line.find("libcorrupt.so") != std::string::npos || line.find("libno_entry_point.so") != std::string::npos ||
+    CHECK((line.find("libcorrupt.so") != std::string::npos ||
+           line.find("libno_entry_point.so") != std::string::npos ||
            line.find("libwrong_abi.so") != std::string::npos));
   }
   CHECK(lines == 3);
@@ -92,13 +94,15 @@ TEST_CASE("an unknown kind, a duplicate name and a missing file are load errors"
   CHECK_FALSE(reg.load(dir / "libcopy_of_import.so"));
   CHECK_FALSE(reg.load(kFixtures / "libunknown_kind.so"));
   CHECK_FALSE(reg.load(dir / "libnothing_here.so"));
-  CHECK(has_error(reg, "libcopy_of_import.so", "duplicate plugin name 'pose_track_import', already provided by"));
+  CHECK(has_error(reg, "libcopy_of_import.so",
+                  "duplicate plugin name 'pose_track_import', already provided by"));
   CHECK(has_error(reg, "libunknown_kind.so", "unknown kind 'localizer'"));
   CHECK(has_error(reg, "libnothing_here.so", "no such file"));
   CHECK(reg.plugins().size() == 1);
 }
 
-TEST_CASE("a plugin whose constructor throws becomes an InputError naming the library", "[loader]") {
+TEST_CASE("a plugin whose constructor throws becomes an InputError naming the library",
+          "[loader]") {
   PluginRegistry reg;
   REQUIRE(reg.load(kFixtures / "libthrowing_factory.so"));
   PluginContext ctx;
@@ -107,7 +111,8 @@ TEST_CASE("a plugin whose constructor throws becomes an InputError naming the li
     FAIL("no exception");
   } catch (const InputError& e) {
     CHECK(std::string(e.what()).find("libthrowing_factory.so") != std::string::npos);
-    CHECK(std::string(e.what()).find("constructor threw: cannot open the classifier device") != std::string::npos);
+    CHECK(std::string(e.what()).find("constructor threw: cannot open the classifier device") !=
+          std::string::npos);
   }
 }
 
@@ -115,18 +120,21 @@ TEST_CASE("create checks the name, the kind and the params", "[loader]") {
   auto reg = PluginRegistry::discover();
   PluginContext ctx;
   ctx.where = SourceLocation{"p.yaml", 3, 5};
-  CHECK_THROWS_WITH(reg->create<Segmenter>("no_such_segmenter", YAML::Node(), ctx),
-                    Catch::Contains("p.yaml:3:5: unknown segmenter plugin 'no_such_segmenter' (known:") &&
-                        Catch::Contains("ground_truth_labels"));
+  CHECK_THROWS_WITH(
+      reg->create<Segmenter>("no_such_segmenter", YAML::Node(), ctx),
+      Catch::Contains("p.yaml:3:5: unknown segmenter plugin 'no_such_segmenter' (known:") &&
+          Catch::Contains("ground_truth_labels"));
   CHECK_THROWS_WITH(reg->create<Segmenter>("pose_track_import", YAML::Node(), ctx),
                     Catch::Contains("'pose_track_import' is a extractor, not a segmenter") ||
                         Catch::Contains("is a extractor"));
   YAML::Node bad = YAML::Load("\nallow_missing_entities: true\nsmoothing: 3\n");
   ctx.where.file = "params.yaml";
-  CHECK_THROWS_WITH(reg->create<Extractor>("pose_track_import", bad, ctx),
-                    Catch::Contains("params.yaml:3:1") && Catch::Contains("unknown key 'smoothing'"));
+  CHECK_THROWS_WITH(
+      reg->create<Extractor>("pose_track_import", bad, ctx),
+      Catch::Contains("params.yaml:3:1") && Catch::Contains("unknown key 'smoothing'"));
   YAML::Node wrong = YAML::Load("allow_missing_entities: 3");
-  CHECK_THROWS_WITH(reg->create<Extractor>("pose_track_import", wrong, ctx), Catch::Contains("wrong type"));
+  CHECK_THROWS_WITH(reg->create<Extractor>("pose_track_import", wrong, ctx),
+                    Catch::Contains("wrong type"));
 }
 
 TEST_CASE("a plugin instance keeps its library loaded after the registry is gone", "[loader]") {

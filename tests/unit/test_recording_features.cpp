@@ -58,27 +58,41 @@ TEST_CASE("a recording survives save and load, missing poses stay missing", "[re
 TEST_CASE("bad recording files name the file and line", "[recording]") {
   test::TempDir dir("rec-bad");
   two_entity_recording(6).save(dir / "r");
-  test::write_text(dir / "r/poses.csv", "frame,entity,x,y,z,qx,qy,qz,qw\n0,cube,0.5,0,0.1,0,0,0,1\n1,cube,zero,0,0,0,0,0,1\n");
-  CHECK_THROWS_WITH(Recording::load(dir / "r"), Catch::Contains("poses.csv:3: column x: 'zero' is not a number"));
-  test::write_text(dir / "r/poses.csv", "frame,entity,x,y,z,qx,qy,qz,qw\n9,cube,0.5,0,0.1,0,0,0,1\n");
-  CHECK_THROWS_WITH(Recording::load(dir / "r"), Catch::Contains("poses.csv:2: frame 9 outside 0..5"));
-  test::write_text(dir / "r/poses.csv", "frame,entity,x,y,z,qx,qy,qz,qw\n0,sphere,0.5,0,0.1,0,0,0,1\n");
-  CHECK_THROWS_WITH(Recording::load(dir / "r"), Catch::Contains("entity 'sphere' is not listed in meta.yaml"));
+  test::write_text(
+      dir / "r/poses.csv",
+      "frame,entity,x,y,z,qx,qy,qz,qw\n0,cube,0.5,0,0.1,0,0,0,1\n1,cube,zero,0,0,0,0,0,1\n");
+  CHECK_THROWS_WITH(Recording::load(dir / "r"),
+                    Catch::Contains("poses.csv:3: column x: 'zero' is not a number"));
+  test::write_text(dir / "r/poses.csv",
+                   "frame,entity,x,y,z,qx,qy,qz,qw\n9,cube,0.5,0,0.1,0,0,0,1\n");
+  CHECK_THROWS_WITH(Recording::load(dir / "r"),
+                    Catch::Contains("poses.csv:2: frame 9 outside 0..5"));
+  test::write_text(dir / "r/poses.csv",
+                   "frame,entity,x,y,z,qx,qy,qz,qw\n0,sphere,0.5,0,0.1,0,0,0,1\n");
+  CHECK_THROWS_WITH(Recording::load(dir / "r"),
+                    Catch::Contains("entity 'sphere' is not listed in meta.yaml"));
   test::write_text(dir / "r/poses.csv", "frame,entity,x,y,z,qx,qy,qz,qw\n");
   test::write_text(dir / "r/labels.csv", "first,last,action\n0,3,a\n2,5,b\n");
-  CHECK_THROWS_WITH(Recording::load(dir / "r"), Catch::Contains("labels.csv:3: segment overlaps the previous one"));
+  CHECK_THROWS_WITH(Recording::load(dir / "r"),
+                    Catch::Contains("labels.csv:3: segment overlaps the previous one"));
   test::write_text(dir / "r/labels.csv", "first,last,action\n");
-  test::write_text(dir / "r/meta.yaml", "ilbert_recording: 1\ntask: reach\nparticipant: p\ndemo: 1\nfps: 30\nframes: 6\nentities: [cube]\ncolor: red\n");
-  CHECK_THROWS_WITH(Recording::load(dir / "r"), Catch::Contains("meta.yaml:8:1: unknown key 'color'"));
+  test::write_text(dir / "r/meta.yaml",
+                   "ilbert_recording: 1\ntask: reach\nparticipant: p\ndemo: 1\nfps: 30\nframes: "
+                   "6\nentities: [cube]\ncolor: red\n");
+  CHECK_THROWS_WITH(Recording::load(dir / "r"),
+                    Catch::Contains("meta.yaml:8:1: unknown key 'color'"));
   test::write_text(dir / "r/meta.yaml", "ilbert_recording: 7\n");
-  CHECK_THROWS_WITH(Recording::load(dir / "r"), Catch::Contains("unknown recording format version 7"));
+  CHECK_THROWS_WITH(Recording::load(dir / "r"),
+                    Catch::Contains("unknown recording format version 7"));
 }
 
 TEST_CASE("distance kinds and velocity are computed per frame", "[features]") {
   Recording r = two_entity_recording(6);
-  FeatureComputer fc({spec("d", "distance", {"hand.wrist", "cube"}), spec("dxy", "distance_xy", {"hand.wrist", "cube"}),
-                      spec("dz", "distance_z", {"hand.wrist", "cube"}), spec("v", "velocity", {"hand.wrist"})},
-                     r.meta.entities, nullptr);
+  FeatureComputer fc(
+      {spec("d", "distance", {"hand.wrist", "cube"}),
+       spec("dxy", "distance_xy", {"hand.wrist", "cube"}),
+       spec("dz", "distance_z", {"hand.wrist", "cube"}), spec("v", "velocity", {"hand.wrist"})},
+      r.meta.entities, nullptr);
   FeatureSeries s = fc.compute(*r.poses);
   REQUIRE(s.frames() == 6);
   CHECK(s.values(2, 0) == Approx(std::hypot(0.02, 0.04)));
@@ -107,7 +121,9 @@ TEST_CASE("the moving average bridges short dropouts only", "[features]") {
 TEST_CASE("a feature on an entity the poses lack is an input error", "[features]") {
   FeatureSpec f = spec("d", "distance", {"hand.wrist", "ghost"});
   f.where = SourceLocation{"p.yaml", 12, 7};
-  CHECK_THROWS_WITH(FeatureComputer({f}, {"hand.wrist"}, nullptr), Catch::Contains("p.yaml:12:7") && Catch::Contains("'ghost'"));
+  CHECK_THROWS_WITH(FeatureComputer({f}, {"hand.wrist"}, nullptr),
+                    Catch::Contains("p.yaml:12:7") && Catch::Contains("'ghost'"));
   FeatureSpec c = spec("in", "containment", {"hand.wrist", "hand.wrist"});
-  CHECK_THROWS_WITH(FeatureComputer({c}, {"hand.wrist"}, nullptr), Catch::Contains("needs a collision shape"));
+  CHECK_THROWS_WITH(FeatureComputer({c}, {"hand.wrist"}, nullptr),
+                    Catch::Contains("needs a collision shape"));
 }

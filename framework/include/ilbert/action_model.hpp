@@ -25,8 +25,8 @@ struct ActionModel {
 struct TaskModel {
   std::vector<std::string> features;
   std::vector<ActionModel> actions;
-  std::vector<ConditionSet> starts;  // S(d), one per demonstration
-  ConditionSet goal;                 // G
+  std::vector<ConditionSet> starts;                 // S(d), one per demonstration
+  ConditionSet goal;                                // G
   std::vector<std::vector<std::string>> sequences;  // shown action order per demo
 
   int action_index(const std::string& name) const;  // -1 if absent

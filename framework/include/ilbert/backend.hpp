@@ -4,10 +4,10 @@
 // run the task's actions as reactive primitives.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
 #include <cstdint>
 #include <string>
 #include <vector>
-#include <yaml-cpp/yaml.h>
 
 #include "ilbert/pipeline.hpp"
 #include "ilbert/plugin.hpp"

@@ -3,10 +3,10 @@
 // located errors.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
 #include <filesystem>
 #include <string>
 #include <string_view>
-#include <yaml-cpp/yaml.h>
 
 namespace ilbert {
 

@@ -2,12 +2,12 @@
 // Format reference: docs/pipeline.md; schema: schemas/pipeline.schema.json.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
 #include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
 #include <vector>
-#include <yaml-cpp/yaml.h>
 
 #include "ilbert/error.hpp"
 #include "ilbert/range.hpp"
@@ -18,8 +18,8 @@ namespace ilbert {
 inline constexpr int kPipelineVersion = 1;
 
 struct EntitySpec {
-  std::string name;  // "trash", "hand.wrist"
-  bool hand = false; // a hand landmark (human during demos, gripper during execution)
+  std::string name;   // "trash", "hand.wrist"
+  bool hand = false;  // a hand landmark (human during demos, gripper during execution)
   SourceLocation where;
 };
 
@@ -34,14 +34,14 @@ enum class FeatureUse { Condition, Classifier, Both, Check };
 struct FeatureSpec {
   std::string name;
   std::string kind;
-  std::vector<std::string> of;              // operand entity names
-  std::vector<int> operands;                // indices into Pipeline::entities
+  std::vector<std::string> of;  // operand entity names
+  std::vector<int> operands;    // indices into Pipeline::entities
   FeatureUse use = FeatureUse::Condition;
-  std::optional<Range> clamp;               // values clamped into this range
-  std::optional<Range> valid;               // omega1(f), omega2(f): outside = outlier (Alg. 1)
-  std::optional<double> tau;                // per-feature tau(f) override (metres)
-  int smooth = 1;                           // moving average window (frames)
-  double contact_margin = 0.005;            // contact kind only
+  std::optional<Range> clamp;     // values clamped into this range
+  std::optional<Range> valid;     // omega1(f), omega2(f): outside = outlier (Alg. 1)
+  std::optional<double> tau;      // per-feature tau(f) override (metres)
+  int smooth = 1;                 // moving average window (frames)
+  double contact_margin = 0.005;  // contact kind only
   SourceLocation where;
 
   bool for_conditions() const { return use == FeatureUse::Condition || use == FeatureUse::Both; }
@@ -60,9 +60,9 @@ struct ActionSpec {
 
 /// stages.<role>: {plugin: NAME, params: {...}}
 struct StageSpec {
-  std::string role;    // demos, extractor, segmenter, learner, planner, backend, teacher
+  std::string role;  // demos, extractor, segmenter, learner, planner, backend, teacher
   std::string plugin;
-  YAML::Node params;   // may be Null: the plugin's schema defaults apply
+  YAML::Node params;            // may be Null: the plugin's schema defaults apply
   SourceLocation where;         // of the stage
   SourceLocation params_where;  // of its params (or the stage when absent)
 };
@@ -72,16 +72,16 @@ struct StageSpec {
 struct ScenarioSpec {
   std::string name;
   std::string description;
-  YAML::Node backend;   // merged over stages.backend.params
-  YAML::Node teacher;   // merged over stages.teacher.params
+  YAML::Node backend;  // merged over stages.backend.params
+  YAML::Node teacher;  // merged over stages.teacher.params
   SourceLocation where;
 };
 
 /// How `execute` ticks the tree.
 struct ExecutionSpec {
-  double tick_hz = 30.0;       // ticks per simulated second
-  int max_ticks = 6000;        // give up after this many
-  ConditionSet success;        // ground-truth check of task success (feature ranges)
+  double tick_hz = 30.0;                      // ticks per simulated second
+  int max_ticks = 6000;                       // give up after this many
+  ConditionSet success;                       // ground-truth check of task success (feature ranges)
   std::vector<std::string> success_features;  // names, parallel to success
 };
 

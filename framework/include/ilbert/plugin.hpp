@@ -10,13 +10,13 @@
 // destroyed by the library that created it, which stays loaded until then.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <type_traits>
-#include <yaml-cpp/yaml.h>
 
 #include "ilbert/error.hpp"
 #include "ilbert/pipeline.hpp"
@@ -26,7 +26,15 @@ namespace ilbert {
 /// Bumped whenever a public interface or value type changes layout.
 inline constexpr std::uint32_t kAbiVersion = 1;
 
-enum class PluginKind { DemoSource, Extractor, Segmenter, ConditionLearner, Planner, Backend, Teacher };
+enum class PluginKind {
+  DemoSource,
+  Extractor,
+  Segmenter,
+  ConditionLearner,
+  Planner,
+  Backend,
+  Teacher
+};
 
 /// "demo_source", "extractor", "segmenter", "condition_learner", "planner", "backend", "teacher"
 const char* kind_name(PluginKind kind);
@@ -75,19 +83,18 @@ struct IlbertPluginManifest {
 
 /// Registers `Class` as the plugin of this library. Class must derive from one
 /// of the kind interfaces (which define kKind) and be default-constructible.
-#define ILBERT_REGISTER_PLUGIN(Class, Name, Version, SchemaJson)                                 \
-  static_assert(std::is_base_of_v<::ilbert::Plugin, Class>,                                      \
-                #Class " must derive from an ilbert plugin interface (ilbert::Segmenter, ...)"); \
-  static_assert(std::is_default_constructible_v<Class>,                                          \
-                #Class " needs a default constructor; take params in configure()");             \
-  extern "C" ILBERT_PLUGIN_EXPORT const IlbertPluginManifest* ilbert_plugin_manifest() {        \
-    static const IlbertPluginManifest manifest{                                                  \
-        ::ilbert::kAbiVersion,                                                                   \
-        Name,                                                                                    \
-        ::ilbert::kind_name(Class::kKind),                                                       \
-        Version,                                                                                 \
-        SchemaJson,                                                                              \
-        []() -> ::ilbert::Plugin* { return new Class(); },                                       \
-        [](::ilbert::Plugin* p) { delete p; }};                                                  \
-    return &manifest;                                                                            \
+#define ILBERT_REGISTER_PLUGIN(Class, Name, Version, SchemaJson)                                  \
+  static_assert(std::is_base_of_v<::ilbert::Plugin, Class>,                                       \
+                #Class " must derive from an ilbert plugin interface (ilbert::Segmenter, ...)");  \
+  static_assert(std::is_default_constructible_v<Class>,                                           \
+                #Class " needs a default constructor; take params in configure()");               \
+  extern "C" ILBERT_PLUGIN_EXPORT const IlbertPluginManifest* ilbert_plugin_manifest() {          \
+    static const IlbertPluginManifest manifest{::ilbert::kAbiVersion,                             \
+                                               Name,                                              \
+                                               ::ilbert::kind_name(Class::kKind),                 \
+                                               Version,                                           \
+                                               SchemaJson,                                        \
+                                               []() -> ::ilbert::Plugin* { return new Class(); }, \
+                                               [](::ilbert::Plugin* p) { delete p; }};            \
+    return &manifest;                                                                             \
   }

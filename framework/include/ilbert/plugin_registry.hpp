@@ -6,12 +6,12 @@
 // naming the file and the reason; one bad library never stops the others.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
-#include <yaml-cpp/yaml.h>
 
 #include "ilbert/error.hpp"
 #include "ilbert/plugin.hpp"
@@ -76,7 +76,8 @@ class PluginRegistry {
   /// types ...), located in `file`; messages start with `path` (e.g.
   /// "stages.learner.params"). Empty if fine.
   std::vector<InputError> check_params(const std::string& name, const YAML::Node& params,
-                                       const std::string& file, const std::string& path = "params") const;
+                                       const std::string& file,
+                                       const std::string& path = "params") const;
 
   /// Validates params, fills schema defaults, constructs and configures.
   /// Throws InputError: unknown name (listing the known ones), wrong kind,
@@ -91,8 +92,8 @@ class PluginRegistry {
     return PluginPtr<T>(static_cast<T*>(p.release()), deleter);
   }
 
-  PluginPtr<Plugin> create_plugin(const std::string& name, PluginKind kind, const YAML::Node& params,
-                                  const PluginContext& context) const;
+  PluginPtr<Plugin> create_plugin(const std::string& name, PluginKind kind,
+                                  const YAML::Node& params, const PluginContext& context) const;
 
  private:
   struct Entry {

@@ -2,11 +2,11 @@
 // problem reported at the YAML line and column it concerns.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
 #include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
-#include <yaml-cpp/yaml.h>
 
 #include "ilbert/error.hpp"
 

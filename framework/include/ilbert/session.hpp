@@ -45,9 +45,9 @@ void save_model(const LearnedModel& model, const std::filesystem::path& dir);
 LearnedModel load_model(const std::filesystem::path& dir, const Pipeline& pipeline);
 
 struct ExecuteOptions {
-  std::string scenario;     // empty = none
-  std::uint64_t seed = 1;   // start state
-  long max_ticks = 0;       // 0 = the pipeline's execution.max_ticks
+  std::string scenario;    // empty = none
+  std::uint64_t seed = 1;  // start state
+  long max_ticks = 0;      // 0 = the pipeline's execution.max_ticks
   /// Every tick's report and feature vector (may be empty).
   std::function<void(const TickReport&, const std::vector<double>&)> on_tick;
 };
@@ -56,10 +56,10 @@ struct ExecutionReport {
   Status status = Status::Idle;  // the tree's: Success, Failure (stuck) or Running (out of ticks)
   bool success = false;          // the ground-truth check (execution.success) after settling
   long ticks = 0;
-  double seconds = 0;            // simulated time
+  double seconds = 0;                        // simulated time
   std::vector<std::string> actions_started;  // in order
   std::vector<std::string> halted;           // actions halted mid-way, in order
-  std::string failure;           // why it stopped, if it did not succeed
+  std::string failure;                       // why it stopped, if it did not succeed
   std::vector<std::string> feature_names;
   std::vector<double> final_features;
 };

@@ -4,13 +4,13 @@
 // sections only a backend understands stay in `sections` for it to validate.
 #pragma once
 
+#include <yaml-cpp/yaml.h>
 #include <Eigen/Core>
 #include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
 #include <vector>
-#include <yaml-cpp/yaml.h>
 
 #include "ilbert/error.hpp"
 #include "ilbert/pose_track.hpp"
@@ -24,9 +24,9 @@ struct Shape {
   enum class Kind { Box, Cylinder, Sphere, Mesh };
   Kind kind = Kind::Box;
   Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box extents
-  double radius = 0.0;                              // cylinder, sphere
-  double height = 0.0;                              // cylinder
-  std::filesystem::path mesh;                       // mesh
+  double radius = 0.0;                             // cylinder, sphere
+  double height = 0.0;                             // cylinder
+  std::filesystem::path mesh;                      // mesh
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   bool hollow = false;  // an open container (trashcan): containment = inside its volume
   double wall = 0.005;  // hollow only: thickness of the walls and the bottom (metres)

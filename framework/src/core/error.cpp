@@ -23,7 +23,9 @@ std::string join_errors(const std::vector<InputError>& errors) {
 }  // namespace
 
 InputError::InputError(SourceLocation where, const std::string& message)
-    : std::runtime_error(where.str() + ": " + message), where_(std::move(where)), message_(message) {}
+    : std::runtime_error(where.str() + ": " + message),
+      where_(std::move(where)),
+      message_(message) {}
 
 InputError::InputError(const std::string& message)
     : std::runtime_error(message), message_(message) {}

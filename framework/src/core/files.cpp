@@ -52,7 +52,8 @@ void write_file_atomic(const fs::path& path, std::string_view content) {
   std::error_code ec;
   if (!dir.empty()) fs::create_directories(dir, ec);
   static thread_local std::mt19937_64 rng{std::random_device{}()};
-  const fs::path tmp = path.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rng() % 1000000);
+  const fs::path tmp =
+      path.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rng() % 1000000);
   int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) fail(tmp, "cannot create");
   write_all(fd, content, tmp);
@@ -88,7 +89,8 @@ void append_line_durable(const fs::path& path, std::string_view line) {
 std::string read_file(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(SourceLocation{path.string()}, "no such file");
-  if (fs::is_directory(path, ec)) throw InputError(SourceLocation{path.string()}, "is a directory, expected a file");
+  if (fs::is_directory(path, ec))
+    throw InputError(SourceLocation{path.string()}, "is a directory, expected a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot read");
   std::ostringstream ss;

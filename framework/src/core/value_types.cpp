@@ -92,10 +92,14 @@ ActionModel* TaskModel::find_action(const std::string& name) {
 
 const char* status_name(Status s) {
   switch (s) {
-    case Status::Idle: return "IDLE";
-    case Status::Running: return "RUNNING";
-    case Status::Success: return "SUCCESS";
-    case Status::Failure: return "FAILURE";
+    case Status::Idle:
+      return "IDLE";
+    case Status::Running:
+      return "RUNNING";
+    case Status::Success:
+      return "SUCCESS";
+    case Status::Failure:
+      return "FAILURE";
   }
   return "?";
 }

@@ -12,15 +12,18 @@ enum class Kind { Distance, DistanceXY, DistanceZ, Velocity, Clearance, Contact,
 
 Kind parse_kind_or_throw(const FeatureSpec& f) {
   static const std::pair<const char*, Kind> kKinds[] = {
-      {"distance", Kind::Distance},   {"distance_xy", Kind::DistanceXY}, {"distance_z", Kind::DistanceZ},
-      {"velocity", Kind::Velocity},   {"clearance", Kind::Clearance},    {"contact", Kind::Contact},
+      {"distance", Kind::Distance},      {"distance_xy", Kind::DistanceXY},
+      {"distance_z", Kind::DistanceZ},   {"velocity", Kind::Velocity},
+      {"clearance", Kind::Clearance},    {"contact", Kind::Contact},
       {"containment", Kind::Containment}};
   for (const auto& [name, kind] : kKinds)
     if (f.kind == name) return kind;
   throw InputError(f.where, "feature '" + f.name + "' has unknown kind '" + f.kind + "'");
 }
 
-bool needs_shapes(Kind k) { return k == Kind::Clearance || k == Kind::Contact || k == Kind::Containment; }
+bool needs_shapes(Kind k) {
+  return k == Kind::Clearance || k == Kind::Contact || k == Kind::Containment;
+}
 
 }  // namespace
 
@@ -34,18 +37,20 @@ struct FeatureComputer::Impl {
   std::vector<Compiled> features;
 };
 
-FeatureComputer::FeatureComputer(std::vector<FeatureSpec> features, std::vector<std::string> entities,
-                                 const World* world)
+FeatureComputer::FeatureComputer(std::vector<FeatureSpec> features,
+                                 std::vector<std::string> entities, const World* world)
     : impl_(std::make_unique<Impl>()) {
   auto index_of = [&](const FeatureSpec& f, const std::string& name) {
     for (size_t i = 0; i < entities.size(); ++i)
       if (entities[i] == name) return static_cast<int>(i);
-    throw InputError(f.where, "feature '" + f.name + "': entity '" + name + "' is not in the poses");
+    throw InputError(f.where,
+                     "feature '" + f.name + "': entity '" + name + "' is not in the poses");
   };
   auto shape_of = [&](const FeatureSpec& f, const std::string& name) {
     const WorldEntity* e = world ? world->find(name) : nullptr;
     if (!e || !e->shape)
-      throw InputError(f.where, "feature '" + f.name + "' (" + f.kind + ") needs a collision shape for '" + name +
+      throw InputError(f.where, "feature '" + f.name + "' (" + f.kind +
+                                    ") needs a collision shape for '" + name +
                                     "' in the world file");
     return std::make_shared<const CollisionShape>(*e->shape);
   };
@@ -54,7 +59,8 @@ FeatureComputer::FeatureComputer(std::vector<FeatureSpec> features, std::vector<
     c.kind = parse_kind_or_throw(f);
     const size_t want = c.kind == Kind::Velocity ? 1 : 2;
     if (f.of.size() != want)
-      throw InputError(f.where, "feature '" + f.name + "' needs " + std::to_string(want) + " operand(s)");
+      throw InputError(f.where,
+                       "feature '" + f.name + "' needs " + std::to_string(want) + " operand(s)");
     c.a = index_of(f, f.of[0]);
     if (want == 2) c.b = index_of(f, f.of[1]);
     if (needs_shapes(c.kind)) {
@@ -71,7 +77,8 @@ FeatureComputer::~FeatureComputer() = default;
 FeatureComputer::FeatureComputer(FeatureComputer&&) noexcept = default;
 FeatureComputer& FeatureComputer::operator=(FeatureComputer&&) noexcept = default;
 
-void FeatureComputer::compute_frame(const std::vector<Pose>& poses, const std::vector<Pose>* previous, double dt,
+void FeatureComputer::compute_frame(const std::vector<Pose>& poses,
+                                    const std::vector<Pose>* previous, double dt,
                                     double* out) const {
   const double nan = std::nan("");
   for (size_t k = 0; k < impl_->features.size(); ++k) {
@@ -88,13 +95,26 @@ void FeatureComputer::compute_frame(const std::vector<Pose>& poses, const std::v
       if (pa.valid() && pb.valid()) {
         const Eigen::Vector3d d = pa.position - pb.position;
         switch (c.kind) {
-          case Kind::Distance: v = d.norm(); break;
-          case Kind::DistanceXY: v = d.head<2>().norm(); break;
-          case Kind::DistanceZ: v = d.z(); break;
-          case Kind::Clearance: v = std::max(0.0, c.shape_a->clearance(pa, *c.shape_b, pb)); break;
-          case Kind::Contact: v = c.shape_a->clearance(pa, *c.shape_b, pb) <= c.spec.contact_margin ? 1.0 : 0.0; break;
-          case Kind::Containment: v = c.shape_b->contains(pb, pa.position) ? 1.0 : 0.0; break;
-          case Kind::Velocity: break;
+          case Kind::Distance:
+            v = d.norm();
+            break;
+          case Kind::DistanceXY:
+            v = d.head<2>().norm();
+            break;
+          case Kind::DistanceZ:
+            v = d.z();
+            break;
+          case Kind::Clearance:
+            v = std::max(0.0, c.shape_a->clearance(pa, *c.shape_b, pb));
+            break;
+          case Kind::Contact:
+            v = c.shape_a->clearance(pa, *c.shape_b, pb) <= c.spec.contact_margin ? 1.0 : 0.0;
+            break;
+          case Kind::Containment:
+            v = c.shape_b->contains(pb, pa.position) ? 1.0 : 0.0;
+            break;
+          case Kind::Velocity:
+            break;
         }
       }
     }

@@ -43,9 +43,13 @@ Range parse_range(const YAML::Node& n) { return Range{n[0].as<double>(), n[1].as
 class Checker {
  public:
   explicit Checker(std::string file) : file_(std::move(file)) {}
-  void add(const YAML::Node& at, const std::string& msg) { errors_.emplace_back(location_of(at, file_), msg); }
+  void add(const YAML::Node& at, const std::string& msg) {
+    errors_.emplace_back(location_of(at, file_), msg);
+  }
   void add(InputError e) { errors_.push_back(std::move(e)); }
-  void add_all(const std::vector<InputError>& es) { errors_.insert(errors_.end(), es.begin(), es.end()); }
+  void add_all(const std::vector<InputError>& es) {
+    errors_.insert(errors_.end(), es.begin(), es.end());
+  }
   bool empty() const { return errors_.empty(); }
   [[noreturn]] void raise() {
     std::stable_sort(errors_.begin(), errors_.end(), [](const InputError& a, const InputError& b) {
@@ -103,12 +107,13 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
     spec.name = f["name"].as<std::string>();
     spec.kind = f["kind"].as<std::string>();
     spec.where = location_of(f, file);
-    if (!feature_names.insert(spec.name).second) check.add(f["name"], "duplicate feature '" + spec.name + "'");
+    if (!feature_names.insert(spec.name).second)
+      check.add(f["name"], "duplicate feature '" + spec.name + "'");
     const size_t want = spec.kind == "velocity" ? 1 : 2;
     if (f["of"].size() != want)
       check.add(f["of"], "feature '" + spec.name + "' of kind " + spec.kind + " takes " +
-                             std::to_string(want) + " entit" + (want == 1 ? "y" : "ies") + ", got " +
-                             std::to_string(f["of"].size()));
+                             std::to_string(want) + " entit" + (want == 1 ? "y" : "ies") +
+                             ", got " + std::to_string(f["of"].size()));
     for (const auto& o : f["of"]) {
       std::string e = o.as<std::string>();
       spec.of.push_back(e);
@@ -127,7 +132,8 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
     p.features.push_back(std::move(spec));
   }
   if (p.condition_features().empty())
-    check.add(root["features"], "no feature has use condition or both: nothing to learn conditions on");
+    check.add(root["features"],
+              "no feature has use condition or both: nothing to learn conditions on");
 
   // Actions.
   std::set<std::string> action_names;
@@ -138,7 +144,8 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
     spec.params = a["params"] ? a["params"] : YAML::Node(YAML::NodeType::Map);
     if (a["info"]) spec.info = a["info"].as<std::string>();
     spec.where = location_of(a, file);
-    if (!action_names.insert(spec.name).second) check.add(a["name"], "duplicate action '" + spec.name + "'");
+    if (!action_names.insert(spec.name).second)
+      check.add(a["name"], "duplicate action '" + spec.name + "'");
     p.actions.push_back(std::move(spec));
   }
 
@@ -169,7 +176,8 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
   } else {
     for (const auto& f : p.features)
       if (f.kind == "clearance" || f.kind == "contact" || f.kind == "containment")
-        check.add(InputError(f.where, "feature '" + f.name + "' of kind " + f.kind + " needs a world file"));
+        check.add(InputError(f.where,
+                             "feature '" + f.name + "' of kind " + f.kind + " needs a world file"));
   }
 
   // Stages.
@@ -184,13 +192,16 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
       const PluginInfo* info = registry->find(s.plugin);
       const PluginKind want = kind_for_role(s.role);
       if (!info) {
-        check.add(kv.second["plugin"], "unknown " + std::string(kind_name(want)) + " plugin '" + s.plugin +
-                                           "' (known: " + registry->names_of(want) + ")");
+        check.add(kv.second["plugin"], "unknown " + std::string(kind_name(want)) + " plugin '" +
+                                           s.plugin + "' (known: " + registry->names_of(want) +
+                                           ")");
       } else if (info->kind != want) {
-        check.add(kv.second["plugin"], "stage " + s.role + " needs a " + kind_name(want) + " plugin; '" +
-                                           s.plugin + "' is a " + kind_name(info->kind));
+        check.add(kv.second["plugin"], "stage " + s.role + " needs a " + kind_name(want) +
+                                           " plugin; '" + s.plugin + "' is a " +
+                                           kind_name(info->kind));
       } else {
-        check.add_all(registry->check_params(s.plugin, s.params, file, "stages." + s.role + ".params"));
+        check.add_all(
+            registry->check_params(s.plugin, s.params, file, "stages." + s.role + ".params"));
       }
     }
     p.stages[s.role] = std::move(s);
@@ -220,8 +231,9 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
   }
   for (const auto& f : p.features)
     if (f.use == FeatureUse::Check && !checked.count(f.name))
-      check.add(InputError(f.where, "feature '" + f.name +
-                                        "' has use: check but execution.success does not refer to it"));
+      check.add(InputError(
+          f.where,
+          "feature '" + f.name + "' has use: check but execution.success does not refer to it"));
 
   // Scenarios.
   std::set<std::string> scenario_names;
@@ -232,17 +244,20 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
     sc.backend = s["backend"];
     sc.teacher = s["teacher"];
     sc.where = location_of(s, file);
-    if (!scenario_names.insert(sc.name).second) check.add(s["name"], "duplicate scenario '" + sc.name + "'");
-    for (const auto& [role, overrides] : {std::pair{"backend", sc.backend}, std::pair{"teacher", sc.teacher}}) {
+    if (!scenario_names.insert(sc.name).second)
+      check.add(s["name"], "duplicate scenario '" + sc.name + "'");
+    for (const auto& [role, overrides] :
+         {std::pair{"backend", sc.backend}, std::pair{"teacher", sc.teacher}}) {
       if (!overrides) continue;
       const StageSpec* stage = p.stage(role);
       if (!stage) {
-        check.add(s[role], std::string("scenario overrides stage ") + role + ", which the pipeline does not declare");
+        check.add(s[role], std::string("scenario overrides stage ") + role +
+                               ", which the pipeline does not declare");
         continue;
       }
       if (registry && registry->find(stage->plugin))
-        check.add_all(registry->check_params(stage->plugin, merge_yaml(stage->params, overrides), file,
-                                               "scenarios." + sc.name + "." + role));
+        check.add_all(registry->check_params(stage->plugin, merge_yaml(stage->params, overrides),
+                                             file, "scenarios." + sc.name + "." + role));
     }
     p.scenarios.push_back(std::move(sc));
   }

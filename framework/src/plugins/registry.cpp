@@ -86,7 +86,8 @@ void PluginRegistry::scan(const fs::path& dir) {
   if (!fs::is_directory(dir, ec)) return;
   std::vector<fs::path> libs;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
-    if (e.path().extension() == ".so" && (e.is_regular_file() || e.is_symlink())) libs.push_back(e.path());
+    if (e.path().extension() == ".so" && (e.is_regular_file() || e.is_symlink()))
+      libs.push_back(e.path());
   }
   std::sort(libs.begin(), libs.end());
   for (const auto& lib : libs) load(lib);
@@ -104,14 +105,16 @@ bool PluginRegistry::load(const fs::path& file) {
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) {
     const char* err = dlerror();
-    return fail(std::string("cannot load as a shared library: ") + (err ? err : "unknown dlopen error"));
+    return fail(std::string("cannot load as a shared library: ") +
+                (err ? err : "unknown dlopen error"));
   }
   auto library = std::make_shared<Library>(handle, path);
   dlerror();
   void* sym = dlsym(handle, "ilbert_plugin_manifest");
   if (!sym)
-    return fail("no entry point 'ilbert_plugin_manifest' (not an ilbert plugin, or "
-                "ILBERT_REGISTER_PLUGIN is missing)");
+    return fail(
+        "no entry point 'ilbert_plugin_manifest' (not an ilbert plugin, or "
+        "ILBERT_REGISTER_PLUGIN is missing)");
   using EntryFn = const IlbertPluginManifest* (*)();
   const IlbertPluginManifest* m = nullptr;
   try {
@@ -127,9 +130,12 @@ bool PluginRegistry::load(const fs::path& file) {
                 std::to_string(kAbiVersion) + "; rebuild the plugin against this ilbert");
   if (!m->name || !*m->name) return fail("manifest has no plugin name");
   if (!m->kind || !parse_kind(m->kind))
-    return fail(std::string("plugin '") + m->name + "' has unknown kind '" + (m->kind ? m->kind : "") +
-                "' (known: demo_source, extractor, segmenter, condition_learner, planner, backend, teacher)");
-  if (!m->create || !m->destroy) return fail(std::string("plugin '") + m->name + "' has no factory");
+    return fail(std::string("plugin '") + m->name + "' has unknown kind '" +
+                (m->kind ? m->kind : "") +
+                "' (known: demo_source, extractor, segmenter, condition_learner, planner, backend, "
+                "teacher)");
+  if (!m->create || !m->destroy)
+    return fail(std::string("plugin '") + m->name + "' has no factory");
   if (auto it = entries_.find(m->name); it != entries_.end()) {
     return fail(std::string("duplicate plugin name '") + m->name + "', already provided by " +
                 find(m->name)->library.string());
@@ -141,7 +147,8 @@ bool PluginRegistry::load(const fs::path& file) {
     return fail(std::string("plugin '") + m->name + "': " + e.message());
   }
   entries_[m->name] = Entry{library, m};
-  plugins_.push_back(PluginInfo{m->name, *parse_kind(m->kind), m->version ? m->version : "", path, schema});
+  plugins_.push_back(
+      PluginInfo{m->name, *parse_kind(m->kind), m->version ? m->version : "", path, schema});
   return true;
 }
 
@@ -158,10 +165,14 @@ std::string PluginRegistry::names_of(PluginKind kind) const {
   return s.empty() ? "none" : s;
 }
 
-const JsonSchema& PluginRegistry::schema_of(const std::string& name) const { return schemas_.at(name); }
+const JsonSchema& PluginRegistry::schema_of(const std::string& name) const {
+  return schemas_.at(name);
+}
 
-std::vector<InputError> PluginRegistry::check_params(const std::string& name, const YAML::Node& params,
-                                                     const std::string& file, const std::string& path) const {
+std::vector<InputError> PluginRegistry::check_params(const std::string& name,
+                                                     const YAML::Node& params,
+                                                     const std::string& file,
+                                                     const std::string& path) const {
   if (!find(name)) return {};
   YAML::Node p = params.IsDefined() && !params.IsNull() ? params : YAML::Node(YAML::NodeType::Map);
   return schema_of(name).validate(p, file, path);
@@ -187,11 +198,15 @@ PluginPtr<Plugin> PluginRegistry::create_plugin(const std::string& name, PluginK
   try {
     raw = entry.manifest->create();
   } catch (const std::exception& e) {
-    throw InputError(SourceLocation{info->library.string()}, "plugin '" + name + "' constructor threw: " + e.what());
+    throw InputError(SourceLocation{info->library.string()},
+                     "plugin '" + name + "' constructor threw: " + e.what());
   } catch (...) {
-    throw InputError(SourceLocation{info->library.string()}, "plugin '" + name + "' constructor threw");
+    throw InputError(SourceLocation{info->library.string()},
+                     "plugin '" + name + "' constructor threw");
   }
-  if (!raw) throw InputError(SourceLocation{info->library.string()}, "plugin '" + name + "' factory returned null");
+  if (!raw)
+    throw InputError(SourceLocation{info->library.string()},
+                     "plugin '" + name + "' factory returned null");
   PluginPtr<Plugin> p(raw, PluginDeleter{entry.library, entry.manifest->destroy});
   try {
     p->configure(filled, context);

@@ -54,7 +54,8 @@ T get(const YAML::Node& n, const char* key, const std::string& file) {
   try {
     return n[key].as<T>();
   } catch (const YAML::Exception&) {
-    throw InputError(location_of(n[key], file), std::string("key '") + key + "' has the wrong type");
+    throw InputError(location_of(n[key], file),
+                     std::string("key '") + key + "' has the wrong type");
   }
 }
 
@@ -73,7 +74,8 @@ Recording Recording::load(const fs::path& dir) {
   Recording r;
   r.dir = dir;
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError(SourceLocation{dir.string()}, "not a recording folder");
+  if (!fs::is_directory(dir, ec))
+    throw InputError(SourceLocation{dir.string()}, "not a recording folder");
   const fs::path meta_file = dir / "meta.yaml";
   const std::string mf = meta_file.string();
   YAML::Node meta = load_yaml_file(meta_file);
@@ -81,20 +83,23 @@ Recording Recording::load(const fs::path& dir) {
   const int version = get<int>(meta, "ilbert_recording", mf);
   if (version != kRecordingVersion)
     throw InputError(location_of(meta["ilbert_recording"], mf),
-                     "unknown recording format version " + std::to_string(version) + " (this ilbert reads " +
-                         std::to_string(kRecordingVersion) + ")");
-  static const std::set<std::string> kKeys = {"ilbert_recording", "task", "participant", "demo", "fps",
-                                               "frames", "entities", "camera", "profile"};
+                     "unknown recording format version " + std::to_string(version) +
+                         " (this ilbert reads " + std::to_string(kRecordingVersion) + ")");
+  static const std::set<std::string> kKeys = {
+      "ilbert_recording", "task",     "participant", "demo",   "fps",
+      "frames",           "entities", "camera",      "profile"};
   for (const auto& kv : meta)
     if (!kKeys.count(kv.first.as<std::string>()))
-      throw InputError(location_of(kv.first, mf), "unknown key '" + kv.first.as<std::string>() + "'");
+      throw InputError(location_of(kv.first, mf),
+                       "unknown key '" + kv.first.as<std::string>() + "'");
   r.meta.task = get<std::string>(meta, "task", mf);
   r.meta.participant = get<std::string>(meta, "participant", mf);
   r.meta.demo = get<int>(meta, "demo", mf);
   r.meta.fps = get<double>(meta, "fps", mf);
   if (!(r.meta.fps > 0)) throw InputError(location_of(meta["fps"], mf), "fps must be positive");
   r.meta.frames = get<int>(meta, "frames", mf);
-  if (r.meta.frames < 0) throw InputError(location_of(meta["frames"], mf), "frames must not be negative");
+  if (r.meta.frames < 0)
+    throw InputError(location_of(meta["frames"], mf), "frames must not be negative");
   r.meta.entities = get<std::vector<std::string>>(meta, "entities", mf);
   if (meta["profile"]) r.meta.profile = get<std::string>(meta, "profile", mf);
   if (const auto& c = meta["camera"]) {
@@ -109,12 +114,14 @@ Recording Recording::load(const fs::path& dir) {
       throw InputError(location_of(c, mf), "camera width, height, fx and fy must be positive");
     if (c["position"]) {
       auto v = get<std::vector<double>>(c, "position", mf);
-      if (v.size() != 3) throw InputError(location_of(c["position"], mf), "position needs 3 numbers");
+      if (v.size() != 3)
+        throw InputError(location_of(c["position"], mf), "position needs 3 numbers");
       cam.position = Eigen::Vector3d(v[0], v[1], v[2]);
     }
     if (c["orientation"]) {
       auto v = get<std::vector<double>>(c, "orientation", mf);
-      if (v.size() != 4) throw InputError(location_of(c["orientation"], mf), "orientation needs qx qy qz qw");
+      if (v.size() != 4)
+        throw InputError(location_of(c["orientation"], mf), "orientation needs qx qy qz qw");
       cam.orientation = Eigen::Quaterniond(v[3], v[0], v[1], v[2]).normalized();
     }
     r.meta.camera = cam;
@@ -139,19 +146,24 @@ Recording Recording::load(const fs::path& dir) {
         continue;
       }
       if (cells.size() != 9)
-        throw InputError(where, "expected 9 columns (frame,entity,x,y,z,qx,qy,qz,qw), got " + std::to_string(cells.size()));
+        throw InputError(where, "expected 9 columns (frame,entity,x,y,z,qx,qy,qz,qw), got " +
+                                    std::to_string(cells.size()));
       int frame = parse_int(cells[0], where, "frame");
       if (frame < 0 || frame >= r.meta.frames)
-        throw InputError(where, "frame " + cells[0] + " outside 0.." + std::to_string(r.meta.frames - 1) +
+        throw InputError(where, "frame " + cells[0] + " outside 0.." +
+                                    std::to_string(r.meta.frames - 1) +
                                     " (meta.yaml frames: " + std::to_string(r.meta.frames) + ")");
       int e = track.entity_index(cells[1]);
       if (e < 0) throw InputError(where, "entity '" + cells[1] + "' is not listed in meta.yaml");
       Pose pose;
-      pose.position = Eigen::Vector3d(parse_number(cells[2], where, "x"), parse_number(cells[3], where, "y"),
-                                      parse_number(cells[4], where, "z"));
+      pose.position =
+          Eigen::Vector3d(parse_number(cells[2], where, "x"), parse_number(cells[3], where, "y"),
+                          parse_number(cells[4], where, "z"));
       Eigen::Quaterniond q(parse_number(cells[8], where, "qw"), parse_number(cells[5], where, "qx"),
-                           parse_number(cells[6], where, "qy"), parse_number(cells[7], where, "qz"));
-      pose.orientation = q.coeffs().allFinite() && q.norm() > 1e-9 ? q.normalized() : Eigen::Quaterniond::Identity();
+                           parse_number(cells[6], where, "qy"),
+                           parse_number(cells[7], where, "qz"));
+      pose.orientation = q.coeffs().allFinite() && q.norm() > 1e-9 ? q.normalized()
+                                                                   : Eigen::Quaterniond::Identity();
       track.set_pose(frame, e, pose);
     }
     r.poses = std::move(track);
@@ -170,7 +182,8 @@ Recording Recording::load(const fs::path& dir) {
       auto cells = split_csv(line);
       const SourceLocation where{lf, lineno, 0};
       if (lineno == 1) {
-        if (cells.empty() || cells[0] != "first") throw InputError(where, "expected the header first,last,action");
+        if (cells.empty() || cells[0] != "first")
+          throw InputError(where, "expected the header first,last,action");
         continue;
       }
       if (cells.size() != 3) throw InputError(where, "expected 3 columns (first,last,action)");
@@ -205,13 +218,15 @@ void Recording::save(const fs::path& out) const {
   if (meta.camera) {
     const auto& c = *meta.camera;
     y << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
-    y << YAML::Key << "width" << YAML::Value << c.width << YAML::Key << "height" << YAML::Value << c.height;
+    y << YAML::Key << "width" << YAML::Value << c.width << YAML::Key << "height" << YAML::Value
+      << c.height;
     y << YAML::Key << "fx" << YAML::Value << c.fx << YAML::Key << "fy" << YAML::Value << c.fy;
     y << YAML::Key << "cx" << YAML::Value << c.cx << YAML::Key << "cy" << YAML::Value << c.cy;
     y << YAML::Key << "position" << YAML::Value << YAML::Flow
       << std::vector<double>{c.position.x(), c.position.y(), c.position.z()};
     y << YAML::Key << "orientation" << YAML::Value << YAML::Flow
-      << std::vector<double>{c.orientation.x(), c.orientation.y(), c.orientation.z(), c.orientation.w()};
+      << std::vector<double>{c.orientation.x(), c.orientation.y(), c.orientation.z(),
+                             c.orientation.w()};
     y << YAML::EndMap;
   }
   y << YAML::EndMap;
@@ -231,20 +246,24 @@ void Recording::save(const fs::path& out) const {
   }
   if (labels) {
     std::string csv = "first,last,action\n";
-    for (const auto& s : *labels) csv += std::to_string(s.first) + "," + std::to_string(s.last) + "," + s.action + "\n";
+    for (const auto& s : *labels)
+      csv += std::to_string(s.first) + "," + std::to_string(s.last) + "," + s.action + "\n";
     write_file_atomic(out / "labels.csv", csv);
   }
 }
 
 std::vector<fs::path> find_recordings(const fs::path& dir) {
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError(SourceLocation{dir.string()}, "not a folder of recordings");
+  if (!fs::is_directory(dir, ec))
+    throw InputError(SourceLocation{dir.string()}, "not a folder of recordings");
   if (fs::exists(dir / "meta.yaml", ec)) return {dir};
   std::vector<fs::path> out;
   for (const auto& e : fs::directory_iterator(dir, ec))
     if (e.is_directory() && fs::exists(e.path() / "meta.yaml")) out.push_back(e.path());
   std::sort(out.begin(), out.end());
-  if (out.empty()) throw InputError(SourceLocation{dir.string()}, "holds no recording (no meta.yaml in it or its subfolders)");
+  if (out.empty())
+    throw InputError(SourceLocation{dir.string()},
+                     "holds no recording (no meta.yaml in it or its subfolders)");
   return out;
 }
 

@@ -106,7 +106,8 @@ Located follow(const YAML::Node& doc, const std::vector<std::string>& context) {
 /// For "...: 'name'." messages about unknown keys: the key node's mark.
 std::optional<YAML::Mark> unknown_key_mark(const YAML::Node& map, const std::string& description,
                                            std::string* key_out) {
-  static const std::regex kUnwanted(R"(could not be validated using 'properties' or 'additionalProperties' constraints: '(.*)'\.)");
+  static const std::regex kUnwanted(
+      R"(could not be validated using 'properties' or 'additionalProperties' constraints: '(.*)'\.)");
   std::smatch m;
   if (!map.IsMap() || !std::regex_search(description, m, kUnwanted)) return std::nullopt;
   for (const auto& kv : map)
@@ -133,11 +134,13 @@ std::string path_string(const std::vector<std::string>& context, const std::stri
 /// valijson's descriptions, made shorter and phrased for a YAML author.
 std::string humane(const std::string& description) {
   static const std::vector<std::pair<std::regex, std::string>> kRewrites = {
-      {std::regex(R"(Object contains a property that could not be validated using 'properties' or 'additionalProperties' constraints: '(.*)'\.)"),
+      {std::regex(
+           R"(Object contains a property that could not be validated using 'properties' or 'additionalProperties' constraints: '(.*)'\.)"),
        "unknown key '$1'"},
       {std::regex(R"(Missing required property '(.*)'\.)"), "missing required key '$1'"},
       {std::regex(R"(Value type not permitted by 'type' constraint\.)"), "wrong type"},
-      {std::regex(R"(Failed to match against any enum values\.)"), "value is not one of the allowed values"},
+      {std::regex(R"(Failed to match against any enum values\.)"),
+       "value is not one of the allowed values"},
   };
   for (const auto& [re, out] : kRewrites)
     if (std::regex_search(description, re)) return std::regex_replace(description, re, out);
@@ -183,14 +186,16 @@ JsonSchema JsonSchema::parse(std::string_view text, const std::string& name) {
   try {
     s.impl_->doc = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw InputError(SourceLocation{name, 0, 0}, std::string("params schema is not JSON: ") + e.what());
+    throw InputError(SourceLocation{name, 0, 0},
+                     std::string("params schema is not JSON: ") + e.what());
   }
   try {
     valijson::SchemaParser parser;
     valijson::adapters::NlohmannJsonAdapter adapter(s.impl_->doc);
     parser.populateSchema(adapter, s.impl_->schema);
   } catch (const std::exception& e) {
-    throw InputError(SourceLocation{name, 0, 0}, std::string("not a valid JSON Schema: ") + e.what());
+    throw InputError(SourceLocation{name, 0, 0},
+                     std::string("not a valid JSON Schema: ") + e.what());
   }
   return s;
 }
@@ -212,10 +217,11 @@ std::vector<InputError> JsonSchema::validate(const YAML::Node& doc, const std::s
   std::vector<InputError> out;
   for (size_t i = 0; i < errors.size(); ++i) {
     const std::string& d = errors[i].description;
-    const bool wrapper = d.rfind("Failed to validate against schema associated with property", 0) == 0 ||
-                         d.rfind("Failed to validate item #", 0) == 0 ||
-                         d.rfind("Failed to validate against child schema", 0) == 0 ||
-                         d.rfind("Failed to validate against schema associated with additional", 0) == 0;
+    const bool wrapper =
+        d.rfind("Failed to validate against schema associated with property", 0) == 0 ||
+        d.rfind("Failed to validate item #", 0) == 0 ||
+        d.rfind("Failed to validate against child schema", 0) == 0 ||
+        d.rfind("Failed to validate against schema associated with additional", 0) == 0;
     if (wrapper && errors.size() > 1) continue;
     Located at = follow(doc, errors[i].context);
     std::string key;
@@ -229,7 +235,8 @@ std::vector<InputError> JsonSchema::validate(const YAML::Node& doc, const std::s
     if (!dup) out.emplace_back(where, msg);
   }
   std::stable_sort(out.begin(), out.end(), [](const InputError& a, const InputError& b) {
-    return std::pair(a.where().line, a.where().column) < std::pair(b.where().line, b.where().column);
+    return std::pair(a.where().line, a.where().column) <
+           std::pair(b.where().line, b.where().column);
   });
   return out;
 }

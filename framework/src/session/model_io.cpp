@@ -35,14 +35,16 @@ double parse_bound(const YAML::Node& n, const std::string& file) {
   throw InputError(location_of(n, file), "'" + s + "' is not a number");
 }
 
-ConditionSet parse_set(const YAML::Node& n, const std::vector<std::string>& features, const std::string& file) {
+ConditionSet parse_set(const YAML::Node& n, const std::vector<std::string>& features,
+                       const std::string& file) {
   ConditionSet set;
   if (!n || n.IsNull()) return set;
   if (!n.IsMap()) throw InputError(location_of(n, file), "expected a map of feature: [lo, hi]");
   for (const auto& kv : n) {
     const std::string f = kv.first.as<std::string>();
     auto it = std::find(features.begin(), features.end(), f);
-    if (it == features.end()) throw InputError(location_of(kv.first, file), "unknown feature '" + f + "'");
+    if (it == features.end())
+      throw InputError(location_of(kv.first, file), "unknown feature '" + f + "'");
     if (!kv.second.IsSequence() || kv.second.size() != 2)
       throw InputError(location_of(kv.second, file), "expected [lo, hi]");
     Range r{parse_bound(kv.second[0], file), parse_bound(kv.second[1], file)};
@@ -63,7 +65,9 @@ std::vector<std::string> action_names(const TaskModel& m) {
 void save_model(const LearnedModel& m, const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw InputError(SourceLocation{dir.string()}, "cannot create the model folder: " + ec.message());
+  if (ec)
+    throw InputError(SourceLocation{dir.string()},
+                     "cannot create the model folder: " + ec.message());
   const auto& features = m.model.features;
   YAML::Emitter y;
   y << YAML::BeginMap;
@@ -99,12 +103,14 @@ void save_model(const LearnedModel& m, const fs::path& dir) {
 
 LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError(SourceLocation{dir.string()}, "not a model folder");
+  if (!fs::is_directory(dir, ec))
+    throw InputError(SourceLocation{dir.string()}, "not a model folder");
   const fs::path cf = dir / "conditions.yaml";
   const std::string file = cf.string();
   YAML::Node root = load_yaml_file(cf);
   if (!root.IsMap() || !root["ilbert_model"])
-    throw InputError(SourceLocation{file, 1, 1}, "not an ilbert model (no 'ilbert_model:' version key)");
+    throw InputError(SourceLocation{file, 1, 1},
+                     "not an ilbert model (no 'ilbert_model:' version key)");
   LearnedModel m;
   try {
     const int version = root["ilbert_model"].as<int>();
@@ -114,8 +120,9 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
                            std::to_string(kModelVersion) + ")");
     m.task = root["task"].as<std::string>();
     if (m.task != pipeline.task)
-      throw InputError(location_of(root["task"], file),
-                       "model learned for task '" + m.task + "', the pipeline is '" + pipeline.task + "'");
+      throw InputError(
+          location_of(root["task"], file),
+          "model learned for task '" + m.task + "', the pipeline is '" + pipeline.task + "'");
     m.model.features = root["features"].as<std::vector<std::string>>();
     if (m.model.features != pipeline.condition_features())
       throw InputError(location_of(root["features"], file),
@@ -124,16 +131,20 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
       ActionModel am;
       am.name = a["name"].as<std::string>();
       if (pipeline.action_index(am.name) < 0)
-        throw InputError(location_of(a["name"], file), "action '" + am.name + "' is not in the pipeline");
+        throw InputError(location_of(a["name"], file),
+                         "action '" + am.name + "' is not in the pipeline");
       am.pre = parse_set(a["pre"], m.model.features, file);
       am.post = parse_set(a["post"], m.model.features, file);
       m.model.actions.push_back(std::move(am));
     }
-    for (const auto& s : root["starts"]) m.model.starts.push_back(parse_set(s, m.model.features, file));
+    for (const auto& s : root["starts"])
+      m.model.starts.push_back(parse_set(s, m.model.features, file));
     m.model.goal = parse_set(root["goal"], m.model.features, file);
-    for (const auto& s : root["sequences"]) m.model.sequences.push_back(s.as<std::vector<std::string>>());
+    for (const auto& s : root["sequences"])
+      m.model.sequences.push_back(s.as<std::vector<std::string>>());
   } catch (const YAML::Exception& e) {
-    throw InputError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1}, "malformed model: " + e.msg);
+    throw InputError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1},
+                     "malformed model: " + e.msg);
   }
   const fs::path xf = dir / "bt.xml";
   m.tree = from_btcpp_xml(read_file(xf), xf.string());

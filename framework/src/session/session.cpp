@@ -65,7 +65,8 @@ PluginPtr<Backend> Session::make_backend(const std::string& scenario) {
       std::string known;
       for (const auto& s : pipeline_.scenarios) known += (known.empty() ? "" : ", ") + s.name;
       throw InputError(SourceLocation{pipeline_.file.string()},
-                       "unknown scenario '" + scenario + "' (declared: " + (known.empty() ? "none" : known) + ")");
+                       "unknown scenario '" + scenario +
+                           "' (declared: " + (known.empty() ? "none" : known) + ")");
     }
     backend = make<Backend>("backend", sc->backend ? &sc->backend : nullptr);
   }
@@ -85,8 +86,9 @@ Demonstration Session::prepare(const Recording& recording) {
   NoProgress quiet;
   PoseTrack track = extractor().extract(recording, entities, quiet);
   if (track.entities != entities || track.data.cols() != 7 * static_cast<long>(entities.size()))
-    throw LogicError("extractor '" + pipeline_.stage("extractor")->plugin +
-                     "' broke its contract: the pose track must hold the pipeline's entities in order");
+    throw LogicError(
+        "extractor '" + pipeline_.stage("extractor")->plugin +
+        "' broke its contract: the pose track must hold the pipeline's entities in order");
   FeatureComputer conditions(condition_feature_specs(pipeline_), entities, world());
   FeatureComputer classifier(classifier_feature_specs(pipeline_), entities, world());
   Demonstration d;
@@ -94,7 +96,8 @@ Demonstration Session::prepare(const Recording& recording) {
   d.features = conditions.compute(track);
   d.segments = segmenter().segment(classifier.compute(track), recording);
   if (d.segments.empty())
-    throw InputError(SourceLocation{recording.dir.string()}, "the segmenter found no action in this recording");
+    throw InputError(SourceLocation{recording.dir.string()},
+                     "the segmenter found no action in this recording");
   return d;
 }
 
@@ -121,7 +124,8 @@ namespace {
 /// Maps the tree's action indices (TaskModel order) to the backend's (pipeline order).
 class BackendRunner final : public ActionRunner {
  public:
-  BackendRunner(Backend& backend, std::vector<int> to_backend, const TaskModel& model, ExecutionReport& report)
+  BackendRunner(Backend& backend, std::vector<int> to_backend, const TaskModel& model,
+                ExecutionReport& report)
       : backend_(backend), to_backend_(std::move(to_backend)), model_(model), report_(report) {}
   Status start(int action) override {
     report_.actions_started.push_back(model_.actions.at(action).name);
@@ -142,19 +146,21 @@ class BackendRunner final : public ActionRunner {
   ExecutionReport& report_;
 };
 
-std::string describe_failure(const TreeExecutor& ex, const TickReport& r, const std::vector<double>& f,
-                             const TaskModel& model) {
+std::string describe_failure(const TreeExecutor& ex, const TickReport& r,
+                             const std::vector<double>& f, const TaskModel& model) {
   if (r.failed_condition < 0) return "the tree failed without a failing condition";
   const BtNode& n = ex.tree().node(r.failed_condition);
   std::ostringstream s;
   const auto& ctx = r.failed_context;
-  const char* role = ctx.role == ConditionRole::Goal ? "goal" : ctx.role == ConditionRole::Pre ? "pre-condition"
-                     : ctx.role == ConditionRole::Post ? "post-condition" : "condition";
+  const char* role = ctx.role == ConditionRole::Goal   ? "goal"
+                     : ctx.role == ConditionRole::Pre  ? "pre-condition"
+                     : ctx.role == ConditionRole::Post ? "post-condition"
+                                                       : "condition";
   s << role;
   if (ctx.action >= 0 && ctx.action < static_cast<int>(model.actions.size()))
     s << " of " << model.actions[ctx.action].name;
-  s << " " << n.feature << " in [" << n.condition.range.lo << ", " << n.condition.range.hi << "] failed: value "
-    << f.at(n.condition.feature);
+  s << " " << n.feature << " in [" << n.condition.range.lo << ", " << n.condition.range.hi
+    << "] failed: value " << f.at(n.condition.feature);
   return s.str();
 }
 
@@ -185,7 +191,9 @@ ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions
   std::vector<FeatureSpec> specs;
   for (const auto& name : model.model.features) {
     int i = pipeline_.feature_index(name);
-    if (i < 0) throw InputError(SourceLocation{pipeline_.file.string()}, "the model's feature '" + name + "' is not in this pipeline");
+    if (i < 0)
+      throw InputError(SourceLocation{pipeline_.file.string()},
+                       "the model's feature '" + name + "' is not in this pipeline");
     specs.push_back(pipeline_.features[i]);
   }
   FeatureComputer features(specs, entities, world());
@@ -235,12 +243,14 @@ ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions
   std::vector<double> check_values(checks.size());
   observe(checks, check_values, false);
   // Without a declared check, the tree's own verdict is all there is.
-  report.success = pipeline_.execution.success.empty() ? status == Status::Success
-                                                       : holds_all(pipeline_.execution.success, check_values);
+  report.success = pipeline_.execution.success.empty()
+                       ? status == Status::Success
+                       : holds_all(pipeline_.execution.success, check_values);
   if (status == Status::Failure)
     report.failure = describe_failure(executor, last, values, model.model);
   else if (status == Status::Running)
-    report.failure = "out of ticks (" + std::to_string(max_ticks) + ") with an action still running";
+    report.failure =
+        "out of ticks (" + std::to_string(max_ticks) + ") with an action still running";
   else if (!report.success)
     report.failure = "the tree reached its goal but the success check failed";
   return report;
