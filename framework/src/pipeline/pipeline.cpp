@@ -241,14 +241,15 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
     ScenarioSpec sc;
     sc.name = s["name"].as<std::string>();
     if (s["description"]) sc.description = s["description"].as<std::string>();
-    sc.backend = s["backend"];
-    sc.teacher = s["teacher"];
+    // Assigning a missing node would throw (yaml-cpp's "invalid node").
+    if (s["backend"]) sc.backend = s["backend"];
+    if (s["teacher"]) sc.teacher = s["teacher"];
     sc.where = location_of(s, file);
     if (!scenario_names.insert(sc.name).second)
       check.add(s["name"], "duplicate scenario '" + sc.name + "'");
     for (const auto& [role, overrides] :
          {std::pair{"backend", sc.backend}, std::pair{"teacher", sc.teacher}}) {
-      if (!overrides) continue;
+      if (!overrides || overrides.IsNull()) continue;
       const StageSpec* stage = p.stage(role);
       if (!stage) {
         check.add(s[role], std::string("scenario overrides stage ") + role +
