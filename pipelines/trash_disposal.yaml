@@ -38,13 +38,16 @@ actions:
     info: Move the open gripper to the trash, fingers around it.
   - name: grasp_trash
     primitive: grasp
-    params: {target: trash}
+    # approach: the last centimetre down to the grasp point first, where the
+    # tree's reactive fallback stopped Move-to-Trash (at its post-condition).
+    params: {target: trash, approach: true, offset: [0.0, 0.0, 0.02]}
     info: Close the gripper on the trash.
   - name: move_to_trashcan
     primitive: move_to
-    # 26 cm above the can's centre: the trash hangs 5 cm above the rim; the
-    # arc lifts it over the rim on the way.
-    params: {target: trashcan, offset: [0.0, 0.0, 0.26], arc: 0.12}
+    # 35 cm above the can's centre: on the straight way there from anywhere in
+    # the trash area the hanging trash clears the rim. A straight path keeps
+    # every feature converging together, as the humans' reaches do.
+    params: {target: trashcan, offset: [0.0, 0.0, 0.35]}
     info: Carry the trash above the trashcan opening.
   - name: release_trash
     primitive: release
@@ -56,7 +59,7 @@ actions:
     info: Move the open gripper to the lid's handle.
   - name: grasp_lid
     primitive: grasp
-    params: {target: lid}
+    params: {target: lid, approach: true, offset: [0.0, 0.0, 0.015]}
     info: Close the gripper on the lid's handle.
   - name: move_to_drop_off
     primitive: move_to
@@ -91,19 +94,18 @@ scenarios:
   - name: pregrasp_above
     description: >-
       Move-to-Trash stops at a pre-grasp pose 14 cm above the trash and
-      Grasp-Trash descends first, as the paper's robot did; its most frequent
+      Grasp-Trash descends from there, as the paper's robot did; its most frequent
       pre-condition failure (dis_hand_trash, §4.3.3, Table 4).
     backend:
       action_overrides:
         move_to_trash: {offset: [0.0, 0.0, 0.16]}
-        grasp_trash: {approach: true, offset: [0.0, 0.0, 0.02]}
   - name: release_height
     description: >-
       The robot releases the trash 12 cm higher than the humans did:
       Move-to-Trashcan's post-condition on dis_z_trash_trashcan fails (§4.2).
     backend:
       action_overrides:
-        move_to_trashcan: {offset: [0.0, 0.0, 0.38]}
+        move_to_trashcan: {offset: [0.0, 0.0, 0.47]}
   - name: trash_outside_area
     description: >-
       The trash lies 15 cm beyond the demonstrated area: Move-to-Trash's

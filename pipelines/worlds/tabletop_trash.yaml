@@ -28,6 +28,15 @@ entities:
     shape: {kind: cylinder, radius: 0.11, height: 0.28, hollow: true, wall: 0.005}
     position: [0.45, -0.25, 0.14]
 
+  # A pedal bin's inner bucket stands on the pedal mechanism: its floor is
+  # 4 cm above the table, so trash inside rests higher than trash on the table
+  # (dis_z_trash_trashcan tells the two apart, as the goal needs).
+  - name: trashcan_floor
+    description: Raised inner floor of the bin.
+    fixture: true
+    shape: {kind: cylinder, radius: 0.104, height: 0.04}
+    position: [0.45, -0.25, 0.025]
+
   - name: drop_off
     description: Mat where the lid is set aside.
     fixture: true

@@ -542,7 +542,9 @@ Recording SyntheticDemos::record(const DemoPlan& plan, std::uint64_t seed) const
         break;
       }
       case PrimitiveKind::Grasp:
-        if (spec.approach) human.move(spec.goal(scene), 0.0, spec.target);
+        // A hand already at the grasp point (within 2 cm) just closes.
+        if (spec.approach && (spec.goal(scene) - scene.tcp()).norm() > 0.02)
+          human.move(spec.goal(scene), 0.0, spec.target);
         human.close_on(spec.target);
         break;
       case PrimitiveKind::Release:

@@ -21,7 +21,7 @@ constexpr const char* kMoveToSchema = R"json({
     "target": {"description": "Entity to move to (its current position, tracked while moving).", "type": "string"},
     "position": {"description": "Fixed world position to move to, instead of a target.", "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
     "offset": {"description": "Added to the target position, world frame, metres.", "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "default": [0, 0, 0]},
-    "arc": {"description": "Upward bulge of the path at mid-way, metres (lifting over a rim).", "type": "number", "minimum": 0, "default": 0},
+    "arc": {"description": "Lift of the path, arc * sin(pi s) at fraction s, never above the higher end, metres (carrying over a rim).", "type": "number", "minimum": 0, "default": 0},
     "speed": {"description": "Top speed, m/s; 0 = the gripper's max_speed.", "type": "number", "minimum": 0, "default": 0},
     "timeout_s": {"description": "FAILURE if not there after this long, seconds.", "type": "number", "exclusiveMinimum": 0, "default": 30}
   }
@@ -143,7 +143,10 @@ Eigen::Vector3d path_point(const Eigen::Vector3d& from, const Eigen::Vector3d& t
                            double s) {
   s = std::clamp(s, 0.0, 1.0);
   Eigen::Vector3d p = from + s * (to - from);
-  p.z() += arc * std::sin(std::numbers::pi * s);
+  // Lifted, but never above the higher end: the height stays monotone, so a
+  // move's extremes are its ends, as they are for the humans' reaches.
+  if (arc > 0.0)
+    p.z() = std::min(p.z() + arc * std::sin(std::numbers::pi * s), std::max(from.z(), to.z()));
   return p;
 }
 

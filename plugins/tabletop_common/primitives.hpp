@@ -2,7 +2,8 @@
 // pipeline maps each task action onto one of them:
 //
 //   move_to  target: ENTITY | position: [x,y,z]; offset: [dx,dy,dz] (0);
-//            arc: m (0, an upward bulge of the path, peak at mid-way);
+//            arc: m (0; lifts the path by arc sin(pi s), never above its
+//            higher end, so the height changes monotonically);
 //            speed: m/s (0 = the gripper's max_speed); timeout_s (30)
 //   grasp    target: ENTITY; approach: bool (false: close where the gripper
 //            is; true: first move to target + offset); offset (0); timeout_s (10)
@@ -52,7 +53,7 @@ PrimitiveSpec parse_primitive(const ActionSpec& action, const YAML::Node& overri
                               const SceneModel& model);
 
 /// The point of a move's path at fraction s in [0, 1]: the straight segment
-/// from `from` to `to` lifted by arc * sin(pi s).
+/// from `from` to `to` lifted by arc * sin(pi s), capped at the higher end.
 Eigen::Vector3d path_point(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double arc,
                            double s);
 /// Length of that path (numerically, fine enough for speed control).
