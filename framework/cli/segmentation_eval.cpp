@@ -1,0 +1,333 @@
+// Leave-one-participant-out cross-validation of the segmenter (paper §4.3.1).
+#include "segmentation_eval.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "ilbert/features.hpp"
+
+namespace ilbert::cli {
+
+namespace fs = std::filesystem;
+
+std::vector<LabelledDemo> load_labelled_demos(Session& session, const std::string& dir,
+                                              Progress& progress) {
+  const Pipeline& p = session.pipeline();
+  std::vector<std::string> entities;
+  for (const auto& e : p.entities) entities.push_back(e.name);
+  FeatureComputer classifier(classifier_feature_specs(p), entities, session.world());
+  if (classifier.size() == 0)
+    throw InputError(SourceLocation{p.file.string()},
+                     "the pipeline declares no classifier features (`use: classifier` or `both`)");
+  const auto dirs = find_recordings(dir);
+  if (dirs.empty()) throw InputError(SourceLocation{dir}, "no recordings (meta.yaml) here");
+  std::vector<LabelledDemo> out;
+  NoProgress quiet;
+  for (const auto& d : dirs) {
+    Recording r = Recording::load(d);
+    if (!r.labels)
+      throw InputError(SourceLocation{(d / "labels.csv").string()},
+                       "recording has no labels.csv: training and evaluation need labels");
+    LabelledDemo demo;
+    demo.id = r.id();
+    demo.series.participant = r.meta.participant;
+    demo.series.features = classifier.compute(session.extractor().extract(r, entities, quiet));
+    demo.series.labels = *r.labels;
+    out.push_back(std::move(demo));
+    progress.update("recordings read", static_cast<long>(out.size()),
+                    static_cast<long>(dirs.size()));
+  }
+  return out;
+}
+
+PluginPtr<Segmenter> make_trainable_segmenter(const Pipeline& p, const PluginRegistry& registry,
+                                              const YAML::Node& overrides) {
+  const StageSpec* stage = p.stage("segmenter");
+  if (!stage)
+    throw InputError(SourceLocation{p.file.string()}, "the pipeline declares no stages.segmenter");
+  PluginContext ctx;
+  ctx.pipeline = &p;
+  ctx.role = "segmenter";
+  ctx.base_dir = p.dir;
+  ctx.where = stage->params_where;
+  ctx.where.file = p.file.string();
+  auto segmenter = registry.create<Segmenter>(stage->plugin, merge_yaml(stage->params, overrides), ctx);
+  if (!segmenter->trainable())
+    throw InputError(stage->where, "segmenter '" + stage->plugin +
+                                       "' is not trainable (use a pipeline whose segmenter is, "
+                                       "e.g. opencv_ml_window)");
+  return segmenter;
+}
+
+FrameScores frame_scores(const Confusion& c) {
+  const size_t k = c.size();
+  long total = 0, correct = 0;
+  std::vector<long> support(k, 0), predicted(k, 0);
+  for (size_t t = 0; t < k; ++t)
+    for (size_t q = 0; q < k; ++q) {
+      total += c[t][q];
+      support[t] += c[t][q];
+      predicted[q] += c[t][q];
+      if (t == q) correct += c[t][q];
+    }
+  FrameScores s;
+  if (total == 0) return s;
+  s.accuracy = static_cast<double>(correct) / total;
+  // scikit-learn's average="weighted": per-class scores weighted by support.
+  for (size_t i = 0; i < k; ++i) {
+    if (support[i] == 0) continue;
+    const double precision = predicted[i] ? static_cast<double>(c[i][i]) / predicted[i] : 0.0;
+    const double recall = static_cast<double>(c[i][i]) / support[i];
+    const double f1 =
+        precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0.0;
+    const double w = static_cast<double>(support[i]) / total;
+    s.precision += w * precision;
+    s.recall += w * recall;
+    s.f1 += w * f1;
+  }
+  return s;
+}
+
+namespace {
+
+std::string idle_class_of(const Pipeline& p) {
+  const StageSpec* stage = p.stage("segmenter");
+  if (stage && stage->params && stage->params["idle_class"])
+    return stage->params["idle_class"].as<std::string>();
+  return "nothing";
+}
+
+std::vector<int> labels_of(const Segmentation& s, int frames,
+                           const std::vector<std::string>& classes, int idle) {
+  std::vector<int> out(frames, idle);
+  for (const auto& seg : s) {
+    auto it = std::find(classes.begin(), classes.end(), seg.action);
+    const int c = it == classes.end() ? idle : static_cast<int>(it - classes.begin());
+    for (int f = std::max(0, seg.first); f <= std::min(frames - 1, seg.last); ++f) out[f] = c;
+  }
+  return out;
+}
+
+void add(Confusion& c, const std::vector<int>& truth, const std::vector<int>& predicted) {
+  for (size_t f = 0; f < truth.size(); ++f) ++c[truth[f]][predicted[f]];
+}
+
+void accumulate(FrameScores& sum, const FrameScores& s) {
+  sum.accuracy += s.accuracy;
+  sum.f1 += s.f1;
+  sum.precision += s.precision;
+  sum.recall += s.recall;
+}
+
+void divide(FrameScores& s, double n) {
+  s.accuracy /= n;
+  s.f1 /= n;
+  s.precision /= n;
+  s.recall /= n;
+}
+
+nlohmann::json scores_json(const FrameScores& s) {
+  return {{"accuracy", s.accuracy}, {"f1", s.f1}, {"precision", s.precision}, {"recall", s.recall}};
+}
+
+}  // namespace
+
+Evaluation evaluate_segmentation(const Pipeline& p, const PluginRegistry& registry,
+                                 const std::vector<LabelledDemo>& demos,
+                                 const EvalOptions& options, Progress& progress) {
+  Evaluation e;
+  for (const auto& a : p.actions) e.classes.push_back(a.name);
+  const std::string idle_name = idle_class_of(p);
+  if (std::find(e.classes.begin(), e.classes.end(), idle_name) == e.classes.end())
+    e.classes.push_back(idle_name);
+  const int idle = static_cast<int>(std::find(e.classes.begin(), e.classes.end(), idle_name) -
+                                    e.classes.begin());
+  const size_t k = e.classes.size();
+  std::vector<std::string> participants;
+  for (const auto& d : demos) {
+    if (std::find(participants.begin(), participants.end(), d.series.participant) ==
+        participants.end())
+      participants.push_back(d.series.participant);
+    e.frames += d.series.features.frames();
+  }
+  if (participants.size() < 2)
+    throw InputError("eval segmentation: leave-one-participant-out needs at least 2 participants");
+  e.participants = static_cast<int>(participants.size());
+  e.demonstrations = static_cast<int>(demos.size());
+  std::vector<std::vector<int>> truth;
+  std::vector<std::vector<std::string>> truth_sequence;
+  for (const auto& d : demos) {
+    truth.push_back(labels_of(d.series.labels, d.series.features.frames(), e.classes, idle));
+    Segmentation actions;
+    for (const auto& s : d.series.labels)
+      if (s.action != idle_name) actions.push_back(s);
+    truth_sequence.push_back(action_sequence(actions));
+  }
+  fs::create_directories(options.scratch);
+  const fs::path fold_model = options.scratch / "fold_model.yml";
+  const long steps = static_cast<long>(options.models.size() * participants.size());
+  long step = 0;
+  for (const auto& model : options.models) {
+    ModelEvaluation m;
+    m.model = model;
+    m.confusion_argmax = m.confusion_decoded = Confusion(k, std::vector<long>(k, 0));
+    int exact_argmax = 0, exact_decoded = 0, people_argmax = 0, people_decoded = 0;
+    for (const auto& held_out : participants) {
+      std::vector<LabelledSeries> training;
+      std::map<std::string, int> used;  // training participant -> demos in the train columns
+      std::vector<size_t> train_columns;
+      for (size_t i = 0; i < demos.size(); ++i) {
+        if (demos[i].series.participant == held_out) continue;
+        training.push_back(demos[i].series);
+        if (used[demos[i].series.participant]++ < options.train_demos) train_columns.push_back(i);
+      }
+      YAML::Node overrides;
+      overrides["classifier"] = model;
+      overrides["model_file"] = "";
+      overrides["decoder"] = "viterbi";
+      auto decoded = make_trainable_segmenter(p, registry, overrides);
+      const auto started = std::chrono::steady_clock::now();
+      decoded->train(training);
+      m.train_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      decoded->save(fold_model);
+      overrides["decoder"] = "argmax";
+      auto argmax = make_trainable_segmenter(p, registry, overrides);
+      argmax->load(fold_model);
+
+      Confusion train_c(k, std::vector<long>(k, 0)), test_c = train_c, decoded_c = train_c;
+      for (size_t i : train_columns) {
+        Recording r;
+        r.dir = demos[i].id;
+        const auto& f = demos[i].series.features;
+        add(train_c, truth[i], labels_of(argmax->segment(f, r), f.frames(), e.classes, idle));
+      }
+      bool all_argmax = true, all_decoded = true;
+      for (size_t i = 0; i < demos.size(); ++i) {
+        if (demos[i].series.participant != held_out) continue;
+        Recording r;
+        r.dir = demos[i].id;
+        const auto& f = demos[i].series.features;
+        const Segmentation by_argmax = argmax->segment(f, r);
+        const Segmentation by_decoder = decoded->segment(f, r);
+        add(test_c, truth[i], labels_of(by_argmax, f.frames(), e.classes, idle));
+        add(decoded_c, truth[i], labels_of(by_decoder, f.frames(), e.classes, idle));
+        const bool a = action_sequence(by_argmax) == truth_sequence[i];
+        const bool d = action_sequence(by_decoder) == truth_sequence[i];
+        exact_argmax += a;
+        exact_decoded += d;
+        all_argmax = all_argmax && a;
+        all_decoded = all_decoded && d;
+      }
+      people_argmax += all_argmax;
+      people_decoded += all_decoded;
+      accumulate(m.train, frame_scores(train_c));
+      accumulate(m.test, frame_scores(test_c));
+      accumulate(m.test_decoded, frame_scores(decoded_c));
+      for (size_t t = 0; t < k; ++t)
+        for (size_t q = 0; q < k; ++q) {
+          m.confusion_argmax[t][q] += test_c[t][q];
+          m.confusion_decoded[t][q] += decoded_c[t][q];
+        }
+      progress.update("folds (" + model + ")", ++step, steps);
+    }
+    const double folds = static_cast<double>(participants.size());
+    divide(m.train, folds);
+    divide(m.test, folds);
+    divide(m.test_decoded, folds);
+    m.train_seconds /= folds;
+    m.exact_argmax = static_cast<double>(exact_argmax) / demos.size();
+    m.exact_decoded = static_cast<double>(exact_decoded) / demos.size();
+    m.participants_argmax = people_argmax / folds;
+    m.participants_decoded = people_decoded / folds;
+    e.models.push_back(std::move(m));
+  }
+  std::error_code ec;
+  fs::remove(fold_model, ec);
+  return e;
+}
+
+nlohmann::json to_json(const Evaluation& e) {
+  nlohmann::json models = nlohmann::json::array();
+  for (const auto& m : e.models)
+    models.push_back({{"model", m.model},
+                      {"train", scores_json(m.train)},
+                      {"test", scores_json(m.test)},
+                      {"test_decoded", scores_json(m.test_decoded)},
+                      {"sequence_exact", {{"argmax", m.exact_argmax}, {"decoded", m.exact_decoded}}},
+                      {"participants_exact",
+                       {{"argmax", m.participants_argmax}, {"decoded", m.participants_decoded}}},
+                      {"train_seconds_per_fold", m.train_seconds},
+                      {"confusion", {{"argmax", m.confusion_argmax}, {"decoded", m.confusion_decoded}}}});
+  return {{"participants", e.participants},
+          {"demonstrations", e.demonstrations},
+          {"frames", e.frames},
+          {"classes", e.classes},
+          {"models", models}};
+}
+
+std::string to_markdown(const Evaluation& e) {
+  std::ostringstream s;
+  s << "Leave-one-participant-out over " << e.participants << " participants, "
+    << e.demonstrations << " demonstrations, " << e.frames << " frames\n\n"
+    << "| Model | Acc. train | Acc. test | F1 train | F1 test | Precision | Recall | F1 test "
+       "(decoded) | Exact seq. argmax | Exact seq. decoded | Participants argmax | Participants "
+       "decoded | Train s/fold |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  char buf[512];
+  for (const auto& m : e.models) {
+    std::snprintf(buf, sizeof buf,
+                  "| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | "
+                  "%.3f | %.2f |\n",
+                  m.model.c_str(), m.train.accuracy, m.test.accuracy, m.train.f1, m.test.f1,
+                  m.test.precision, m.test.recall, m.test_decoded.f1, m.exact_argmax,
+                  m.exact_decoded, m.participants_argmax, m.participants_decoded, m.train_seconds);
+    s << buf;
+  }
+  return s.str();
+}
+
+std::string confusion_svg(const Confusion& c, const std::vector<std::string>& classes,
+                          const std::string& title) {
+  const int k = static_cast<int>(classes.size());
+  const int cell = 44, left = 150, top = 50, bottom = 130;
+  const int width = left + k * cell + 20, height = top + k * cell + bottom;
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+    << "\" font-family=\"sans-serif\" font-size=\"11\">\n"
+    << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    << "<text x=\"" << left << "\" y=\"20\" font-size=\"13\">" << title << "</text>\n"
+    << "<text x=\"" << left << "\" y=\"38\">rows: true class, columns: predicted (share of the "
+       "row)</text>\n";
+  for (int t = 0; t < k; ++t) {
+    long row = 0;
+    for (int q = 0; q < k; ++q) row += c[t][q];
+    s << "<text x=\"" << left - 6 << "\" y=\"" << top + t * cell + cell / 2 + 4
+      << "\" text-anchor=\"end\">" << classes[t] << "</text>\n";
+    for (int q = 0; q < k; ++q) {
+      const double v = row ? static_cast<double>(c[t][q]) / row : 0.0;
+      const int shade = static_cast<int>(255 - 200 * v);
+      const int x = left + q * cell, y = top + t * cell;
+      s << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << cell << "\" height=\"" << cell
+        << "\" fill=\"rgb(" << shade << "," << shade << ",255)\" stroke=\"#ccc\"/>\n";
+      char num[16];
+      std::snprintf(num, sizeof num, "%.2f", v);
+      s << "<text x=\"" << x + cell / 2 << "\" y=\"" << y + cell / 2 + 4
+        << "\" text-anchor=\"middle\" fill=\"" << (v > 0.6 ? "white" : "black") << "\">" << num
+        << "</text>\n";
+    }
+  }
+  for (int q = 0; q < k; ++q) {
+    const int x = left + q * cell + cell / 2, y = top + k * cell + 8;
+    s << "<text x=\"" << x << "\" y=\"" << y << "\" text-anchor=\"end\" transform=\"rotate(-60 "
+      << x << " " << y << ")\">" << classes[q] << "</text>\n";
+  }
+  s << "</svg>\n";
+  return s.str();
+}
+
+}  // namespace ilbert::cli
