@@ -1,0 +1,91 @@
+// What the RGB-D renderer and the aruco_rgbd extractor share: which ArUco
+// marker sits where on which entity, and the pinhole camera of a recording.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+#include <Eigen/Geometry>
+#include <opencv2/aruco.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ilbert/error.hpp"
+#include "ilbert/recording.hpp"
+#include "ilbert/world.hpp"
+
+namespace ilbert::rgbd {
+
+/// One ArUco marker stuck on an entity. The marker is a flat square facing
+/// along the entity's +z (up for an upright object); `offset` is the marker
+/// centre in the entity frame, so entity = marker centre - R * offset.
+struct MarkerSpec {
+  std::string entity;
+  int id = 0;
+  double size = 0.05;  // side of the black square, metres (ArUco's markerLength)
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+};
+
+/// The markers of a scene and their dictionary.
+struct MarkerSet {
+  std::string dictionary_name = "DICT_4X4_50";
+  cv::Ptr<cv::aruco::Dictionary> dictionary;
+  std::vector<MarkerSpec> markers;
+
+  /// The marker with ArUco id `id`, or null.
+  const MarkerSpec* by_id(int id) const;
+  /// The marker on `entity`, or null.
+  const MarkerSpec* by_entity(const std::string& entity) const;
+};
+
+/// The OpenCV predefined dictionary named like its enum ("DICT_4X4_50").
+/// Throws InputError at `where` for an unknown name, listing the known ones.
+cv::Ptr<cv::aruco::Dictionary> dictionary_named(const std::string& name,
+                                                const SourceLocation& where);
+
+/// Reads `dictionary` and `markers` ({entity: {id, size, offset}}) from
+/// validated params. An offset missing there comes from the world entity's
+/// `marker_offset` key when `world` keeps one (WorldEntity::extra), else zero.
+/// Throws InputError for duplicate ids or an id outside the dictionary.
+MarkerSet read_marker_set(const YAML::Node& params, const SourceLocation& where,
+                          const World* world);
+
+/// The JSON Schema fragment of `dictionary` and `markers` (shared by the
+/// extractor's and the renderer's params so both read one YAML anchor).
+extern const char* const kMarkerParamsSchema;
+
+/// A recording's colour camera: intrinsics and world_T_camera.
+class PinholeCamera {
+ public:
+  explicit PinholeCamera(const CameraIntrinsics& intrinsics);
+
+  const CameraIntrinsics& intrinsics() const { return in_; }
+  int width() const { return in_.width; }
+  int height() const { return in_.height; }
+  cv::Matx33d matrix() const;
+
+  Eigen::Vector3d to_camera(const Eigen::Vector3d& world) const { return camera_T_world_ * world; }
+  Eigen::Vector3d to_world(const Eigen::Vector3d& camera) const { return world_T_camera_ * camera; }
+  const Eigen::Isometry3d& world_T_camera() const { return world_T_camera_; }
+  /// Pixel of a camera-frame point (z > 0 assumed).
+  Eigen::Vector2d project_camera(const Eigen::Vector3d& p) const {
+    return {in_.fx * p.x() / p.z() + in_.cx, in_.fy * p.y() / p.z() + in_.cy};
+  }
+  /// Camera-frame point at pixel (u, v) and depth z (metres, along the axis).
+  Eigen::Vector3d back_project(double u, double v, double z) const {
+    return {(u - in_.cx) * z / in_.fx, (v - in_.cy) * z / in_.fy, z};
+  }
+  /// Unit ray through pixel (u, v), camera frame.
+  Eigen::Vector3d ray(double u, double v) const {
+    return Eigen::Vector3d((u - in_.cx) / in_.fx, (v - in_.cy) / in_.fy, 1.0).normalized();
+  }
+
+ private:
+  CameraIntrinsics in_;
+  Eigen::Isometry3d world_T_camera_;
+  Eigen::Isometry3d camera_T_world_;
+};
+
+/// The same camera at `scale` times the resolution (intrinsics scaled).
+CameraIntrinsics scaled_intrinsics(const CameraIntrinsics& in, double scale);
+
+}  // namespace ilbert::rgbd

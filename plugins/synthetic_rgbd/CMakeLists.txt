@@ -1,0 +1,1 @@
+ilbert_add_plugin(synthetic_rgbd SOURCES plugin.cpp LIBRARIES aruco_rgbd_core tabletop_common)
