@@ -56,7 +56,7 @@ void register_train_segmenter(CLI::App& app, Options& opts, std::function<int()>
       Session session(load_pipeline(a->pipeline, registry.get()), *registry, progress);
       const auto demos = load_labelled_demos(session, a->demos, progress);
       YAML::Node overrides;
-      overrides["model_file"] = "";  // train from scratch, whatever the pipeline ships
+      overrides["model_file"] = untrained_model_file();  // train from scratch, whatever the pipeline ships
       if (!a->classifier.empty()) overrides["classifier"] = a->classifier;
       auto segmenter = make_trainable_segmenter(session.pipeline(), *registry, overrides);
       std::vector<LabelledSeries> examples;

@@ -44,6 +44,12 @@ std::vector<LabelledDemo> load_labelled_demos(Session& session, const std::strin
   return out;
 }
 
+YAML::Node untrained_model_file() {
+  YAML::Node empty("");
+  empty.SetTag("!");  // the YAML core schema reads an untagged empty scalar as null
+  return empty;
+}
+
 PluginPtr<Segmenter> make_trainable_segmenter(const Pipeline& p, const PluginRegistry& registry,
                                               const YAML::Node& overrides) {
   const StageSpec* stage = p.stage("segmenter");
@@ -55,7 +61,18 @@ PluginPtr<Segmenter> make_trainable_segmenter(const Pipeline& p, const PluginReg
   ctx.base_dir = p.dir;
   ctx.where = stage->params_where;
   ctx.where.file = p.file.string();
-  auto segmenter = registry.create<Segmenter>(stage->plugin, merge_yaml(stage->params, overrides), ctx);
+  // Only the overrides the plugin takes: a segmenter without a `classifier`
+  // param should fail as "not trainable", not on an unknown key.
+  YAML::Node taken;
+  if (const PluginInfo* info = registry.find(stage->plugin)) {
+    const auto schema = nlohmann::json::parse(info->params_schema, nullptr, false);
+    for (const auto& kv : overrides) {
+      const std::string key = kv.first.as<std::string>();
+      if (schema.is_object() && schema.contains("properties") && schema["properties"].contains(key))
+        taken[key] = kv.second;
+    }
+  }
+  auto segmenter = registry.create<Segmenter>(stage->plugin, merge_yaml(stage->params, taken), ctx);
   if (!segmenter->trainable())
     throw InputError(stage->where, "segmenter '" + stage->plugin +
                                        "' is not trainable (use a pipeline whose segmenter is, "
@@ -187,7 +204,7 @@ Evaluation evaluate_segmentation(const Pipeline& p, const PluginRegistry& regist
       }
       YAML::Node overrides;
       overrides["classifier"] = model;
-      overrides["model_file"] = "";
+      overrides["model_file"] = untrained_model_file();
       overrides["decoder"] = "viterbi";
       auto decoded = make_trainable_segmenter(p, registry, overrides);
       const auto started = std::chrono::steady_clock::now();

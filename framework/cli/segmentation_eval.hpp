@@ -29,6 +29,10 @@ struct LabelledDemo {
 std::vector<LabelledDemo> load_labelled_demos(Session& session, const std::string& dir,
                                               Progress& progress);
 
+/// An empty `model_file` param (a quoted "" YAML scalar, not null): train
+/// from scratch whatever model the pipeline ships.
+YAML::Node untrained_model_file();
+
 /// The pipeline's segmenter stage instantiated with `overrides` merged over
 /// its params. Throws InputError if the stage is missing or not trainable.
 PluginPtr<Segmenter> make_trainable_segmenter(const Pipeline& pipeline,

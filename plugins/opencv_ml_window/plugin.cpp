@@ -105,7 +105,7 @@ ILBERT_REGISTER_PLUGIN(OpencvMlWindow, "opencv_ml_window", "1.0.0", R"json({
     "model_file": {"description": "Trained model (from `ilbert train-segmenter`), relative to the pipeline file; empty = untrained (train it first).", "type": "string", "default": ""},
     "window_before": {"description": "Frames before each frame in its window (paper: 5).", "type": "integer", "minimum": 0, "default": 5},
     "window_after": {"description": "Frames after each frame in its window (paper: 5).", "type": "integer", "minimum": 0, "default": 5},
-    "samples_per_class": {"description": "Class balancing (§3.1): frames of every class in the training set, drawn without replacement from larger classes and repeated from smaller ones.", "type": "integer", "minimum": 1, "default": 400},
+    "samples_per_class": {"description": "Class balancing (§3.1): frames of every class in the training set, drawn without replacement from larger classes and repeated from smaller ones.", "type": "integer", "minimum": 1, "default": 1000},
     "idle_class": {"description": "Class of the frames outside every labelled action (the paper's 'Nothing'); never output as a segment.", "type": "string", "default": "nothing"},
     "decoder": {"description": "viterbi: most likely action sequence under the orders and lengths seen in training; argmax: the per-frame decision (the paper's).", "type": "string", "enum": ["viterbi", "argmax"], "default": "viterbi"},
     "min_segment_frames": {"description": "viterbi: shortest segment, frames; 0 = half the shortest training segment.", "type": "integer", "minimum": 0, "default": 0},
