@@ -99,6 +99,12 @@ const JsonSchema& params_schema() {
   return schema;
 }
 
+// with_defaults fills an absent object with its `default` ({}) but not that
+// object's own members; a second pass does (nesting here is two deep).
+YAML::Node filled(const YAML::Node& params) {
+  return params_schema().with_defaults(params_schema().with_defaults(params));
+}
+
 /// Minimum-jerk progress (Flash & Hogan): 10 t^3 - 15 t^4 + 6 t^5.
 double min_jerk(double t) {
   t = std::clamp(t, 0.0, 1.0);
@@ -284,7 +290,7 @@ void SyntheticDemos::configure(const YAML::Node& params, const PluginContext& co
   if (!context.pipeline)
     throw InputError(context.where,
                      "synthetic_demos runs inside a pipeline (it performs its actions)");
-  const YAML::Node full = params_schema().with_defaults(params);
+  const YAML::Node full = filled(params);
   fs::path world_file = context.pipeline->world;
   if (const std::string w = full["world"].as<std::string>(); !w.empty())
     world_file = context.base_dir / w;
@@ -298,7 +304,7 @@ void SyntheticDemos::configure(const YAML::Node& params, const PluginContext& co
 void SyntheticDemos::configure_with(const YAML::Node& params,
                                     std::shared_ptr<const SceneModel> model,
                                     const Pipeline& pipeline, const SourceLocation& where) {
-  const YAML::Node full = params_schema().with_defaults(params);
+  const YAML::Node full = filled(params);
   model_ = std::move(model);
   where_ = where;
   task_ = pipeline.task;

@@ -80,11 +80,14 @@ PrimitiveSpec parse_primitive(const ActionSpec& action, const YAML::Node& overri
                                        "' (sim_tabletop has move_to, grasp, release)");
   spec.kind = kind->second;
 
-  const YAML::Node params = merge_yaml(
-      action.params && action.params.IsMap() ? action.params : YAML::Node(YAML::NodeType::Map),
-      overrides);
+  const YAML::Node own =
+      action.params && action.params.IsMap() ? action.params : YAML::Node(YAML::NodeType::Map);
+  const YAML::Node params = merge_yaml(own, overrides);
   const std::string& file = action.where.file;
-  std::vector<InputError> errors = schema_of(spec.kind).validate(params, file);
+  // The pipeline's own params first: their nodes carry the marks (merging
+  // clones, and clones lose them); then what the overrides add.
+  std::vector<InputError> errors = schema_of(spec.kind).validate(own, file);
+  if (errors.empty()) errors = schema_of(spec.kind).validate(params, file);
   for (auto& e : errors)  // name the action: schema paths are relative to its params
     e = InputError(e.where(), "action '" + action.name + "' params: " + e.message());
   if (!errors.empty()) {
@@ -94,7 +97,9 @@ PrimitiveSpec parse_primitive(const ActionSpec& action, const YAML::Node& overri
   const YAML::Node full = schema_of(spec.kind).with_defaults(params);
 
   auto where_of = [&](const char* key) {
-    SourceLocation at = location_of(params[key], file);
+    const YAML::Node written =
+        overrides && overrides.IsMap() && overrides[key] ? overrides[key] : own[key];
+    SourceLocation at = location_of(written, file);
     return at.line > 0 ? at : action.where;
   };
   if (full["target"]) {

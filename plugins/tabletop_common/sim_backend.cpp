@@ -72,6 +72,12 @@ const JsonSchema& params_schema() {
   return schema;
 }
 
+// with_defaults fills an absent object with its `default` ({}) but not that
+// object's own members; a second pass does (nesting here is two deep).
+YAML::Node filled(const YAML::Node& params) {
+  return params_schema().with_defaults(params_schema().with_defaults(params));
+}
+
 SourceLocation located(const YAML::Node& node, const SourceLocation& fallback) {
   SourceLocation at = location_of(node, fallback.file);
   return at.line > 0 ? at : fallback;
@@ -80,7 +86,7 @@ SourceLocation located(const YAML::Node& node, const SourceLocation& fallback) {
 }  // namespace
 
 void SimTabletop::configure(const YAML::Node& params, const PluginContext& context) {
-  const YAML::Node full = params_schema().with_defaults(params);
+  const YAML::Node full = filled(params);
   std::filesystem::path world_file;
   if (const std::string w = full["world"].as<std::string>(); !w.empty())
     world_file = context.base_dir / w;
@@ -94,7 +100,7 @@ void SimTabletop::configure(const YAML::Node& params, const PluginContext& conte
 
 void SimTabletop::configure_with(const YAML::Node& params, std::shared_ptr<const SceneModel> model,
                                  const SourceLocation& where) {
-  params_ = params_schema().with_defaults(params);
+  params_ = filled(params);
   where_ = where;
   model_ = std::move(model);
   scene_ = std::make_unique<Scene>(model_);

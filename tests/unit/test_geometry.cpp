@@ -52,7 +52,11 @@ TEST_CASE("a hollow container collides through its walls, not its opening", "[ge
   CHECK_FALSE(pack.collides(at(0, 0, 0.10), can, can_pose));  // inside, free
   CHECK(pack.collides(at(0.10, 0, 0.10), can, can_pose));     // through the wall
   CHECK(pack.collides(at(0, 0, 0.02), can, can_pose));        // through the bottom
-  CHECK(pack.clearance(at(0, 0, 0.50), can, can_pose) == Approx(0.50 - 0.05 - 0.28).margin(1e-4));
+  // Right above the wall (the segment at angle 0 is centred at r - wall/2).
+  CHECK(pack.clearance(at(0.1075, 0, 0.50), can, can_pose) ==
+        Approx(0.50 - 0.05 - 0.28).margin(1e-4));
+  // Above the opening the nearest surface is the rim, off to the side.
+  CHECK(pack.clearance(at(0, 0, 0.50), can, can_pose) > 0.17);
 }
 
 TEST_CASE("containment: inside the container's volume", "[geometry]") {

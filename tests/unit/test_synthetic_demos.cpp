@@ -174,7 +174,8 @@ TEST_CASE("profiles: placement spread, lid, hand above the trash, robot-like mov
   const PoseTrack& r = *robot_like[0].poses;
   const Segment& reach = robot_like[0].labels->front();
   int single_axis = 0, moving = 0;
-  for (int f = reach.first + 1; f <= reach.last; ++f) {
+  const int hold = static_cast<int>(builtin_profiles().at("robot_like").hold_s * 30);
+  for (int f = reach.first + 1; f <= reach.last - hold; ++f) {  // not the still end
     const Eigen::Vector3d d = (r.pose(f, 3).position - r.pose(f - 1, 3).position).cwiseAbs();
     if (d.maxCoeff() < 1e-4) continue;
     ++moving;

@@ -200,7 +200,8 @@ const Shape& CollisionShape::shape() const { return impl_->shape; }
 bool CollisionShape::collides(const Pose& self, const CollisionShape& other,
                               const Pose& other_pose) const {
   const Eigen::Isometry3d a = to_isometry(self), b = to_isometry(other_pose);
-  const fcl::CollisionRequestd request;
+  fcl::CollisionRequestd request;
+  request.gjk_solver_type = fcl::GST_INDEP;  // as in clearance(): one solver for both
   for (const auto& pa : impl_->parts) {
     const fcl::Transform3d ta = a * pa.local;
     for (const auto& pb : other.impl_->parts) {
@@ -219,7 +220,11 @@ double CollisionShape::clearance(const Pose& self, const CollisionShape& other,
   double deepest = 0.0;
   bool touching = false;
   fcl::CollisionRequestd contact_request(1, true);  // one contact, with its depth
-  const fcl::DistanceRequestd distance_request;
+  contact_request.gjk_solver_type = fcl::GST_INDEP;
+  // FCL 0.7's default libccd GJK is off by centimetres for some box pairs
+  // (and not symmetric); its own GJK is exact for the primitives used here.
+  fcl::DistanceRequestd distance_request;
+  distance_request.gjk_solver_type = fcl::GST_INDEP;
   for (const auto& pa : impl_->parts) {
     const fcl::Transform3d ta = a * pa.local;
     for (const auto& pb : other.impl_->parts) {
