@@ -111,6 +111,26 @@ struct MarkerExtractor::Impl {
     return values[n / 2] / 1000.0;
   }
 
+  // The median depth within `radius` px of `at` among the pixels within
+  // `tolerance` of `expected`: a tracker box a few pixels off the marker still
+  // reads the marker's surface, not the table beside it.
+  double depth_near(const cv::Mat& depth_mm, cv::Point2d at, int radius, double expected,
+                    double tolerance) const {
+    if (depth_mm.empty() || !std::isfinite(expected)) return kNaN;
+    const int u = static_cast<int>(std::lround(at.x)), v = static_cast<int>(std::lround(at.y));
+    const int step = std::max(1, radius / 6);
+    std::vector<float> values;
+    for (int y = std::max(v - radius, 0); y <= std::min(v + radius, depth_mm.rows - 1); y += step)
+      for (int x = std::max(u - radius, 0); x <= std::min(u + radius, depth_mm.cols - 1);
+           x += step)
+        if (const auto d = depth_mm.at<std::uint16_t>(y, x);
+            d > 0 && std::abs(d / 1000.0 - expected) <= tolerance)
+          values.push_back(d);
+    if (values.empty()) return kNaN;
+    std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+    return values[values.size() / 2] / 1000.0;
+  }
+
   Eigen::Vector3d entity_position(const MarkerState& s, const Eigen::Vector3d& marker_camera) const {
     return camera.to_world(marker_camera) - s.entity_rotation * s.spec->offset;
   }
@@ -235,9 +255,13 @@ struct MarkerExtractor::Impl {
         ok = ok && s.tracker->update(color, box);
         const cv::Point2d c(box.x + box.width / 2.0, box.y + box.height / 2.0);
         ok = ok && c.x >= 0 && c.y >= 0 && c.x < color.cols && c.y < color.rows;
-        const double z = ok ? depth_at(depth_mm, c) : kNaN;
-        // A tracker that drifted onto something else shows as a jump in depth.
-        ok = ok && std::isfinite(z) && std::abs(z - s.depth) <= 2 * settings.depth_tolerance;
+        // Only depth near the last one counts: a tracker that drifted onto
+        // something else finds none and the entity is missing.
+        const int radius = std::max(settings.depth_window / 2,
+                                    static_cast<int>(std::min(box.width, box.height) / 4));
+        const double z = ok ? depth_near(depth_mm, c, radius, s.depth, settings.depth_tolerance)
+                            : kNaN;
+        ok = ok && std::isfinite(z);
         if (ok) {
           s.shift = c - s.centre;
           s.centre = c;

@@ -25,8 +25,8 @@
 namespace ilbert::rgbd {
 
 struct ExtractorSettings {
-  std::string tracker = "kcf";  // kcf | csrt | medianflow | mil | none
-  int tracker_max_frames = 30;  // longest run of frames a tracker alone may bridge
+  std::string tracker = "medianflow";  // medianflow | kcf | csrt | mil | none
+  int tracker_max_frames = 60;  // longest run of frames a tracker alone may bridge
   bool depth_correction = true;
   int depth_window = 5;           // px: median of valid depth in this square at the centre
   double depth_tolerance = 0.05;  // metres: depth further than this from the PnP estimate is rejected

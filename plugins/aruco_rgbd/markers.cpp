@@ -116,6 +116,17 @@ MarkerSet read_marker_set(const YAML::Node& params, const SourceLocation& where,
   return set;
 }
 
+YAML::Node with_all_defaults(const std::string& schema_text, const YAML::Node& params) {
+  const JsonSchema schema = JsonSchema::parse(schema_text, "params");
+  YAML::Node out = schema.with_defaults(params);
+  for (int pass = 0; pass < 8; ++pass) {
+    YAML::Node next = schema.with_defaults(out);
+    if (YAML::Dump(next) == YAML::Dump(out)) break;
+    out = next;
+  }
+  return out;
+}
+
 PinholeCamera::PinholeCamera(const CameraIntrinsics& intrinsics) : in_(intrinsics) {
   world_T_camera_ = Eigen::Isometry3d::Identity();
   world_T_camera_.linear() = intrinsics.orientation.normalized().toRotationMatrix();
@@ -125,6 +136,19 @@ PinholeCamera::PinholeCamera(const CameraIntrinsics& intrinsics) : in_(intrinsic
 
 cv::Matx33d PinholeCamera::matrix() const {
   return {in_.fx, 0, in_.cx, 0, in_.fy, in_.cy, 0, 0, 1};
+}
+
+CameraIntrinsics overhead_kinect_camera() {
+  CameraIntrinsics c;
+  c.width = 1280;
+  c.height = 720;
+  c.fx = c.fy = 605.0;
+  c.cx = 639.5;
+  c.cy = 359.5;
+  c.position = {0.40, -0.12, 0.85};
+  // Camera x = world -y, camera y = world -x, camera z = world -z.
+  c.orientation = Eigen::Quaterniond(0.0, std::sqrt(0.5), -std::sqrt(0.5), 0.0);
+  return c;
 }
 
 CameraIntrinsics scaled_intrinsics(const CameraIntrinsics& in, double scale) {

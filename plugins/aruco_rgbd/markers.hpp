@@ -53,6 +53,12 @@ MarkerSet read_marker_set(const YAML::Node& params, const SourceLocation& where,
 /// extractor's and the renderer's params so both read one YAML anchor).
 extern const char* const kMarkerParamsSchema;
 
+/// `params` with every default of `schema_text` filled in, nested objects
+/// that take their default ({}) included. JsonSchema::with_defaults does not
+/// descend into an object it has just defaulted, so it is applied until
+/// nothing changes.
+YAML::Node with_all_defaults(const std::string& schema_text, const YAML::Node& params);
+
 /// A recording's colour camera: intrinsics and world_T_camera.
 class PinholeCamera {
  public:
@@ -84,6 +90,11 @@ class PinholeCamera {
   Eigen::Isometry3d world_T_camera_;
   Eigen::Isometry3d camera_T_world_;
 };
+
+/// The synthetic scenes' camera (synthetic_rgbd's defaults): an Azure Kinect
+/// colour camera at 1280x720 (fx = fy = 605) 85 cm above the table at
+/// (0.40, -0.12), looking straight down, image right = world -y.
+CameraIntrinsics overhead_kinect_camera();
 
 /// The same camera at `scale` times the resolution (intrinsics scaled).
 CameraIntrinsics scaled_intrinsics(const CameraIntrinsics& in, double scale);

@@ -13,9 +13,12 @@ namespace {
 
 using namespace ilbert;
 
+const char* params_schema();
+
 class ArucoRgbd : public Extractor {
  public:
-  void configure(const YAML::Node& params, const PluginContext& context) override {
+  void configure(const YAML::Node& given, const PluginContext& context) override {
+    const YAML::Node params = rgbd::with_all_defaults(params_schema(), given);
     where_ = context.where;
     if (context.pipeline && !context.pipeline->world.empty())
       world_ = World::load(context.pipeline->world);
@@ -68,7 +71,8 @@ class ArucoRgbd : public Extractor {
 
 // The schema: the marker fragment shared with synthetic_rgbd, then this
 // extractor's own settings.
-static const char* params_schema() {
+namespace {
+const char* params_schema() {
   static const std::string text = std::string(R"json({
   "$schema": "http://json-schema.org/draft-07/schema#",
   "title": "aruco_rgbd params",
@@ -77,12 +81,12 @@ static const char* params_schema() {
   "additionalProperties": false,
   "properties": {)json") + ilbert::rgbd::kMarkerParamsSchema + R"json(,
     "tracker": {"description": "OpenCV tracker predicting a marker's image position while it is not detected, re-initialised at every detection: kcf, csrt, mil, medianflow (keypoint-based, like the paper's CMT) or none.",
-                "type": "string", "enum": ["kcf", "csrt", "mil", "medianflow", "none"], "default": "kcf"},
-    "tracker_max_frames": {"description": "Longest run of frames the tracker alone may bridge; beyond it the entity is missing.", "type": "integer", "minimum": 0, "default": 30},
+                "type": "string", "enum": ["kcf", "csrt", "mil", "medianflow", "none"], "default": "medianflow"},
+    "tracker_max_frames": {"description": "Longest run of frames the tracker alone may bridge; beyond it the entity is missing.", "type": "integer", "minimum": 0, "default": 60},
     "smooth": {"description": "Moving average window over the positions, frames (paper §3.1: 5). 1 = off.", "type": "integer", "minimum": 1, "default": 5},
     "depth_correction": {"description": "Lift each marker centre to 3D with the aligned depth (else the PnP estimate from the marker's corners).", "type": "boolean", "default": true},
     "depth_window": {"description": "Side of the square around the centre whose median valid depth is used, pixels.", "type": "integer", "minimum": 1, "maximum": 15, "default": 5},
-    "depth_tolerance": {"description": "Depth further than this from the PnP estimate is not the marker's surface (occlusion, hole): PnP is kept, metres. The tracker rejects a depth jump of twice this.", "type": "number", "exclusiveMinimum": 0, "default": 0.05},
+    "depth_tolerance": {"description": "Depth further than this from the PnP estimate is not the marker's surface (occlusion, hole): PnP is kept, metres. A tracked position reads only depth within this of the last one (else missing).", "type": "number", "exclusiveMinimum": 0, "default": 0.05},
     "roi_search": {"description": "Detect a marker seen in the previous frame only in a region around it; the whole frame is searched only while a marker is lost. false = whole frame at full resolution every frame.", "type": "boolean", "default": true},
     "roi_margin": {"description": "Region = the marker's box grown by this many marker sizes on each side, plus its last motion.", "type": "number", "minimum": 0, "default": 1.0},
     "roi_marker_px": {"description": "A region is downscaled so its marker is about this many pixels wide (corners are refined at full resolution).", "type": "number", "minimum": 16, "default": 48},
@@ -101,5 +105,6 @@ static const char* params_schema() {
 })json";
   return text.c_str();
 }
+}  // namespace
 
 ILBERT_REGISTER_PLUGIN(ArucoRgbd, "aruco_rgbd", "1.0.0", params_schema())

@@ -24,6 +24,7 @@ struct Primitive {
   Eigen::Vector3d half = Eigen::Vector3d::Zero();    // box half extents
   double radius = 0, half_height = 0, wall = 0;
   cv::Vec3f colour{200, 200, 200};  // BGR
+  bool fixture = false;
   int marker = -1;                  // sticker: index into textures
   double half_side = 0;             // sticker: half side including the white quiet zone
 };
@@ -172,6 +173,24 @@ float sample_bilinear(const cv::Mat& img, double x, double y) {
 
 }  // namespace
 
+std::vector<EntityState> states_at(const PoseTrack& track, int frame) {
+  std::vector<EntityState> states;
+  const int prev = std::max(frame - 1, 0), next = std::min(frame + 1, track.frames() - 1);
+  for (int e = 0; e < static_cast<int>(track.entities.size()); ++e) {
+    EntityState s;
+    s.name = track.entities[e];
+    const Pose p = track.pose(frame, e);
+    s.position = p.position;
+    s.orientation = p.orientation;
+    s.visible = p.valid();
+    const Pose a = track.pose(prev, e), b = track.pose(next, e);
+    if (next > prev && a.valid() && b.valid())
+      s.velocity = (b.position - a.position) * (track.fps / (next - prev));
+    states.push_back(s);
+  }
+  return states;
+}
+
 struct RgbdRenderer::Impl {
   PinholeCamera camera;
   RenderSettings settings;
@@ -197,6 +216,7 @@ RgbdRenderer::RgbdRenderer(const World& world, const MarkerSet& markers,
     p.pose = e.initial;
     p.offset = s.offset;
     p.colour = colour_of(e.name, e.fixture);
+    p.fixture = e.fixture;
     switch (s.kind) {
       case Shape::Kind::Box:
         p.kind = Kind::Box;
@@ -239,6 +259,17 @@ RgbdRenderer::RgbdRenderer(const World& world, const MarkerSet& markers,
     p.half_side = spec.size / 2 * tex.cells / (bits + 2);
     m.textures.push_back(std::move(tex));
     m.primitives.push_back(p);
+    // A marker on something without a shape (a glove's landmark) sits on a
+    // patch of glove, so depth around it is the hand's, not the table's.
+    if (const WorldEntity* e = world.find(spec.entity); !e || !e->shape) {
+      Primitive glove;
+      glove.kind = Kind::Box;
+      glove.entity = spec.entity;
+      glove.half = {1.4 * p.half_side, 1.4 * p.half_side, 0.006};
+      glove.offset = spec.offset - Eigen::Vector3d(0, 0, 0.0065);
+      glove.colour = cv::Vec3f(120, 150, 200);
+      m.primitives.push_back(glove);
+    }
   }
   const int w = camera.width, h = camera.height;
   m.rays.resize(static_cast<std::size_t>(w) * h);
@@ -360,6 +391,14 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
         const Eigen::Vector3d n_world = q.r_t.transpose() * hit.normal;
         const double shade = 0.55 + 0.45 * std::max(0.0, n_world.dot(m.light));
         cv::Vec3f c = p.colour;
+        if (p.fixture && m.settings.clutter_cell > 0) {
+          const Eigen::Vector3d local = q.eye_local + hit.t * d;
+          const auto cx = static_cast<long>(std::floor(local.x() / m.settings.clutter_cell));
+          const auto cy = static_cast<long>(std::floor(local.y() / m.settings.clutter_cell));
+          std::uint64_t hash = static_cast<std::uint64_t>(cx * 73856093L ^ cy * 19349663L);
+          hash = (hash ^ (hash >> 13)) * 0x5bd1e995ull;
+          c *= 0.6f + 0.8f * static_cast<float>((hash >> 20) % 1000) / 1000.0f;
+        }
         if (sticker) {
           const cv::Mat& tex = m.textures[p.marker].levels[q.level];
           const double scale = tex.cols / (2 * p.half_side);

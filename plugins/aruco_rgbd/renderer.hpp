@@ -2,8 +2,8 @@
 // shapes (boxes, cylinders, open bins) and the ArUco markers stuck on entities
 // (OpenCV's own marker images) into an aligned colour and depth frame, with
 // image noise, depth noise and motion blur proportional to each entity's image
-// speed. Ground truth for the extractor's tests; no hand body is drawn, only
-// the glove markers (the hand never hides an object's marker).
+// speed. Ground truth for the extractor's tests. Of the hand only the glove
+// patches carrying its markers are drawn (the hand never hides an object).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "aruco_rgbd/markers.hpp"
+#include "ilbert/pose_track.hpp"
 #include "ilbert/world.hpp"
 
 namespace ilbert::rgbd {
@@ -22,6 +23,10 @@ struct RenderSettings {
   bool motion_blur = true;
   double exposure = 1.0 / 60.0;  // shutter time, s: blur length = image speed * exposure
   int max_blur_samples = 48;     // samples along the longest blur streak
+  // Fixtures (the table, mats) are drawn as a patchwork of cells this wide
+  // (metres) with random brightness: clutter with edges and corners, as a
+  // real table has, so detection costs what it costs on real frames. 0 = plain.
+  double clutter_cell = 0.035;
 };
 
 /// One entity's state at the frame: pose plus world velocity (m/s) for the blur.
@@ -32,6 +37,10 @@ struct EntityState {
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
   bool visible = true;  // false: not drawn (a missing pose)
 };
+
+/// The states of every entity of `track` at `frame`: poses, velocities by
+/// central difference (the middle of the exposure), missing = not drawn.
+std::vector<EntityState> states_at(const PoseTrack& track, int frame);
 
 class RgbdRenderer {
  public:

@@ -18,13 +18,16 @@ namespace {
 using namespace ilbert;
 namespace fs = std::filesystem;
 
+const char* params_schema();
+
 Eigen::Vector3d vec3(const YAML::Node& n) {
   return {n[0].as<double>(), n[1].as<double>(), n[2].as<double>()};
 }
 
 class SyntheticRgbd : public DemoSource {
  public:
-  void configure(const YAML::Node& params, const PluginContext& context) override {
+  void configure(const YAML::Node& given, const PluginContext& context) override {
+    const YAML::Node params = rgbd::with_all_defaults(params_schema(), given);
     where_ = context.where;
     if (!context.pipeline || context.pipeline->world.empty())
       throw InputError(where_, "synthetic_rgbd runs inside a pipeline with a world");
@@ -37,6 +40,7 @@ class SyntheticRgbd : public DemoSource {
     if (auto errors = schema.validate(demo, where_.file, "stages.demos.params.demonstrator");
         !errors.empty())
       throw InputErrors(std::move(errors));
+    demo = rgbd::with_all_defaults(tabletop::kSyntheticDemosSchema, demo);
     demo["tracking"]["hand_noise"] = 0.0;
     demo["tracking"]["object_noise"] = 0.0;
     demo["tracking"]["dropout_probability"] = 0.0;
@@ -111,25 +115,11 @@ class SyntheticRgbd : public DemoSource {
     rgbd::LandmarkFrames landmarks;
     const std::vector<int> png{cv::IMWRITE_PNG_COMPRESSION, png_compression_};
     for (int f = 0; f < track.frames(); ++f) {
-      std::vector<rgbd::EntityState> states;
-      for (int e = 0; e < static_cast<int>(track.entities.size()); ++e) {
-        rgbd::EntityState s;
-        s.name = track.entities[e];
-        const Pose p = track.pose(f, e);
-        s.position = p.position;
-        s.orientation = p.orientation;
-        s.visible = p.valid();
-        // Central difference: the velocity at the middle of the exposure.
-        const Pose a = track.pose(std::max(f - 1, 0), e);
-        const Pose b = track.pose(std::min(f + 1, track.frames() - 1), e);
-        const int span = std::min(f + 1, track.frames() - 1) - std::max(f - 1, 0);
-        if (span > 0 && a.valid() && b.valid())
-          s.velocity = (b.position - a.position) * (track.fps / span);
-        states.push_back(s);
+      const std::vector<rgbd::EntityState> states = rgbd::states_at(track, f);
+      for (const auto& s : states)
         if (const auto n = landmark_names_.find(s.name); n != landmark_names_.end() && s.visible)
           landmarks[f][n->second] =
               camera.to_camera(s.position) + landmark_rng.normal3(landmark_noise_);
-      }
       cv::Mat color, depth;
       renderer.render(states, rng, color, depth);
       cv::imwrite(rgbd::frame_path(dir, "color", f).string(), color, png);
