@@ -42,7 +42,8 @@ void register_extract(CLI::App& app, Options& opts, std::function<int()>& run) {
         for (int e = 0; e < static_cast<int>(entities.size()); ++e) {
           int valid = 0;
           for (int f = 0; f < track.frames(); ++f) valid += track.pose(f, e).valid() ? 1 : 0;
-          coverage[entities[e]] = track.frames() ? static_cast<double>(valid) / track.frames() : 0.0;
+          coverage[entities[e]] =
+              track.frames() ? static_cast<double>(valid) / track.frames() : 0.0;
         }
         Recording result;
         result.meta = rec.meta;
@@ -51,7 +52,8 @@ void register_extract(CLI::App& app, Options& opts, std::function<int()>& run) {
         result.labels = rec.labels;
         result.poses = std::move(track);
         result.save(out);
-        list.push_back({{"recording", dir.string()}, {"out", out.string()}, {"coverage", coverage}});
+        list.push_back(
+            {{"recording", dir.string()}, {"out", out.string()}, {"coverage", coverage}});
         human += dir.string() + " -> " + out.string() + "\n";
       }
       emit(opts, {{"ok", true}, {"recordings", list}}, human);

@@ -121,8 +121,7 @@ struct MarkerExtractor::Impl {
     const int step = std::max(1, radius / 6);
     std::vector<float> values;
     for (int y = std::max(v - radius, 0); y <= std::min(v + radius, depth_mm.rows - 1); y += step)
-      for (int x = std::max(u - radius, 0); x <= std::min(u + radius, depth_mm.cols - 1);
-           x += step)
+      for (int x = std::max(u - radius, 0); x <= std::min(u + radius, depth_mm.cols - 1); x += step)
         if (const auto d = depth_mm.at<std::uint16_t>(y, x);
             d > 0 && std::abs(d / 1000.0 - expected) <= tolerance)
           values.push_back(d);
@@ -131,7 +130,8 @@ struct MarkerExtractor::Impl {
     return values[values.size() / 2] / 1000.0;
   }
 
-  Eigen::Vector3d entity_position(const MarkerState& s, const Eigen::Vector3d& marker_camera) const {
+  Eigen::Vector3d entity_position(const MarkerState& s,
+                                  const Eigen::Vector3d& marker_camera) const {
     return camera.to_world(marker_camera) - s.entity_rotation * s.spec->offset;
   }
 
@@ -196,7 +196,8 @@ struct MarkerExtractor::Impl {
       collect(dets);
     }
     const bool all = std::all_of(have.begin(), have.end(), [](char h) { return h != 0; });
-    if (!settings.roi_search || (!all && frame - last_full_search >= settings.full_search_interval)) {
+    if (!settings.roi_search ||
+        (!all && frame - last_full_search >= settings.full_search_interval)) {
       // The first search and every tenth are at full resolution: a small
       // marker that appears is not missed for good at the reduced one.
       const double scale =
@@ -259,8 +260,8 @@ struct MarkerExtractor::Impl {
         // something else finds none and the entity is missing.
         const int radius = std::max(settings.depth_window / 2,
                                     static_cast<int>(std::min(box.width, box.height) / 4));
-        const double z = ok ? depth_near(depth_mm, c, radius, s.depth, settings.depth_tolerance)
-                            : kNaN;
+        const double z =
+            ok ? depth_near(depth_mm, c, radius, s.depth, settings.depth_tolerance) : kNaN;
         ok = ok && std::isfinite(z);
         if (ok) {
           s.shift = c - s.centre;

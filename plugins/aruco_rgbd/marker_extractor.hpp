@@ -26,10 +26,11 @@ namespace ilbert::rgbd {
 
 struct ExtractorSettings {
   std::string tracker = "medianflow";  // medianflow | kcf | csrt | mil | none
-  int tracker_max_frames = 60;  // longest run of frames a tracker alone may bridge
+  int tracker_max_frames = 60;         // longest run of frames a tracker alone may bridge
   bool depth_correction = true;
-  int depth_window = 5;           // px: median of valid depth in this square at the centre
-  double depth_tolerance = 0.05;  // metres: depth further than this from the PnP estimate is rejected
+  int depth_window = 5;  // px: median of valid depth in this square at the centre
+  double depth_tolerance =
+      0.05;  // metres: depth further than this from the PnP estimate is rejected
   bool roi_search = true;
   double roi_margin = 1.0;       // region = marker box grown by this many marker sizes per side
   double roi_marker_px = 48;     // detect in a region downscaled so the marker is about this wide
@@ -51,8 +52,8 @@ class MarkerExtractor {
   /// `entities` in output order; entities without a marker stay missing here
   /// (landmark files fill them). `world` (may be null) gives each entity's
   /// fixed orientation for the marker offset.
-  MarkerExtractor(std::vector<std::string> entities, MarkerSet markers, const CameraIntrinsics& camera,
-                  ExtractorSettings settings, const World* world);
+  MarkerExtractor(std::vector<std::string> entities, MarkerSet markers,
+                  const CameraIntrinsics& camera, ExtractorSettings settings, const World* world);
   ~MarkerExtractor();
 
   /// One frame: BGR colour and uint16 depth in millimetres (may be empty:

@@ -28,8 +28,8 @@ class ArucoRgbd : public Extractor {
     if (context.pipeline)
       for (const auto& m : options_.markers.markers)
         if (context.pipeline->entity_index(m.entity) < 0)
-          throw InputError(where_, "aruco_rgbd: marker of '" + m.entity +
-                                       "', not an entity of the pipeline");
+          throw InputError(
+              where_, "aruco_rgbd: marker of '" + m.entity + "', not an entity of the pipeline");
     rgbd::ExtractorSettings& s = options_.settings;
     s.tracker = params["tracker"].as<std::string>();
     s.tracker_max_frames = params["tracker_max_frames"].as<int>();
@@ -50,14 +50,15 @@ class ArucoRgbd : public Extractor {
 
   PoseTrack extract(const Recording& recording, const std::vector<std::string>& entities,
                     Progress& progress) override {
-    rgbd::ExtractionResult r =
-        rgbd::extract_recording(recording, entities, options_, world_ ? &*world_ : nullptr, progress);
+    rgbd::ExtractionResult r = rgbd::extract_recording(recording, entities, options_,
+                                                       world_ ? &*world_ : nullptr, progress);
     for (const auto& c : r.coverage)
       if (c.missing > 0)
-        spdlog::info("{}: {} has a position in {:.1f}% of the frames ({} marker, {} tracker, {} "
-                     "landmark file, {} missing)",
-                     recording.dir.string(), c.entity, 100.0 * c.share(), c.marker, c.tracker,
-                     c.landmarks, c.missing);
+        spdlog::info(
+            "{}: {} has a position in {:.1f}% of the frames ({} marker, {} tracker, {} "
+            "landmark file, {} missing)",
+            recording.dir.string(), c.entity, 100.0 * c.share(), c.marker, c.tracker, c.landmarks,
+            c.missing);
     return std::move(r.track);
   }
 
@@ -79,7 +80,8 @@ const char* params_schema() {
   "description": "Entity positions from RGB-D frames: ArUco markers lifted to 3D with the aligned depth, a tracker while a marker is not detected, a moving average (paper §3.1). See docs/recording.md.",
   "type": "object",
   "additionalProperties": false,
-  "properties": {)json") + ilbert::rgbd::kMarkerParamsSchema + R"json(,
+  "properties": {)json") + ilbert::rgbd::kMarkerParamsSchema +
+                                  R"json(,
     "tracker": {"description": "OpenCV tracker predicting a marker's image position while it is not detected, re-initialised at every detection: kcf, csrt, mil, medianflow (keypoint-based, like the paper's CMT) or none.",
                 "type": "string", "enum": ["kcf", "csrt", "mil", "medianflow", "none"], "default": "medianflow"},
     "tracker_max_frames": {"description": "Longest run of frames the tracker alone may bridge; beyond it the entity is missing.", "type": "integer", "minimum": 0, "default": 60},

@@ -73,8 +73,8 @@ LandmarkFrames read_landmark_csv(const fs::path& file) {
       continue;
     }
     if (f.size() != 5)
-      throw InputError(at, "expected 5 fields (frame,landmark,x,y,z), got " +
-                               std::to_string(f.size()));
+      throw InputError(at,
+                       "expected 5 fields (frame,landmark,x,y,z), got " + std::to_string(f.size()));
     const double frame = number_or_nan(f[0], at);
     if (!std::isfinite(frame) || frame < 0 || frame != std::floor(frame))
       throw InputError(at, "frame '" + f[0] + "' is not a frame number");
@@ -182,14 +182,23 @@ ExtractionResult extract_recording(const Recording& rec, const std::vector<std::
       Pose pose;
       pose.position = r.positions[e];
       if (world)
-        if (const WorldEntity* w = world->find(entities[e])) pose.orientation = w->initial.orientation;
+        if (const WorldEntity* w = world->find(entities[e]))
+          pose.orientation = w->initial.orientation;
       result.track.set_pose(f, static_cast<int>(e), pose);
       EntityCoverage& c = result.coverage[e];
       switch (r.sources[e]) {
-        case Source::Marker: ++c.marker; break;
-        case Source::Tracker: ++c.tracker; break;
-        case Source::Landmarks: ++c.landmarks; break;
-        case Source::Missing: ++c.missing; break;
+        case Source::Marker:
+          ++c.marker;
+          break;
+        case Source::Tracker:
+          ++c.tracker;
+          break;
+        case Source::Landmarks:
+          ++c.landmarks;
+          break;
+        case Source::Missing:
+          ++c.missing;
+          break;
       }
     }
     progress.update("frames", f + 1, frames);

@@ -32,10 +32,10 @@ void write_landmark_csv(const std::filesystem::path& file, const LandmarkFrames&
 struct ExtractionOptions {
   MarkerSet markers;
   ExtractorSettings settings;
-  int smooth = 5;              // moving average window, frames (paper §3.1)
-  std::string landmarks_file;  // relative to the recording; empty = none
+  int smooth = 5;                                     // moving average window, frames (paper §3.1)
+  std::string landmarks_file;                         // relative to the recording; empty = none
   std::map<std::string, std::string> landmark_names;  // file's landmark name -> entity
-  bool require_frames = true;  // a recording without color/ is an error
+  bool require_frames = true;                         // a recording without color/ is an error
 };
 
 struct EntityCoverage {

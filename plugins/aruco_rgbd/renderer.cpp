@@ -19,14 +19,14 @@ enum class Kind { Box, Cylinder, Bin, Sticker };
 struct Primitive {
   Kind kind = Kind::Box;
   std::string entity;
-  Pose pose;                                        // world pose when no state names the entity
+  Pose pose;                                         // world pose when no state names the entity
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // centre in the entity frame
   Eigen::Vector3d half = Eigen::Vector3d::Zero();    // box half extents
   double radius = 0, half_height = 0, wall = 0;
   cv::Vec3f colour{200, 200, 200};  // BGR
   bool fixture = false;
-  int marker = -1;                  // sticker: index into textures
-  double half_side = 0;             // sticker: half side including the white quiet zone
+  int marker = -1;       // sticker: index into textures
+  double half_side = 0;  // sticker: half side including the white quiet zone
 };
 
 // A marker image at several resolutions, each `cells` x k pixels wide with a
@@ -106,8 +106,7 @@ void hit_disc(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double z, doub
   if (rho2 <= r_out * r_out && rho2 >= r_in * r_in) consider(t, Eigen::Vector3d(0, 0, normal_z), h);
 }
 
-bool hit_cylinder(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double r, double hh,
-                  Hit& h) {
+bool hit_cylinder(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double r, double hh, Hit& h) {
   h.t = kInf;
   double ta, tb;
   if (cylinder_roots(o, d, r, ta, tb)) {
@@ -340,11 +339,11 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
     }
     cv::Rect rect(0, 0, w, h);
     if (!behind)
-      rect = cv::Rect(cv::Point(static_cast<int>(std::floor(u0)) - 2,
-                                static_cast<int>(std::floor(v0)) - 2),
-                      cv::Point(static_cast<int>(std::ceil(u1)) + 3,
-                                static_cast<int>(std::ceil(v1)) + 3)) &
-             cv::Rect(0, 0, w, h);
+      rect =
+          cv::Rect(
+              cv::Point(static_cast<int>(std::floor(u0)) - 2, static_cast<int>(std::floor(v0)) - 2),
+              cv::Point(static_cast<int>(std::ceil(u1)) + 3, static_cast<int>(std::ceil(v1)) + 3)) &
+          cv::Rect(0, 0, w, h);
     if (rect.empty()) continue;
     q.rect = rect;
     if (p.kind == Kind::Sticker) {
@@ -375,12 +374,18 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
         Hit hit;
         bool ok = false;
         switch (p.kind) {
-          case Kind::Box: ok = hit_box(q.eye_local, d, p.half, hit); break;
+          case Kind::Box:
+            ok = hit_box(q.eye_local, d, p.half, hit);
+            break;
           case Kind::Cylinder:
             ok = hit_cylinder(q.eye_local, d, p.radius, p.half_height, hit);
             break;
-          case Kind::Bin: ok = hit_bin(q.eye_local, d, p.radius, p.half_height, p.wall, hit); break;
-          case Kind::Sticker: ok = hit_sticker(q.eye_local, d, p.half_side, hit); break;
+          case Kind::Bin:
+            ok = hit_bin(q.eye_local, d, p.radius, p.half_height, p.wall, hit);
+            break;
+          case Kind::Sticker:
+            ok = hit_sticker(q.eye_local, d, p.half_side, hit);
+            break;
         }
         if (!ok) continue;
         double& best = tbuf(v, u);
@@ -421,10 +426,9 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
         if (k < 0 || placed[k].velocity.squaredNorm() < 1e-10) continue;
         const std::size_t i = static_cast<std::size_t>(v) * w + u;
         // The streak this surface point draws while the shutter is open.
-        const Eigen::Vector3d p = eye + (tbuf(v, u) + (placed[k].p->kind == Kind::Sticker
-                                                           ? kStickerBias
-                                                           : 0.0)) *
-                                            m.rays[i];
+        const Eigen::Vector3d p =
+            eye +
+            (tbuf(v, u) + (placed[k].p->kind == Kind::Sticker ? kStickerBias : 0.0)) * m.rays[i];
         const Eigen::Vector3d a = m.camera.to_camera(p - placed[k].velocity * (e / 2));
         const Eigen::Vector3d b = m.camera.to_camera(p + placed[k].velocity * (e / 2));
         if (a.z() <= 0.01 || b.z() <= 0.01) continue;
@@ -462,9 +466,9 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
     const float* z0 = zbuf.ptr<float>(v);
     auto* dr = depth_mm.ptr<std::uint16_t>(v);
     for (int u = 0; u < w; ++u)
-      dr[u] = z0[u] > 0 ? static_cast<std::uint16_t>(std::clamp(zr[u] * 1000.0f + 0.5f, 1.0f,
-                                                                 65535.0f))
-                        : 0;
+      dr[u] = z0[u] > 0
+                  ? static_cast<std::uint16_t>(std::clamp(zr[u] * 1000.0f + 0.5f, 1.0f, 65535.0f))
+                  : 0;
   }
 }
 

@@ -151,7 +151,8 @@ const char* params_schema() {
   "additionalProperties": false,
   "properties": {
     "demonstrator": {"description": "Params of the synthetic demonstrators (synthetic_demos' schema); their tracking noise is replaced by the camera's.", "type": "object", "default": {}},
-)json") + ilbert::rgbd::kMarkerParamsSchema + R"json(,
+)json") + ilbert::rgbd::kMarkerParamsSchema +
+                                  R"json(,
     "camera": {
       "description": "The pinhole RGB-D camera (depth aligned to colour). Defaults: an Azure Kinect colour camera at 1280x720 above the table, looking down, image right = world -y.",
       "type": "object", "additionalProperties": false, "default": {},
