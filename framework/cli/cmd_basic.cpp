@@ -19,6 +19,7 @@ void register_commands(CLI::App& app, Options& opts, std::function<int()>& run) 
   register_learn(app, opts, run);
   register_execute(app, opts, run);
   register_run(app, opts, run);
+  register_extract(app, opts, run);
   register_segmentation(app, opts, run);
 }
 

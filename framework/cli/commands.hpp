@@ -16,6 +16,7 @@ void register_demos(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_learn(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_execute(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_run(CLI::App& app, Options& opts, std::function<int()>& run);
+void register_extract(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_segmentation(CLI::App& app, Options& opts, std::function<int()>& run);
 
 }  // namespace ilbert::cli
