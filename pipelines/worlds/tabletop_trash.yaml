@@ -41,16 +41,16 @@ entities:
     description: Mat where the lid is set aside.
     fixture: true
     shape: {kind: box, size: [0.28, 0.28, 0.004]}
-    position: [0.45, -0.62, 0.002]
+    position: [0.45, 0.70, 0.002]
 
   - name: lid
     description: Trashcan lid with a 3 cm handle on top; rests on the rim when on the can.
     shape: {kind: cylinder, radius: 0.12, height: 0.02}
-    position: [0.45, -0.62, 0.0145]
+    position: [0.45, 0.70, 0.0145]
     grasp_width: 0.03
 
 gripper:
-  home: [0.30, 0.0, 0.40]
+  home: [0.30, 0.30, 0.30]
   max_speed: 0.25
   max_acceleration: 1.0
   position_tolerance: 0.002

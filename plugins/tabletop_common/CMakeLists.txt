@@ -5,6 +5,7 @@ add_library(tabletop_common STATIC
   scene.cpp
   primitives.cpp
   sim_backend.cpp
+  sim_facts.cpp
   demonstrator.cpp
   profiles.cpp)
 target_include_directories(tabletop_common PUBLIC ${PROJECT_SOURCE_DIR}/plugins)

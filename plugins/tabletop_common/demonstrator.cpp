@@ -85,7 +85,8 @@ const char* const kSyntheticDemosSchema = R"json({
         "thumb": {"description": "Thumb tip landmark name.", "type": "string", "default": "hand.thumb"},
         "index": {"description": "Index fingertip landmark name.", "type": "string", "default": "hand.index"}
       }},
-    "participant_prefix": {"description": "Participant ids are this prefix and a 2-digit number.", "type": "string", "default": "p"}
+    "participant_prefix": {"description": "Participant ids are this prefix and a 2-digit number.", "type": "string", "default": "p"},
+    "label_lead_in": {"description": "Label the still frames before the first movement as the first action (the hand waiting at its start is where that action starts, so the start condition S(d) holds the resting start pose the robot also starts from); false: leave them unlabelled like the way back.", "type": "boolean", "default": true}
   }
 })json";
 
@@ -352,6 +353,7 @@ void SyntheticDemos::configure_with(const YAML::Node& params,
   tracking_.dropout_probability = full["tracking"]["dropout_probability"].as<double>();
   tracking_.dropout_max_frames = full["tracking"]["dropout_max_frames"].as<int>();
   participant_prefix_ = full["participant_prefix"].as<std::string>();
+  label_lead_in_ = full["label_lead_in"].as<bool>();
   const YAML::Node mix = full["pilot_mix"];
   pilot_mix_ = PilotMix{mix["right_angle"].as<double>(), mix["marginal_placement"].as<double>(),
                         mix["marginal_grasp"].as<double>(), mix["lid"].as<double>()};
@@ -537,7 +539,7 @@ Recording SyntheticDemos::record(const DemoPlan& plan, std::uint64_t seed) const
   Segmentation labels;
   for (std::size_t k = 0; k < steps.size(); ++k) {
     const PrimitiveSpec& spec = *steps[k];
-    const int first = human.frames();
+    const int first = k == 0 && label_lead_in_ ? 0 : human.frames();
     switch (spec.kind) {
       case PrimitiveKind::MoveTo: {
         Eigen::Vector3d goal = spec.goal(scene) + rng.normal3(profile.end_precision);

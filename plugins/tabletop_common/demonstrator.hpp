@@ -80,6 +80,7 @@ class SyntheticDemos : public DemoSource {
   TrackingNoise tracking_;
   std::string wrist_name_, thumb_name_, index_name_;
   std::string participant_prefix_ = "p";
+  bool label_lead_in_ = true;
   SourceLocation where_;
 };
 

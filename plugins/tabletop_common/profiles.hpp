@@ -53,11 +53,11 @@ struct Profile {
   bool start_above_first_target = false;  // hand starts above the first move's goal: it is skipped
   double above_height = 0.03;             // metres above that goal
   bool fixed_start = true;                // start and end at the gripper's home (§4.3.2)
-  double start_noise = 0.005;             // sd around home, metres
+  double start_noise = 0.002;             // sd around home, metres (hand at the gripper, §4.3.2)
   double start_spread = 0.10;             // not fixed: uniform within +-this around home
   double release_height_variation = 0.0;  // uniform +- on the height of a move before a release
   double hand_scale_variation = 0.0;      // relative sd of the wrist offset per participant
-  double idle_s = 0.5;                    // still, unlabelled, before and after the task
+  double idle_s = 1.0;                    // still before the first move and after the task, seconds
 };
 
 /// The built-in profiles: careful, natural, marginal_placement, robot_like,

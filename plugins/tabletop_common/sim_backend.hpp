@@ -52,6 +52,9 @@ class SimTabletop : public Backend {
   void halt(int action) override;
   void step(double dt) override;
   double time() const override { return time_; }
+  /// held:OBJ, open, in:OBJ:CONTAINER, on:OBJ:SUPPORT, at:MOVE_ACTION
+  /// (sim_facts.cpp): the ground truth simulated teachers read.
+  std::vector<std::string> facts() const override;
 
   const Scene& scene() const { return *scene_; }
   Scene& scene() { return *scene_; }

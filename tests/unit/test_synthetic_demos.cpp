@@ -102,9 +102,10 @@ TEST_CASE("demonstrations are labelled pose tracks at 30 fps in the recording fo
                                                         "hand.thumb", "hand.index"});
   CHECK(actions_of(rec) == std::vector<std::string>{"move_to_trash", "grasp_trash",
                                                     "move_to_trashcan", "release_trash"});
-  // Segments follow each other; idle frames before and after are unlabelled.
+  // Segments follow each other from the first frame (the still lead-in is
+  // the first action's); the way back at the end is unlabelled.
   const auto& s = *rec.labels;
-  CHECK(s.front().first > 0);
+  CHECK(s.front().first == 0);
   for (std::size_t k = 1; k < s.size(); ++k) CHECK(s[k].first == s[k - 1].last + 1);
   CHECK(s.back().last < rec.poses->frames() - 1);
   for (const auto& seg : s) CHECK(seg.last - seg.first >= 10);
@@ -175,7 +176,8 @@ TEST_CASE("profiles: placement spread, lid, hand above the trash, robot-like mov
   const Segment& reach = robot_like[0].labels->front();
   int single_axis = 0, moving = 0;
   const int hold = static_cast<int>(builtin_profiles().at("robot_like").hold_s * 30);
-  for (int f = reach.first + 1; f <= reach.last - hold; ++f) {  // not the still end
+  const int idle = static_cast<int>(builtin_profiles().at("robot_like").idle_s * 30);
+  for (int f = reach.first + idle + 1; f <= reach.last - hold; ++f) {  // not the still ends
     const Eigen::Vector3d d = (r.pose(f, 3).position - r.pose(f - 1, 3).position).cwiseAbs();
     if (d.maxCoeff() < 1e-4) continue;
     ++moving;
