@@ -2,6 +2,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "ilbert/refinement.hpp"
 #include "ilbert/session.hpp"
 
 namespace ilbert::cli {
@@ -18,6 +19,16 @@ nlohmann::json model_summary(const LearnedModel& m) {
           {"demonstrations", m.model.starts.size()}};
 }
 
+std::string human_model(const std::string& task, size_t recordings, const LearnedModel& m) {
+  std::ostringstream h;
+  h << task << ": " << recordings << " demonstrations -> " << m.model.actions.size()
+    << " actions (";
+  for (size_t i = 0; i < m.model.actions.size(); ++i)
+    h << (i ? ", " : "") << m.model.actions[i].name;
+  h << "), tree of " << m.tree.compacted().size() << " nodes\n";
+  return h.str();
+}
+
 nlohmann::json execution_summary(const ExecutionReport& r) {
   return {{"success", r.success}, {"tree_status", status_name(r.status)}, {"ticks", r.ticks},
           {"seconds", r.seconds}, {"actions_started", r.actions_started}, {"halted", r.halted},
@@ -29,12 +40,63 @@ std::string human_execution(const ExecutionReport& r) {
   s << (r.success ? "task done" : "task NOT done") << " after " << r.ticks << " ticks ("
     << r.seconds << " s simulated); actions:";
   for (const auto& a : r.actions_started) s << " " << a;
-  if (!r.halted.empty()) {
-    s << "; halted:";
-    for (const auto& a : r.halted) s << " " << a;
-  }
   if (!r.failure.empty()) s << "\n  why: " << r.failure;
   return s.str();
+}
+
+/// Table 4 of the paper: changes per action and feature, with totals.
+nlohmann::json table_json(const ChangeTable& t) {
+  return {
+      {"pre", t.pre}, {"post", t.post}, {"pre_total", t.pre_total}, {"post_total", t.post_total}};
+}
+
+std::string human_refinement(const RefinementReport& r) {
+  std::ostringstream s;
+  s << human_execution(r.execution) << "\n  " << r.questions << " questions, " << r.table.pre_total
+    << " pre-condition and " << r.table.post_total << " post-condition changes";
+  for (const auto& rec : r.records) {
+    s << "\n    " << rec.failure << (rec.action.empty() ? "" : " of " + rec.action) << " -> "
+      << rec.resolution;
+    for (const auto& c : rec.changes)
+      s << "\n      " << (c.action.empty() ? "goal" : c.action) << "." << c.side << "." << c.feature
+        << ": [" << c.before.lo << ", " << c.before.hi << "] -> [" << c.after.lo << ", "
+        << c.after.hi << "]";
+  }
+  return s.str();
+}
+
+/// Executes the model folder with the teacher if there is one (--teacher or
+/// stages.teacher) and without help otherwise; prints the summary.
+int execute_model(const Options& opts, Session& session, const fs::path& model_dir,
+                  const std::string& teacher_name, bool no_teacher, const ExecuteOptions& eo,
+                  nlohmann::json summary, const std::string& human_prefix) {
+  ModelStore store = ModelStore::open(model_dir, session.pipeline());
+  const bool with_teacher =
+      !no_teacher && (!teacher_name.empty() || session.pipeline().stage("teacher"));
+  std::string human;
+  bool ok = false;
+  if (with_teacher) {
+    auto teacher = session.make_teacher(teacher_name, eo.scenario);
+    Refiner refiner(session, store, *teacher);
+    RefinementReport r = refiner.execute(eo);
+    summary["execution"] = execution_summary(r.execution);
+    summary["changes"] = table_json(r.table);
+    summary["questions"] = r.questions;
+    summary["refinements"] = r.records.size();
+    summary["gave_up"] = r.gave_up;
+    human = human_refinement(r);
+    ok = r.execution.success;
+  } else {
+    ExecutionReport r = session.execute(store.model(), eo);
+    summary["execution"] = execution_summary(r);
+    human = human_execution(r);
+    ok = r.success;
+  }
+  summary["ok"] = ok;
+  summary["model"] = model_dir.string();
+  summary["revision"] = store.model().revision;
+  emit(opts, summary, human_prefix + human + "\nmodel: " + model_dir.string());
+  return ok ? kOk : kTaskFailed;
 }
 
 }  // namespace
@@ -49,39 +111,44 @@ void register_learn(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_option("--demos", a->demos, "Folder of recordings")->required();
   cmd->add_option("--out", a->out, "Model folder to write")->required();
   cmd->callback([&opts, &run, a] {
-    run = [&opts, a] {
+    run = [&opts, a]() -> int {
       auto registry = load_registry(opts);
       TerminalProgress progress(opts);
       Session session(load_pipeline(a->pipeline, registry.get()), *registry, progress);
-      auto demos = session.prepare_all(find_recordings(a->demos));
-      LearnedModel m = session.learn(demos);
+      auto recordings = find_recordings(a->demos);
+      LearnedModel m = session.learn(session.prepare_all(recordings));
       save_model(m, a->out);
       nlohmann::json j = model_summary(m);
       j["ok"] = true;
       j["model"] = a->out;
       emit(opts, j,
-           "learned " + std::to_string(m.model.actions.size()) + " actions, tree of " +
-               std::to_string(m.tree.compacted().size()) + " nodes -> " + a->out);
+           human_model(session.pipeline().task, recordings.size(), m) + "model: " + a->out);
       return kOk;
     };
   });
 }
 
 void register_execute(CLI::App& app, Options& opts, std::function<int()>& run) {
-  auto* cmd = app.add_subcommand("execute", "Run a learned model's tree on the pipeline's backend");
+  auto* cmd = app.add_subcommand(
+      "execute",
+      "Run a learned model's tree on the pipeline's backend, refining it with a teacher");
   struct Args {
     std::string pipeline, model, scenario, teacher;
     std::uint64_t seed = 1;
-    bool list = false;
+    bool list = false, no_teacher = false, undo = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file")->required();
-  cmd->add_option("--model", a->model, "Model folder (from learn or run)");
+  cmd->add_option("--model", a->model, "Model folder (from learn or run); refinements go there");
   cmd->add_option("--scenario", a->scenario, "A scenario declared in the pipeline");
   cmd->add_option("--seed", a->seed, "Seed of the start state");
+  cmd->add_option("--teacher", a->teacher,
+                  "Teacher plugin answering the refinement dialogue (default: stages.teacher)");
+  cmd->add_flag("--no-teacher", a->no_teacher, "Run without help: stop at the first failure");
+  cmd->add_flag("--undo", a->undo, "Undo the model's last confirmed change and exit");
   cmd->add_flag("--list-scenarios", a->list, "List the pipeline's scenarios and exit");
   cmd->callback([&opts, &run, a] {
-    run = [&opts, a] {
+    run = [&opts, a]() -> int {
       auto registry = load_registry(opts);
       Pipeline p = load_pipeline(a->pipeline, registry.get());
       if (a->list) {
@@ -99,27 +166,32 @@ void register_execute(CLI::App& app, Options& opts, std::function<int()>& run) {
         throw InputError("execute: --model DIR is required (or --list-scenarios)");
       TerminalProgress progress(opts);
       Session session(p, *registry, progress);
-      LearnedModel m = load_model(a->model, session.pipeline());
+      if (a->undo) {
+        ModelStore store = ModelStore::open(a->model, session.pipeline());
+        const bool undone = store.undo_last();
+        emit(opts, {{"ok", undone}, {"revision", store.model().revision}, {"model", a->model}},
+             undone ? "undid the last change; model at revision " +
+                          std::to_string(store.model().revision)
+                    : "nothing to undo");
+        return undone ? kOk : kTaskFailed;
+      }
       ExecuteOptions eo;
       eo.scenario = a->scenario;
       eo.seed = a->seed;
-      ExecutionReport r = session.execute(m, eo);
-      nlohmann::json j = execution_summary(r);
-      j["ok"] = r.success;
-      j["model"] = a->model;
-      emit(opts, j, human_execution(r));
-      return r.success ? kOk : kTaskFailed;
+      return execute_model(opts, session, a->model, a->teacher, a->no_teacher, eo,
+                           nlohmann::json::object(), "");
     };
   });
 }
 
 void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
-  auto* cmd =
-      app.add_subcommand("run", "The whole pipeline: demonstrations -> learning -> execution");
+  auto* cmd = app.add_subcommand(
+      "run", "The whole pipeline: demonstrations -> learning -> execution (with refinement)");
   struct Args {
-    std::string pipeline, out, scenario, profile;
+    std::string pipeline, out, scenario, profile, teacher;
     std::uint64_t seed = 1;
     int participants = 1;
+    bool no_teacher = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file")->required();
@@ -128,8 +200,13 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_option("--scenario", a->scenario, "Execute in this scenario");
   cmd->add_option("--seed", a->seed, "Seed of the demonstrations and of the start state");
   cmd->add_option("--profile", a->profile, "Participant profile of the demo source");
+  cmd->add_option("--participants", a->participants, "Participants to learn from")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--teacher", a->teacher,
+                  "Teacher plugin answering the refinement dialogue (default: stages.teacher)");
+  cmd->add_flag("--no-teacher", a->no_teacher, "Execute without help");
   cmd->callback([&opts, &run, a] {
-    run = [&opts, a] {
+    run = [&opts, a]() -> int {
       auto registry = load_registry(opts);
       TerminalProgress progress(opts);
       Session session(load_pipeline(a->pipeline, registry.get()), *registry, progress);
@@ -142,27 +219,17 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
       req.seed = a->seed;
       req.profile = a->profile;
       auto recordings = session.make_demos(req);
-      auto demos = session.prepare_all(recordings);
-      LearnedModel m = session.learn(demos);
+      LearnedModel m = session.learn(session.prepare_all(recordings));
+      std::error_code ec;
+      fs::remove(out / "model" / "history.jsonl", ec);  // a fresh model starts a fresh history
       save_model(m, out / "model");
       ExecuteOptions eo;
       eo.scenario = a->scenario;
       eo.seed = a->seed;
-      ExecutionReport r = session.execute(m, eo);
-      nlohmann::json j = model_summary(m);
-      j["execution"] = execution_summary(r);
-      j["ok"] = r.success;
-      j["recordings"] = (out / "recordings").string();
-      j["model"] = (out / "model").string();
-      std::ostringstream h;
-      h << p.task << ": " << recordings.size() << " demonstrations -> " << m.model.actions.size()
-        << " actions (";
-      for (size_t i = 0; i < m.model.actions.size(); ++i)
-        h << (i ? ", " : "") << m.model.actions[i].name;
-      h << "), tree of " << m.tree.compacted().size() << " nodes\n"
-        << human_execution(r) << "\nmodel: " << (out / "model").string();
-      emit(opts, j, h.str());
-      return r.success ? kOk : kTaskFailed;
+      nlohmann::json summary = model_summary(m);
+      summary["recordings"] = (out / "recordings").string();
+      return execute_model(opts, session, out / "model", a->teacher, a->no_teacher, eo, summary,
+                           human_model(p.task, recordings.size(), m));
     };
   });
 }

@@ -33,14 +33,17 @@ std::vector<std::string> SimTabletop::facts() const {
       if (objects[j].shape->shape().hollow && objects[j].shape->contains(pj, pi.position))
         out.push_back("in:" + objects[i].name + ":" + objects[j].name);
       const Eigen::AlignedBox3d bj = objects[j].shape->bounds(pj);
-      const bool above = bi.min().z() >= bj.max().z() - 1e-3 && bi.min().z() <= bj.max().z() + kOnTolerance;
+      const bool above =
+          bi.min().z() >= bj.max().z() - 1e-3 && bi.min().z() <= bj.max().z() + kOnTolerance;
       const bool over = pi.position.x() >= bj.min().x() && pi.position.x() <= bj.max().x() &&
                         pi.position.y() >= bj.min().y() && pi.position.y() <= bj.max().y();
-      if (above && over && !s.falling(static_cast<int>(i))) out.push_back("on:" + objects[i].name + ":" + objects[j].name);
+      if (above && over && !s.falling(static_cast<int>(i)))
+        out.push_back("on:" + objects[i].name + ":" + objects[j].name);
     }
   }
   for (const auto& p : primitives_)
-    if (p.kind == PrimitiveKind::MoveTo && (s.tcp() - p.goal(s)).norm() < kAtTolerance) out.push_back("at:" + p.action);
+    if (p.kind == PrimitiveKind::MoveTo && (s.tcp() - p.goal(s)).norm() < kAtTolerance)
+      out.push_back("at:" + p.action);
   return out;
 }
 

@@ -40,6 +40,12 @@ class Backend : public Plugin {
   /// Advances the world by dt seconds (a robot backend waits).
   virtual void step(double dt) = 0;
   virtual double time() const = 0;
+
+  /// Ground truth for simulated teachers and evaluations: symbolic facts of
+  /// the true state, e.g. "held:trash", "on:lid:trashcan", "in:trash:trashcan",
+  /// "at:move_to_trash" (the gripper is where that move action ends), "open".
+  /// A real robot knows none and returns an empty list.
+  virtual std::vector<std::string> facts() const { return {}; }
 };
 
 }  // namespace ilbert

@@ -23,6 +23,7 @@
 #include "ilbert/progress.hpp"
 #include "ilbert/recording.hpp"
 #include "ilbert/segmenter.hpp"
+#include "ilbert/teacher.hpp"
 #include "ilbert/world.hpp"
 
 namespace ilbert {
@@ -32,6 +33,8 @@ struct LearnedModel {
   std::string task;
   TaskModel model;
   BehaviorTree tree;
+  /// Confirmed refinements applied (history.jsonl entries); 0 = as learned.
+  long revision = 0;
 };
 
 /// Model folder format version (conditions.yaml `ilbert_model:`).
@@ -40,9 +43,12 @@ inline constexpr int kModelVersion = 1;
 /// Writes conditions.yaml, bt.xml, bt.dot and bt.svg into `dir`, each
 /// atomically (history.jsonl is the refinement engine's, append-only).
 void save_model(const LearnedModel& model, const std::filesystem::path& dir);
-/// Reads a model folder written by save_model. Throws InputError naming the
-/// file and line if it is missing, corrupt, or learned on other features.
+/// Reads a model folder written by save_model (without replaying
+/// history.jsonl: ModelStore does that). Throws InputError naming the file and
+/// line if it is missing, corrupt, or learned on other features.
 LearnedModel load_model(const std::filesystem::path& dir, const Pipeline& pipeline);
+/// The revision recorded in bt.xml (its `ilbert revision` comment), or -1.
+long tree_revision(const std::filesystem::path& dir);
 
 struct ExecuteOptions {
   std::string scenario;    // empty = none
@@ -92,6 +98,9 @@ class Session {
   Planner& planner();
   /// A fresh backend configured for `scenario` (empty = none), actions bound.
   PluginPtr<Backend> make_backend(const std::string& scenario);
+  /// The teacher `name` (empty = stages.teacher's plugin) with stages.teacher
+  /// params if it is that plugin, merged with the scenario's teacher overrides.
+  PluginPtr<Teacher> make_teacher(const std::string& name, const std::string& scenario);
 
  private:
   template <class T>

@@ -73,6 +73,7 @@ void save_model(const LearnedModel& m, const fs::path& dir) {
   y << YAML::BeginMap;
   y << YAML::Key << "ilbert_model" << YAML::Value << kModelVersion;
   y << YAML::Key << "task" << YAML::Value << m.task;
+  y << YAML::Key << "revision" << YAML::Value << m.revision;
   y << YAML::Key << "features" << YAML::Value << YAML::Flow << features;
   y << YAML::Key << "actions" << YAML::Value << YAML::BeginSeq;
   for (const auto& a : m.model.actions) {
@@ -98,7 +99,13 @@ void save_model(const LearnedModel& m, const fs::path& dir) {
   write_file_atomic(dir / "conditions.yaml", std::string(y.c_str()) + "\n");
   write_file_atomic(dir / "bt.dot", to_dot(m.tree, features, names));
   write_file_atomic(dir / "bt.svg", to_svg(m.tree, features, names));
-  write_file_atomic(dir / "bt.xml", to_btcpp_xml(m.tree, features, names));
+  // The revision comment lets a reader tell a bt.xml older than conditions.yaml
+  // (a crash between the two renames) and replay history.jsonl onto both.
+  std::string xml = to_btcpp_xml(m.tree, features, names);
+  const std::string stamp = "<!-- ilbert revision " + std::to_string(m.revision) + " -->\n";
+  const size_t decl = xml.rfind("?>", 64);
+  xml.insert(decl == std::string::npos ? 0 : xml.find('\n', decl) + 1, stamp);
+  write_file_atomic(dir / "bt.xml", xml);
 }
 
 LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
@@ -123,6 +130,7 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
       throw InputError(
           location_of(root["task"], file),
           "model learned for task '" + m.task + "', the pipeline is '" + pipeline.task + "'");
+    if (root["revision"]) m.revision = root["revision"].as<long>();
     m.model.features = root["features"].as<std::vector<std::string>>();
     if (m.model.features != pipeline.condition_features())
       throw InputError(location_of(root["features"], file),
@@ -152,6 +160,20 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
   for (const auto& a : m.model.actions) names.push_back(a.name);
   bind_names(m.tree, m.model.features, names, xf.string());
   return m;
+}
+
+long tree_revision(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir / "bt.xml", ec)) return -1;
+  const std::string text = read_file(dir / "bt.xml");
+  const std::string key = "<!-- ilbert revision ";
+  const size_t at = text.find(key);
+  if (at == std::string::npos || at > 256) return -1;
+  try {
+    return std::stol(text.substr(at + key.size(), 20));
+  } catch (...) {
+    return -1;
+  }
 }
 
 }  // namespace ilbert

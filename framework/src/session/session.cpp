@@ -6,6 +6,7 @@
 
 #include "ilbert/features.hpp"
 #include "ilbert/session.hpp"
+#include "session/backend_runner.hpp"
 
 namespace ilbert {
 
@@ -74,6 +75,27 @@ PluginPtr<Backend> Session::make_backend(const std::string& scenario) {
   return backend;
 }
 
+PluginPtr<Teacher> Session::make_teacher(const std::string& name, const std::string& scenario) {
+  const StageSpec* stage = pipeline_.stage("teacher");
+  const std::string plugin = name.empty() ? (stage ? stage->plugin : std::string()) : name;
+  if (plugin.empty())
+    throw InputError(SourceLocation{pipeline_.file.string()},
+                     "no teacher: declare stages.teacher or pass --teacher NAME");
+  YAML::Node params =
+      stage && stage->plugin == plugin ? stage->params : YAML::Node(YAML::NodeType::Map);
+  if (!scenario.empty()) {
+    const ScenarioSpec* sc = pipeline_.scenario(scenario);
+    if (sc && sc->teacher && !sc->teacher.IsNull()) params = merge_yaml(params, sc->teacher);
+  }
+  PluginContext ctx;
+  ctx.pipeline = &pipeline_;
+  ctx.role = "teacher";
+  ctx.base_dir = pipeline_.dir;
+  ctx.where = stage ? stage->params_where : SourceLocation{pipeline_.file.string()};
+  ctx.where.file = pipeline_.file.string();
+  return registry_.create<Teacher>(plugin, params, ctx);
+}
+
 std::vector<fs::path> Session::make_demos(const DemoRequest& request) {
   auto dirs = demo_source().produce(request, progress_);
   spdlog::info("{} recordings from stages.demos", dirs.size());
@@ -119,110 +141,25 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
   return m;
 }
 
-namespace {
-
-/// Maps the tree's action indices (TaskModel order) to the backend's (pipeline order).
-class BackendRunner final : public ActionRunner {
- public:
-  BackendRunner(Backend& backend, std::vector<int> to_backend, const TaskModel& model,
-                ExecutionReport& report)
-      : backend_(backend), to_backend_(std::move(to_backend)), model_(model), report_(report) {}
-  Status start(int action) override {
-    report_.actions_started.push_back(model_.actions.at(action).name);
-    spdlog::info("start {}", model_.actions.at(action).name);
-    return backend_.start(to_backend_.at(action));
-  }
-  Status update(int action) override { return backend_.update(to_backend_.at(action)); }
-  void halt(int action) override {
-    report_.halted.push_back(model_.actions.at(action).name);
-    spdlog::info("halt {}", model_.actions.at(action).name);
-    backend_.halt(to_backend_.at(action));
-  }
-
- private:
-  Backend& backend_;
-  std::vector<int> to_backend_;
-  const TaskModel& model_;
-  ExecutionReport& report_;
-};
-
-std::string describe_failure(const TreeExecutor& ex, const TickReport& r,
-                             const std::vector<double>& f, const TaskModel& model) {
-  if (r.failed_condition < 0) return "the tree failed without a failing condition";
-  const BtNode& n = ex.tree().node(r.failed_condition);
-  std::ostringstream s;
-  const auto& ctx = r.failed_context;
-  const char* role = ctx.role == ConditionRole::Goal   ? "goal"
-                     : ctx.role == ConditionRole::Pre  ? "pre-condition"
-                     : ctx.role == ConditionRole::Post ? "post-condition"
-                                                       : "condition";
-  s << role;
-  if (ctx.action >= 0 && ctx.action < static_cast<int>(model.actions.size()))
-    s << " of " << model.actions[ctx.action].name;
-  s << " " << n.feature << " in [" << n.condition.range.lo << ", " << n.condition.range.hi
-    << "] failed: value " << f.at(n.condition.feature);
-  return s.str();
-}
-
-/// The success check's conditions index its own feature list, in order.
-bool holds_all(const ConditionSet& success, const std::vector<double>& values) {
-  for (size_t i = 0; i < success.size(); ++i)
-    if (!success[i].range.contains(values[i])) return false;
-  return true;
-}
-
-}  // namespace
-
 ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions& options) {
   ExecutionReport report;
   auto backend = make_backend(options.scenario);
   backend->reset(options.seed);
+  ExecutionWorld world(pipeline_, this->world(), model.model, *backend);
 
-  std::vector<int> to_backend;
-  for (const auto& a : model.model.actions) {
-    int idx = pipeline_.action_index(a.name);
-    if (idx < 0)
-      throw InputError(SourceLocation{pipeline_.file.string()},
-                       "the model's action '" + a.name + "' is not an action of this pipeline");
-    to_backend.push_back(idx);
-  }
-  std::vector<std::string> entities;
-  for (const auto& e : pipeline_.entities) entities.push_back(e.name);
-  std::vector<FeatureSpec> specs;
-  for (const auto& name : model.model.features) {
-    int i = pipeline_.feature_index(name);
-    if (i < 0)
-      throw InputError(SourceLocation{pipeline_.file.string()},
-                       "the model's feature '" + name + "' is not in this pipeline");
-    specs.push_back(pipeline_.features[i]);
-  }
-  FeatureComputer features(specs, entities, world());
-  std::vector<FeatureSpec> check_specs;
-  for (const auto& name : pipeline_.execution.success_features)
-    check_specs.push_back(pipeline_.features[pipeline_.feature_index(name)]);
-  FeatureComputer checks(check_specs, entities, world());
-
-  TreeExecutor executor(model.tree, features.size());
-  BackendRunner runner(*backend, to_backend, model.model, report);
-  const double dt = 1.0 / pipeline_.execution.tick_hz;
+  TreeExecutor executor(model.tree, world.features.size());
+  BackendRunner runner(*backend, world.to_backend, model.model, report);
   const long max_ticks = options.max_ticks > 0 ? options.max_ticks : pipeline_.execution.max_ticks;
   // A failed root with no action running means the world only changes by
   // itself (an object still falling): wait this long before calling it stuck.
-  const long settle_ticks = std::max<long>(1, std::lround(pipeline_.execution.tick_hz));
+  const long settle_ticks = world.settle_ticks();
 
-  std::vector<double> values(features.size());
-  std::vector<Pose> previous;
-  auto observe = [&](FeatureComputer& fc, std::vector<double>& out, bool advance) {
-    PoseFrame frame = backend->observe(entities);
-    fc.compute_frame(frame.poses, previous.empty() ? nullptr : &previous, dt, out.data());
-    if (advance) previous = frame.poses;
-  };
-
+  std::vector<double> values(world.features.size());
   long failing = 0;
   Status status = Status::Running;
   TickReport last;
   for (long t = 0; t < max_ticks; ++t) {
-    observe(features, values, true);
+    world.observe(values, true);
     status = executor.tick(values.data(), runner);
     last = executor.last_tick();
     if (options.on_tick) options.on_tick(last, values);
@@ -230,22 +167,10 @@ ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions
     if (status == Status::Success) break;
     failing = status == Status::Failure ? failing + 1 : 0;
     if (failing >= settle_ticks) break;
-    backend->step(dt);
+    backend->step(world.dt);
   }
   executor.halt(runner);
-  for (long t = 0; t < settle_ticks; ++t) backend->step(dt);  // let released objects come to rest
-
-  report.status = status;
-  report.seconds = backend->time();
-  report.feature_names = model.model.features;
-  observe(features, values, false);
-  report.final_features = values;
-  std::vector<double> check_values(checks.size());
-  observe(checks, check_values, false);
-  // Without a declared check, the tree's own verdict is all there is.
-  report.success = pipeline_.execution.success.empty()
-                       ? status == Status::Success
-                       : holds_all(pipeline_.execution.success, check_values);
+  world.finish(report, status, values);
   if (status == Status::Failure)
     report.failure = describe_failure(executor, last, values, model.model);
   else if (status == Status::Running)
@@ -276,6 +201,11 @@ void validate_with_plugins(const Pipeline& pipeline, const PluginRegistry& regis
   if (pipeline.stage("segmenter")) collect([&] { session->segmenter(); });
   if (pipeline.stage("learner")) collect([&] { session->learner(); });
   if (pipeline.stage("planner")) collect([&] { session->planner(); });
+  if (pipeline.stage("teacher")) {
+    collect([&] { session->make_teacher("", ""); });
+    for (const auto& s : pipeline.scenarios)
+      if (s.teacher && !s.teacher.IsNull()) collect([&] { session->make_teacher("", s.name); });
+  }
   if (pipeline.stage("backend")) {
     collect([&] { session->make_backend(""); });
     for (const auto& s : pipeline.scenarios) collect([&] { session->make_backend(s.name); });

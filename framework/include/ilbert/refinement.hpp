@@ -1,0 +1,148 @@
+// Interactive refinement at run time (paper §3.3, Alg. 3, Figure 8).
+//
+// A Refiner ticks a learned tree on the backend like Session::execute, and
+// when the tree gets stuck it asks a teacher and changes the model:
+//   - a pre-condition fails (before or during an action): "I am trying to <a>
+//     next. Right?" Yes: the most helpful action is suggested, the user
+//     confirms or picks another, and its failed pre-conditions are widened
+//     (Alg. 3). No: the user names the right action, the tree is backtracked
+//     to the post-conditions that sent the tick the wrong way, and those are
+//     adapted to the current values (Alg. 3).
+//   - a post-condition is not met after an action returned SUCCESS: "Did <a>
+//     succeed?" Yes: its post-condition is adapted; no: it is retried.
+//   - an unseen state no shown action can resolve: the user demonstrates the
+//     missing actions; their conditions are learned (Alg. 1) and the tree is
+//     grown at the failed condition (§3.3.3); nothing else is rebuilt.
+// After every change the adjacent actions' conditions are re-adapted (Alg. 1
+// loop) and the robot continues without asking (§4.3.4).
+//
+// Every confirmed change is appended to history.jsonl and flushed before the
+// robot continues; the model folder is then rewritten atomically. ModelStore
+// replays the history onto a folder that a crash left behind, so a kill -9 at
+// any moment loses nothing that was confirmed.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ilbert/session.hpp"
+#include "ilbert/teacher.hpp"
+
+namespace ilbert {
+
+/// One range of the model that a refinement changed.
+struct RangeChange {
+  std::string action;  // empty for the goal
+  std::string side;    // "pre", "post" or "goal"
+  std::string feature;
+  Range before, after;
+};
+
+/// One confirmed change: one line of history.jsonl.
+struct RefinementRecord {
+  long revision = 0;
+  std::string failure;  // "pre_condition", "post_condition", "unseen_state", "undo"
+  std::string action;   // the action the failure concerns ("" = the goal)
+  std::string failed_feature;
+  std::string resolution;  // "widen_pre", "adapt_post", "backtrack_post", "grow", "undo"
+  std::vector<std::pair<std::string, std::string>> dialogue;  // question, answer
+  std::vector<std::string> feature_names;
+  std::vector<double> feature_values;
+  std::vector<RangeChange> changes;
+  /// grow (and the undo of a grow): the actions added, the tree before and after.
+  std::vector<ActionModel> added_actions;
+  std::vector<std::vector<std::string>> added_sequences;
+  std::vector<ConditionSet> added_starts;
+  std::string tree_before_xml, tree_after_xml;
+  std::string scenario;
+  std::uint64_t seed = 0;
+  long tick = 0;
+  long undoes = -1;  // undo: the revision it reverts
+};
+
+/// A model folder with its history: what `execute --model DIR` resumes from.
+class ModelStore {
+ public:
+  /// Loads `dir` (save_model's files) and replays every history.jsonl entry
+  /// newer than the folder's files. Throws InputError like load_model, or for
+  /// a corrupt history line (a truncated last line, never confirmed, is
+  /// ignored with a warning).
+  static ModelStore open(const std::filesystem::path& dir, const Pipeline& pipeline);
+
+  const std::filesystem::path& dir() const { return dir_; }
+  LearnedModel& model() { return model_; }
+  const LearnedModel& model() const { return model_; }
+  const std::vector<RefinementRecord>& history() const { return history_; }
+
+  /// Applies `record` (its changes are already in model(); this assigns the
+  /// next revision), appends it to history.jsonl, flushes, then rewrites the
+  /// model files atomically.
+  void commit(RefinementRecord record);
+
+  /// Reverts the latest change not yet undone, as a new "undo" record.
+  /// Returns false if there is nothing to undo.
+  bool undo_last();
+
+ private:
+  void write_files();
+  std::filesystem::path dir_;
+  LearnedModel model_;
+  std::vector<RefinementRecord> history_;
+};
+
+/// Applies a record's effect to a model (range values, added actions, tree).
+void apply_record(LearnedModel& model, const RefinementRecord& record);
+
+/// Sets every RangeCondition of the tree to the model's current range for its
+/// role (pre/post of its action, goal).
+void sync_tree_ranges(BehaviorTree& tree, const TaskModel& model);
+
+/// Alg. 3: widens `r` to include `value` with margin epsilon * |value| beyond
+/// it (the paper's (1 -/+ epsilon) * value for positive values, mirrored for
+/// negative ones). Returns true if `r` changed.
+bool adapt_range(Range& r, double value, double epsilon);
+
+struct RefineOptions {
+  double epsilon = 0.1;  // Alg. 3
+  int max_changes = 40;  // give up (and report) after this many in one run
+  /// Wait this many ticks with the root failing before calling it stuck (an
+  /// object may still be falling); 0 = one second of ticks.
+  long settle_ticks = 0;
+};
+
+/// Table 4 of the paper: changes per action and feature, for pre- and
+/// post-conditions, with totals.
+struct ChangeTable {
+  std::map<std::string, std::map<std::string, int>> pre, post;  // action -> feature -> count
+  int pre_total = 0, post_total = 0;
+  void add(const RangeChange& c);
+};
+
+struct RefinementReport {
+  ExecutionReport execution;
+  std::vector<RefinementRecord> records;  // this run's, in order
+  ChangeTable table;
+  int questions = 0;
+  bool gave_up = false;  // max_changes reached
+};
+
+class Refiner {
+ public:
+  /// All references must outlive the refiner.
+  Refiner(Session& session, ModelStore& store, Teacher& teacher, RefineOptions options = {});
+  ~Refiner();
+  RefinementReport execute(const ExecuteOptions& options);
+
+ private:
+  struct Run;
+  Session& session_;
+  ModelStore& store_;
+  Teacher& teacher_;
+  RefineOptions options_;
+};
+
+}  // namespace ilbert

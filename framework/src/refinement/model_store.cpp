@@ -1,0 +1,315 @@
+// The model folder with its append-only history (history.jsonl).
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "ilbert/bt_export.hpp"
+#include "ilbert/files.hpp"
+#include "ilbert/refinement.hpp"
+
+namespace ilbert {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+json range_json(const Range& r) { return json::array({format_double(r.lo), format_double(r.hi)}); }
+
+Range range_from(const json& j) {
+  auto num = [](const json& v) {
+    if (v.is_number()) return v.get<double>();
+    const std::string s = v.get<std::string>();
+    if (s == "inf") return std::numeric_limits<double>::infinity();
+    if (s == "-inf") return -std::numeric_limits<double>::infinity();
+    return std::stod(s);
+  };
+  return Range{num(j.at(0)), num(j.at(1))};
+}
+
+json set_json(const ConditionSet& set, const std::vector<std::string>& features) {
+  json o = json::object();
+  for (const auto& c : set) o[features.at(c.feature)] = range_json(c.range);
+  return o;
+}
+
+ConditionSet set_from(const json& j, const std::vector<std::string>& features) {
+  ConditionSet set;
+  for (const auto& [name, r] : j.items()) {
+    auto it = std::find(features.begin(), features.end(), name);
+    if (it == features.end()) throw InputError("history names unknown feature '" + name + "'");
+    set.push_back(Condition{static_cast<int>(it - features.begin()), range_from(r)});
+  }
+  return set;
+}
+
+json to_json(const RefinementRecord& r, const std::vector<std::string>& features) {
+  json j{{"revision", r.revision},
+         {"failure", r.failure},
+         {"action", r.action},
+         {"failed_feature", r.failed_feature},
+         {"resolution", r.resolution},
+         {"scenario", r.scenario},
+         {"seed", r.seed},
+         {"tick", r.tick}};
+  json dialogue = json::array();
+  for (const auto& [q, a] : r.dialogue) dialogue.push_back({{"question", q}, {"answer", a}});
+  j["dialogue"] = dialogue;
+  json values = json::object();
+  for (size_t i = 0; i < r.feature_names.size() && i < r.feature_values.size(); ++i)
+    values[r.feature_names[i]] =
+        std::isnan(r.feature_values[i]) ? json(nullptr) : json(r.feature_values[i]);
+  j["features"] = values;
+  json changes = json::array();
+  for (const auto& c : r.changes)
+    changes.push_back({{"action", c.action},
+                       {"side", c.side},
+                       {"feature", c.feature},
+                       {"old", range_json(c.before)},
+                       {"new", range_json(c.after)}});
+  j["changes"] = changes;
+  if (!r.added_actions.empty() || !r.tree_after_xml.empty()) {
+    json added = json::array();
+    for (const auto& a : r.added_actions)
+      added.push_back({{"name", a.name},
+                       {"pre", set_json(a.pre, features)},
+                       {"post", set_json(a.post, features)}});
+    j["added_actions"] = added;
+    j["added_sequences"] = r.added_sequences;
+    json starts = json::array();
+    for (const auto& s : r.added_starts) starts.push_back(set_json(s, features));
+    j["added_starts"] = starts;
+    j["tree_before"] = r.tree_before_xml;
+    j["tree_after"] = r.tree_after_xml;
+  }
+  if (r.undoes >= 0) j["undoes"] = r.undoes;
+  return j;
+}
+
+RefinementRecord from_json(const json& j, const std::vector<std::string>& features) {
+  RefinementRecord r;
+  r.revision = j.at("revision").get<long>();
+  r.failure = j.at("failure").get<std::string>();
+  r.action = j.value("action", "");
+  r.failed_feature = j.value("failed_feature", "");
+  r.resolution = j.value("resolution", "");
+  r.scenario = j.value("scenario", "");
+  r.seed = j.value("seed", std::uint64_t{0});
+  r.tick = j.value("tick", 0L);
+  for (const auto& d : j.value("dialogue", json::array()))
+    r.dialogue.emplace_back(d.at("question").get<std::string>(), d.at("answer").get<std::string>());
+  for (const auto& [name, v] : j.value("features", json::object()).items()) {
+    r.feature_names.push_back(name);
+    r.feature_values.push_back(v.is_null() ? std::nan("") : v.get<double>());
+  }
+  for (const auto& c : j.at("changes"))
+    r.changes.push_back(RangeChange{
+        c.at("action").get<std::string>(), c.at("side").get<std::string>(),
+        c.at("feature").get<std::string>(), range_from(c.at("old")), range_from(c.at("new"))});
+  for (const auto& a : j.value("added_actions", json::array()))
+    r.added_actions.push_back(ActionModel{a.at("name").get<std::string>(),
+                                          set_from(a.at("pre"), features),
+                                          set_from(a.at("post"), features)});
+  r.added_sequences = j.value("added_sequences", std::vector<std::vector<std::string>>{});
+  for (const auto& s : j.value("added_starts", json::array()))
+    r.added_starts.push_back(set_from(s, features));
+  r.tree_before_xml = j.value("tree_before", "");
+  r.tree_after_xml = j.value("tree_after", "");
+  r.undoes = j.value("undoes", -1L);
+  return r;
+}
+
+Range* range_of(TaskModel& m, const RangeChange& c) {
+  auto it = std::find(m.features.begin(), m.features.end(), c.feature);
+  if (it == m.features.end()) throw InputError("history names unknown feature '" + c.feature + "'");
+  const int f = static_cast<int>(it - m.features.begin());
+  ConditionSet* set = nullptr;
+  if (c.side == "goal") {
+    set = &m.goal;
+  } else {
+    ActionModel* a = m.find_action(c.action);
+    if (!a) throw InputError("history names unknown action '" + c.action + "'");
+    set = c.side == "pre" ? &a->pre : &a->post;
+  }
+  Condition* cond = find_condition(*set, f);
+  if (!cond) {
+    set->push_back(Condition{f, c.before});
+    cond = &set->back();
+  }
+  return &cond->range;
+}
+
+std::vector<std::string> action_names(const TaskModel& m) {
+  std::vector<std::string> n;
+  for (const auto& a : m.actions) n.push_back(a.name);
+  return n;
+}
+
+}  // namespace
+
+bool adapt_range(Range& r, double v, double epsilon) {
+  if (std::isnan(v)) return false;
+  // Alg. 3: c- = (1 - eps) v, c+ = (1 + eps) v; written as v -/+ eps |v| so a
+  // negative value (a signed height difference) is included too.
+  const double margin = epsilon * std::abs(v);
+  if (r.lo > v) {
+    r.lo = v - margin;
+    return true;
+  }
+  if (r.hi < v) {
+    r.hi = v + margin;
+    return true;
+  }
+  return false;
+}
+
+void sync_tree_ranges(BehaviorTree& tree, const TaskModel& model) {
+  const auto contexts = classify_conditions(tree);
+  for (NodeId id : tree.preorder()) {
+    BtNode& n = tree.node(id);
+    if (n.kind != NodeKind::RangeCondition) continue;
+    const ConditionContext& ctx = contexts[id];
+    const ConditionSet* set = nullptr;
+    if (ctx.role == ConditionRole::Goal) set = &model.goal;
+    if ((ctx.role == ConditionRole::Pre || ctx.role == ConditionRole::Post) && ctx.action >= 0 &&
+        ctx.action < static_cast<int>(model.actions.size()))
+      set = ctx.role == ConditionRole::Pre ? &model.actions[ctx.action].pre
+                                           : &model.actions[ctx.action].post;
+    if (!set) continue;
+    if (const Condition* c = find_condition(*set, n.condition.feature))
+      n.condition.range = c->range;
+  }
+}
+
+void apply_record(LearnedModel& m, const RefinementRecord& r) {
+  if (!r.tree_after_xml.empty()) {
+    for (const auto& a : r.added_actions)
+      if (!m.model.find_action(a.name)) m.model.actions.push_back(a);
+    // An undo of a grow removes what the grow added.
+    if (r.failure == "undo")
+      for (const auto& a : r.added_actions) {
+        auto it = std::find_if(m.model.actions.begin(), m.model.actions.end(),
+                               [&](const ActionModel& x) { return x.name == a.name; });
+        if (it != m.model.actions.end()) m.model.actions.erase(it);
+      }
+    if (r.failure != "undo") {
+      for (const auto& s : r.added_sequences) m.model.sequences.push_back(s);
+      for (const auto& s : r.added_starts) m.model.starts.push_back(s);
+    } else {
+      for (size_t i = 0; i < r.added_sequences.size() && !m.model.sequences.empty(); ++i)
+        m.model.sequences.pop_back();
+      for (size_t i = 0; i < r.added_starts.size() && !m.model.starts.empty(); ++i)
+        m.model.starts.pop_back();
+    }
+    m.tree = from_btcpp_xml(r.tree_after_xml, "history.jsonl");
+    bind_names(m.tree, m.model.features, action_names(m.model), "history.jsonl");
+  }
+  for (const auto& c : r.changes) *range_of(m.model, c) = c.after;
+  sync_tree_ranges(m.tree, m.model);
+  m.revision = r.revision;
+}
+
+void ChangeTable::add(const RangeChange& c) {
+  if (c.side == "pre") {
+    ++pre[c.action][c.feature];
+    ++pre_total;
+  } else if (c.side == "post") {
+    ++post[c.action][c.feature];
+    ++post_total;
+  } else {
+    ++pre["goal"][c.feature];  // Table 4 lists the goal among the pre-condition rows
+    ++pre_total;
+  }
+}
+
+ModelStore ModelStore::open(const fs::path& dir, const Pipeline& pipeline) {
+  ModelStore s;
+  s.dir_ = dir;
+  s.model_ = load_model(dir, pipeline);
+  // conditions.yaml is renamed into place before bt.xml: after a crash
+  // between the two, bt.xml is one revision behind. Replaying from the older
+  // one is safe because every record sets absolute values.
+  const long tree_rev = tree_revision(dir);
+  const long base = tree_rev >= 0 ? std::min(tree_rev, s.model_.revision) : s.model_.revision;
+  const fs::path hist = dir / "history.jsonl";
+  std::error_code ec;
+  if (fs::exists(hist, ec)) {
+    std::ifstream in(hist);
+    std::string line;
+    int lineno = 0;
+    std::vector<std::string> lines;
+    while (std::getline(in, line)) lines.push_back(line);
+    for (size_t i = 0; i < lines.size(); ++i) {
+      ++lineno;
+      if (lines[i].empty()) continue;
+      json j;
+      try {
+        j = json::parse(lines[i]);
+      } catch (const json::parse_error&) {
+        if (i + 1 ==
+            lines.size()) {  // a line cut by a crash before its fsync returned: never confirmed
+          spdlog::warn("{}:{}: ignoring a truncated last history line", hist.string(), lineno);
+          break;
+        }
+        throw InputError(SourceLocation{hist.string(), lineno}, "history line is not JSON");
+      }
+      RefinementRecord r;
+      try {
+        r = from_json(j, s.model_.model.features);
+      } catch (const std::exception& e) {
+        throw InputError(SourceLocation{hist.string(), lineno},
+                         std::string("bad history entry: ") + e.what());
+      }
+      if (r.revision > base) apply_record(s.model_, r);
+      s.history_.push_back(std::move(r));
+    }
+  }
+  return s;
+}
+
+void ModelStore::write_files() { save_model(model_, dir_); }
+
+void ModelStore::commit(RefinementRecord record) {
+  record.revision = model_.revision + 1;
+  model_.revision = record.revision;
+  // The history line is the confirmation: flushed before anything else.
+  append_line_durable(dir_ / "history.jsonl", to_json(record, model_.model.features).dump());
+  history_.push_back(std::move(record));
+  write_files();
+}
+
+bool ModelStore::undo_last() {
+  std::set<long> undone;
+  for (const auto& r : history_)
+    if (r.failure == "undo") undone.insert(r.undoes);
+  for (auto it = history_.rbegin(); it != history_.rend(); ++it) {
+    if (it->failure == "undo" || undone.count(it->revision)) continue;
+    RefinementRecord u;
+    u.failure = "undo";
+    u.resolution = "undo";
+    u.undoes = it->revision;
+    u.action = it->action;
+    for (const auto& c : it->changes)
+      u.changes.push_back(RangeChange{c.action, c.side, c.feature, c.after, c.before});
+    if (!it->tree_after_xml.empty()) {
+      u.added_actions = it->added_actions;
+      u.added_sequences = it->added_sequences;
+      u.added_starts = it->added_starts;
+      u.tree_after_xml = it->tree_before_xml;
+      u.tree_before_xml = it->tree_after_xml;
+    }
+    RefinementRecord copy = u;
+    copy.revision = model_.revision + 1;
+    apply_record(model_, copy);
+    model_.revision -= 1;  // commit assigns it
+    commit(std::move(u));
+    return true;
+  }
+  return false;
+}
+
+}  // namespace ilbert

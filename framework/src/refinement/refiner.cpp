@@ -1,0 +1,416 @@
+// The refinement dialogue while the robot runs (paper §3.3, Figure 8B).
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "ilbert/bt_export.hpp"
+#include "ilbert/refinement.hpp"
+#include "session/backend_runner.hpp"
+
+namespace ilbert {
+
+namespace {
+
+/// Starts nothing for real: records which action the tree would run.
+class DryRunner final : public ActionRunner {
+ public:
+  Status start(int action) override {
+    if (first < 0) first = action;
+    return Status::Running;
+  }
+  Status update(int) override { return Status::Running; }
+  void halt(int) override {}
+  int first = -1;
+};
+
+std::vector<std::string> names_of(const TaskModel& m) {
+  std::vector<std::string> n;
+  for (const auto& a : m.actions) n.push_back(a.name);
+  return n;
+}
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(3);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+struct Refiner::Run {
+  Refiner& self;
+  const ExecuteOptions& options;
+  const Pipeline& pipeline;
+  LearnedModel& model;
+  PluginPtr<Backend> backend;
+  std::unique_ptr<ExecutionWorld> world;
+  std::unique_ptr<TreeExecutor> executor;
+  std::unique_ptr<BackendRunner> runner;
+  RefinementReport report;
+  std::vector<double> values;
+  long tick = 0;
+
+  Run(Refiner& r, const ExecuteOptions& o)
+      : self(r), options(o), pipeline(r.session_.pipeline()), model(r.store_.model()) {}
+
+  TeacherContext teacher_context() {
+    TeacherContext ctx;
+    ctx.backend = backend.get();
+    ctx.demos = pipeline.stage("demos") ? &self.session_.demo_source() : nullptr;
+    ctx.scratch_dir = self.store_.dir() / "extra_demos";
+    return ctx;
+  }
+
+  Answer ask(Question q, RefinementRecord& rec) {
+    q.feature_names = model.model.features;
+    q.feature_values = values;
+    Answer a = self.teacher_.ask(q, teacher_context());
+    ++report.questions;
+    std::string said =
+        q.kind == Question::Kind::ChooseAction  ? (a.action.empty() ? "(none of these)" : a.action)
+        : q.kind == Question::Kind::Demonstrate ? std::to_string(a.demos.size()) + " demonstrations"
+                                                : (a.yes ? "yes" : "no");
+    rec.dialogue.emplace_back(q.text, said);
+    spdlog::info("Q: {}  A: {}", q.text, said);
+    return a;
+  }
+
+  RefinementRecord record(const std::string& failure, int action, const std::string& feature) {
+    RefinementRecord r;
+    r.failure = failure;
+    r.action = action >= 0 ? model.model.actions.at(action).name : "";
+    r.failed_feature = feature;
+    r.feature_names = model.model.features;
+    r.feature_values = values;
+    r.scenario = options.scenario;
+    r.seed = options.seed;
+    r.tick = tick;
+    return r;
+  }
+
+  /// Alg. 3 on every condition of `set` that the current values violate.
+  void adapt_set(ConditionSet& set, const std::string& action, const std::string& side,
+                 RefinementRecord& rec) {
+    for (auto& c : set) {
+      Range before = c.range;
+      if (adapt_range(c.range, values[c.feature], self.options_.epsilon))
+        rec.changes.push_back(
+            RangeChange{action, side, model.model.features[c.feature], before, c.range});
+    }
+  }
+
+  /// Re-adapts adjacent actions (Alg. 1 loop), records what that changed too,
+  /// keeps the tree's ranges in step and commits.
+  void commit(RefinementRecord rec) {
+    TaskModel before = model.model;
+    self.session_.learner().adapt_adjacent(model.model);
+    for (size_t a = 0; a < model.model.actions.size() && a < before.actions.size(); ++a)
+      for (const auto& c : model.model.actions[a].pre) {
+        const Condition* old = find_condition(before.actions[a].pre, c.feature);
+        if (old && !(old->range == c.range))
+          rec.changes.push_back(RangeChange{model.model.actions[a].name, "pre",
+                                            model.model.features[c.feature], old->range, c.range});
+      }
+    sync_tree_ranges(model.tree, model.model);
+    for (const auto& c : rec.changes) report.table.add(c);
+    self.store_.commit(rec);
+    report.records.push_back(self.store_.history().back());
+    rebuild_executor();
+  }
+
+  void rebuild_executor() {
+    if (executor) executor->halt(*runner);
+    executor = std::make_unique<TreeExecutor>(model.tree, world->features.size());
+    runner->remap(backend_indices(model.model, pipeline));
+  }
+
+  int action_of_node(NodeId n) const { return n < 0 ? -1 : model.tree.node(n).action; }
+
+  /// The action whose guard the current values would reach first.
+  int dry_next_action() {
+    TreeExecutor dry(model.tree, world->features.size());
+    DryRunner r;
+    dry.tick(values.data(), r);
+    return r.first;
+  }
+
+  /// Figure 8B, blue (pre-condition failure, user says no): adapt the
+  /// post-conditions that sent the tick past `wanted`'s guard, until the tick
+  /// reaches it. Returns false if it cannot.
+  bool backtrack_to(int wanted, RefinementRecord& rec) {
+    for (int round = 0; round < 8; ++round) {
+      TreeExecutor dry(model.tree, world->features.size());
+      DryRunner r;
+      dry.tick(values.data(), r);
+      if (r.first == wanted) return true;
+      // Every action subtree whose post-condition check failed in this tick,
+      // other than `wanted` itself and the subtrees enclosing it, would have
+      // let the tick go on had its post-condition held.
+      const auto parents = model.tree.parents();
+      std::set<NodeId> enclosing;
+      for (NodeId id : model.tree.preorder()) {
+        const BtNode& n = model.tree.node(id);
+        if (n.kind == NodeKind::Action && n.action == wanted)
+          for (NodeId p = id; p >= 0; p = parents[p]) enclosing.insert(p);
+      }
+      bool changed = false;
+      for (NodeId id : model.tree.preorder()) {
+        const BtNode& n = model.tree.node(id);
+        if ((n.kind != NodeKind::ReactiveFallback && n.kind != NodeKind::Fallback) ||
+            enclosing.count(id))
+          continue;
+        const int a = subtree_action(model.tree, id);
+        if (a < 0 || a == wanted || n.children.empty()) continue;
+        if (dry.status(n.children.front()) != Status::Failure) continue;
+        const size_t count = rec.changes.size();
+        adapt_set(model.model.actions[a].post, model.model.actions[a].name, "post", rec);
+        changed = changed || rec.changes.size() > count;
+      }
+      if (!changed) return false;
+      sync_tree_ranges(model.tree, model.model);
+    }
+    return dry_next_action() == wanted;
+  }
+
+  /// The action whose post-condition covers the failed feature's current
+  /// value, else the one whose pre-condition fails on fewest features.
+  int most_helpful(int failed_action, int feature) {
+    for (size_t a = 0; a < model.model.actions.size(); ++a)
+      if (const Condition* c = find_condition(model.model.actions[a].post, feature))
+        if (static_cast<int>(a) != failed_action && !c->range.contains(values[feature]) &&
+            holds(model.model.actions[a].pre, values.data()))
+          return static_cast<int>(a);
+    return failed_action;
+  }
+
+  Question choose(const std::string& text, const std::string& suggestion) {
+    Question q;
+    q.kind = Question::Kind::ChooseAction;
+    q.text = text;
+    q.suggestion = suggestion;
+    for (const auto& a : model.model.actions) {
+      q.options.push_back(a.name);
+      const int p = pipeline.action_index(a.name);
+      q.infos.push_back(p >= 0 ? pipeline.actions[p].info : "");
+    }
+    return q;
+  }
+
+  /// Green in Figure 8: show the missing actions, learn them, grow the tree
+  /// at the failed condition (§3.3.3).
+  bool extend(NodeId failed, int failed_action, RefinementRecord& rec) {
+    Question q;
+    q.kind = Question::Kind::Demonstrate;
+    q.action = failed_action >= 0 ? model.model.actions[failed_action].name : "";
+    q.failed_feature = model.tree.node(failed).feature;
+    q.text =
+        "None of the actions I know can get me out of this state. Please demonstrate the missing "
+        "actions" +
+        (q.action.empty() ? std::string(" up to the end of the task.")
+                          : " up to and including " + q.action + ".");
+    for (const auto& a : pipeline.actions) q.options.push_back(a.name), q.infos.push_back(a.info);
+    Answer ans = ask(q, rec);
+    if (ans.demos.empty()) return false;
+    std::vector<Demonstration> demos = self.session_.prepare_all(ans.demos);
+    TaskModel learned = self.session_.learner().learn(demos);
+    rec.tree_before_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
+    // New actions join the model; the ones it knows keep their conditions.
+    for (auto& a : learned.actions)
+      if (!model.model.find_action(a.name)) {
+        rec.added_actions.push_back(a);
+        model.model.actions.push_back(a);
+      }
+    if (rec.added_actions.empty()) return false;
+    for (auto& s : learned.sequences) {
+      rec.added_sequences.push_back(s);
+      model.model.sequences.push_back(s);
+    }
+    for (auto& s : learned.starts) {
+      // The learner indexes actions by its own list: re-express nothing, the
+      // conditions index features, which both share.
+      rec.added_starts.push_back(s);
+      model.model.starts.push_back(s);
+    }
+    // Alg. 1's adjacency step over the new sequences lets the failed
+    // condition accept what the last new action leaves behind.
+    TaskModel before = model.model;
+    self.session_.learner().adapt_adjacent(model.model);
+    TaskModel grow_model = model.model;
+    grow_model.starts = learned.starts;
+    sync_tree_ranges(model.tree, model.model);
+    try {
+      self.session_.planner().grow(model.tree, failed, grow_model);
+    } catch (const TaskError& e) {
+      spdlog::warn("cannot grow the tree at {}: {}", q.failed_feature, e.what());
+      model.model = before;
+      return false;
+    }
+    sync_tree_ranges(model.tree, model.model);
+    rec.resolution = "grow";
+    rec.tree_after_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
+    return true;
+  }
+
+  /// The root failed with no action running: find out why and fix it.
+  /// Returns false if nothing could be changed.
+  bool resolve_failure(const TickReport& rep, int last_succeeded) {
+    // Blue: a post-condition not met after its action returned SUCCESS.
+    if (last_succeeded >= 0 && !holds(model.model.actions[last_succeeded].post, values.data())) {
+      const std::string name = model.model.actions[last_succeeded].name;
+      RefinementRecord rec = record("post_condition", last_succeeded, "");
+      Question q;
+      q.kind = Question::Kind::ActionSucceeded;
+      q.action = name;
+      q.text = "I finished " + name + ", but the result differs from the demonstrations. Did " +
+               name + " succeed?";
+      Answer a = ask(q, rec);
+      if (a.yes) {
+        adapt_set(model.model.actions[last_succeeded].post, name, "post", rec);
+        if (model.model.sequences.size() && !model.model.sequences.front().empty() &&
+            model.model.sequences.front().back() == name)
+          adapt_set(model.model.goal, "", "goal", rec);  // G is the last action's post-condition
+        rec.resolution = "adapt_post";
+        commit(rec);
+        return true;
+      }
+      rec.resolution = "retry";
+      self.store_.commit(rec);
+      report.records.push_back(self.store_.history().back());
+      return retry(last_succeeded);
+    }
+    if (rep.failed_condition < 0) return false;
+    const NodeId failed = rep.failed_condition;
+    const int feature = model.tree.node(failed).condition.feature;
+    const int a = rep.failed_context.role == ConditionRole::Pre ? rep.failed_context.action : -1;
+    const std::string fname = model.model.features[feature];
+    RefinementRecord rec = record(a >= 0 ? "pre_condition" : "goal_condition", a, fname);
+    const std::string aname = a >= 0 ? model.model.actions[a].name : "finish the task";
+    Question confirm;
+    confirm.kind = Question::Kind::ConfirmNextAction;
+    confirm.action = a >= 0 ? aname : "";
+    confirm.failed_feature = fname;
+    confirm.text = "I am trying to " + aname + " next, but " + fname + " = " +
+                   fmt(values[feature]) + " is outside what I saw in the demonstrations. Is " +
+                   aname + " the right next step?";
+    const bool right = ask(confirm, rec).yes;
+    if (right && a >= 0) {
+      // Magenta: the right action, a too narrow pre-condition.
+      const int suggestion = most_helpful(a, feature);
+      Answer pick = ask(
+          choose("Which action should I perform now?", model.model.actions[suggestion].name), rec);
+      const int b = model.model.action_index(pick.action);
+      if (b >= 0) {
+        adapt_set(model.model.actions[b].pre, model.model.actions[b].name, "pre", rec);
+        rec.resolution = "widen_pre";
+        if (!rec.changes.empty()) {
+          commit(rec);
+          return true;
+        }
+      }
+    } else {
+      Answer pick = ask(choose("Which action should I perform instead?", ""), rec);
+      const int b = model.model.action_index(pick.action);
+      if (b >= 0) {
+        TaskModel saved = model.model;
+        if (backtrack_to(b, rec) && !rec.changes.empty()) {
+          rec.resolution = "backtrack_post";
+          commit(rec);
+          return true;
+        }
+        // The tick cannot be routed there by post-conditions alone: the
+        // right action's own pre-condition is too narrow.
+        model.model = saved;
+        rec.changes.clear();
+        adapt_set(model.model.actions[b].pre, model.model.actions[b].name, "pre", rec);
+        if (!rec.changes.empty()) {
+          rec.resolution = "widen_pre";
+          commit(rec);
+          return true;
+        }
+      }
+    }
+    // Green: no shown action makes progress.
+    rec.failure = "unseen_state";
+    if (extend(failed, a, rec)) {
+      commit(rec);
+      return true;
+    }
+    return false;
+  }
+
+  /// "No, it did not succeed": run the action again outside the tree.
+  bool retry(int action) {
+    Status st = runner->start(action);
+    for (int i = 0; i < 20000 && st == Status::Running; ++i) {
+      backend->step(world->dt);
+      st = runner->update(action);
+    }
+    return st == Status::Success;
+  }
+};
+
+Refiner::Refiner(Session& session, ModelStore& store, Teacher& teacher, RefineOptions options)
+    : session_(session), store_(store), teacher_(teacher), options_(options) {}
+
+Refiner::~Refiner() = default;
+
+RefinementReport Refiner::execute(const ExecuteOptions& options) {
+  Run run(*this, options);
+  const Pipeline& p = session_.pipeline();
+  run.backend = session_.make_backend(options.scenario);
+  run.backend->reset(options.seed);
+  run.world = std::make_unique<ExecutionWorld>(p, session_.world(), run.model.model, *run.backend);
+  run.runner = std::make_unique<BackendRunner>(*run.backend, run.world->to_backend, run.model.model,
+                                               run.report.execution);
+  run.rebuild_executor();
+  run.values.assign(run.world->features.size(), 0.0);
+  const long max_ticks = options.max_ticks > 0 ? options.max_ticks : p.execution.max_ticks;
+  const long settle = options_.settle_ticks > 0 ? options_.settle_ticks : run.world->settle_ticks();
+
+  long failing = 0;
+  int last_succeeded = -1;
+  Status status = Status::Running;
+  TickReport last;
+  int changes = 0;
+  for (; run.tick < max_ticks; ++run.tick) {
+    run.world->observe(run.values, true);
+    status = run.executor->tick(run.values.data(), *run.runner);
+    last = run.executor->last_tick();
+    if (options.on_tick) options.on_tick(last, run.values);
+    ++run.report.execution.ticks;
+    if (last.succeeded_action >= 0) last_succeeded = last.succeeded_action;
+    if (last.running_action >= 0 && last.running_action != last_succeeded) last_succeeded = -1;
+    if (status == Status::Success) break;
+    failing = status == Status::Failure ? failing + 1 : 0;
+    if (failing >= settle) {
+      run.world->observe(run.values, false);
+      if (changes >= options_.max_changes) {
+        run.report.gave_up = true;
+        break;
+      }
+      const size_t before = run.report.records.size();
+      const bool fixed = run.resolve_failure(last, last_succeeded);
+      changes += static_cast<int>(run.report.records.size() - before);
+      if (!fixed) break;
+      failing = 0;
+      last_succeeded = -1;
+      continue;  // the world has not moved: tick the changed tree at once
+    }
+    run.backend->step(run.world->dt);
+  }
+  run.executor->halt(*run.runner);
+  run.world->finish(run.report.execution, status, run.values);
+  if (status == Status::Failure)
+    run.report.execution.failure =
+        describe_failure(*run.executor, last, run.values, run.model.model);
+  else if (status == Status::Running)
+    run.report.execution.failure = "out of ticks (" + std::to_string(max_ticks) + ")";
+  else if (!run.report.execution.success)
+    run.report.execution.failure = "the tree reached its goal but the success check failed";
+  return std::move(run.report);
+}
+
+}  // namespace ilbert

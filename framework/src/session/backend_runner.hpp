@@ -1,0 +1,64 @@
+// Running a learned tree on a backend: shared by Session::execute and the
+// refinement engine (internal to the kernel).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "ilbert/features.hpp"
+#include "ilbert/session.hpp"
+
+namespace ilbert {
+
+/// Maps the tree's action indices (TaskModel order) to the backend's
+/// (pipeline order) and records what ran.
+class BackendRunner final : public ActionRunner {
+ public:
+  BackendRunner(Backend& backend, std::vector<int> to_backend, const TaskModel& model,
+                ExecutionReport& report);
+  Status start(int action) override;
+  Status update(int action) override;
+  void halt(int action) override;
+  /// After a model change (actions added): the new mapping.
+  void remap(std::vector<int> to_backend) { to_backend_ = std::move(to_backend); }
+
+ private:
+  Backend& backend_;
+  std::vector<int> to_backend_;
+  const TaskModel& model_;
+  ExecutionReport& report_;
+};
+
+/// The features a model's tree reads, and the pipeline's success check, both
+/// computed from the backend's poses.
+struct ExecutionWorld {
+  ExecutionWorld(const Pipeline& pipeline, const World* world, const TaskModel& model,
+                 Backend& backend);
+
+  const Pipeline& pipeline;
+  Backend& backend;
+  std::vector<int> to_backend;  // model action -> pipeline action
+  std::vector<std::string> entities;
+  FeatureComputer features;  // the model's features, model order
+  FeatureComputer checks;    // execution.success features
+  double dt;
+
+  /// The model's feature values now. `advance`: remember these poses for the
+  /// next velocity.
+  void observe(std::vector<double>& out, bool advance);
+  long settle_ticks() const;
+  /// Lets objects come to rest, then fills status, time, final features and
+  /// the success check.
+  void finish(ExecutionReport& report, Status status, std::vector<double>& values);
+
+ private:
+  std::vector<Pose> previous_;
+};
+
+std::vector<int> backend_indices(const TaskModel& model, const Pipeline& pipeline);
+
+/// "pre-condition of move_to_trash dis_hand_trash in [lo, hi] failed: value v".
+std::string describe_failure(const TreeExecutor& ex, const TickReport& r,
+                             const std::vector<double>& f, const TaskModel& model);
+
+}  // namespace ilbert

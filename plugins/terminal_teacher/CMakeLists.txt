@@ -1,0 +1,1 @@
+ilbert_add_plugin(terminal_teacher SOURCES terminal_teacher.cpp)

@@ -1,0 +1,161 @@
+// The refinement dialogue at a terminal (paper Figure 8B): questions and the
+// action list with an info line per action go to stderr (stdout stays for the
+// --json summary), answers are read from stdin line by line, so a session can
+// be scripted.
+#include <iostream>
+#include <sstream>
+
+#include "ilbert/backend.hpp"
+#include "ilbert/demo_source.hpp"
+#include "ilbert/recording.hpp"
+#include "ilbert/teacher.hpp"
+
+namespace {
+
+using namespace ilbert;
+
+std::string trim(std::string s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
+  size_t i = 0;
+  while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+  return s.substr(i);
+}
+
+class TerminalTeacher : public Teacher {
+ public:
+  void configure(const YAML::Node& params, const PluginContext& context) override {
+    show_values_ = params["show_values"].as<bool>();
+    profile_ = params["profile"].as<std::string>();
+    demonstrations_ = params["demonstrations"].as<int>();
+    if (context.pipeline)
+      for (const auto& e : context.pipeline->entities) entities_.push_back(e.name);
+  }
+
+  Answer ask(const Question& q, const TeacherContext& ctx) override {
+    std::ostream& out = std::cerr;
+    out << "\n" << q.text << "\n";
+    if (show_values_)
+      for (size_t i = 0; i < q.feature_names.size() && i < q.feature_values.size(); ++i)
+        out << "    " << q.feature_names[i] << " = " << q.feature_values[i] << "\n";
+    Answer a;
+    switch (q.kind) {
+      case Question::Kind::ConfirmNextAction:
+      case Question::Kind::ActionSucceeded:
+        a.yes = yes_no();
+        break;
+      case Question::Kind::ChooseAction:
+        a.action = choose(q);
+        break;
+      case Question::Kind::Demonstrate:
+        a.demos = demonstrate(q, ctx);
+        break;
+    }
+    return a;
+  }
+
+ private:
+  std::string line() {
+    std::cerr << "> " << std::flush;
+    std::string s;
+    if (!std::getline(std::cin, s))
+      throw InputError(SourceLocation{"<stdin>"},
+                       "terminal_teacher: no more answers (stdin closed)");
+    return trim(s);
+  }
+
+  bool yes_no() {
+    for (;;) {
+      std::cerr << "[y/n] ";
+      const std::string s = line();
+      if (s == "y" || s == "yes") return true;
+      if (s == "n" || s == "no") return false;
+      std::cerr << "please answer y or n\n";
+    }
+  }
+
+  void list(const Question& q) {
+    for (size_t i = 0; i < q.options.size(); ++i) {
+      std::cerr << "  " << (i + 1) << ") " << q.options[i]
+                << (q.options[i] == q.suggestion ? "  (suggested)" : "");
+      if (i < q.infos.size() && !q.infos[i].empty()) std::cerr << "  - " << q.infos[i];
+      std::cerr << "\n";
+    }
+    std::cerr << "  0) none of these: I will demonstrate what is missing\n";
+  }
+
+  std::string choose(const Question& q) {
+    list(q);
+    for (;;) {
+      std::cerr << "number or name" << (q.suggestion.empty() ? "" : ", empty for the suggestion")
+                << ", ? for the list\n";
+      const std::string s = line();
+      if (s.empty() && !q.suggestion.empty()) return q.suggestion;
+      if (s == "?") {
+        list(q);
+        continue;
+      }
+      if (s == "0" || s == "none") return "";
+      for (size_t i = 0; i < q.options.size(); ++i)
+        if (s == q.options[i] || s == std::to_string(i + 1)) return q.options[i];
+      std::cerr << "'" << s << "' is not one of the actions\n";
+    }
+  }
+
+  std::vector<std::filesystem::path> demonstrate(const Question& q, const TeacherContext& ctx) {
+    std::cerr << "Record the demonstrations and give their folder, or type\n"
+              << "  synthesize ACTION...   to have the pipeline's demo source show these actions "
+                 "from here\n";
+    for (size_t i = 0; i < q.options.size(); ++i) std::cerr << "    " << q.options[i] << "\n";
+    for (;;) {
+      const std::string s = line();
+      if (s.rfind("synthesize", 0) == 0) {
+        std::istringstream words(s.substr(10));
+        DemoRequest req;
+        for (std::string w; words >> w;) req.actions.push_back(w);
+        if (req.actions.empty()) {
+          std::cerr << "name the actions to show, in order\n";
+          continue;
+        }
+        if (!ctx.demos)
+          throw InputError("terminal_teacher: the pipeline has no demo source to synthesize with");
+        req.out_dir = ctx.scratch_dir / ("terminal_" + std::to_string(++asked_));
+        req.participants = 1;
+        req.demos_per_participant = demonstrations_;
+        req.seed = static_cast<std::uint64_t>(asked_);
+        req.profile = profile_;
+        if (ctx.backend) {
+          PoseFrame now = ctx.backend->observe(entities_);
+          req.start_entities = entities_;
+          req.start_poses = now.poses;
+        }
+        NoProgress quiet;
+        return ctx.demos->produce(req, quiet);
+      }
+      try {
+        return find_recordings(s);
+      } catch (const InputError& e) {
+        std::cerr << e.what() << "\n";
+      }
+    }
+  }
+
+  bool show_values_ = false;
+  std::string profile_;
+  int demonstrations_ = 3;
+  int asked_ = 0;
+  std::vector<std::string> entities_;
+};
+
+}  // namespace
+
+ILBERT_REGISTER_PLUGIN(TerminalTeacher, "terminal_teacher", "1.0.0", R"json({
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "terminal_teacher params",
+  "type": "object",
+  "additionalProperties": false,
+  "properties": {
+    "show_values": {"description": "Print the current feature values with each question.", "type": "boolean", "default": true},
+    "profile": {"description": "Demo-source profile used by 'synthesize'.", "type": "string", "default": "careful"},
+    "demonstrations": {"description": "Demonstrations 'synthesize' makes.", "type": "integer", "minimum": 1, "default": 3}
+  }
+})json")
