@@ -3,8 +3,9 @@
 # The trash-disposal table of the paper (§4.1, Figure 2): an empty tetrapack
 # placed somewhere in a marked area, a trashcan, its lid set aside on a
 # drop-off mat. World frame: x away from the robot, y to its left, z up; the
-# table top is z = 0. Everything is laid out along y (mat, can, trash area),
-# as the paper's Figure 3B reports placements along one axis.
+# table top is z = 0. Everything is laid out along y (can, trash area, mat),
+# as the paper's Figure 3B reports placements along one axis, so that every
+# condition feature changes monotonically along each move (docs/simulator.md).
 ilbert: 1
 name: tabletop_trash
 description: Trash disposal tabletop of ILBERT (paper §4.1).
