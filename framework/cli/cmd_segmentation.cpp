@@ -15,9 +15,9 @@ namespace fs = std::filesystem;
 namespace {
 
 // The Table 1 models of opencv_ml_window, in the paper's order.
-const std::vector<std::string> kAllModels = {
-    "logistic_regression", "perceptron",    "linear_svm",    "svm_poly3",
-    "knn",                 "decision_tree", "random_forest", "mlp"};
+const std::vector<std::string> kAllModels = {"logistic_regression", "perceptron", "linear_svm",
+                                             "svm_poly3",           "knn",        "decision_tree",
+                                             "random_forest",       "mlp"};
 
 std::vector<std::string> split_list(const std::string& s) {
   std::vector<std::string> out;
@@ -56,7 +56,8 @@ void register_train_segmenter(CLI::App& app, Options& opts, std::function<int()>
       Session session(load_pipeline(a->pipeline, registry.get()), *registry, progress);
       const auto demos = load_labelled_demos(session, a->demos, progress);
       YAML::Node overrides;
-      overrides["model_file"] = untrained_model_file();  // train from scratch, whatever the pipeline ships
+      overrides["model_file"] =
+          untrained_model_file();  // train from scratch, whatever the pipeline ships
       if (!a->classifier.empty()) overrides["classifier"] = a->classifier;
       auto segmenter = make_trainable_segmenter(session.pipeline(), *registry, overrides);
       std::vector<LabelledSeries> examples;
@@ -107,8 +108,9 @@ void register_eval_segmentation(CLI::App& app, Options& opts, std::function<int(
   cmd->add_option("--models", a->models,
                   "Comma-separated classifier params to compare (default: all eight of Table 1)");
   cmd->add_option("--svg", a->svg, "Write the confusion matrix (Figure 9A) as SVG here");
-  cmd->add_option("--confusion-model", a->confusion_model,
-                  "Model of the confusion matrix (default: svm_poly3 if evaluated, else the first)");
+  cmd->add_option(
+      "--confusion-model", a->confusion_model,
+      "Model of the confusion matrix (default: svm_poly3 if evaluated, else the first)");
   cmd->add_flag("--decoded", a->decoded_svg,
                 "Confusion matrix of the decoder's frames instead of the per-frame argmax");
   cmd->add_option("--train-demos", a->train_demos,
@@ -124,9 +126,8 @@ void register_eval_segmentation(CLI::App& app, Options& opts, std::function<int(
       eo.models = a->models.empty() ? kAllModels : split_list(a->models);
       eo.train_demos = a->train_demos;
       eo.scratch = fs::temp_directory_path() /
-                   ("ilbert-eval-" + std::to_string(std::chrono::steady_clock::now()
-                                                        .time_since_epoch()
-                                                        .count()));
+                   ("ilbert-eval-" +
+                    std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
       Evaluation e = evaluate_segmentation(session.pipeline(), *registry, demos, eo, progress);
       std::error_code ec;
       fs::remove_all(eo.scratch, ec);

@@ -99,8 +99,7 @@ FrameScores frame_scores(const Confusion& c) {
     if (support[i] == 0) continue;
     const double precision = predicted[i] ? static_cast<double>(c[i][i]) / predicted[i] : 0.0;
     const double recall = static_cast<double>(c[i][i]) / support[i];
-    const double f1 =
-        precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0.0;
+    const double f1 = precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0.0;
     const double w = static_cast<double>(support[i]) / total;
     s.precision += w * precision;
     s.recall += w * recall;
@@ -154,8 +153,8 @@ nlohmann::json scores_json(const FrameScores& s) {
 }  // namespace
 
 Evaluation evaluate_segmentation(const Pipeline& p, const PluginRegistry& registry,
-                                 const std::vector<LabelledDemo>& demos,
-                                 const EvalOptions& options, Progress& progress) {
+                                 const std::vector<LabelledDemo>& demos, const EvalOptions& options,
+                                 Progress& progress) {
   Evaluation e;
   for (const auto& a : p.actions) e.classes.push_back(a.name);
   const std::string idle_name = idle_class_of(p);
@@ -271,15 +270,16 @@ Evaluation evaluate_segmentation(const Pipeline& p, const PluginRegistry& regist
 nlohmann::json to_json(const Evaluation& e) {
   nlohmann::json models = nlohmann::json::array();
   for (const auto& m : e.models)
-    models.push_back({{"model", m.model},
-                      {"train", scores_json(m.train)},
-                      {"test", scores_json(m.test)},
-                      {"test_decoded", scores_json(m.test_decoded)},
-                      {"sequence_exact", {{"argmax", m.exact_argmax}, {"decoded", m.exact_decoded}}},
-                      {"participants_exact",
-                       {{"argmax", m.participants_argmax}, {"decoded", m.participants_decoded}}},
-                      {"train_seconds_per_fold", m.train_seconds},
-                      {"confusion", {{"argmax", m.confusion_argmax}, {"decoded", m.confusion_decoded}}}});
+    models.push_back(
+        {{"model", m.model},
+         {"train", scores_json(m.train)},
+         {"test", scores_json(m.test)},
+         {"test_decoded", scores_json(m.test_decoded)},
+         {"sequence_exact", {{"argmax", m.exact_argmax}, {"decoded", m.exact_decoded}}},
+         {"participants_exact",
+          {{"argmax", m.participants_argmax}, {"decoded", m.participants_decoded}}},
+         {"train_seconds_per_fold", m.train_seconds},
+         {"confusion", {{"argmax", m.confusion_argmax}, {"decoded", m.confusion_decoded}}}});
   return {{"participants", e.participants},
           {"demonstrations", e.demonstrations},
           {"frames", e.frames},
@@ -289,8 +289,8 @@ nlohmann::json to_json(const Evaluation& e) {
 
 std::string to_markdown(const Evaluation& e) {
   std::ostringstream s;
-  s << "Leave-one-participant-out over " << e.participants << " participants, "
-    << e.demonstrations << " demonstrations, " << e.frames << " frames\n\n"
+  s << "Leave-one-participant-out over " << e.participants << " participants, " << e.demonstrations
+    << " demonstrations, " << e.frames << " frames\n\n"
     << "| Model | Acc. train | Acc. test | F1 train | F1 test | Precision | Recall | F1 test "
        "(decoded) | Exact seq. argmax | Exact seq. decoded | Participants argmax | Participants "
        "decoded | Train s/fold |\n"
@@ -318,7 +318,8 @@ std::string confusion_svg(const Confusion& c, const std::vector<std::string>& cl
     << "\" font-family=\"sans-serif\" font-size=\"11\">\n"
     << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
     << "<text x=\"" << left << "\" y=\"20\" font-size=\"13\">" << title << "</text>\n"
-    << "<text x=\"" << left << "\" y=\"38\">rows: true class, columns: predicted (share of the "
+    << "<text x=\"" << left
+    << "\" y=\"38\">rows: true class, columns: predicted (share of the "
        "row)</text>\n";
   for (int t = 0; t < k; ++t) {
     long row = 0;

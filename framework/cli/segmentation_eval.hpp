@@ -49,13 +49,13 @@ FrameScores frame_scores(const Confusion& c);
 
 struct ModelEvaluation {
   std::string model;
-  FrameScores train, test;      // mean over folds, per-frame argmax (the paper's)
-  FrameScores test_decoded;     // mean over folds, the configured decoder's frames
-  double exact_argmax = 0;      // share of held-out demonstrations, sequence exactly right
+  FrameScores train, test;   // mean over folds, per-frame argmax (the paper's)
+  FrameScores test_decoded;  // mean over folds, the configured decoder's frames
+  double exact_argmax = 0;   // share of held-out demonstrations, sequence exactly right
   double exact_decoded = 0;
   double participants_argmax = 0;  // share of participants with every demonstration right
   double participants_decoded = 0;
-  double train_seconds = 0;  // mean per fold
+  double train_seconds = 0;                       // mean per fold
   Confusion confusion_argmax, confusion_decoded;  // summed over the held-out folds
 };
 
@@ -73,8 +73,8 @@ struct Evaluation {
 };
 
 Evaluation evaluate_segmentation(const Pipeline& pipeline, const PluginRegistry& registry,
-                                 const std::vector<LabelledDemo>& demos,
-                                 const EvalOptions& options, Progress& progress);
+                                 const std::vector<LabelledDemo>& demos, const EvalOptions& options,
+                                 Progress& progress);
 
 nlohmann::json to_json(const Evaluation& e);
 /// The paper's table with the sequence columns, as Markdown.

@@ -55,8 +55,8 @@ struct FrameClassifier::Impl {
 
 const std::vector<std::string>& model_kind_names() {
   static const std::vector<std::string> names = {
-      "logistic_regression", "perceptron",    "linear_svm",    "svm_poly3",
-      "knn",                 "decision_tree", "random_forest", "mlp"};
+      "logistic_regression", "perceptron",    "linear_svm", "svm_poly3", "knn",
+      "decision_tree",       "random_forest", "mlp"};
   return names;
 }
 
@@ -142,8 +142,8 @@ void FrameClassifier::train(const cv::Mat& samples, const std::vector<int>& labe
       } else {
         svm->setKernel(ml::SVM::LINEAR);
       }
-      svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
-                                            100000, 1e-3));
+      svm->setTermCriteria(
+          cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100000, 1e-3));
       svm->train(samples, ml::ROW_SAMPLE, int_labels);
       impl_->model = svm;
       break;
@@ -175,7 +175,8 @@ void FrameClassifier::train(const cv::Mat& samples, const std::vector<int>& labe
       forest->setMinSampleCount(2);
       forest->setActiveVarCount(0);  // sqrt(dims) per split
       forest->setCalculateVarImportance(false);
-      forest->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, params_.forest_trees, 0));
+      forest->setTermCriteria(
+          cv::TermCriteria(cv::TermCriteria::MAX_ITER, params_.forest_trees, 0));
       forest->train(samples, ml::ROW_SAMPLE, int_labels);
       impl_->model = forest;
       break;
@@ -248,8 +249,7 @@ Eigen::MatrixXf FrameClassifier::scores(const cv::Mat& samples) const {
         s.col(m.present[1]) = p.col(0);
         s.col(m.present[0]) = (1.0f - p.col(0).array()).matrix();
       } else {
-        for (int c = 0; c < static_cast<int>(m.present.size()); ++c)
-          s.col(m.present[c]) = p.col(c);
+        for (int c = 0; c < static_cast<int>(m.present.size()); ++c) s.col(m.present[c]) = p.col(c);
       }
       break;
     }
@@ -310,7 +310,8 @@ std::vector<int> FrameClassifier::opencv_predict(const cv::Mat& samples) const {
   impl_->model->predict(samples, out);
   out.convertTo(out, CV_32F);
   std::vector<int> labels(samples.rows);
-  for (int r = 0; r < samples.rows; ++r) labels[r] = static_cast<int>(std::lround(out.at<float>(r)));
+  for (int r = 0; r < samples.rows; ++r)
+    labels[r] = static_cast<int>(std::lround(out.at<float>(r)));
   return labels;
 }
 
@@ -329,8 +330,9 @@ void FrameClassifier::write(cv::FileStorage& fs) const {
 void FrameClassifier::read(const cv::FileNode& node) {
   if (!node.isMap()) throw std::runtime_error("no classifier node");
   const auto kind = parse_model_kind(static_cast<std::string>(node["kind"]));
-  if (!kind) throw std::runtime_error("unknown classifier kind '" +
-                                      static_cast<std::string>(node["kind"]) + "'");
+  if (!kind)
+    throw std::runtime_error("unknown classifier kind '" + static_cast<std::string>(node["kind"]) +
+                             "'");
   params_.kind = *kind;
   classes_ = static_cast<int>(node["classes"]);
   params_.knn_k = static_cast<int>(node["knn_k"]);

@@ -47,7 +47,7 @@ SequenceModel SequenceModel::learn(const std::vector<std::vector<int>>& labels, 
       if (i + 1 < r.size()) next(r[i].label, r[i + 1].label) += 1;
     }
   }
-  m.min_frames = min_frames > 0 ? min_frames
+  m.min_frames = min_frames > 0                                ? min_frames
                  : shortest == std::numeric_limits<int>::max() ? 1
                                                                : std::max(1, shortest / 2);
   m.log_start = (start / start.sum()).array().log();
@@ -83,8 +83,7 @@ std::vector<int> argmax_labels(const Eigen::MatrixXf& scores) {
   return out;
 }
 
-std::vector<int> viterbi(const Eigen::MatrixXf& scores, const SequenceModel& model,
-                         double floor) {
+std::vector<int> viterbi(const Eigen::MatrixXf& scores, const SequenceModel& model, double floor) {
   const int n = static_cast<int>(scores.rows());
   const int k = model.classes;
   if (n == 0) return {};
@@ -145,7 +144,8 @@ std::vector<int> viterbi(const Eigen::MatrixXf& scores, const SequenceModel& mod
     if (v > best) best = v, state = c * d + d - 1;
   }
   std::vector<int> out(n);
-  if (state < 0) return argmax_labels(scores);  // every path impossible: cannot happen with smoothing
+  if (state < 0)
+    return argmax_labels(scores);  // every path impossible: cannot happen with smoothing
   for (int t = n - 1; t >= 0; --t) {
     out[t] = state / d;
     if (t > 0) state = back[static_cast<size_t>(t) * states + state];

@@ -14,13 +14,13 @@ namespace ilbert::segmentation {
 
 struct SequenceModel {
   int classes = 0;
-  int min_frames = 1;             // every segment lasts at least this many frames
-  Eigen::VectorXd log_start;      // first segment's class
-  Eigen::VectorXd log_end;        // last segment's class
-  Eigen::MatrixXd log_next;       // [a][b], a != b: class of the segment after an a segment
-  Eigen::VectorXd log_stay;       // after min_frames: per frame, the segment goes on
-  Eigen::VectorXd log_leave;      // or ends
-  Eigen::VectorXd mean_frames;    // mean segment length per class (training), 0 if unseen
+  int min_frames = 1;           // every segment lasts at least this many frames
+  Eigen::VectorXd log_start;    // first segment's class
+  Eigen::VectorXd log_end;      // last segment's class
+  Eigen::MatrixXd log_next;     // [a][b], a != b: class of the segment after an a segment
+  Eigen::VectorXd log_stay;     // after min_frames: per frame, the segment goes on
+  Eigen::VectorXd log_leave;    // or ends
+  Eigen::VectorXd mean_frames;  // mean segment length per class (training), 0 if unseen
 
   /// Counts from per-frame training labels: starts, ends and changes of
   /// class, each smoothed by `smoothing` pseudo-counts (so an order never

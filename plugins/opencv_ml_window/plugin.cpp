@@ -28,7 +28,8 @@ class OpencvMlWindow : public Segmenter {
     c.window = WindowSpec{params["window_before"].as<int>(), params["window_after"].as<int>()};
     c.samples_per_class = params["samples_per_class"].as<int>();
     c.idle_class = params["idle_class"].as<std::string>();
-    c.decoder = params["decoder"].as<std::string>() == "argmax" ? Decoder::Argmax : Decoder::Viterbi;
+    c.decoder =
+        params["decoder"].as<std::string>() == "argmax" ? Decoder::Argmax : Decoder::Viterbi;
     c.min_segment_frames = params["min_segment_frames"].as<int>();
     c.transition_smoothing = params["transition_smoothing"].as<double>();
     segmenter_ = WindowSegmenter(c);
@@ -78,8 +79,8 @@ class OpencvMlWindow : public Segmenter {
     known.insert(segmenter_.config().idle_class);
     for (const auto& c : segmenter_.classes())
       if (!known.count(c))
-        throw InputError(SourceLocation{file.string()}, "segmenter model class '" + c +
-                                                            "' is not an action of the pipeline");
+        throw InputError(SourceLocation{file.string()},
+                         "segmenter model class '" + c + "' is not an action of the pipeline");
   }
 
   void save(const std::filesystem::path& file) const override { segmenter_.save(file, task_); }

@@ -86,11 +86,10 @@ std::vector<int> frame_labels(const Segmentation& segments, int frames,
       throw InputError(SourceLocation{source},
                        "label '" + s.action + "' is not a class of the segmenter");
     if (s.first < 0 || s.last >= frames || s.first > s.last)
-      throw InputError(SourceLocation{source}, "segment " + s.action + " [" +
-                                                   std::to_string(s.first) + ", " +
-                                                   std::to_string(s.last) +
-                                                   "] is outside the recording's " +
-                                                   std::to_string(frames) + " frames");
+      throw InputError(SourceLocation{source},
+                       "segment " + s.action + " [" + std::to_string(s.first) + ", " +
+                           std::to_string(s.last) + "] is outside the recording's " +
+                           std::to_string(frames) + " frames");
     std::fill(labels.begin() + s.first, labels.begin() + s.last + 1,
               static_cast<int>(it - classes.begin()));
   }

@@ -50,7 +50,8 @@ cv::Mat WindowSegmenter::window_samples(const FeatureSeries& f) const {
 TrainingSummary WindowSegmenter::train(const std::vector<LabelledSeries>& examples,
                                        const std::vector<std::string>& actions) {
   const auto started = std::chrono::steady_clock::now();
-  if (examples.empty()) throw InputError("opencv_ml_window: no labelled demonstrations to train on");
+  if (examples.empty())
+    throw InputError("opencv_ml_window: no labelled demonstrations to train on");
   classes_ = actions;
   if (std::find(classes_.begin(), classes_.end(), config_.idle_class) == classes_.end())
     classes_.push_back(config_.idle_class);
@@ -72,8 +73,7 @@ TrainingSummary WindowSegmenter::train(const std::vector<LabelledSeries>& exampl
   std::vector<int> labels;
   std::vector<std::vector<int>> per_demo;
   for (const auto& e : examples) {
-    per_demo.push_back(
-        frame_labels(e.labels, e.features.frames(), classes_, idle_, e.participant));
+    per_demo.push_back(frame_labels(e.labels, e.features.frames(), classes_, idle_, e.participant));
     labels.insert(labels.end(), per_demo.back().begin(), per_demo.back().end());
     windows.push_back(window_samples(e.features));
   }
@@ -83,9 +83,8 @@ TrainingSummary WindowSegmenter::train(const std::vector<LabelledSeries>& exampl
   summary.frames = all.rows;
   summary.class_frames.assign(k, 0);
   for (int l : labels) ++summary.class_frames[l];
-  const int shown = static_cast<int>(
-      std::count_if(summary.class_frames.begin(), summary.class_frames.end(),
-                    [](int n) { return n > 0; }));
+  const int shown = static_cast<int>(std::count_if(
+      summary.class_frames.begin(), summary.class_frames.end(), [](int n) { return n > 0; }));
   if (shown < 2)
     throw InputError("opencv_ml_window: the labelled demonstrations show fewer than two classes");
 
@@ -99,8 +98,8 @@ TrainingSummary WindowSegmenter::train(const std::vector<LabelledSeries>& exampl
   }
   classifier_ = FrameClassifier(config_.model);
   classifier_.train(samples, sample_labels, k);
-  sequence_ = SequenceModel::learn(per_demo, k, config_.transition_smoothing,
-                                   config_.min_segment_frames);
+  sequence_ =
+      SequenceModel::learn(per_demo, k, config_.transition_smoothing, config_.min_segment_frames);
   summary.balanced_frames = samples.rows;
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -158,8 +157,8 @@ std::string WindowSegmenter::serialize(const std::string& task) const {
      << "{"
      << "min_frames" << sequence_.min_frames << "log_start" << to_mat(sequence_.log_start)
      << "log_end" << to_mat(sequence_.log_end) << "log_next" << to_mat(next) << "log_stay"
-     << to_mat(sequence_.log_stay) << "log_leave" << to_mat(sequence_.log_leave)
-     << "mean_frames" << to_mat(sequence_.mean_frames) << "}";
+     << to_mat(sequence_.log_stay) << "log_leave" << to_mat(sequence_.log_leave) << "mean_frames"
+     << to_mat(sequence_.mean_frames) << "}";
   fs << "classifier"
      << "{";
   classifier_.write(fs);
@@ -177,8 +176,8 @@ void WindowSegmenter::deserialize(const std::string& text, const std::string& fi
     const int version = static_cast<int>(fs["ilbert_segmenter"]);
     if (version != kSegmenterModelVersion)
       throw InputError(where, "segmenter model format version " + std::to_string(version) +
-                                  " (this ilbert reads " +
-                                  std::to_string(kSegmenterModelVersion) + ")");
+                                  " (this ilbert reads " + std::to_string(kSegmenterModelVersion) +
+                                  ")");
     const std::string plugin = static_cast<std::string>(fs["plugin"]);
     if (plugin != kPluginName)
       throw InputError(where, "model of segmenter '" + plugin + "', not " + kPluginName);

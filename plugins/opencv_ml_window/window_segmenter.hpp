@@ -22,7 +22,7 @@ enum class Decoder { Argmax, Viterbi };
 struct SegmenterConfig {
   ModelParams model;
   WindowSpec window;
-  int samples_per_class = 1000;  // balanced training set: this many frames of every class
+  int samples_per_class = 1000;        // balanced training set: this many frames of every class
   std::string idle_class = "nothing";  // frames outside every labelled segment
   Decoder decoder = Decoder::Viterbi;
   int min_segment_frames = 0;  // 0: half the shortest training segment

@@ -35,7 +35,8 @@ LabelledSeries toy_demo(std::mt19937_64& rng, const std::string& participant, bo
   for (int t = 0; t < n; ++t) {
     if (t >= idle1 && t < idle1 + reach) d -= 0.48 / reach;
     if (t >= idle1 + reach && t < idle1 + reach + grip) w -= 0.07 / grip;
-    if (t >= idle1 + reach + grip && t < n - idle2) d += 0.3 / lift;  // the hand carries the object away
+    if (t >= idle1 + reach + grip && t < n - idle2)
+      d += 0.3 / lift;  // the hand carries the object away
     s.features.values(t, 0) = d + noise(rng);
     s.features.values(t, 1) = w + noise(rng);
   }
@@ -75,8 +76,7 @@ TEST_CASE("the window holds frames t-before..t+after, clamped at the ends", "[se
   }
 }
 
-TEST_CASE("z-scoring ignores missing values and fills them from the neighbours",
-          "[segmentation]") {
+TEST_CASE("z-scoring ignores missing values and fills them from the neighbours", "[segmentation]") {
   Eigen::MatrixXd a(5, 2);
   a << kNaN, 1, 2, 1, kNaN, 1, 4, 1, kNaN, 1;
   Standardizer s = Standardizer::fit({&a});
@@ -121,7 +121,7 @@ TEST_CASE("Viterbi removes flickers shorter than the minimum segment and unseen 
   for (int c : {3, 0, 1, 2, 3})
     for (int i = 0; i < 30; ++i) order.push_back(c);
   SequenceModel m = SequenceModel::learn({order, order}, 4, 0.01, 0);
-  CHECK(m.min_frames == 15);  // half the shortest training segment
+  CHECK(m.min_frames == 15);                       // half the shortest training segment
   CHECK(m.log_next(2, 3) > m.log_next(2, 0) + 5);  // lift -> nothing seen, lift -> reach not
   // Scores favouring the truth, with flickers: 3 frames of grip inside
   // reach, 2 of reach inside grip, and the return to the idle pose read as

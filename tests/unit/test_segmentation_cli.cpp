@@ -20,9 +20,9 @@ std::string classifier_pipeline() {
 const std::filesystem::path& pilot_cohort() {
   static test::TempDir dir("segmentation-cohort");
   static const bool made = [] {
-    const auto r = test::run_cli("--json demos " + classifier_pipeline() + " --out " +
-                                 (dir / "cohort").string() +
-                                 " --participants 7 --seed 31 --profile pilot");
+    const auto r =
+        test::run_cli("--json demos " + classifier_pipeline() + " --out " +
+                      (dir / "cohort").string() + " --participants 7 --seed 31 --profile pilot");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
     return true;
@@ -52,7 +52,8 @@ TEST_CASE("eval segmentation: SVM poly 3 F1 >= 0.85 held out, the decoder's sequ
   const double decoded = m["sequence_exact"]["decoded"], argmax = m["sequence_exact"]["argmax"];
   CHECK(decoded >= 0.95);
   CHECK(argmax < decoded);
-  CHECK(m["participants_exact"]["decoded"].get<double>() >= m["participants_exact"]["argmax"].get<double>());
+  CHECK(m["participants_exact"]["decoded"].get<double>() >=
+        m["participants_exact"]["argmax"].get<double>());
   for (const char* col : {"accuracy", "f1", "precision", "recall"}) {
     CHECK(m["train"][col].get<double>() > 0.5);
     CHECK(m["test"][col].get<double>() <= 1.0);
@@ -62,8 +63,10 @@ TEST_CASE("eval segmentation: SVM poly 3 F1 >= 0.85 held out, the decoder's sequ
   CHECK(svg.find("move_to_trash") != std::string::npos);
 }
 
-TEST_CASE("train-segmenter writes a model that `ilbert run` segments with and still disposes of "
-          "the trash", "[segmentation][cli]") {
+TEST_CASE(
+    "train-segmenter writes a model that `ilbert run` segments with and still disposes of "
+    "the trash",
+    "[segmentation][cli]") {
   test::TempDir dir("segmentation-run");
   const auto model = dir / "svm.yml";
   const auto t = test::run_cli("--json train-segmenter " + classifier_pipeline() + " --demos " +
@@ -79,8 +82,8 @@ TEST_CASE("train-segmenter writes a model that `ilbert run` segments with and st
   text.replace(text.find("world: worlds/"), 14,
                "world: " + (test::source_dir() / "pipelines" / "worlds").string() + "/");
   test::write_text(dir / "p.yaml", text);
-  const auto r = test::run_cli("--json run " + (dir / "p.yaml").string() + " --out " +
-                               (dir / "run").string());
+  const auto r =
+      test::run_cli("--json run " + (dir / "p.yaml").string() + " --out " + (dir / "run").string());
   INFO(r.err);
   INFO(r.out);
   REQUIRE(r.exit_code == 0);
@@ -94,8 +97,8 @@ TEST_CASE("the shipped classifier pipeline validates and runs to success", "[seg
   const auto v = test::run_cli("validate " + classifier_pipeline());
   INFO(v.err);
   CHECK(v.exit_code == 0);
-  const auto r = test::run_cli("--json run " + classifier_pipeline() + " --out " +
-                               (dir / "run").string());
+  const auto r =
+      test::run_cli("--json run " + classifier_pipeline() + " --out " + (dir / "run").string());
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   CHECK(nlohmann::json::parse(r.out)["execution"]["success"] == true);
@@ -107,12 +110,14 @@ TEST_CASE("a segmenter model from another pipeline or a corrupt one is a clear e
   const std::string base = read_file(classifier_pipeline());
   auto variant = [&](const std::string& model, bool fewer_features) {
     std::string text = base;
-    const std::string shipped = "models/trash_disposal_svm_poly3.yml";
-    text.replace(text.find(shipped), shipped.size(), model);
+    const std::string shipped = "model_file: models/trash_disposal_svm_poly3.yml";
+    REQUIRE(text.find(shipped) != std::string::npos);
+    text.replace(text.find(shipped), shipped.size(), "model_file: " + model);
     text.replace(text.find("world: worlds/"), 14,
                  "world: " + (test::source_dir() / "pipelines" / "worlds").string() + "/");
     if (fewer_features) {  // another pipeline: the trash velocity is no classifier feature
-      const std::string line = "  - {name: vel_trash, kind: velocity, of: [trash], use: classifier}\n";
+      const std::string line =
+          "  - {name: vel_trash, kind: velocity, of: [trash], use: classifier}\n";
       REQUIRE(text.find(line) != std::string::npos);
       text.erase(text.find(line), line.size());
     }
