@@ -170,7 +170,10 @@ NodeId Backchainer::make_subtree(BehaviorTree& t, const TaskModel& m, int action
     left_node = condition_node(left.front());
   }
   std::vector<NodeId> pre;
-  for (const auto& c : a.pre) pre.push_back(condition_node(c));
+  // The guard admits the whole way from pre- to post-condition on the
+  // features the action changes (guard_range, docs/algorithms.md).
+  for (const auto& c : a.pre)
+    pre.push_back(condition_node(Condition{c.feature, guard_range(a, c)}));
   pre.push_back(t.add_action(action, a.name));
   const NodeId g = t.add_control(NodeKind::ReactiveSequence, pre, a.name + "_pre");
   return t.add_control(NodeKind::ReactiveFallback, {left_node, g}, a.name);

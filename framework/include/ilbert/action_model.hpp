@@ -20,6 +20,14 @@ struct ActionModel {
   bool operator==(const ActionModel&) const = default;
 };
 
+/// The range an action's guard checks on `pre.feature` while it decides to
+/// run and while it runs: its pre-condition and, for a feature the action
+/// changes (one in F_post(a)), the hull of its pre- and post-condition. A
+/// robot's features do not reach their post-ranges together; with the
+/// separated ranges of Alg. 1 alone the first feature to arrive would make
+/// the guard fail and halt the action short of its end (docs/algorithms.md).
+Range guard_range(const ActionModel& action, const Condition& pre);
+
 /// Everything learned about a task. Feature indices in every Condition refer
 /// to `features`.
 struct TaskModel {

@@ -74,6 +74,12 @@ std::vector<std::string> action_sequence(const Segmentation& segments) {
   return seq;
 }
 
+Range guard_range(const ActionModel& action, const Condition& pre) {
+  const Condition* post = find_condition(action.post, pre.feature);
+  if (!post) return pre.range;
+  return Range{std::min(pre.range.lo, post->range.lo), std::max(pre.range.hi, post->range.hi)};
+}
+
 int TaskModel::action_index(const std::string& name) const {
   for (size_t i = 0; i < actions.size(); ++i)
     if (actions[i].name == name) return static_cast<int>(i);

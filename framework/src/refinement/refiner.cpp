@@ -142,37 +142,87 @@ struct Refiner::Run {
   /// reaches it. Returns false if it cannot.
   bool backtrack_to(int wanted, RefinementRecord& rec) {
     for (int round = 0; round < 8; ++round) {
-      TreeExecutor dry(model.tree, world->features.size());
-      DryRunner r;
-      dry.tick(values.data(), r);
-      if (r.first == wanted) return true;
-      // Every action subtree whose post-condition check failed in this tick,
-      // other than `wanted` itself and the subtrees enclosing it, would have
-      // let the tick go on had its post-condition held.
+      if (dry_next_action() == wanted) return true;
+      // The subtrees ticked before `wanted`'s guard (earlier in pre-order,
+      // not enclosing it) whose post-condition fails now sent the tick into
+      // their own branch; had their post-conditions held, it would have gone on.
       const auto parents = model.tree.parents();
+      const auto order = model.tree.preorder();
       std::set<NodeId> enclosing;
-      for (NodeId id : model.tree.preorder()) {
-        const BtNode& n = model.tree.node(id);
-        if (n.kind == NodeKind::Action && n.action == wanted)
-          for (NodeId p = id; p >= 0; p = parents[p]) enclosing.insert(p);
+      size_t wanted_at = order.size();
+      for (size_t i = 0; i < order.size(); ++i) {
+        const BtNode& n = model.tree.node(order[i]);
+        if (n.kind == NodeKind::Action && n.action == wanted) {
+          wanted_at = i;
+          for (NodeId p = order[i]; p >= 0; p = parents[p]) enclosing.insert(p);
+          break;
+        }
       }
       bool changed = false;
-      for (NodeId id : model.tree.preorder()) {
+      for (size_t i = 0; i < wanted_at; ++i) {
+        const NodeId id = order[i];
         const BtNode& n = model.tree.node(id);
         if ((n.kind != NodeKind::ReactiveFallback && n.kind != NodeKind::Fallback) ||
             enclosing.count(id))
           continue;
         const int a = subtree_action(model.tree, id);
-        if (a < 0 || a == wanted || n.children.empty()) continue;
-        if (dry.status(n.children.front()) != Status::Failure) continue;
+        if (a < 0 || a == wanted || n.children.empty() || post_child_holds(n.children.front()))
+          continue;
         const size_t count = rec.changes.size();
         adapt_set(model.model.actions[a].post, model.model.actions[a].name, "post", rec);
         changed = changed || rec.changes.size() > count;
       }
+      // The wanted action's own subtree may be skipped because the part of
+      // its post-condition its Fallback checks already holds (the lid over
+      // the mat, still held): the tick would reach it if the Fallback also
+      // checked the post-conditions that fail now.
+      if (!changed) changed = check_more_post(wanted, rec);
       if (!changed) return false;
       sync_tree_ranges(model.tree, model.model);
     }
     return dry_next_action() == wanted;
+  }
+
+  bool check_more_post(int wanted, RefinementRecord& rec) {
+    const auto parents = model.tree.parents();
+    for (NodeId id : model.tree.preorder()) {
+      const BtNode& n = model.tree.node(id);
+      if (n.kind != NodeKind::ReactiveFallback && n.kind != NodeKind::Fallback) continue;
+      if (subtree_action(model.tree, id) != wanted || n.children.empty()) continue;
+      const NodeId left = n.children.front();
+      if (!post_child_holds(left)) continue;
+      std::vector<NodeId> added;
+      for (const auto& c : model.model.actions[wanted].post)
+        if (!c.range.contains(values[c.feature])) {
+          added.push_back(model.tree.add_condition(c, model.model.features[c.feature]));
+          rec.changes.push_back(RangeChange{model.model.actions[wanted].name, "post",
+                                            model.model.features[c.feature], c.range, c.range});
+        }
+      if (added.empty()) return false;
+      if (rec.tree_before_xml.empty())
+        rec.tree_before_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
+      NodeId seq = left;
+      if (model.tree.node(left).kind != NodeKind::Sequence) {
+        seq = model.tree.add_control(NodeKind::Sequence, {left},
+                                     model.model.actions[wanted].name + "_done");
+        model.tree.node(id).children.front() = seq;
+      }
+      for (NodeId a : added) model.tree.node(seq).children.push_back(a);
+      rec.tree_after_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
+      return true;
+    }
+    return false;
+  }
+
+  /// Whether the RangeConditions under `node` (a post-condition child: one
+  /// condition or a sequence of them) all hold for the current values.
+  bool post_child_holds(NodeId node) const {
+    const BtNode& n = model.tree.node(node);
+    if (n.kind == NodeKind::RangeCondition)
+      return n.condition.range.contains(values[n.condition.feature]);
+    for (NodeId c : n.children)
+      if (!post_child_holds(c)) return false;
+    return true;
   }
 
   /// The action whose post-condition covers the failed feature's current
@@ -197,6 +247,37 @@ struct Refiner::Run {
       q.infos.push_back(p >= 0 ? pipeline.actions[p].info : "");
     }
     return q;
+  }
+
+  bool in_tree(int action) const {
+    for (NodeId id : model.tree.preorder())
+      if (model.tree.node(id).kind == NodeKind::Action && model.tree.node(id).action == action)
+        return true;
+    return false;
+  }
+
+  /// The named action is known but not in the tree (it was shown only in
+  /// extra demonstrations the tree was grown from at another condition):
+  /// grow the tree at the failed condition from the current state.
+  bool grow_here(NodeId failed, RefinementRecord& rec) {
+    TaskModel grow_model = model.model;
+    ConditionSet now;
+    for (int f = 0; f < static_cast<int>(values.size()); ++f)
+      now.push_back(Condition{f, Range{values[f], values[f]}});
+    grow_model.starts = {now};
+    const std::string before =
+        to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
+    try {
+      self.session_.planner().grow(model.tree, failed, grow_model);
+    } catch (const TaskError& e) {
+      spdlog::warn("cannot grow the tree here: {}", e.what());
+      return false;
+    }
+    sync_tree_ranges(model.tree, model.model);
+    rec.tree_before_xml = before;
+    rec.tree_after_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
+    rec.resolution = "grow";
+    return true;
   }
 
   /// Green in Figure 8: show the missing actions, learn them, grow the tree
@@ -313,6 +394,10 @@ struct Refiner::Run {
     } else {
       Answer pick = ask(choose("Which action should I perform instead?", ""), rec);
       const int b = model.model.action_index(pick.action);
+      if (b >= 0 && !in_tree(b) && grow_here(failed, rec)) {
+        commit(rec);
+        return true;
+      }
       if (b >= 0) {
         TaskModel saved = model.model;
         if (backtrack_to(b, rec) && !rec.changes.empty()) {
