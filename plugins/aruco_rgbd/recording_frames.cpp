@@ -133,7 +133,9 @@ ExtractionResult extract_recording(const Recording& rec, const std::vector<std::
   for (int f = 0; f < frames; ++f) {
     const fs::path color_file = frame_path(rec.dir, "color", f);
     const fs::path depth_file = frame_path(rec.dir, "depth", f);
-    cv::Mat color = cv::imread(color_file.string(), cv::IMREAD_COLOR);
+    // Checked first: imread would print its own warning for a missing file.
+    cv::Mat color =
+        fs::exists(color_file) ? cv::imread(color_file.string(), cv::IMREAD_COLOR) : cv::Mat();
     cv::Mat depth;
     FrameResult r;
     std::string problem;
