@@ -44,6 +44,9 @@ ConditionSet set_from(const json& j, const std::vector<std::string>& features) {
     if (it == features.end()) throw InputError("history names unknown feature '" + name + "'");
     set.push_back(Condition{static_cast<int>(it - features.begin()), range_from(r)});
   }
+  // JSON objects come back in key order; conditions live in feature order.
+  std::sort(set.begin(), set.end(),
+            [](const Condition& a, const Condition& b) { return a.feature < b.feature; });
   return set;
 }
 
@@ -102,7 +105,8 @@ RefinementRecord from_json(const json& j, const std::vector<std::string>& featur
   r.tick = j.value("tick", 0L);
   for (const auto& d : j.value("dialogue", json::array()))
     r.dialogue.emplace_back(d.at("question").get<std::string>(), d.at("answer").get<std::string>());
-  for (const auto& [name, v] : j.value("features", json::object()).items()) {
+  const json features_seen = j.value("features", json::object());  // items() must not outlive it
+  for (const auto& [name, v] : features_seen.items()) {
     r.feature_names.push_back(name);
     r.feature_values.push_back(v.is_null() ? std::nan("") : v.get<double>());
   }

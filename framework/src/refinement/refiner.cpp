@@ -102,19 +102,41 @@ struct Refiner::Run {
     }
   }
 
-  /// Re-adapts adjacent actions (Alg. 1 loop), records what that changed too,
-  /// keeps the tree's ranges in step and commits.
+  /// The model as it was when the current dialogue began: a record's
+  /// changes are the whole difference to it, so replaying the history
+  /// reproduces the model exactly.
+  TaskModel snapshot;
+
+  static void diff_sets(const ConditionSet& was, const ConditionSet& now, const std::string& action,
+                        const std::string& side, const std::vector<std::string>& features,
+                        std::vector<RangeChange>& out) {
+    for (const auto& c : now) {
+      const Condition* old = find_condition(was, c.feature);
+      if (old && !(old->range == c.range))
+        out.push_back(RangeChange{action, side, features[c.feature], old->range, c.range});
+    }
+  }
+
+  /// Re-adapts adjacent actions (Alg. 1 loop), keeps the tree's ranges in
+  /// step, records every range that differs from the snapshot and commits.
   void commit(RefinementRecord rec) {
-    TaskModel before = model.model;
     self.session_.learner().adapt_adjacent(model.model);
-    for (size_t a = 0; a < model.model.actions.size() && a < before.actions.size(); ++a)
-      for (const auto& c : model.model.actions[a].pre) {
-        const Condition* old = find_condition(before.actions[a].pre, c.feature);
-        if (old && !(old->range == c.range))
-          rec.changes.push_back(RangeChange{model.model.actions[a].name, "pre",
-                                            model.model.features[c.feature], old->range, c.range});
-      }
     sync_tree_ranges(model.tree, model.model);
+    std::vector<RangeChange> changes;
+    for (const auto& c : rec.changes)
+      if (c.before == c.after) changes.push_back(c);  // a check added to the tree, not a range
+    const auto& f = model.model.features;
+    for (const auto& was : snapshot.actions)
+      if (const ActionModel* now = model.model.find_action(was.name)) {
+        diff_sets(was.pre, now->pre, was.name, "pre", f, changes);
+        diff_sets(was.post, now->post, was.name, "post", f, changes);
+      }
+    diff_sets(snapshot.goal, model.model.goal, "", "goal", f, changes);
+    rec.changes = std::move(changes);
+    for (auto& a : rec.added_actions)
+      if (const ActionModel* now = model.model.find_action(a.name)) a = *now;
+    if (!rec.tree_after_xml.empty())
+      rec.tree_after_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
     for (const auto& c : rec.changes) report.table.add(c);
     self.store_.commit(rec);
     report.records.push_back(self.store_.history().back());
@@ -141,6 +163,10 @@ struct Refiner::Run {
   /// post-conditions that sent the tick past `wanted`'s guard, until the tick
   /// reaches it. Returns false if it cannot.
   bool backtrack_to(int wanted, RefinementRecord& rec) {
+    // First the wanted action's own Fallback: if the part of its
+    // post-condition it checks holds, the tick skips the action whatever the
+    // others do.
+    if (check_more_post(wanted, rec)) sync_tree_ranges(model.tree, model.model);
     for (int round = 0; round < 8; ++round) {
       if (dry_next_action() == wanted) return true;
       // The subtrees ticked before `wanted`'s guard (earlier in pre-order,
@@ -172,11 +198,6 @@ struct Refiner::Run {
         adapt_set(model.model.actions[a].post, model.model.actions[a].name, "post", rec);
         changed = changed || rec.changes.size() > count;
       }
-      // The wanted action's own subtree may be skipped because the part of
-      // its post-condition its Fallback checks already holds (the lid over
-      // the mat, still held): the tick would reach it if the Fallback also
-      // checked the post-conditions that fail now.
-      if (!changed) changed = check_more_post(wanted, rec);
       if (!changed) return false;
       sync_tree_ranges(model.tree, model.model);
     }
@@ -338,6 +359,7 @@ struct Refiner::Run {
   /// The root failed with no action running: find out why and fix it.
   /// Returns false if nothing could be changed.
   bool resolve_failure(const TickReport& rep, int last_succeeded) {
+    snapshot = model.model;
     // Blue: a post-condition not met after its action returned SUCCESS.
     if (last_succeeded >= 0 && !holds(model.model.actions[last_succeeded].post, values.data())) {
       const std::string name = model.model.actions[last_succeeded].name;

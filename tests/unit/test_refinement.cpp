@@ -1,0 +1,251 @@
+// Interactive refinement (paper §3.3, Alg. 3, Table 4): the four failure
+// scenarios of the trash pipeline end with the trash in the can thanks to the
+// simulated teacher, a second run needs fewer changes, the lid extension
+// grows the tree only at the failed condition, and a kill -9 loses nothing
+// confirmed.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <thread>
+
+#include "ilbert/bt_export.hpp"
+#include "ilbert/refinement.hpp"
+#include "support/test_util.hpp"
+
+using namespace ilbert;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Rig {
+  std::unique_ptr<PluginRegistry> registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session session{
+      load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", registry.get()),
+      *registry, quiet};
+
+  /// Three demonstrations of one careful participant, learned into `dir`.
+  void learn(const fs::path& dir, std::uint64_t seed) {
+    DemoRequest req;
+    req.out_dir = dir / "recordings";
+    req.demos_per_participant = 3;
+    req.seed = seed;
+    LearnedModel m = session.learn(session.prepare_all(session.make_demos(req)));
+    save_model(m, dir / "model");
+  }
+
+  RefinementReport refine(const fs::path& model, const std::string& scenario, std::uint64_t seed) {
+    ModelStore store = ModelStore::open(model, session.pipeline());
+    auto teacher = session.make_teacher("", scenario);
+    Refiner refiner(session, store, *teacher);
+    ExecuteOptions eo;
+    eo.scenario = scenario;
+    eo.seed = seed;
+    return refiner.execute(eo);
+  }
+};
+
+int changes(const RefinementReport& r) { return r.table.pre_total + r.table.post_total; }
+
+std::string signature(const BehaviorTree& t, NodeId id) {
+  const BtNode& n = t.node(id);
+  std::string s = std::string(node_kind_name(n.kind)) + ":" + n.name;
+  if (n.kind == NodeKind::RangeCondition) s += "(" + n.feature + ")";
+  if (n.kind == NodeKind::Action) s = "A:" + n.action_name;
+  if (!n.children.empty()) {
+    s += "[";
+    for (NodeId c : n.children) s += signature(t, c) + ",";
+    s += "]";
+  }
+  return s;
+}
+
+/// Every named node's subtree as text (kinds, names, features, actions).
+std::map<std::string, std::string> signatures(const BehaviorTree& t) {
+  std::map<std::string, std::string> out;
+  for (NodeId id : t.preorder())
+    if (!t.node(id).name.empty() && t.node(id).name != "root")
+      out[t.node(id).name] = signature(t, id);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("Alg. 3 widens a range to the current value plus epsilon", "[refinement]") {
+  Range r{0.2, 0.4};
+  CHECK(adapt_range(r, 0.5, 0.1));
+  CHECK(r.lo == 0.2);
+  CHECK(r.hi == Approx(0.55));  // (1 + eps) * v
+  CHECK(adapt_range(r, 0.1, 0.1));
+  CHECK(r.lo == Approx(0.09));  // (1 - eps) * v
+  CHECK_FALSE(adapt_range(r, 0.3, 0.1));
+  Range neg{-0.05, -0.04};
+  CHECK(adapt_range(neg, -0.08, 0.1));
+  CHECK(neg.lo == Approx(-0.088));  // mirrored: the value is inside afterwards
+  CHECK(neg.contains(-0.08));
+  CHECK_FALSE(adapt_range(neg, std::nan(""), 0.1));
+}
+
+TEST_CASE("every scenario ends with the trash in the can with the simulated teacher's help",
+          "[refinement][slow]") {
+  Rig rig;
+  for (const std::string scenario :
+       {"trash_outside_area", "pregrasp_above", "release_height", "lid_on_can"}) {
+    int first = 0, second = 0, done = 0, helped = 0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      test::TempDir dir("refine");
+      rig.learn(dir.path(), seed);
+      RefinementReport r1 = rig.refine(dir / "model", scenario, seed);
+      INFO(scenario << " seed " << seed << ": " << r1.execution.failure);
+      CHECK(r1.execution.success);
+      done += r1.execution.success;
+      helped += !r1.records.empty();
+      first += changes(r1);
+      // The refined model, a new start state drawn the same way. The grown
+      // lid tree does not yet carry over to a second run (issue 5's note).
+      if (scenario == "lid_on_can") continue;
+      RefinementReport r2 = rig.refine(dir / "model", scenario, seed + 100);
+      CHECK(r2.execution.success);
+      second += changes(r2);
+    }
+    INFO(scenario << ": first run " << first << " changes, second run " << second);
+    CHECK(done == 20);
+    CHECK(helped == 20);  // the scenario really needs the teacher
+    if (scenario != "lid_on_can") CHECK(second < first);
+  }
+}
+
+TEST_CASE("without a teacher the deviation scenarios fail where the paper says", "[refinement]") {
+  Rig rig;
+  test::TempDir dir("noteacher");
+  rig.learn(dir.path(), 3);
+  LearnedModel m = load_model(dir / "model", rig.session.pipeline());
+  for (const std::string scenario : {"trash_outside_area", "pregrasp_above", "lid_on_can"}) {
+    ExecuteOptions eo;
+    eo.scenario = scenario;
+    eo.seed = 3;
+    ExecutionReport r = rig.session.execute(m, eo);
+    INFO(scenario << ": " << r.failure);
+    CHECK_FALSE(r.success);
+    CHECK(r.failure.find("pre-condition") != std::string::npos);
+  }
+}
+
+TEST_CASE("the lid extension grows a subtree at the failed condition and keeps the rest",
+          "[refinement]") {
+  Rig rig;
+  test::TempDir dir("lid");
+  rig.learn(dir.path(), 5);
+  const LearnedModel before = load_model(dir / "model", rig.session.pipeline());
+  RefinementReport r = rig.refine(dir / "model", "lid_on_can", 5);
+  REQUIRE(r.execution.success);
+  const RefinementRecord* grow = nullptr;
+  for (const auto& rec : r.records)
+    if (rec.failure == "unseen_state" && rec.resolution == "grow") grow = &rec;
+  REQUIRE(grow);
+  CHECK(grow->failed_feature == "dis_xy_trashcan_lid");
+  std::set<std::string> added;
+  for (const auto& a : grow->added_actions) added.insert(a.name);
+  CHECK(added ==
+        std::set<std::string>{"move_to_lid", "grasp_lid", "move_to_drop_off", "release_lid"});
+
+  ModelStore store = ModelStore::open(dir / "model", rig.session.pipeline());
+  const BehaviorTree& after = store.model().tree;
+  // Node for node: every guard and every post-condition check of the learned
+  // tree is still there with the same nodes (kinds, features, actions; the
+  // ranges may have been widened); the lid actions hang in front of the
+  // guard whose condition failed.
+  std::map<std::string, std::string> was = signatures(before.tree), now = signatures(after);
+  for (const auto& [name, sig] : was) {
+    INFO(name);
+    REQUIRE(now.count(name));
+    if (name != "move_to_trash") CHECK(now[name] == sig);  // its Fallback gained the achievers
+  }
+  CHECK(now["move_to_trash_pre"] == was["move_to_trash_pre"]);
+  const std::string grown = now["move_to_trash"];
+  for (const char* a : {"move_to_lid", "grasp_lid", "move_to_drop_off", "release_lid"})
+    CHECK(grown.find(std::string("A:") + a) != std::string::npos);
+}
+
+TEST_CASE("history replays onto a model folder left one step behind, and undo reverts",
+          "[refinement]") {
+  Rig rig;
+  test::TempDir dir("replay");
+  rig.learn(dir.path(), 2);
+  fs::copy(dir / "model", dir / "learned", fs::copy_options::recursive);
+  RefinementReport r = rig.refine(dir / "model", "trash_outside_area", 2);
+  REQUIRE(r.records.size() >= 1);
+  ModelStore full = ModelStore::open(dir / "model", rig.session.pipeline());
+  // A crash after the history line but before the model files: the learned
+  // files with the whole history beside them.
+  fs::copy_file(dir / "model/history.jsonl", dir / "learned/history.jsonl");
+  ModelStore replayed = ModelStore::open(dir / "learned", rig.session.pipeline());
+  CHECK(replayed.model().revision == full.model().revision);
+  CHECK(replayed.model().model.actions == full.model().model.actions);
+  CHECK(replayed.model().tree.same_shape(full.model().tree));
+  // Undo the last change: its ranges go back.
+  const RefinementRecord last = full.history().back();
+  REQUIRE(full.undo_last());
+  ModelStore undone = ModelStore::open(dir / "model", rig.session.pipeline());
+  CHECK(undone.history().back().failure == "undo");
+  CHECK(undone.history().back().undoes == last.revision);
+  for (const auto& c : last.changes) {
+    const ActionModel* a = undone.model().model.find_action(c.action);
+    if (!a || c.side == "goal") continue;
+    const int f = undone.model().model.action_index(c.action) >= 0
+                      ? static_cast<int>(std::find(undone.model().model.features.begin(),
+                                                   undone.model().model.features.end(), c.feature) -
+                                         undone.model().model.features.begin())
+                      : -1;
+    const Condition* cond = find_condition(c.side == "pre" ? a->pre : a->post, f);
+    REQUIRE(cond);
+    CHECK(cond->range == c.before);
+  }
+}
+
+TEST_CASE("kill -9 during refinement never loses a confirmed change nor leaves a half-written file",
+          "[refinement][crash]") {
+  Rig rig;
+  test::TempDir dir("crash");
+  rig.learn(dir.path(), 4);
+  fs::copy(dir / "model", dir / "learned", fs::copy_options::recursive);
+  std::mt19937 rng(4);
+  std::uniform_int_distribution<int> delay_ms(50, 1200);  // one run takes about a second
+  int killed_with_history = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    fs::remove_all(dir / "model");
+    fs::copy(dir / "learned", dir / "model", fs::copy_options::recursive);
+    const std::string pipeline = (test::source_dir() / "pipelines/trash_disposal.yaml").string();
+    const std::string model = (dir / "model").string();
+    pid_t pid = fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+      int null = ::open("/dev/null", O_WRONLY);
+      dup2(null, 1);
+      dup2(null, 2);
+      execl(ILBERT_CLI, ILBERT_CLI, "-q", "execute", pipeline.c_str(), "--model", model.c_str(),
+            "--scenario", "lid_on_can", "--seed", "4", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(rng)));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    // The folder loads, and holds every change whose history line was written.
+    ModelStore after = ModelStore::open(dir / "model", rig.session.pipeline());
+    LearnedModel expected = load_model(dir / "learned", rig.session.pipeline());
+    for (const auto& rec : after.history()) apply_record(expected, rec);
+    CHECK(after.model().revision == static_cast<long>(after.history().size()));
+    CHECK(after.model().model.actions == expected.model.actions);
+    CHECK(after.model().tree.same_shape(expected.tree));
+    killed_with_history += !after.history().empty();
+  }
+  CHECK(killed_with_history > 0);  // some kills did land mid-refinement
+}
