@@ -90,6 +90,25 @@ stages:
   learner: {plugin: ilbert_conditions}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
+  # The simulated user of the refinement dialogue (Figure 8B) reads the
+  # simulator's ground truth: the first rule whose facts hold names the right
+  # next action.
+  teacher:
+    plugin: simulated_teacher
+    params:
+      expert:
+        - {next: done, when: ["in:trash:trashcan", "!held:trash"]}
+        - {next: release_lid, when: ["held:lid", "at:move_to_drop_off"]}
+        - {next: move_to_drop_off, when: ["held:lid"]}
+        - {next: grasp_lid, when: ["on:lid:trashcan", "at:move_to_lid"]}
+        - {next: move_to_lid, when: ["on:lid:trashcan"]}
+        - {next: release_trash, when: ["held:trash", "at:move_to_trashcan"]}
+        - {next: move_to_trashcan, when: ["held:trash"]}
+        - {next: grasp_trash, when: ["at:move_to_trash"]}
+        - {next: move_to_trash, when: []}
+      sequences:
+        - [move_to_lid, grasp_lid, move_to_drop_off, release_lid, move_to_trash, grasp_trash, move_to_trashcan, release_trash]
+        - [move_to_trash, grasp_trash, move_to_trashcan, release_trash]
 
 demonstrations:
   participants: 1
