@@ -27,6 +27,7 @@ class TerminalTeacher : public Teacher {
     show_values_ = params["show_values"].as<bool>();
     profile_ = params["profile"].as<std::string>();
     demonstrations_ = params["demonstrations"].as<int>();
+    seed_ = params["seed"].as<std::uint64_t>();
     if (context.pipeline)
       for (const auto& e : context.pipeline->entities) entities_.push_back(e.name);
   }
@@ -121,7 +122,7 @@ class TerminalTeacher : public Teacher {
         req.out_dir = ctx.scratch_dir / ("terminal_" + std::to_string(++asked_));
         req.participants = 1;
         req.demos_per_participant = demonstrations_;
-        req.seed = static_cast<std::uint64_t>(asked_);
+        req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
         req.profile = profile_;
         if (ctx.backend) {
           PoseFrame now = ctx.backend->observe(entities_);
@@ -142,6 +143,7 @@ class TerminalTeacher : public Teacher {
   bool show_values_ = false;
   std::string profile_;
   int demonstrations_ = 3;
+  std::uint64_t seed_ = 1;
   int asked_ = 0;
   std::vector<std::string> entities_;
 };
@@ -156,6 +158,7 @@ ILBERT_REGISTER_PLUGIN(TerminalTeacher, "terminal_teacher", "1.0.0", R"json({
   "properties": {
     "show_values": {"description": "Print the current feature values with each question.", "type": "boolean", "default": true},
     "profile": {"description": "Demo-source profile used by 'synthesize'.", "type": "string", "default": "careful"},
-    "demonstrations": {"description": "Demonstrations 'synthesize' makes.", "type": "integer", "minimum": 1, "default": 3}
+    "demonstrations": {"description": "Demonstrations 'synthesize' makes.", "type": "integer", "minimum": 1, "default": 3},
+    "seed": {"description": "Seed of the demonstrations 'synthesize' makes (the k-th request uses seed * 1000 + k).", "type": "integer", "minimum": 0, "default": 1}
   }
 })json")

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "ilbert/bt_export.hpp"
@@ -251,4 +252,52 @@ TEST_CASE("kill -9 during refinement never loses a confirmed change nor leaves a
     killed_with_history += !after.history().empty();
   }
   CHECK(killed_with_history > 0);  // some kills did land mid-refinement
+}
+
+TEST_CASE("the terminal teacher drives the lid scenario to success from a scripted stdin",
+          "[refinement][terminal]") {
+  Rig rig;
+  test::TempDir dir("terminal");
+  rig.learn(dir.path(), 6);
+  fs::copy(dir / "model", dir / "for_terminal", fs::copy_options::recursive);
+  // The answers a person would give, taken from the simulated user on the
+  // same model and start state: y/n, an action's name, 0 for "none of these",
+  // and the demonstration of the lid actions the demo source performs.
+  RefinementReport sim = rig.refine(dir / "model", "lid_on_can", 6);
+  REQUIRE(sim.execution.success);
+  std::string script;
+  for (const auto& rec : sim.records)
+    for (const auto& [question, answer] : rec.dialogue) {
+      if (answer == "yes")
+        script += "y\n";
+      else if (answer == "no")
+        script += "n\n";
+      else if (answer == "(none of these)")
+        script += "0\n";
+      else if (answer.find("demonstrations") != std::string::npos)
+        script += "synthesize move_to_lid grasp_lid move_to_drop_off release_lid move_to_trash\n";
+      else
+        script += answer + "\n";
+    }
+  test::write_text(dir / "answers.txt", script);
+  const std::string cmd = std::string(ILBERT_CLI) + " -q --json execute " +
+                          (test::source_dir() / "pipelines/trash_disposal.yaml").string() +
+                          " --model " + (dir / "for_terminal").string() +
+                          " --scenario lid_on_can --seed 6 --teacher terminal_teacher < " +
+                          (dir / "answers.txt").string() + " > " + (dir / "out.json").string() +
+                          " 2> " + (dir / "dialogue.txt").string();
+  const int rc = std::system(cmd.c_str());
+  std::ifstream out(dir / "out.json");
+  std::stringstream text;
+  text << out.rdbuf();
+  INFO(text.str());
+  CHECK(WEXITSTATUS(rc) == 0);
+  auto j = nlohmann::json::parse(text.str());
+  CHECK(j["ok"] == true);
+  CHECK(j["refinements"].get<int>() == static_cast<int>(sim.records.size()));
+  // The dialogue showed the action list with an info line for each action.
+  std::ifstream dialogue(dir / "dialogue.txt");
+  std::stringstream d;
+  d << dialogue.rdbuf();
+  CHECK(d.str().find("move_to_trash  - Move the open gripper to the trash") != std::string::npos);
 }

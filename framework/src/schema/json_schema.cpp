@@ -157,7 +157,9 @@ YAML::Node fill_defaults(const YAML::Node& doc, const json& schema) {
       if (view[key]) {
         out[key] = fill_defaults(view[key], sub);
       } else if (sub.is_object() && sub.contains("default")) {
-        out[key] = YAML::Load(sub["default"].dump());
+        // The default itself gets its members' defaults (a `{}` default of
+        // an object whose properties have defaults of their own).
+        out[key] = fill_defaults(YAML::Load(sub["default"].dump()), sub);
       }
     }
   }
