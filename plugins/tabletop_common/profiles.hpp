@@ -41,12 +41,12 @@ struct Profile {
   // (§4.3.2); marginal: open only marginal_margin beyond the object's width.
   std::string grasp_style = "wide";
   double open_width = 0.14;
-  double aperture_wobble = 0.0015; // amplitude of the open hand's slow wobble, metres
+  double aperture_wobble = 0.0015;  // amplitude of the open hand's slow wobble, metres
   double marginal_margin = 0.02;
   double fingertip_pad = 0.005;  // fingertip landmark beyond the object's surface
   double close_duration = 0.5;   // seconds to close on the object
   double open_duration = 0.5;    // seconds to open when releasing
-  double hold_s = 0.6;  // stillness at the end of each action, seconds (slow demos, §4.2)
+  double hold_s = 0.6;           // stillness at the end of each action, seconds (slow demos, §4.2)
   // never | always | alternate (every second demonstration): the lid starts on
   // the can and is set aside first (lid_sequence).
   std::string lid = "never";
