@@ -1,0 +1,71 @@
+// The trash pipeline end to end without help (issue 4): careful
+// demonstrations, no deviation, a start state drawn like the
+// demonstrations' -> the learned tree puts the trash into the can (FCL
+// containment), and the Figure 10 disturbance is recovered reactively.
+#include <catch2/catch.hpp>
+
+#include "ilbert/session.hpp"
+#include "support/test_util.hpp"
+
+using namespace ilbert;
+
+namespace {
+struct Trash {
+  std::unique_ptr<PluginRegistry> registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session session{
+      load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", registry.get()),
+      *registry, quiet};
+
+  LearnedModel learn(const std::filesystem::path& dir, std::uint64_t seed) {
+    DemoRequest req;
+    req.out_dir = dir;
+    req.demos_per_participant = 3;
+    req.seed = seed;
+    return session.learn(session.prepare_all(session.make_demos(req)));
+  }
+};
+}  // namespace
+
+TEST_CASE("the learned tree disposes of the trash without help for at least 19 of 20 seeds",
+          "[end_to_end]") {
+  Trash t;
+  int done = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    test::TempDir dir("e2e");
+    LearnedModel m = t.learn(dir.path(), seed);
+    ExecuteOptions eo;
+    eo.seed = seed;
+    ExecutionReport r = t.session.execute(m, eo);
+    INFO("seed " << seed << ": " << r.failure);
+    CHECK(r.actions_started.size() >= 4);
+    done += r.success;
+  }
+  CHECK(done >= 19);
+}
+
+TEST_CASE("the trash taken out of the gripper halts Move-to-Trashcan and Move-to-Trash runs again",
+          "[end_to_end]") {
+  Trash t;
+  int recovered = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    test::TempDir dir("reactive");
+    LearnedModel m = t.learn(dir.path(), seed);
+    ExecuteOptions eo;
+    eo.scenario = "reactivity_drop";
+    eo.seed = seed;
+    ExecutionReport r = t.session.execute(m, eo);
+    INFO("seed " << seed << ": " << r.failure);
+    // move_to_trashcan was halted, then move_to_trash started again.
+    auto carry = std::find(r.actions_started.begin(), r.actions_started.end(), "move_to_trashcan");
+    REQUIRE(carry != r.actions_started.end());
+    CHECK(std::find(r.halted.begin(), r.halted.end(), "move_to_trashcan") != r.halted.end());
+    const bool again =
+        std::find(carry, r.actions_started.end(), "move_to_trash") != r.actions_started.end();
+    recovered += r.success && again;
+  }
+  // Seed 5 drops the trash where the hand is farther from the lid than in any
+  // demonstration: Move-to-Trash's pre-condition fails and only the teacher
+  // helps (docs/refinement.md); the others recover by themselves.
+  CHECK(recovered >= 4);
+}
