@@ -109,6 +109,7 @@ class TerminalTeacher : public Teacher {
     for (size_t i = 0; i < q.options.size(); ++i) std::cerr << "    " << q.options[i] << "\n";
     for (;;) {
       const std::string s = line();
+      if (s == "none") return {};
       if (s.rfind("synthesize", 0) == 0) {
         std::istringstream words(s.substr(10));
         DemoRequest req;

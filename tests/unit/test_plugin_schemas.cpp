@@ -26,7 +26,9 @@ TEST_CASE("the checked-in plugin schemas match the plugins' manifests", "[loader
     // Every documented property carries a default and a description.
     const auto schema = nlohmann::json::parse(p.params_schema);
     CHECK(schema.value("additionalProperties", true) == false);
-    for (const auto& [key, prop] : schema.value("properties", nlohmann::json::object()).items()) {
+    const auto properties =
+        schema.value("properties", nlohmann::json::object());  // outlives items()
+    for (const auto& [key, prop] : properties.items()) {
       INFO(p.name << "." << key);
       CHECK(prop.contains("description"));
     }

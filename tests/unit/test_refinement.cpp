@@ -266,19 +266,24 @@ TEST_CASE("the terminal teacher drives the lid scenario to success from a script
   RefinementReport sim = rig.refine(dir / "model", "lid_on_can", 6);
   REQUIRE(sim.execution.success);
   std::string script;
+  std::vector<std::pair<std::string, std::string>> dialogue;
   for (const auto& rec : sim.records)
-    for (const auto& [question, answer] : rec.dialogue) {
-      if (answer == "yes")
-        script += "y\n";
-      else if (answer == "no")
-        script += "n\n";
-      else if (answer == "(none of these)")
-        script += "0\n";
-      else if (answer.find("demonstrations") != std::string::npos)
-        script += "synthesize move_to_lid grasp_lid move_to_drop_off release_lid move_to_trash\n";
-      else
-        script += answer + "\n";
-    }
+    dialogue.insert(dialogue.end(), rec.dialogue.begin(), rec.dialogue.end());
+  dialogue.insert(dialogue.end(), sim.unresolved.begin(), sim.unresolved.end());
+  for (const auto& [question, answer] : dialogue) {
+    if (answer == "yes")
+      script += "y\n";
+    else if (answer == "no")
+      script += "n\n";
+    else if (answer == "(none of these)")
+      script += "0\n";
+    else if (answer == "0 demonstrations")
+      script += "none\n";
+    else if (answer.find("demonstrations") != std::string::npos)
+      script += "synthesize move_to_lid grasp_lid move_to_drop_off release_lid move_to_trash\n";
+    else
+      script += answer + "\n";
+  }
   test::write_text(dir / "answers.txt", script);
   const std::string cmd = std::string(ILBERT_CLI) + " -q --json execute " +
                           (test::source_dir() / "pipelines/trash_disposal.yaml").string() +
@@ -296,8 +301,8 @@ TEST_CASE("the terminal teacher drives the lid scenario to success from a script
   CHECK(j["ok"] == true);
   CHECK(j["refinements"].get<int>() == static_cast<int>(sim.records.size()));
   // The dialogue showed the action list with an info line for each action.
-  std::ifstream dialogue(dir / "dialogue.txt");
+  std::ifstream shown(dir / "dialogue.txt");
   std::stringstream d;
-  d << dialogue.rdbuf();
+  d << shown.rdbuf();
   CHECK(d.str().find("move_to_trash  - Move the open gripper to the trash") != std::string::npos);
 }

@@ -29,6 +29,11 @@ class InputError : public std::runtime_error {
  public:
   InputError(SourceLocation where, const std::string& message);
   explicit InputError(const std::string& message);
+  InputError(const InputError&) = default;
+  InputError& operator=(const InputError&) = default;
+  // Defined in the kernel so the vtable lives there: an exception thrown in a
+  // plugin must stay usable after that plugin's library is closed.
+  ~InputError() override;
 
   const SourceLocation& where() const { return where_; }
   /// The message without the location prefix.
@@ -43,6 +48,7 @@ class InputError : public std::runtime_error {
 class InputErrors : public InputError {
  public:
   explicit InputErrors(std::vector<InputError> errors);
+  ~InputErrors() override;
   const std::vector<InputError>& errors() const { return errors_; }
   /// Every error, one per line.
   const char* what() const noexcept override;
@@ -56,6 +62,7 @@ class InputErrors : public InputError {
 class LogicError : public std::logic_error {
  public:
   using std::logic_error::logic_error;
+  ~LogicError() override;
 };
 
 /// A task or run failed (no tree could be built, the goal was not reached).
@@ -63,6 +70,7 @@ class LogicError : public std::logic_error {
 class TaskError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+  ~TaskError() override;
 };
 
 }  // namespace ilbert

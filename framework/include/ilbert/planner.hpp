@@ -13,6 +13,7 @@ namespace ilbert {
 class PlanningError : public TaskError {
  public:
   using TaskError::TaskError;
+  ~PlanningError() override;  // in the kernel, like every exception's vtable
 };
 
 class Planner : public Plugin {

@@ -128,6 +128,9 @@ struct RefinementReport {
   ChangeTable table;
   int questions = 0;
   bool gave_up = false;  // max_changes reached
+  /// The dialogue of the last failure that no answer could resolve (it
+  /// changed nothing, so it is not in the history), if the run ended so.
+  std::vector<std::pair<std::string, std::string>> unresolved;
 };
 
 class Refiner {

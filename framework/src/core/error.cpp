@@ -1,4 +1,5 @@
 #include "ilbert/error.hpp"
+#include "ilbert/planner.hpp"
 
 namespace ilbert {
 
@@ -38,5 +39,11 @@ InputErrors::InputErrors(std::vector<InputError> errors)
 }
 
 const char* InputErrors::what() const noexcept { return what_.c_str(); }
+
+InputError::~InputError() = default;
+InputErrors::~InputErrors() = default;
+LogicError::~LogicError() = default;
+TaskError::~TaskError() = default;
+PlanningError::~PlanningError() = default;
 
 }  // namespace ilbert

@@ -64,6 +64,9 @@ struct Refiner::Run {
     return ctx;
   }
 
+  std::vector<std::pair<std::string, std::string>>
+      dialogue_so_far;  // of the failure being resolved
+
   Answer ask(Question q, RefinementRecord& rec) {
     q.feature_names = model.model.features;
     q.feature_values = values;
@@ -74,6 +77,7 @@ struct Refiner::Run {
         : q.kind == Question::Kind::Demonstrate ? std::to_string(a.demos.size()) + " demonstrations"
                                                 : (a.yes ? "yes" : "no");
     rec.dialogue.emplace_back(q.text, said);
+    dialogue_so_far.emplace_back(q.text, said);
     spdlog::info("Q: {}  A: {}", q.text, said);
     return a;
   }
@@ -360,6 +364,7 @@ struct Refiner::Run {
   /// Returns false if nothing could be changed.
   bool resolve_failure(const TickReport& rep, int last_succeeded) {
     snapshot = model.model;
+    dialogue_so_far.clear();
     // Blue: a post-condition not met after its action returned SUCCESS.
     if (last_succeeded >= 0 && !holds(model.model.actions[last_succeeded].post, values.data())) {
       const std::string name = model.model.actions[last_succeeded].name;
@@ -501,7 +506,10 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
       const size_t before = run.report.records.size();
       const bool fixed = run.resolve_failure(last, last_succeeded);
       changes += static_cast<int>(run.report.records.size() - before);
-      if (!fixed) break;
+      if (!fixed) {
+        run.report.unresolved = run.dialogue_so_far;
+        break;
+      }
       failing = 0;
       last_succeeded = -1;
       continue;  // the world has not moved: tick the changed tree at once
