@@ -136,12 +136,14 @@ struct Refiner::Run {
         diff_sets(was.post, now->post, was.name, "post", f, changes);
       }
     diff_sets(snapshot.goal, model.model.goal, "", "goal", f, changes);
+    // Table 4 counts what the dialogue changed, not what Alg. 1's adjacency
+    // step propagated from it; the history keeps both.
+    for (const auto& c : rec.changes) report.table.add(c);
     rec.changes = std::move(changes);
     for (auto& a : rec.added_actions)
       if (const ActionModel* now = model.model.find_action(a.name)) a = *now;
     if (!rec.tree_after_xml.empty())
       rec.tree_after_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
-    for (const auto& c : rec.changes) report.table.add(c);
     self.store_.commit(rec);
     report.records.push_back(self.store_.history().back());
     rebuild_executor();
