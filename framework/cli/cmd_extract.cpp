@@ -29,8 +29,7 @@ void register_extract(CLI::App& app, Options& opts, std::function<int()>& run) {
       const std::vector<fs::path> dirs = find_recordings(a->recording);
       if (dirs.empty())
         throw InputError(SourceLocation{a->recording}, "no recording (meta.yaml) found here");
-      std::vector<std::string> entities;
-      for (const auto& e : session.pipeline().entities) entities.push_back(e.name);
+      const std::vector<std::string> entities = session.pipeline().entity_names();
       const bool single = dirs.size() == 1 && fs::exists(fs::path(a->recording) / "meta.yaml");
       nlohmann::json list = nlohmann::json::array();
       std::string human;

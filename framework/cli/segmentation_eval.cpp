@@ -17,8 +17,7 @@ namespace fs = std::filesystem;
 std::vector<LabelledDemo> load_labelled_demos(Session& session, const std::string& dir,
                                               Progress& progress) {
   const Pipeline& p = session.pipeline();
-  std::vector<std::string> entities;
-  for (const auto& e : p.entities) entities.push_back(e.name);
+  const std::vector<std::string> entities = p.entity_names();
   FeatureComputer classifier(classifier_feature_specs(p), entities, session.world());
   if (classifier.size() == 0)
     throw InputError(SourceLocation{p.file.string()},

@@ -54,8 +54,7 @@ class SimulatedTeacher : public Teacher {
     profile_ = params["profile"].as<std::string>();
     rng_.seed(params["seed"].as<std::uint64_t>());
     seed_ = params["seed"].as<std::uint64_t>();
-    if (context.pipeline)
-      for (const auto& e : context.pipeline->entities) entities_.push_back(e.name);
+    if (context.pipeline) entities_ = context.pipeline->entity_names();
   }
 
   Answer ask(const Question& q, const TeacherContext& ctx) override {

@@ -46,7 +46,7 @@ class SyntheticRgbd : public DemoSource {
     demo["tracking"]["dropout_probability"] = 0.0;
     demonstrator_.configure(demo, context);
     entities_.clear();
-    for (const auto& e : context.pipeline->entities) entities_.push_back(e.name);
+    entities_ = context.pipeline->entity_names();
 
     markers_ = rgbd::read_marker_set(params, where_, &*world_);
     const YAML::Node cam = params["camera"];

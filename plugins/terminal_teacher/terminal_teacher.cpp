@@ -28,8 +28,7 @@ class TerminalTeacher : public Teacher {
     profile_ = params["profile"].as<std::string>();
     demonstrations_ = params["demonstrations"].as<int>();
     seed_ = params["seed"].as<std::uint64_t>();
-    if (context.pipeline)
-      for (const auto& e : context.pipeline->entities) entities_.push_back(e.name);
+    if (context.pipeline) entities_ = context.pipeline->entity_names();
   }
 
   Answer ask(const Question& q, const TeacherContext& ctx) override {

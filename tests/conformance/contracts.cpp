@@ -16,12 +16,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> entity_names(const Pipeline& p) {
-  std::vector<std::string> e;
-  for (const auto& x : p.entities) e.push_back(x.name);
-  return e;
-}
-
 /// Recordings to test with: the pipeline's own demo source when it has one,
 /// else nothing (the caller skips).
 std::vector<fs::path> fixture_recordings() {
@@ -71,7 +65,7 @@ TEST_CASE("an extractor returns one pose per entity per frame", "[extractor]") {
   auto recs = fixture_recordings();
   REQUIRE_FALSE(recs.empty());
   auto extractor = make_plugin<Extractor>();
-  const auto entities = entity_names(*config().loaded);
+  const auto entities = config().loaded->entity_names();
   for (const auto& dir : recs) {
     Recording r = Recording::load(dir);
     NoProgress quiet;
@@ -96,7 +90,7 @@ TEST_CASE("a segmenter's segments are ordered, non-overlapping and inside the re
   auto segmenter = make_plugin<Segmenter>();
   NoProgress quiet;
   Session s(*c.loaded, *c.registry, quiet);
-  const auto entities = entity_names(*c.loaded);
+  const auto entities = c.loaded->entity_names();
   FeatureComputer fc(classifier_feature_specs(*c.loaded), entities, s.world());
   if (segmenter->trainable()) {
     std::vector<LabelledSeries> examples;
@@ -227,7 +221,7 @@ TEST_CASE("a backend's actions report RUNNING then SUCCESS or FAILURE, and can b
   auto& c = config();
   auto backend = make_plugin<Backend>();
   backend->bind_actions(c.loaded->actions);
-  const auto entities = entity_names(*c.loaded);
+  const auto entities = c.loaded->entity_names();
   backend->reset(3);
   PoseFrame frame = backend->observe(entities);
   REQUIRE(frame.poses.size() == entities.size());

@@ -106,6 +106,8 @@ struct Pipeline {
   int action_index(const std::string& name) const;
   const StageSpec* stage(const std::string& role) const;
   const ScenarioSpec* scenario(const std::string& name) const;
+  /// Entity names, pipeline order (the order of every PoseTrack and PoseFrame).
+  std::vector<std::string> entity_names() const;
   /// Names of the condition (resp. classifier) features, pipeline order.
   std::vector<std::string> condition_features() const;
   std::vector<std::string> classifier_features() const;

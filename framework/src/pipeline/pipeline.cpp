@@ -296,6 +296,12 @@ const ScenarioSpec* Pipeline::scenario(const std::string& name) const {
   return nullptr;
 }
 
+std::vector<std::string> Pipeline::entity_names() const {
+  std::vector<std::string> out;
+  for (const auto& e : entities) out.push_back(e.name);
+  return out;
+}
+
 std::vector<std::string> Pipeline::condition_features() const {
   std::vector<std::string> out;
   for (const auto& f : features)

@@ -39,12 +39,6 @@ std::vector<int> backend_indices(const TaskModel& model, const Pipeline& pipelin
 
 namespace {
 
-std::vector<std::string> entity_names(const Pipeline& p) {
-  std::vector<std::string> out;
-  for (const auto& e : p.entities) out.push_back(e.name);
-  return out;
-}
-
 std::vector<FeatureSpec> specs_named(const Pipeline& p, const std::vector<std::string>& names) {
   std::vector<FeatureSpec> out;
   for (const auto& name : names) {
@@ -64,7 +58,7 @@ ExecutionWorld::ExecutionWorld(const Pipeline& p, const World* world, const Task
     : pipeline(p),
       backend(b),
       to_backend(backend_indices(model, p)),
-      entities(entity_names(p)),
+      entities(p.entity_names()),
       features(specs_named(p, model.features), entities, world),
       checks(specs_named(p, p.execution.success_features), entities, world),
       dt(1.0 / p.execution.tick_hz) {}

@@ -103,8 +103,7 @@ std::vector<fs::path> Session::make_demos(const DemoRequest& request) {
 }
 
 Demonstration Session::prepare(const Recording& recording) {
-  std::vector<std::string> entities;
-  for (const auto& e : pipeline_.entities) entities.push_back(e.name);
+  const std::vector<std::string> entities = pipeline_.entity_names();
   NoProgress quiet;
   PoseTrack track = extractor().extract(recording, entities, quiet);
   if (track.entities != entities || track.data.cols() != 7 * static_cast<long>(entities.size()))
