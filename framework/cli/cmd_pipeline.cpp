@@ -54,6 +54,7 @@ std::string human_refinement(const RefinementReport& r) {
   std::ostringstream s;
   s << human_execution(r.execution) << "\n  " << r.questions << " questions, " << r.table.pre_total
     << " pre-condition and " << r.table.post_total << " post-condition changes";
+  if (r.followed > 0) s << " (+" << r.followed << " widened along a confirmed action's motion)";
   for (const auto& rec : r.records) {
     s << "\n    " << rec.failure << (rec.action.empty() ? "" : " of " + rec.action) << " -> "
       << rec.resolution;
@@ -82,6 +83,7 @@ int execute_model(const Options& opts, Session& session, const fs::path& model_d
     summary["execution"] = execution_summary(r.execution);
     summary["changes"] = table_json(r.table);
     summary["questions"] = r.questions;
+    summary["followed"] = r.followed;
     summary["refinements"] = r.records.size();
     summary["gave_up"] = r.gave_up;
     human = human_refinement(r);

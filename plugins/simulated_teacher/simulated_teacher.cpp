@@ -2,7 +2,8 @@
 // from the backend's ground truth (Backend::facts): an ordered list of rules
 // in its params says which action is right in which true state, so nothing
 // about a task is written in C++. It demonstrates missing actions with the
-// pipeline's demo source from the state the robot is stuck in, and it can be
+// pipeline's demo source (the first from the state the robot is stuck in, the
+// others from a scene set up anew but for what called for them), and it can be
 // confused like the paper's participant who mixed up Move-to-Trash and
 // Move-to-Trashcan (§4.3.3).
 #include <algorithm>
@@ -52,6 +53,7 @@ class SimulatedTeacher : public Teacher {
     confusion_rate_ = params["confusion_rate"].as<double>();
     demonstrations_ = params["demonstrations"].as<int>();
     profile_ = params["profile"].as<std::string>();
+    vary_scene_ = params["vary_scene"].as<bool>();
     rng_.seed(params["seed"].as<std::uint64_t>());
     seed_ = params["seed"].as<std::uint64_t>();
     if (context.pipeline) entities_ = context.pipeline->entity_names();
@@ -59,14 +61,17 @@ class SimulatedTeacher : public Teacher {
 
   Answer ask(const Question& q, const TeacherContext& ctx) override {
     if (!ctx.backend) throw LogicError("simulated_teacher needs the backend's ground truth");
-    const std::string truth = believed(expert_next(ctx.backend->facts()));
+    const Rule* rule = expert_rule(ctx.backend->facts());
+    const std::string truth = believed(rule ? rule->next : "done");
     Answer a;
     switch (q.kind) {
       case Question::Kind::ConfirmNextAction:
         a.yes = q.action.empty() ? truth == "done" : q.action == truth;
         break;
       case Question::Kind::ChooseAction:
-        if (std::find(q.options.begin(), q.options.end(), truth) != q.options.end())
+        if (truth == "done")
+          a.action = kTaskDone;
+        else if (std::find(q.options.begin(), q.options.end(), truth) != q.options.end())
           a.action = truth;
         break;
       case Question::Kind::ActionSucceeded:
@@ -74,21 +79,42 @@ class SimulatedTeacher : public Teacher {
         a.yes = truth != q.action;
         break;
       case Question::Kind::Demonstrate:
-        a.demos = demonstrate(q, truth, ctx);
+        a.demos = demonstrate(q, truth, rule, ctx);
         break;
     }
     return a;
   }
 
  private:
-  std::string expert_next(const std::vector<std::string>& facts) const {
+  /// The first rule whose facts hold, or null ("done").
+  const Rule* expert_rule(const std::vector<std::string>& facts) const {
     const std::set<std::string> have(facts.begin(), facts.end());
     for (const auto& r : rules_) {
       bool ok = true;
       for (const auto& [fact, must] : r.when) ok = ok && (have.count(fact) > 0) == must;
-      if (ok) return r.next;
+      if (ok) return &r;
     }
-    return "done";
+    return nullptr;
+  }
+
+  /// The entities a rule's positive facts name ("on:lid:trashcan" -> lid,
+  /// trashcan): their situation is why the shown actions are needed.
+  std::set<std::string> entities_of(const Rule* rule) const {
+    std::set<std::string> out;
+    if (!rule) return out;
+    for (const auto& [fact, must] : rule->when) {
+      if (!must) continue;
+      std::size_t from = fact.find(':');
+      while (from != std::string::npos) {
+        const std::size_t to = fact.find(':', from + 1);
+        const std::string part =
+            fact.substr(from + 1, to == std::string::npos ? to : to - from - 1);
+        if (std::find(entities_.begin(), entities_.end(), part) != entities_.end())
+          out.insert(part);
+        from = to;
+      }
+    }
+    return out;
   }
 
   /// With probability confusion_rate the teacher takes one action of a
@@ -105,7 +131,7 @@ class SimulatedTeacher : public Teacher {
   }
 
   std::vector<std::filesystem::path> demonstrate(const Question& q, const std::string& next,
-                                                 const TeacherContext& ctx) {
+                                                 const Rule* rule, const TeacherContext& ctx) {
     if (!ctx.demos)
       throw LogicError("simulated_teacher: the pipeline has no demo source to demonstrate with");
     // The missing actions: from the expert's next one up to and including the
@@ -122,16 +148,15 @@ class SimulatedTeacher : public Teacher {
     if (show.empty()) return {};
     DemoRequest req;
     req.out_dir = ctx.scratch_dir / ("ask_" + std::to_string(++asked_));
-    req.participants = 1;
     req.demos_per_participant = demonstrations_;
     req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
     req.profile = profile_;
     req.actions = show;
     PoseFrame now = ctx.backend->observe(entities_);
-    req.start_entities = now.entities.empty() ? entities_ : now.entities;
-    req.start_poses = now.poses;
+    if (now.entities.empty()) now.entities = entities_;
     NoProgress quiet;
-    return ctx.demos->produce(req, quiet);
+    // What called for the shown actions stays; the user resets the rest.
+    return demonstrate_from(*ctx.demos, req, now, vary_scene_, entities_of(rule), quiet);
   }
 
   std::vector<Rule> rules_;
@@ -140,6 +165,7 @@ class SimulatedTeacher : public Teacher {
   double confusion_rate_ = 0;
   int demonstrations_ = 3;
   std::string profile_;
+  bool vary_scene_ = true;
   std::mt19937_64 rng_;
   std::uint64_t seed_ = 1;
   int asked_ = 0;
@@ -173,6 +199,7 @@ ILBERT_REGISTER_PLUGIN(SimulatedTeacher, "simulated_teacher", "1.0.0", R"json({
     "confusion_rate": {"description": "Probability of answering with the other action of a confusion pair.", "type": "number", "minimum": 0, "maximum": 1, "default": 0},
     "confusion_pairs": {"description": "Actions the user may mix up.", "type": "array", "items": {"type": "array", "items": {"type": "string"}}, "default": [["move_to_trash", "move_to_trashcan"]]},
     "demonstrations": {"description": "Demonstrations given when asked for the missing actions.", "type": "integer", "minimum": 1, "default": 3},
+    "vary_scene": {"description": "Between extra demonstrations the user sets the scene up anew: the first starts where the robot is stuck, the others keep only the entities named by the facts that called for the shown actions. false: all start where the robot is stuck.", "type": "boolean", "default": true},
     "profile": {"description": "Demo-source profile of the user's extra demonstrations.", "type": "string", "default": "careful"},
     "seed": {"description": "Seed of the confusion and of the extra demonstrations.", "type": "integer", "minimum": 0, "default": 1}
   }

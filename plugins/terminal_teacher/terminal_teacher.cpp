@@ -80,7 +80,8 @@ class TerminalTeacher : public Teacher {
       if (i < q.infos.size() && !q.infos[i].empty()) std::cerr << "  - " << q.infos[i];
       std::cerr << "\n";
     }
-    std::cerr << "  0) none of these: I will demonstrate what is missing\n";
+    std::cerr << "  0) none of these: I will demonstrate what is missing\n"
+              << "  done) the task is already finished\n";
   }
 
   std::string choose(const Question& q) {
@@ -95,6 +96,7 @@ class TerminalTeacher : public Teacher {
         continue;
       }
       if (s == "0" || s == "none") return "";
+      if (s == kTaskDone) return kTaskDone;
       for (size_t i = 0; i < q.options.size(); ++i)
         if (s == q.options[i] || s == std::to_string(i + 1)) return q.options[i];
       std::cerr << "'" << s << "' is not one of the actions\n";
@@ -104,7 +106,9 @@ class TerminalTeacher : public Teacher {
   std::vector<std::filesystem::path> demonstrate(const Question& q, const TeacherContext& ctx) {
     std::cerr << "Record the demonstrations and give their folder, or type\n"
               << "  synthesize ACTION...   to have the pipeline's demo source show these actions "
-                 "from here\n";
+                 "from here\n"
+              << "  synthesize ACTION... keep ENTITY...   the first from here, the others from a "
+                 "scene set up anew but for these entities\n";
     for (size_t i = 0; i < q.options.size(); ++i) std::cerr << "    " << q.options[i] << "\n";
     for (;;) {
       const std::string s = line();
@@ -112,7 +116,16 @@ class TerminalTeacher : public Teacher {
       if (s.rfind("synthesize", 0) == 0) {
         std::istringstream words(s.substr(10));
         DemoRequest req;
-        for (std::string w; words >> w;) req.actions.push_back(w);
+        std::set<std::string> keep;
+        bool vary = false;
+        for (std::string w; words >> w;) {
+          if (w == "keep")
+            vary = true;
+          else if (vary)
+            keep.insert(w);
+          else
+            req.actions.push_back(w);
+        }
         if (req.actions.empty()) {
           std::cerr << "name the actions to show, in order\n";
           continue;
@@ -120,17 +133,14 @@ class TerminalTeacher : public Teacher {
         if (!ctx.demos)
           throw InputError("terminal_teacher: the pipeline has no demo source to synthesize with");
         req.out_dir = ctx.scratch_dir / ("terminal_" + std::to_string(++asked_));
-        req.participants = 1;
         req.demos_per_participant = demonstrations_;
         req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
         req.profile = profile_;
-        if (ctx.backend) {
-          PoseFrame now = ctx.backend->observe(entities_);
-          req.start_entities = entities_;
-          req.start_poses = now.poses;
-        }
+        PoseFrame now;
+        if (ctx.backend) now = ctx.backend->observe(entities_);
+        if (now.entities.empty() && !now.poses.empty()) now.entities = entities_;
         NoProgress quiet;
-        return ctx.demos->produce(req, quiet);
+        return demonstrate_from(*ctx.demos, req, now, vary, keep, quiet);
       }
       try {
         return find_recordings(s);

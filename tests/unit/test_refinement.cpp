@@ -109,9 +109,7 @@ TEST_CASE("every scenario ends with the trash in the can with the simulated teac
       done += r1.execution.success;
       helped += !r1.records.empty();
       first += changes(r1);
-      // The refined model, a new start state drawn the same way. The grown
-      // lid tree does not yet carry over to a second run (issue 5's note).
-      if (scenario == "lid_on_can") continue;
+      // The refined model, a new start state drawn the same way.
       RefinementReport r2 = rig.refine(dir / "model", scenario, seed + 100);
       CHECK(r2.execution.success);
       second += changes(r2);
@@ -119,7 +117,7 @@ TEST_CASE("every scenario ends with the trash in the can with the simulated teac
     INFO(scenario << ": first run " << first << " changes, second run " << second);
     CHECK(done == 20);
     CHECK(helped == 20);  // the scenario really needs the teacher
-    if (scenario != "lid_on_can") CHECK(second < first);
+    CHECK(second < first);
   }
 }
 
@@ -262,7 +260,8 @@ TEST_CASE("the terminal teacher drives the lid scenario to success from a script
   fs::copy(dir / "model", dir / "for_terminal", fs::copy_options::recursive);
   // The answers a person would give, taken from the simulated user on the
   // same model and start state: y/n, an action's name, 0 for "none of these",
-  // and the demonstration of the lid actions the demo source performs.
+  // and the demonstration of the lid actions the demo source performs (the
+  // first from here, the others with the scene reset but for the lid on the can).
   RefinementReport sim = rig.refine(dir / "model", "lid_on_can", 6);
   REQUIRE(sim.execution.success);
   std::string script;
@@ -280,7 +279,9 @@ TEST_CASE("the terminal teacher drives the lid scenario to success from a script
     else if (answer == "0 demonstrations")
       script += "none\n";
     else if (answer.find("demonstrations") != std::string::npos)
-      script += "synthesize move_to_lid grasp_lid move_to_drop_off release_lid move_to_trash\n";
+      script +=
+          "synthesize move_to_lid grasp_lid move_to_drop_off release_lid move_to_trash keep lid "
+          "trashcan\n";
     else
       script += answer + "\n";
   }

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -36,5 +37,19 @@ class DemoSource : public Plugin {
   virtual std::vector<std::filesystem::path> produce(const DemoRequest& request,
                                                      Progress& progress) = 0;
 };
+
+/// Extra demonstrations for growing a tree (paper §3.3.3), from the state the
+/// robot is stuck in (`now`): the first starts exactly there; with `vary`, the
+/// others start from a scene set up anew as for the first demonstrations, with
+/// only the `keep` entities left where they are (the situation that calls for
+/// the shown actions, e.g. the lid on the can). Alg. 1 needs the rest to vary:
+/// from one identical start every condition of a new action would pin every
+/// entity where it happened to be, and a later run from another start fails on
+/// them. Without `vary` all start where the robot is stuck. `request` gives
+/// the actions, the count (demos_per_participant), seed, profile and folder.
+std::vector<std::filesystem::path> demonstrate_from(DemoSource& source, DemoRequest request,
+                                                    const PoseFrame& now, bool vary,
+                                                    const std::set<std::string>& keep,
+                                                    Progress& progress);
 
 }  // namespace ilbert

@@ -98,7 +98,8 @@ class ModelStore {
 void apply_record(LearnedModel& model, const RefinementRecord& record);
 
 /// Sets every RangeCondition of the tree to the model's current range for its
-/// role (pre/post of its action, goal).
+/// role: the post range of its action, the goal, or for a guard the
+/// guard_range of the action's pre-condition (what the planner puts there).
 void sync_tree_ranges(BehaviorTree& tree, const TaskModel& model);
 
 /// Alg. 3: widens `r` to include `value` with margin epsilon * |value| beyond
@@ -127,6 +128,10 @@ struct RefinementReport {
   std::vector<RefinementRecord> records;  // this run's, in order
   ChangeTable table;
   int questions = 0;
+  /// Widenings of a guard the user had confirmed for the running action,
+  /// made without a new question while the action's own motion carried the
+  /// feature further out (in the history; Table 4 counts the confirmation).
+  int followed = 0;
   bool gave_up = false;  // max_changes reached
   /// The dialogue of the last failure that no answer could resolve (it
   /// changed nothing, so it is not in the history), if the run ended so.

@@ -31,9 +31,13 @@ struct Question {
   std::vector<double> feature_values;  // the current state
 };
 
+/// A ChooseAction answer that names no action: the task is already finished
+/// (the tree's goal check is too narrow for the state the robot reached).
+inline constexpr const char* kTaskDone = "done";
+
 struct Answer {
   bool yes = false;
-  std::string action;
+  std::string action;  // ChooseAction: an option, kTaskDone, or empty (none of these)
   std::vector<std::filesystem::path> demos;  // Demonstrate: recordings made
 };
 

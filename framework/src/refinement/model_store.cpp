@@ -177,15 +177,20 @@ void sync_tree_ranges(BehaviorTree& tree, const TaskModel& model) {
     BtNode& n = tree.node(id);
     if (n.kind != NodeKind::RangeCondition) continue;
     const ConditionContext& ctx = contexts[id];
-    const ConditionSet* set = nullptr;
-    if (ctx.role == ConditionRole::Goal) set = &model.goal;
-    if ((ctx.role == ConditionRole::Pre || ctx.role == ConditionRole::Post) && ctx.action >= 0 &&
-        ctx.action < static_cast<int>(model.actions.size()))
-      set = ctx.role == ConditionRole::Pre ? &model.actions[ctx.action].pre
-                                           : &model.actions[ctx.action].post;
-    if (!set) continue;
-    if (const Condition* c = find_condition(*set, n.condition.feature))
-      n.condition.range = c->range;
+    const bool of_action = ctx.action >= 0 && ctx.action < static_cast<int>(model.actions.size());
+    if (ctx.role == ConditionRole::Goal) {
+      if (const Condition* c = find_condition(model.goal, n.condition.feature))
+        n.condition.range = c->range;
+    } else if (ctx.role == ConditionRole::Post && of_action) {
+      if (const Condition* c = find_condition(model.actions[ctx.action].post, n.condition.feature))
+        n.condition.range = c->range;
+    } else if (ctx.role == ConditionRole::Pre && of_action) {
+      // The planner's guard, not the bare pre range: on a feature the action
+      // changes the guard admits its post range too (guard_range).
+      const ActionModel& a = model.actions[ctx.action];
+      if (const Condition* c = find_condition(a.pre, n.condition.feature))
+        n.condition.range = guard_range(a, *c);
+    }
   }
 }
 

@@ -138,7 +138,15 @@ struct Refiner::Run {
     diff_sets(snapshot.goal, model.model.goal, "", "goal", f, changes);
     // Table 4 counts what the dialogue changed, not what Alg. 1's adjacency
     // step propagated from it; the history keeps both.
-    for (const auto& c : rec.changes) report.table.add(c);
+    // G is the last action's post-condition (Alg. 1): one change, not two.
+    auto mirrors_post = [&](const RangeChange& g) {
+      for (const auto& c : rec.changes)
+        if (c.side == "post" && c.feature == g.feature) return true;
+      return false;
+    };
+    if (rec.resolution != "follow_confirmed")
+      for (const auto& c : rec.changes)
+        if (c.side != "goal" || !mirrors_post(c)) report.table.add(c);
     rec.changes = std::move(changes);
     for (auto& a : rec.added_actions)
       if (const ActionModel* now = model.model.find_action(a.name)) a = *now;
@@ -157,57 +165,78 @@ struct Refiner::Run {
 
   int action_of_node(NodeId n) const { return n < 0 ? -1 : model.tree.node(n).action; }
 
-  /// The action whose guard the current values would reach first.
-  int dry_next_action() {
+  /// Where the tick goes from the current values: the action it would start
+  /// and its node, else the action whose guard fails and the failing guard.
+  std::pair<int, NodeId> dry_target() {
     TreeExecutor dry(model.tree, world->features.size());
     DryRunner r;
     dry.tick(values.data(), r);
-    return r.first;
+    const TickReport& t = dry.last_tick();
+    if (r.first >= 0) return {r.first, t.running_node};
+    if (t.failed_condition >= 0 && t.failed_context.role == ConditionRole::Pre)
+      return {t.failed_context.action, t.failed_condition};
+    return {-1, -1};
   }
 
-  /// Figure 8B, blue (pre-condition failure, user says no): adapt the
-  /// post-conditions that sent the tick past `wanted`'s guard, until the tick
-  /// reaches it. Returns false if it cannot.
+  /// Figure 8B, blue (pre-condition failure, user says no): the tick went
+  /// into the branch of an action x because x's post-condition check failed;
+  /// that check "sent the tick the wrong way". Adapt it (Alg. 3) and tick
+  /// again, until the tick reaches `wanted`. Only checks the tick actually
+  /// took are touched: a post-condition elsewhere in the tree that happens to
+  /// fail now says nothing about this state. Returns false if it cannot.
   bool backtrack_to(int wanted, RefinementRecord& rec) {
     // First the wanted action's own Fallback: if the part of its
     // post-condition it checks holds, the tick skips the action whatever the
     // others do.
     if (check_more_post(wanted, rec)) sync_tree_ranges(model.tree, model.model);
     for (int round = 0; round < 8; ++round) {
-      if (dry_next_action() == wanted) return true;
-      // The subtrees ticked before `wanted`'s guard (earlier in pre-order,
-      // not enclosing it) whose post-condition fails now sent the tick into
-      // their own branch; had their post-conditions held, it would have gone on.
+      const auto [x, at] = dry_target();
+      if (x == wanted) return true;
+      if (x < 0) return false;
       const auto parents = model.tree.parents();
-      const auto order = model.tree.preorder();
-      std::set<NodeId> enclosing;
-      size_t wanted_at = order.size();
-      for (size_t i = 0; i < order.size(); ++i) {
-        const BtNode& n = model.tree.node(order[i]);
-        if (n.kind == NodeKind::Action && n.action == wanted) {
-          wanted_at = i;
-          for (NodeId p = order[i]; p >= 0; p = parents[p]) enclosing.insert(p);
-          break;
-        }
+      NodeId fallback = -1;
+      for (NodeId p = parents[at]; p >= 0 && fallback < 0; p = parents[p]) {
+        const BtNode& n = model.tree.node(p);
+        if ((n.kind == NodeKind::ReactiveFallback || n.kind == NodeKind::Fallback) &&
+            !n.children.empty() && subtree_action(model.tree, p) == x)
+          fallback = p;
       }
+      if (fallback < 0) return false;
+      // `wanted` inside x's branch: the tick passed it, its own check holds.
+      if (runs_action(fallback, wanted)) return false;
+      std::set<int> failing;
+      collect_failing(model.tree.node(fallback).children.front(), failing);
       bool changed = false;
-      for (size_t i = 0; i < wanted_at; ++i) {
-        const NodeId id = order[i];
-        const BtNode& n = model.tree.node(id);
-        if ((n.kind != NodeKind::ReactiveFallback && n.kind != NodeKind::Fallback) ||
-            enclosing.count(id))
-          continue;
-        const int a = subtree_action(model.tree, id);
-        if (a < 0 || a == wanted || n.children.empty() || post_child_holds(n.children.front()))
-          continue;
-        const size_t count = rec.changes.size();
-        adapt_set(model.model.actions[a].post, model.model.actions[a].name, "post", rec);
-        changed = changed || rec.changes.size() > count;
+      for (auto& c : model.model.actions[x].post) {
+        if (!failing.count(c.feature)) continue;
+        Range before = c.range;
+        if (adapt_range(c.range, values[c.feature], self.options_.epsilon)) {
+          rec.changes.push_back(RangeChange{model.model.actions[x].name, "post",
+                                            model.model.features[c.feature], before, c.range});
+          changed = true;
+        }
       }
       if (!changed) return false;
       sync_tree_ranges(model.tree, model.model);
     }
-    return dry_next_action() == wanted;
+    return dry_target().first == wanted;
+  }
+
+  bool runs_action(NodeId node, int action) const {
+    const BtNode& n = model.tree.node(node);
+    if (n.kind == NodeKind::Action && n.action == action) return true;
+    for (NodeId c : n.children)
+      if (runs_action(c, action)) return true;
+    return false;
+  }
+
+  /// The features of the RangeConditions under `node` that fail now.
+  void collect_failing(NodeId node, std::set<int>& out) const {
+    const BtNode& n = model.tree.node(node);
+    if (n.kind == NodeKind::RangeCondition &&
+        !n.condition.range.contains(values[n.condition.feature]))
+      out.insert(n.condition.feature);
+    for (NodeId c : n.children) collect_failing(c, out);
   }
 
   bool check_more_post(int wanted, RefinementRecord& rec) {
@@ -362,6 +391,50 @@ struct Refiner::Run {
     return true;
   }
 
+  /// A guard the user confirmed for an action (magenta in Figure 8B): while
+  /// that action keeps running, its own motion may carry the same feature
+  /// further out the same way. That is the state the user already judged, so
+  /// the range follows it without a new question (§4.3.4: the users asked
+  /// the robot to go on by itself). Anything else (another action, another
+  /// feature, the other side) asks again.
+  struct Follow {
+    int action = -1;
+    std::vector<std::pair<int, bool>> features;  // feature, beyond the upper end
+  } follow;
+
+  void confirm_follow(int action, int feature, bool up) {
+    if (follow.action != action) follow = Follow{action, {}};
+    follow.features.emplace_back(feature, up);
+  }
+
+  /// The confirmed (feature, side) of the running action that `rep` failed on, or -1.
+  int followed_feature(const TickReport& rep) const {
+    if (follow.action < 0 || rep.failed_condition < 0 ||
+        rep.failed_context.role != ConditionRole::Pre || rep.failed_context.action != follow.action)
+      return -1;
+    const Condition& c = model.tree.node(rep.failed_condition).condition;
+    const double v = values[c.feature];
+    for (const auto& [f, up] : follow.features)
+      if (f == c.feature && (up ? v > c.range.hi : v < c.range.lo)) return f;
+    return -1;
+  }
+
+  void follow_motion(int feature) {
+    snapshot = model.model;
+    dialogue_so_far.clear();
+    const ActionModel& a = model.model.actions[follow.action];
+    RefinementRecord rec = record("pre_condition", follow.action, model.model.features[feature]);
+    for (auto& c : model.model.actions[follow.action].pre) {
+      Range before = c.range;
+      if (c.feature == feature && adapt_range(c.range, values[c.feature], self.options_.epsilon))
+        rec.changes.push_back(
+            RangeChange{a.name, "pre", model.model.features[c.feature], before, c.range});
+    }
+    rec.resolution = "follow_confirmed";
+    ++report.followed;
+    commit(rec);
+  }
+
   /// The root failed with no action running: find out why and fix it.
   /// Returns false if nothing could be changed.
   bool resolve_failure(const TickReport& rep, int last_succeeded) {
@@ -406,6 +479,14 @@ struct Refiner::Run {
                    fmt(values[feature]) + " is outside what I saw in the demonstrations. Is " +
                    aname + " the right next step?";
     const bool right = ask(confirm, rec).yes;
+    const auto finish = [&] {
+      if (!accept_as_goal(rec)) return false;
+      rec.failure = "goal_condition";
+      rec.resolution = "adapt_goal";
+      commit(rec);
+      return true;
+    };
+    if (right && a < 0) return finish();  // the task is done: the goal check is too narrow
     if (right && a >= 0) {
       // Magenta: the right action, a too narrow pre-condition.
       const int suggestion = most_helpful(a, feature);
@@ -413,15 +494,19 @@ struct Refiner::Run {
           choose("Which action should I perform now?", model.model.actions[suggestion].name), rec);
       const int b = model.model.action_index(pick.action);
       if (b >= 0) {
+        const Condition* was = find_condition(model.model.actions[b].pre, feature);
+        const bool up = was && values[feature] > was->range.hi;
         adapt_set(model.model.actions[b].pre, model.model.actions[b].name, "pre", rec);
         rec.resolution = "widen_pre";
         if (!rec.changes.empty()) {
+          if (b == a) confirm_follow(a, feature, up);
           commit(rec);
           return true;
         }
       }
     } else {
       Answer pick = ask(choose("Which action should I perform instead?", ""), rec);
+      if (pick.action == kTaskDone) return finish();
       const int b = model.model.action_index(pick.action);
       if (b >= 0 && !in_tree(b) && grow_here(failed, rec)) {
         commit(rec);
@@ -453,6 +538,32 @@ struct Refiner::Run {
       return true;
     }
     return false;
+  }
+
+  /// "The task is finished": the checks at the top of the tree (the goal G
+  /// and the post-conditions of the root's Fallbacks, Alg. 3) accept the
+  /// current state, so the next tick ends in SUCCESS.
+  bool accept_as_goal(RefinementRecord& rec) {
+    adapt_set(model.model.goal, "", "goal", rec);
+    const BtNode& root = model.tree.node(model.tree.root);
+    for (NodeId child : root.children) {
+      const BtNode& n = model.tree.node(child);
+      if ((n.kind != NodeKind::ReactiveFallback && n.kind != NodeKind::Fallback) ||
+          n.children.empty())
+        continue;
+      const int x = subtree_action(model.tree, child);
+      if (x < 0) continue;
+      std::set<int> failing;
+      collect_failing(n.children.front(), failing);
+      for (auto& c : model.model.actions[x].post) {
+        Range before = c.range;
+        if (failing.count(c.feature) &&
+            adapt_range(c.range, values[c.feature], self.options_.epsilon))
+          rec.changes.push_back(RangeChange{model.model.actions[x].name, "post",
+                                            model.model.features[c.feature], before, c.range});
+      }
+    }
+    return !rec.changes.empty();
   }
 
   /// "No, it did not succeed": run the action again outside the tree.
@@ -498,6 +609,13 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
     if (last.succeeded_action >= 0) last_succeeded = last.succeeded_action;
     if (last.running_action >= 0 && last.running_action != last_succeeded) last_succeeded = -1;
     if (status == Status::Success) break;
+    if (last.running_action >= 0 && last.running_action != run.follow.action) run.follow = {};
+    if (status == Status::Failure) {
+      if (const int f = run.followed_feature(last); f >= 0) {
+        run.follow_motion(f);
+        continue;  // tick the widened guard at once: the action goes on
+      }
+    }
     failing = status == Status::Failure ? failing + 1 : 0;
     if (failing >= settle) {
       run.world->observe(run.values, false);
