@@ -2,6 +2,7 @@
 // Nothing below the CLI includes this file.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -31,6 +32,10 @@ class TerminalProgress final : public Progress {
 
 /// Loads plugins and reports load errors on stderr (one line each).
 std::unique_ptr<PluginRegistry> load_registry(const Options& o, bool report_errors = true);
+
+/// The `eval` parent command (created on first use; evaluations of several
+/// files hang under it).
+CLI::App* eval_command(CLI::App& app);
 
 /// Prints the --json summary (one object on stdout) or the human text.
 void emit(const Options& o, const nlohmann::json& summary, const std::string& human);

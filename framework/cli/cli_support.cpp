@@ -44,4 +44,12 @@ void emit(const Options& o, const nlohmann::json& summary, const std::string& hu
     std::cout << human << (human.back() == '\n' ? "" : "\n");
 }
 
+CLI::App* eval_command(CLI::App& app) {
+  auto found = app.get_subcommands([](CLI::App* s) { return s->get_name() == "eval"; });
+  if (!found.empty()) return found.front();
+  auto* eval = app.add_subcommand("eval", "Reproduce the paper's evaluations");
+  eval->require_subcommand(1);
+  return eval;
+}
+
 }  // namespace ilbert::cli

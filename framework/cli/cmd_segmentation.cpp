@@ -28,15 +28,6 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
-/// `eval` may also get subcommands from elsewhere: share one parent.
-CLI::App* eval_command(CLI::App& app) {
-  auto found = app.get_subcommands([](CLI::App* s) { return s->get_name() == "eval"; });
-  if (!found.empty()) return found.front();
-  auto* eval = app.add_subcommand("eval", "Reproduce the paper's evaluations");
-  eval->require_subcommand(1);
-  return eval;
-}
-
 void register_train_segmenter(CLI::App& app, Options& opts, std::function<int()>& run) {
   auto* cmd = app.add_subcommand(
       "train-segmenter", "Train the pipeline's segmenter on labelled recordings and save it");

@@ -18,5 +18,6 @@ void register_execute(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_run(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_extract(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_segmentation(CLI::App& app, Options& opts, std::function<int()>& run);
+void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>& run);
 
 }  // namespace ilbert::cli

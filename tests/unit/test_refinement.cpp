@@ -53,8 +53,6 @@ struct Rig {
   }
 };
 
-int changes(const RefinementReport& r) { return r.table.pre_total + r.table.post_total; }
-
 std::string signature(const BehaviorTree& t, NodeId id) {
   const BtNode& n = t.node(id);
   std::string s = std::string(node_kind_name(n.kind)) + ":" + n.name;
@@ -97,27 +95,36 @@ TEST_CASE("Alg. 3 widens a range to the current value plus epsilon", "[refinemen
 TEST_CASE("every scenario ends with the trash in the can with the simulated teacher's help",
           "[refinement][slow]") {
   Rig rig;
+  test::TempDir dir("study");
   for (const std::string scenario :
        {"trash_outside_area", "pregrasp_above", "release_height", "lid_on_can"}) {
-    int first = 0, second = 0, done = 0, helped = 0;
-    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-      test::TempDir dir("refine");
-      rig.learn(dir.path(), seed);
-      RefinementReport r1 = rig.refine(dir / "model", scenario, seed);
-      INFO(scenario << " seed " << seed << ": " << r1.execution.failure);
-      CHECK(r1.execution.success);
-      done += r1.execution.success;
-      helped += !r1.records.empty();
-      first += changes(r1);
-      // The refined model, a new start state drawn the same way.
-      RefinementReport r2 = rig.refine(dir / "model", scenario, seed + 100);
-      CHECK(r2.execution.success);
-      second += changes(r2);
+    StudyOptions so;
+    so.scenario = scenario;
+    so.seeds = 20;
+    so.work_dir = dir / scenario;
+    const StudyResult r = run_refinement_study(rig.session, so);
+    int helped = 0;
+    for (const auto& run : r.first) {
+      INFO(scenario << " seed " << run.seed << ": " << run.failure);
+      CHECK(run.success);
+      helped += run.questions > 0;
     }
+    // The refined model, a new start state drawn the same way.
+    for (const auto& run : r.second) {
+      INFO(scenario << " second run, seed " << run.seed << ": " << run.failure);
+      CHECK(run.success);
+    }
+    const int first = r.first_table.pre_total + r.first_table.post_total;
+    const int second = r.second_table.pre_total + r.second_table.post_total;
     INFO(scenario << ": first run " << first << " changes, second run " << second);
-    CHECK(done == 20);
+    CHECK(r.successes(r.first) == 20);
     CHECK(helped == 20);  // the scenario really needs the teacher
     CHECK(second < first);
+    // Table 4's layout sums to its totals.
+    int pre = 0;
+    for (const auto& [action, features] : r.first_table.pre)
+      for (const auto& [feature, n] : features) pre += n;
+    CHECK(pre == r.first_table.pre_total);
   }
 }
 
@@ -306,4 +313,30 @@ TEST_CASE("the terminal teacher drives the lid scenario to success from a script
   std::stringstream d;
   d << shown.rdbuf();
   CHECK(d.str().find("move_to_trash  - Move the open gripper to the trash") != std::string::npos);
+}
+
+TEST_CASE("eval refinement reports first and second runs in Table 4's layout",
+          "[refinement][cli]") {
+  test::TempDir dir("eval-refinement");
+  const std::string pipeline = (test::source_dir() / "pipelines/trash_disposal.yaml").string();
+  const auto r =
+      test::run_cli("--json eval refinement " + pipeline +
+                    " --scenario trash_outside_area --seeds 3 --work " + (dir / "work").string());
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  REQUIRE(j["scenarios"].size() == 1);
+  const auto& s = j["scenarios"][0];
+  CHECK(s["scenario"] == "trash_outside_area");
+  CHECK(s["first"]["success"] == 3);
+  CHECK(s["first"]["runs"].size() == 3);
+  // The trash beyond the demonstrated area: Move-to-Trash's pre-condition
+  // on dis_xy_trash_trashcan is widened once per user in the first run.
+  CHECK(s["first"]["changes"]["pre"]["move_to_trash"]["dis_xy_trash_trashcan"] == 3);
+  CHECK(s["second"]["mean_pre"].get<double>() < s["first"]["mean_pre"].get<double>());
+  CHECK(fs::exists(dir / "work" / "trash_outside_area" / "seed_1" / "model" / "history.jsonl"));
+
+  const auto bad = test::run_cli("eval refinement " + pipeline + " --scenario no_such --seeds 1");
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.err.find("'no_such' is not a scenario") != std::string::npos);
 }

@@ -153,4 +153,36 @@ class Refiner {
   RefineOptions options_;
 };
 
+/// The paper's refinement study (§4.3, Table 4) on simulated users: for
+/// each seed, the pipeline's demonstrations (cohort seed = seed), learning, a
+/// first execution in the scenario from start seed `seed` refined by the
+/// teacher, then a second execution of the refined model from a new start
+/// state drawn the same way (`seed + second_offset`).
+struct StudyOptions {
+  std::string scenario;
+  int seeds = 20;
+  std::uint64_t first_seed = 1;
+  std::uint64_t second_offset = 100;
+  std::string teacher;             // empty = stages.teacher
+  std::filesystem::path work_dir;  // one folder per seed: recordings, model
+};
+
+struct StudyRun {
+  std::uint64_t seed = 0;
+  bool success = false;
+  int pre = 0, post = 0, followed = 0, questions = 0;
+  std::string failure;
+};
+
+struct StudyResult {
+  std::string scenario;
+  std::vector<StudyRun> first, second;
+  ChangeTable first_table, second_table;  // summed over seeds
+  int successes(const std::vector<StudyRun>& runs) const;
+  double mean_pre(const std::vector<StudyRun>& runs) const;
+  double mean_post(const std::vector<StudyRun>& runs) const;
+};
+
+StudyResult run_refinement_study(Session& session, const StudyOptions& options);
+
 }  // namespace ilbert

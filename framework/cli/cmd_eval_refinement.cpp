@@ -1,0 +1,146 @@
+// ilbert eval refinement: the paper's Table 4 study on simulated users.
+#include <iomanip>
+#include <sstream>
+
+#include "commands.hpp"
+#include "ilbert/refinement.hpp"
+
+namespace ilbert::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+nlohmann::json runs_json(const std::vector<StudyRun>& runs) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : runs)
+    a.push_back({{"seed", r.seed},
+                 {"success", r.success},
+                 {"pre", r.pre},
+                 {"post", r.post},
+                 {"followed", r.followed},
+                 {"questions", r.questions},
+                 {"failure", r.failure}});
+  return a;
+}
+
+nlohmann::json table_json(const ChangeTable& t) {
+  return {
+      {"pre", t.pre}, {"post", t.post}, {"pre_total", t.pre_total}, {"post_total", t.post_total}};
+}
+
+std::string row(const StudyResult& r) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(2) << "| " << r.scenario << " | "
+    << r.successes(r.first) << "/" << r.first.size() << " | " << r.mean_pre(r.first) << " | "
+    << r.mean_post(r.first) << " | " << r.successes(r.second) << "/" << r.second.size() << " | "
+    << r.mean_pre(r.second) << " | " << r.mean_post(r.second) << " |\n";
+  return s.str();
+}
+
+/// Table 4's layout: changes per action and feature, first / second run.
+std::string table4(const StudyResult& r) {
+  std::ostringstream s;
+  s << "\n" << r.scenario << ": changes summed over " << r.first.size() << " seeds\n\n"
+    << "| condition | action | feature | first run | second run |\n|---|---|---|---|---|\n";
+  for (const char* side : {"pre", "post"}) {
+    const bool pre = std::string(side) == "pre";
+    const auto& a = pre ? r.first_table.pre : r.first_table.post;
+    const auto& b = pre ? r.second_table.pre : r.second_table.post;
+    std::map<std::string, std::map<std::string, std::pair<int, int>>> both;
+    for (const auto& [action, fs] : a)
+      for (const auto& [f, n] : fs) both[action][f].first = n;
+    for (const auto& [action, fs] : b)
+      for (const auto& [f, n] : fs) both[action][f].second = n;
+    for (const auto& [action, fs] : both)
+      for (const auto& [f, n] : fs)
+        s << "| " << side << " | " << action << " | " << f << " | " << n.first << " | "
+          << n.second << " |\n";
+  }
+  s << "| pre | | total | " << r.first_table.pre_total << " | " << r.second_table.pre_total
+    << " |\n| post | | total | " << r.first_table.post_total << " | "
+    << r.second_table.post_total << " |\n";
+  return s.str();
+}
+
+}  // namespace
+
+void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>& run) {
+  auto* cmd = eval_command(app)->add_subcommand(
+      "refinement",
+      "Refinement study (paper §4.3, Table 4): per seed learn, refine a first run in the "
+      "scenario, run the refined model again from a new start; changes per run");
+  struct Args {
+    std::string pipeline, work, teacher;
+    std::vector<std::string> scenarios;
+    int seeds = 20;
+    std::uint64_t first_seed = 1;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file (with a teacher stage)")
+      ->required();
+  cmd->add_option("--scenario", a->scenarios,
+                  "Scenario to study (repeatable; default: every scenario of the pipeline)");
+  cmd->add_option("--seeds", a->seeds, "Seeds (simulated users) per scenario")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--first-seed", a->first_seed, "First seed; the second run uses seed + 100");
+  cmd->add_option("--teacher", a->teacher, "Teacher plugin (default: stages.teacher)");
+  cmd->add_option("--work", a->work,
+                  "Folder for each seed's recordings and model (default: out/TASK_refinement)");
+  cmd->callback([&opts, &run, a] {
+    run = [&opts, a]() -> int {
+      auto registry = load_registry(opts);
+      TerminalProgress progress(opts);
+      Session session(load_pipeline(a->pipeline, registry.get()), *registry, progress);
+      const Pipeline& p = session.pipeline();
+      if (a->teacher.empty() && !p.stage("teacher"))
+        throw InputError(p.file.string() + ": eval refinement needs stages.teacher or --teacher");
+      std::vector<std::string> scenarios = a->scenarios;
+      if (scenarios.empty())
+        for (const auto& s : p.scenarios) scenarios.push_back(s.name);
+      for (const auto& s : scenarios)
+        if (!p.scenario(s))
+          throw InputError(p.file.string() + ": --scenario '" + s +
+                           "' is not a scenario of the pipeline (ilbert execute " +
+                           p.file.string() + " --list-scenarios)");
+      const fs::path work = a->work.empty() ? fs::path("out") / (p.task + "_refinement") : fs::path(a->work);
+      nlohmann::json j{{"ok", true}, {"seeds", a->seeds}, {"scenarios", nlohmann::json::array()}};
+      std::string human =
+          "| scenario | first: done | pre | post | second: done | pre | post |\n"
+          "|---|---|---|---|---|---|---|\n";
+      std::string tables;
+      bool all_done = true;
+      for (std::size_t k = 0; k < scenarios.size(); ++k) {
+        progress.update("refinement study", static_cast<long>(k), static_cast<long>(scenarios.size()));
+        StudyOptions so;
+        so.scenario = scenarios[k];
+        so.seeds = a->seeds;
+        so.first_seed = a->first_seed;
+        so.teacher = a->teacher;
+        so.work_dir = work / scenarios[k];
+        const StudyResult r = run_refinement_study(session, so);
+        all_done = all_done && r.successes(r.first) == a->seeds;
+        j["scenarios"].push_back({{"scenario", r.scenario},
+                                  {"first", {{"success", r.successes(r.first)},
+                                             {"mean_pre", r.mean_pre(r.first)},
+                                             {"mean_post", r.mean_post(r.first)},
+                                             {"changes", table_json(r.first_table)},
+                                             {"runs", runs_json(r.first)}}},
+                                  {"second", {{"success", r.successes(r.second)},
+                                              {"mean_pre", r.mean_pre(r.second)},
+                                              {"mean_post", r.mean_post(r.second)},
+                                              {"changes", table_json(r.second_table)},
+                                              {"runs", runs_json(r.second)}}}});
+        human += row(r);
+        tables += table4(r);
+      }
+      progress.update("refinement study", static_cast<long>(scenarios.size()),
+                      static_cast<long>(scenarios.size()));
+      j["ok"] = all_done;
+      emit(opts, j, human + tables);
+      return all_done ? kOk : kTaskFailed;
+    };
+  });
+}
+
+}  // namespace ilbert::cli

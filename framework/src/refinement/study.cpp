@@ -1,0 +1,80 @@
+// The refinement study of §4.3 (Table 4) on simulated users.
+#include "ilbert/files.hpp"
+#include "ilbert/refinement.hpp"
+
+namespace ilbert {
+
+namespace {
+
+void add_table(ChangeTable& sum, const ChangeTable& t) {
+  for (const auto& [action, features] : t.pre)
+    for (const auto& [feature, n] : features) sum.pre[action][feature] += n;
+  for (const auto& [action, features] : t.post)
+    for (const auto& [feature, n] : features) sum.post[action][feature] += n;
+  sum.pre_total += t.pre_total;
+  sum.post_total += t.post_total;
+}
+
+StudyRun refined_run(Session& session, const std::filesystem::path& model,
+                     const StudyOptions& o, std::uint64_t seed, ChangeTable& sum) {
+  ModelStore store = ModelStore::open(model, session.pipeline());
+  auto teacher = session.make_teacher(o.teacher, o.scenario);
+  Refiner refiner(session, store, *teacher);
+  ExecuteOptions eo;
+  eo.scenario = o.scenario;
+  eo.seed = seed;
+  const RefinementReport r = refiner.execute(eo);
+  add_table(sum, r.table);
+  StudyRun run;
+  run.seed = seed;
+  run.success = r.execution.success;
+  run.pre = r.table.pre_total;
+  run.post = r.table.post_total;
+  run.followed = r.followed;
+  run.questions = r.questions;
+  run.failure = r.execution.success ? "" : r.execution.failure;
+  return run;
+}
+
+}  // namespace
+
+int StudyResult::successes(const std::vector<StudyRun>& runs) const {
+  int n = 0;
+  for (const auto& r : runs) n += r.success;
+  return n;
+}
+
+double StudyResult::mean_pre(const std::vector<StudyRun>& runs) const {
+  double s = 0;
+  for (const auto& r : runs) s += r.pre;
+  return runs.empty() ? 0 : s / static_cast<double>(runs.size());
+}
+
+double StudyResult::mean_post(const std::vector<StudyRun>& runs) const {
+  double s = 0;
+  for (const auto& r : runs) s += r.post;
+  return runs.empty() ? 0 : s / static_cast<double>(runs.size());
+}
+
+StudyResult run_refinement_study(Session& session, const StudyOptions& o) {
+  if (o.work_dir.empty()) throw LogicError("run_refinement_study: no work folder");
+  StudyResult result;
+  result.scenario = o.scenario;
+  for (int k = 0; k < o.seeds; ++k) {
+    const std::uint64_t seed = o.first_seed + static_cast<std::uint64_t>(k);
+    const std::filesystem::path dir = o.work_dir / ("seed_" + std::to_string(seed));
+    std::filesystem::remove_all(dir);
+    DemoRequest req;
+    req.out_dir = dir / "recordings";
+    req.participants = 1;  // each seed is one user teaching the robot
+    req.demos_per_participant = session.pipeline().demos_per_participant;
+    req.seed = seed;
+    save_model(session.learn(session.prepare_all(session.make_demos(req))), dir / "model");
+    result.first.push_back(refined_run(session, dir / "model", o, seed, result.first_table));
+    result.second.push_back(
+        refined_run(session, dir / "model", o, seed + o.second_offset, result.second_table));
+  }
+  return result;
+}
+
+}  // namespace ilbert
