@@ -31,17 +31,18 @@ nlohmann::json table_json(const ChangeTable& t) {
 
 std::string row(const StudyResult& r) {
   std::ostringstream s;
-  s << std::fixed << std::setprecision(2) << "| " << r.scenario << " | "
-    << r.successes(r.first) << "/" << r.first.size() << " | " << r.mean_pre(r.first) << " | "
-    << r.mean_post(r.first) << " | " << r.successes(r.second) << "/" << r.second.size() << " | "
-    << r.mean_pre(r.second) << " | " << r.mean_post(r.second) << " |\n";
+  s << std::fixed << std::setprecision(2) << "| " << r.scenario << " | " << r.successes(r.first)
+    << "/" << r.first.size() << " | " << r.mean_pre(r.first) << " | " << r.mean_post(r.first)
+    << " | " << r.successes(r.second) << "/" << r.second.size() << " | " << r.mean_pre(r.second)
+    << " | " << r.mean_post(r.second) << " |\n";
   return s.str();
 }
 
 /// Table 4's layout: changes per action and feature, first / second run.
 std::string table4(const StudyResult& r) {
   std::ostringstream s;
-  s << "\n" << r.scenario << ": changes summed over " << r.first.size() << " seeds\n\n"
+  s << "\n"
+    << r.scenario << ": changes summed over " << r.first.size() << " seeds\n\n"
     << "| condition | action | feature | first run | second run |\n|---|---|---|---|---|\n";
   for (const char* side : {"pre", "post"}) {
     const bool pre = std::string(side) == "pre";
@@ -54,12 +55,12 @@ std::string table4(const StudyResult& r) {
       for (const auto& [f, n] : fs) both[action][f].second = n;
     for (const auto& [action, fs] : both)
       for (const auto& [f, n] : fs)
-        s << "| " << side << " | " << action << " | " << f << " | " << n.first << " | "
-          << n.second << " |\n";
+        s << "| " << side << " | " << action << " | " << f << " | " << n.first << " | " << n.second
+          << " |\n";
   }
   s << "| pre | | total | " << r.first_table.pre_total << " | " << r.second_table.pre_total
-    << " |\n| post | | total | " << r.first_table.post_total << " | "
-    << r.second_table.post_total << " |\n";
+    << " |\n| post | | total | " << r.first_table.post_total << " | " << r.second_table.post_total
+    << " |\n";
   return s.str();
 }
 
@@ -77,8 +78,7 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
     std::uint64_t first_seed = 1;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file (with a teacher stage)")
-      ->required();
+  cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file (with a teacher stage)")->required();
   cmd->add_option("--scenario", a->scenarios,
                   "Scenario to study (repeatable; default: every scenario of the pipeline)");
   cmd->add_option("--seeds", a->seeds, "Seeds (simulated users) per scenario")
@@ -103,7 +103,8 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
           throw InputError(p.file.string() + ": --scenario '" + s +
                            "' is not a scenario of the pipeline (ilbert execute " +
                            p.file.string() + " --list-scenarios)");
-      const fs::path work = a->work.empty() ? fs::path("out") / (p.task + "_refinement") : fs::path(a->work);
+      const fs::path work =
+          a->work.empty() ? fs::path("out") / (p.task + "_refinement") : fs::path(a->work);
       nlohmann::json j{{"ok", true}, {"seeds", a->seeds}, {"scenarios", nlohmann::json::array()}};
       std::string human =
           "| scenario | first: done | pre | post | second: done | pre | post |\n"
@@ -111,7 +112,8 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
       std::string tables;
       bool all_done = true;
       for (std::size_t k = 0; k < scenarios.size(); ++k) {
-        progress.update("refinement study", static_cast<long>(k), static_cast<long>(scenarios.size()));
+        progress.update("refinement study", static_cast<long>(k),
+                        static_cast<long>(scenarios.size()));
         StudyOptions so;
         so.scenario = scenarios[k];
         so.seeds = a->seeds;
@@ -121,16 +123,18 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
         const StudyResult r = run_refinement_study(session, so);
         all_done = all_done && r.successes(r.first) == a->seeds;
         j["scenarios"].push_back({{"scenario", r.scenario},
-                                  {"first", {{"success", r.successes(r.first)},
-                                             {"mean_pre", r.mean_pre(r.first)},
-                                             {"mean_post", r.mean_post(r.first)},
-                                             {"changes", table_json(r.first_table)},
-                                             {"runs", runs_json(r.first)}}},
-                                  {"second", {{"success", r.successes(r.second)},
-                                              {"mean_pre", r.mean_pre(r.second)},
-                                              {"mean_post", r.mean_post(r.second)},
-                                              {"changes", table_json(r.second_table)},
-                                              {"runs", runs_json(r.second)}}}});
+                                  {"first",
+                                   {{"success", r.successes(r.first)},
+                                    {"mean_pre", r.mean_pre(r.first)},
+                                    {"mean_post", r.mean_post(r.first)},
+                                    {"changes", table_json(r.first_table)},
+                                    {"runs", runs_json(r.first)}}},
+                                  {"second",
+                                   {{"success", r.successes(r.second)},
+                                    {"mean_pre", r.mean_pre(r.second)},
+                                    {"mean_post", r.mean_post(r.second)},
+                                    {"changes", table_json(r.second_table)},
+                                    {"runs", runs_json(r.second)}}}});
         human += row(r);
         tables += table4(r);
       }

@@ -340,3 +340,55 @@ TEST_CASE("eval refinement reports first and second runs in Table 4's layout",
   CHECK(bad.exit_code == 2);
   CHECK(bad.err.find("'no_such' is not a scenario") != std::string::npos);
 }
+
+TEST_CASE("a confused simulated user mixes up Move-to-Trash and Move-to-Trashcan (§4.3.3)",
+          "[refinement]") {
+  test::TempDir dir("confused");
+  // The trash pipeline with the teacher's confusion_rate at 1.
+  std::ifstream in(test::source_dir() / "pipelines/trash_disposal.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  const std::string world = "world: worlds/";
+  const std::string expert = "      expert:\n";
+  REQUIRE(yaml.find(world) != std::string::npos);
+  REQUIRE(yaml.find(expert) != std::string::npos);
+  yaml.replace(yaml.find(world), world.size(),
+               "world: " + (test::source_dir() / "pipelines/worlds").string() + "/");
+  yaml.replace(yaml.find(expert), expert.size(), "      confusion_rate: 1.0\n" + expert);
+  test::write_text(dir / "confused.yaml", yaml);
+
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session session(load_pipeline(dir / "confused.yaml", registry.get()), *registry, quiet);
+  Rig rig;
+  rig.learn(dir.path(), 1);
+  const LearnedModel before = load_model(dir / "model", session.pipeline());
+
+  ModelStore store = ModelStore::open(dir / "model", session.pipeline());
+  auto teacher = session.make_teacher("", "trash_outside_area");
+  Refiner refiner(session, store, *teacher);
+  ExecuteOptions eo;
+  eo.scenario = "trash_outside_area";
+  eo.seed = 1;
+  const RefinementReport r = refiner.execute(eo);
+  REQUIRE_FALSE(r.records.empty());
+  // The right answer is "yes, Move-to-Trash" (the careful user of the other
+  // tests); the confused one takes it for Move-to-Trashcan.
+  const auto& d = r.records.front().dialogue;
+  REQUIRE(d.size() >= 2);
+  CHECK(d[0].second == "no");
+  CHECK(d[1].second == "move_to_trashcan");
+
+  // Undo takes every confused change back, newest first.
+  ModelStore again = ModelStore::open(dir / "model", session.pipeline());
+  while (again.undo_last()) {
+  }
+  const LearnedModel restored = load_model(dir / "model", session.pipeline());
+  for (const auto& a : before.model.actions) {
+    const ActionModel* now = restored.model.find_action(a.name);
+    REQUIRE(now);
+    for (const auto& c : a.pre) CHECK(find_condition(now->pre, c.feature)->range == c.range);
+    for (const auto& c : a.post) CHECK(find_condition(now->post, c.feature)->range == c.range);
+  }
+}

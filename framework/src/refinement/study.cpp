@@ -15,8 +15,8 @@ void add_table(ChangeTable& sum, const ChangeTable& t) {
   sum.post_total += t.post_total;
 }
 
-StudyRun refined_run(Session& session, const std::filesystem::path& model,
-                     const StudyOptions& o, std::uint64_t seed, ChangeTable& sum) {
+StudyRun refined_run(Session& session, const std::filesystem::path& model, const StudyOptions& o,
+                     std::uint64_t seed, ChangeTable& sum) {
   ModelStore store = ModelStore::open(model, session.pipeline());
   auto teacher = session.make_teacher(o.teacher, o.scenario);
   Refiner refiner(session, store, *teacher);
