@@ -6,7 +6,8 @@
 # markers with depth correction, a tracker while motion blur hides a marker,
 # and a moving average. Everything else is pipelines/trash_disposal.yaml.
 # `ilbert run pipelines/trash_disposal_rgbd.yaml`; the recordings it writes
-# hold color/ and depth/ frames (docs/recording.md).
+# hold color/ and depth/ frames (docs/recording.md). The simulated teacher
+# refines the tree at run time as in the pose pipeline (docs/refinement.md).
 ilbert: 1
 task: trash_disposal
 description: Put the trash into the trashcan (paper §4.1), learned from RGB-D frames.
@@ -99,9 +100,34 @@ stages:
       tracker: medianflow
       smooth: 5
   segmenter: {plugin: ground_truth_labels}
-  learner: {plugin: ilbert_conditions}
+  # The trash falls into the can within a few frames, and motion blur hides
+  # its marker for two or three of them (marked missing, never guessed): what
+  # is left of the fall is too short for eq. 4's m2 to count it, and without
+  # it Release-Trash's post-condition (the goal) would be "fingers open", true
+  # before anything happened. The consistent start/end separation finds the
+  # drop (docs/algorithms.md, "a relevance criterion ...").
+  learner: {plugin: ilbert_conditions, params: {relevance: paper_or_consistent}}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
+  # The simulated user of the refinement dialogue (Figure 8B) reads the
+  # simulator's ground truth: the first rule whose facts hold names the right
+  # next action.
+  teacher:
+    plugin: simulated_teacher
+    params:
+      expert:
+        - {next: done, when: ["in:trash:trashcan", "!held:trash"]}
+        - {next: release_lid, when: ["held:lid", "at:move_to_drop_off"]}
+        - {next: move_to_drop_off, when: ["held:lid"]}
+        - {next: grasp_lid, when: ["on:lid:trashcan", "at:move_to_lid"]}
+        - {next: move_to_lid, when: ["on:lid:trashcan"]}
+        - {next: release_trash, when: ["held:trash", "at:move_to_trashcan"]}
+        - {next: move_to_trashcan, when: ["held:trash"]}
+        - {next: grasp_trash, when: ["at:move_to_trash"]}
+        - {next: move_to_trash, when: []}
+      sequences:
+        - [move_to_lid, grasp_lid, move_to_drop_off, release_lid, move_to_trash, grasp_trash, move_to_trashcan, release_trash]
+        - [move_to_trash, grasp_trash, move_to_trashcan, release_trash]
 
 demonstrations:
   participants: 1

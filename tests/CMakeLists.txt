@@ -18,6 +18,10 @@ target_compile_definitions(ilbert_unit_tests PRIVATE
 add_dependencies(ilbert_unit_tests ilbert_cli)
 add_test(NAME unit COMMAND ilbert_unit_tests --order rand --rng-seed 1)
 set_tests_properties(unit PROPERTIES TIMEOUT 1200)
+# `ilbert run pipelines/trash_disposal_rgbd.yaml` renders and extracts some
+# 1200 frames: its own entry (hidden tag), so ctest -j runs it beside the rest.
+add_test(NAME rgbd_run COMMAND ilbert_unit_tests "[rgbd_run]")
+set_tests_properties(rgbd_run PROPERTIES TIMEOUT 1200)
 
 add_subdirectory(fixtures)
 

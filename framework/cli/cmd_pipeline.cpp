@@ -1,4 +1,5 @@
 // ilbert learn | execute | run
+#include <cmath>
 #include <sstream>
 
 #include "commands.hpp"
@@ -30,9 +31,19 @@ std::string human_model(const std::string& task, size_t recordings, const Learne
 }
 
 nlohmann::json execution_summary(const ExecutionReport& r) {
-  return {{"success", r.success}, {"tree_status", status_name(r.status)}, {"ticks", r.ticks},
-          {"seconds", r.seconds}, {"actions_started", r.actions_started}, {"halted", r.halted},
-          {"failure", r.failure}};
+  nlohmann::json features = nlohmann::json::object();  // the state the run ended in
+  for (std::size_t i = 0; i < r.feature_names.size() && i < r.final_features.size(); ++i)
+    features[r.feature_names[i]] = std::isfinite(r.final_features[i])
+                                       ? nlohmann::json(r.final_features[i])
+                                       : nlohmann::json(nullptr);
+  return {{"success", r.success},
+          {"tree_status", status_name(r.status)},
+          {"ticks", r.ticks},
+          {"seconds", r.seconds},
+          {"actions_started", r.actions_started},
+          {"halted", r.halted},
+          {"failure", r.failure},
+          {"final_features", features}};
 }
 
 std::string human_execution(const ExecutionReport& r) {

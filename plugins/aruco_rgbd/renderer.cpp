@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
 
 namespace ilbert::rgbd {
@@ -170,6 +171,31 @@ float sample_bilinear(const cv::Mat& img, double x, double y) {
                             (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy);
 }
 
+/// Gaussian noise at the cost of a table look-up: 65536 N(0, 1) samples,
+/// drawn once, indexed by a xorshift generator.
+class NoiseStream {
+ public:
+  explicit NoiseStream(std::uint64_t seed) : state_(seed ? seed : 0x9e3779b97f4a7c15ull) {}
+  float next() {
+    state_ ^= state_ << 13;
+    state_ ^= state_ >> 7;
+    state_ ^= state_ << 17;
+    return table()[static_cast<std::size_t>(state_ >> 48)];
+  }
+
+ private:
+  static const std::vector<float>& table() {
+    static const std::vector<float> t = [] {
+      std::vector<float> v(1 << 16);
+      cv::RNG rng(0x6e6f697365);
+      for (auto& x : v) x = static_cast<float>(rng.gaussian(1.0));
+      return v;
+    }();
+    return t;
+  }
+  std::uint64_t state_;
+};
+
 }  // namespace
 
 std::vector<EntityState> states_at(const PoseTrack& track, int frame) {
@@ -198,6 +224,24 @@ struct RgbdRenderer::Impl {
   std::vector<Eigen::Vector3d> rays;  // per pixel, unit, world frame
   std::vector<float> ray_z;           // per pixel: camera-frame z of the unit ray
   Eigen::Vector3d light = Eigen::Vector3d(0.3, 0.2, 1.0).normalized();
+
+  // The still layer: the primitives no state moves (fixtures, entities
+  // without a state), ray cast once and reused while their poses stay, so a
+  // frame only casts rays at what moves. Keyed on those primitives' poses.
+  struct StillLayer {
+    std::vector<double> key;
+    cv::Mat3f sharp;
+    cv::Mat1f zbuf;
+    cv::Mat1d tbuf;
+  };
+  mutable std::mutex cache_mutex;  // one frame at a time: the buffers below are reused
+  mutable StillLayer still;
+  // Per-frame buffers, kept between frames: a 1280x720 frame allocates some
+  // 60 MB, and fresh pages cost more than the ray casting.
+  mutable cv::Mat3f sharp, out;
+  mutable cv::Mat1f zbuf;
+  mutable cv::Mat1d tbuf;
+  mutable cv::Mat1i owner;
 
   explicit Impl(const CameraIntrinsics& in) : camera(in) {}
 };
@@ -299,21 +343,24 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
     Eigen::Vector3d centre, eye_local, velocity;
     cv::Rect rect;
     int level = 0;
+    bool still = false;  // no state moves it: drawn into the cached still layer
   };
   std::vector<Placed> placed;
   for (const auto& p : m.primitives) {
     Pose pose = p.pose;
     Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
-    bool visible = true;
+    bool visible = true, named = false;
     for (const auto& s : states)
       if (s.name == p.entity) {
         pose.position = s.position;
         pose.orientation = s.orientation;
         velocity = s.velocity;
         visible = s.visible && s.position.allFinite();
+        named = true;
       }
     if (!visible || !pose.position.allFinite()) continue;
-    Placed q{&p, {}, {}, {}, velocity, {}, 0};
+    Placed q{&p, {}, {}, {}, velocity, {}, 0, false};
+    q.still = (p.fixture || !named) && velocity.squaredNorm() < 1e-10;
     const Eigen::Matrix3d r = pose.orientation.normalized().toRotationMatrix();
     q.r_t = r.transpose();
     q.centre = pose.position + r * p.offset;
@@ -359,12 +406,9 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
     placed.push_back(q);
   }
 
-  cv::Mat3f sharp(h, w, cv::Vec3f(40, 40, 40));  // beyond the scene: a dark floor
-  cv::Mat1f zbuf(h, w, 0.0f);
-  cv::Mat1d tbuf(h, w, kInf);
-  cv::Mat1i owner(h, w, -1);
-  for (std::size_t k = 0; k < placed.size(); ++k) {
-    const Placed& q = placed[k];
+  // Ray casts one placed primitive into the buffers (depth test on tbuf).
+  auto draw = [&](const Placed& q, int index, cv::Mat3f& sharp, cv::Mat1f& zbuf, cv::Mat1d& tbuf,
+                  cv::Mat1i* owner) {
     const Primitive& p = *q.p;
     const bool sticker = p.kind == Kind::Sticker;
     for (int v = q.rect.y; v < q.rect.y + q.rect.height; ++v) {
@@ -392,7 +436,7 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
         if ((sticker ? hit.t - kStickerBias : hit.t) >= best) continue;
         best = sticker ? hit.t - kStickerBias : hit.t;
         zbuf(v, u) = static_cast<float>(hit.t * m.ray_z[i]);
-        owner(v, u) = static_cast<int>(k);
+        if (owner) (*owner)(v, u) = index;
         const Eigen::Vector3d n_world = q.r_t.transpose() * hit.normal;
         const double shade = 0.55 + 0.45 * std::max(0.0, n_world.dot(m.light));
         cv::Vec3f c = p.colour;
@@ -415,9 +459,42 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
         sharp(v, u) = c * static_cast<float>(shade);
       }
     }
-  }
+  };
 
-  cv::Mat3f out = sharp.clone();
+  std::vector<double> key;
+  for (const auto& q : placed)
+    if (q.still) {
+      key.insert(key.end(), q.centre.data(), q.centre.data() + 3);
+      key.insert(key.end(), q.r_t.data(), q.r_t.data() + 9);
+    }
+  std::lock_guard<std::mutex> lock(m.cache_mutex);
+  Impl::StillLayer& still = m.still;
+  if (still.sharp.empty() || still.key != key) {
+    still.sharp.create(h, w);
+    still.sharp.setTo(cv::Vec3f(40, 40, 40));  // beyond the scene: a dark floor
+    still.zbuf.create(h, w);
+    still.zbuf.setTo(0.0f);
+    still.tbuf.create(h, w);
+    still.tbuf.setTo(kInf);
+    for (std::size_t k = 0; k < placed.size(); ++k)
+      if (placed[k].still)
+        draw(placed[k], static_cast<int>(k), still.sharp, still.zbuf, still.tbuf, nullptr);
+    still.key = key;
+  }
+  cv::Mat3f& sharp = m.sharp;
+  cv::Mat1f& zbuf = m.zbuf;
+  cv::Mat1d& tbuf = m.tbuf;
+  cv::Mat1i& owner = m.owner;  // the moving primitive seen at each pixel (for the blur)
+  still.sharp.copyTo(sharp);
+  still.zbuf.copyTo(zbuf);
+  still.tbuf.copyTo(tbuf);
+  owner.create(h, w);
+  owner.setTo(-1);
+  for (std::size_t k = 0; k < placed.size(); ++k)
+    if (!placed[k].still) draw(placed[k], static_cast<int>(k), sharp, zbuf, tbuf, &owner);
+
+  cv::Mat3f& out = m.out;
+  sharp.copyTo(out);
   if (m.settings.motion_blur && m.settings.exposure > 0) {
     const double e = m.settings.exposure;
     for (int v = 0; v < h; ++v)
@@ -447,28 +524,32 @@ void RgbdRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, 
         out(v, u) = sum * (1.0f / static_cast<float>(n));
       }
   }
-  if (m.settings.color_noise > 0) {
-    cv::Mat3f noise(h, w);
-    rng.fill(noise, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(m.settings.color_noise));
-    out += noise;
-  }
-  out.convertTo(color, CV_8UC3);
 
-  cv::Mat1f z = zbuf;
-  if (m.settings.depth_noise > 0) {
-    cv::Mat1f noise(h, w);
-    rng.fill(noise, cv::RNG::NORMAL, 0.0, m.settings.depth_noise);
-    z = zbuf + noise.mul(zbuf);
+  // Sensor noise, Gaussian: drawn from a table of N(0, 1) samples by a fast
+  // generator seeded from `rng` (cv::RNG's own normals cost more than the
+  // rest of the frame together).
+  NoiseStream noise(rng.next() | (static_cast<std::uint64_t>(rng.next()) << 32));
+  const float sd_c = static_cast<float>(m.settings.color_noise);
+  color.create(h, w, CV_8UC3);
+  for (int v = 0; v < h; ++v) {
+    const float* src = out.ptr<float>(v);
+    uchar* dst = color.ptr<uchar>(v);
+    for (int i = 0; i < 3 * w; ++i)
+      dst[i] = cv::saturate_cast<uchar>(sd_c > 0 ? src[i] + sd_c * noise.next() : src[i]);
   }
+  const float sd_z = static_cast<float>(m.settings.depth_noise);
   depth_mm.create(h, w, CV_16UC1);
   for (int v = 0; v < h; ++v) {
-    const float* zr = z.ptr<float>(v);
     const float* z0 = zbuf.ptr<float>(v);
     auto* dr = depth_mm.ptr<std::uint16_t>(v);
-    for (int u = 0; u < w; ++u)
-      dr[u] = z0[u] > 0
-                  ? static_cast<std::uint16_t>(std::clamp(zr[u] * 1000.0f + 0.5f, 1.0f, 65535.0f))
-                  : 0;
+    for (int u = 0; u < w; ++u) {
+      if (!(z0[u] > 0)) {
+        dr[u] = 0;
+        continue;
+      }
+      const float z = sd_z > 0 ? z0[u] * (1.0f + sd_z * noise.next()) : z0[u];
+      dr[u] = static_cast<std::uint16_t>(std::clamp(z * 1000.0f + 0.5f, 1.0f, 65535.0f));
+    }
   }
 }
 

@@ -113,7 +113,10 @@ class SyntheticRgbd : public DemoSource {
     cv::RNG rng(seed);
     tabletop::Rng landmark_rng(tabletop::mix_seed(seed, 0x6c616e64));
     rgbd::LandmarkFrames landmarks;
-    const std::vector<int> png{cv::IMWRITE_PNG_COMPRESSION, png_compression_};
+    // Huffman coding only: the sensor noise leaves deflate's string matching
+    // little to find, and skipping it is faster and smaller on these frames.
+    const std::vector<int> png{cv::IMWRITE_PNG_COMPRESSION, png_compression_,
+                               cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY};
     for (int f = 0; f < track.frames(); ++f) {
       const std::vector<rgbd::EntityState> states = rgbd::states_at(track, f);
       for (const auto& s : states)

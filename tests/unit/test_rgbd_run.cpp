@@ -1,0 +1,103 @@
+// `ilbert run pipelines/trash_disposal_rgbd.yaml` end to end (issue: RGB-D
+// extraction): the demonstrations are rendered RGB-D recordings, the poses
+// are extracted from their frames by aruco_rgbd, and the tree learned from
+// them disposes of the trash. Slow (rendering and extracting some 1200
+// 1280x720 frames): its own ctest entry, hidden from the unit run.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "ilbert/files.hpp"
+#include "ilbert/session.hpp"
+#include "support/test_util.hpp"
+
+using namespace ilbert;
+namespace fs = std::filesystem;
+
+namespace {
+
+int files_in(const fs::path& dir) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) n += e.is_regular_file();
+  return n;
+}
+
+/// Every range of `a`'s conditions, by action/side/feature.
+std::map<std::string, Range> ranges(const LearnedModel& m) {
+  std::map<std::string, Range> out;
+  for (const auto& a : m.model.actions) {
+    for (const auto& c : a.pre) out[a.name + ".pre." + m.model.features[c.feature]] = c.range;
+    for (const auto& c : a.post) out[a.name + ".post." + m.model.features[c.feature]] = c.range;
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("ilbert run pipelines/trash_disposal_rgbd.yaml learns from rendered frames a tree that "
+          "disposes of the trash",
+          "[.][rgbd_run]") {
+  test::TempDir dir("rgbd-run");
+  const std::string rgbd = (test::source_dir() / "pipelines/trash_disposal_rgbd.yaml").string();
+  const auto run =
+      test::run_cli("--json run " + rgbd + " --out " + (dir / "run").string() + " --no-teacher");
+  INFO(run.err);
+  REQUIRE(run.exit_code == 0);
+  const auto j = nlohmann::json::parse(run.out);
+  INFO(j.dump());
+  CHECK(j["ok"] == true);
+  CHECK(j["execution"]["success"] == true);  // the trash is in the can (FCL ground truth)
+  CHECK(j["actions"] ==
+        nlohmann::json({"move_to_trash", "grasp_trash", "move_to_trashcan", "release_trash"}));
+
+  // The recordings hold the frames: one colour and one depth image per frame.
+  int recordings = 0;
+  for (const auto& e : fs::directory_iterator(dir / "run" / "recordings")) {
+    if (!e.is_directory()) continue;
+    ++recordings;
+    const YAML::Node meta = load_yaml_file(e.path() / "meta.yaml");
+    const int frames = meta["frames"].as<int>();
+    CHECK(frames > 100);
+    CHECK(files_in(e.path() / "color") == frames);
+    CHECK(files_in(e.path() / "depth") == frames);
+  }
+  CHECK(recordings == 3);
+
+  // Learned from the extracted poses, not from the ground truth the renderer
+  // also wrote: the conditions differ from those learned from poses.csv of the
+  // same recordings, by what extraction leaves (well within a few cm).
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session truth(load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", registry.get()),
+                *registry, quiet);
+  std::vector<fs::path> recs;
+  for (const auto& e : fs::directory_iterator(dir / "run" / "recordings"))
+    if (e.is_directory()) recs.push_back(e.path());
+  std::sort(recs.begin(), recs.end());
+  const LearnedModel from_truth = truth.learn(truth.prepare_all(recs));
+  const LearnedModel from_frames = load_model(dir / "run" / "model", truth.pipeline());
+  const auto a = ranges(from_frames), b = ranges(from_truth);
+  int compared = 0, differ = 0;
+  for (const auto& [key, r] : a) {
+    const auto it = b.find(key);
+    if (it == b.end()) continue;
+    ++compared;
+    differ += !(r == it->second);
+    INFO(key << ": frames [" << r.lo << ", " << r.hi << "], truth [" << it->second.lo << ", "
+              << it->second.hi << "]");
+    CHECK(std::abs(r.lo - it->second.lo) < 0.05);
+    CHECK(std::abs(r.hi - it->second.hi) < 0.05);
+  }
+  CHECK(compared >= 24);
+  CHECK(differ > compared / 2);
+
+  // The pipeline's teacher refines the same model from another start; the
+  // tree then ends in SUCCESS, not only the ground truth.
+  const auto taught = test::run_cli("--json execute " + rgbd + " --model " +
+                                    (dir / "run" / "model").string() + " --seed 11");
+  INFO(taught.err);
+  REQUIRE(taught.exit_code == 0);
+  const auto t = nlohmann::json::parse(taught.out);
+  INFO(t.dump());
+  CHECK(t["execution"]["success"] == true);
+  CHECK(t["execution"]["tree_status"] == "SUCCESS");
+}
