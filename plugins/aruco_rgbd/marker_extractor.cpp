@@ -49,7 +49,9 @@ struct MarkerExtractor::Impl {
   struct MarkerState {
     const MarkerSpec* spec = nullptr;
     int entity = -1;
-    Eigen::Matrix3d entity_rotation = Eigen::Matrix3d::Identity();
+    Eigen::Matrix3d entity_rotation = Eigen::Matrix3d::Identity();  // world_R_entity, last known
+    Eigen::Matrix3d measured = Eigen::Matrix3d::Identity();         // from this frame's marker
+    bool fixture = false;        // a world fixture never turns: its orientation is the world's
     bool seen_prev = false;      // found, by detection or tracker, in the previous frame
     bool detected_prev = false;  // detected in the previous frame (tracker not yet initialised)
     cv::Rect2d box;
@@ -67,6 +69,7 @@ struct MarkerExtractor::Impl {
   ExtractorSettings settings;
   cv::Ptr<cv::aruco::DetectorParameters> params = cv::aruco::DetectorParameters::create();
   std::vector<MarkerState> states;
+  std::vector<Eigen::Quaterniond> fixed_orientations;  // per entity: the world's, else identity
   cv::Mat prev_color;
   long frame = 0;
   long last_full_search = -1000000;
@@ -130,6 +133,43 @@ struct MarkerExtractor::Impl {
     return values[values.size() / 2] / 1000.0;
   }
 
+  /// The marker's pose from its corners: camera-frame centre and world_R_entity
+  /// (a marker lies in its entity's x-y plane facing +z, docs/recording.md).
+  /// IPPE gives two planar solutions; nearly face-on they fit the corners
+  /// alike, so the one nearest the last orientation wins unless it fits
+  /// clearly worse.
+  Eigen::Vector3d marker_pose(MarkerState& s, const std::vector<cv::Point2f>& corners) const {
+    const float h = static_cast<float>(s.spec->size / 2);
+    const std::vector<cv::Point3f> square{{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
+    std::vector<cv::Mat> rvecs, tvecs;
+    cv::Mat errors;
+    const int n =
+        cv::solvePnPGeneric(square, corners, camera.matrix(), cv::noArray(), rvecs, tvecs, false,
+                            cv::SOLVEPNP_IPPE_SQUARE, cv::noArray(), cv::noArray(), errors);
+    if (n <= 0) return Eigen::Vector3d::Constant(kNaN);
+    const Eigen::Matrix3d world_r_camera = camera.world_T_camera().linear();
+    int best = 0;
+    double best_angle = kNaN;
+    const double least = errors.at<double>(0);
+    for (int k = 0; k < n; ++k) {
+      if (errors.at<double>(k) > 2 * least + 0.5) continue;
+      cv::Mat r;
+      cv::Rodrigues(rvecs[k], r);
+      Eigen::Matrix3d camera_r_marker;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) camera_r_marker(i, j) = r.at<double>(i, j);
+      const Eigen::Matrix3d world_r = world_r_camera * camera_r_marker;
+      const double angle = Eigen::AngleAxisd(s.entity_rotation.transpose() * world_r).angle();
+      if (!(angle >= best_angle)) {
+        best_angle = angle;
+        best = k;
+        if (settings.measure_orientation && !s.fixture) s.measured = world_r;
+      }
+    }
+    const cv::Mat& t = tvecs[static_cast<std::size_t>(best)];
+    return {t.at<double>(0), t.at<double>(1), t.at<double>(2)};
+  }
+
   Eigen::Vector3d entity_position(const MarkerState& s,
                                   const Eigen::Vector3d& marker_camera) const {
     return camera.to_world(marker_camera) - s.entity_rotation * s.spec->offset;
@@ -138,6 +178,7 @@ struct MarkerExtractor::Impl {
   FrameResult run(const cv::Mat& color, const cv::Mat& depth_mm) {
     FrameResult result;
     result.positions.assign(entities.size(), Eigen::Vector3d::Constant(kNaN));
+    result.orientations = fixed_orientations;
     result.sources.assign(entities.size(), Source::Missing);
     cv::Mat gray;
     if (color.channels() == 3)
@@ -213,13 +254,15 @@ struct MarkerExtractor::Impl {
       const Detection* d = nullptr;
       for (const auto& f : found)
         if (f.id == s.spec->id) d = &f;
+      Eigen::Vector3d pnp = Eigen::Vector3d::Constant(kNaN);
+      if (d) {
+        s.measured = s.entity_rotation;
+        pnp = marker_pose(s, d->corners);
+        if (!pnp.allFinite()) d = nullptr;  // degenerate corners: as if not detected
+      }
       if (d) {
         const cv::Point2d c = marker_centre(d->corners);
-        std::vector<cv::Vec3d> rvecs, tvecs;
-        cv::aruco::estimatePoseSingleMarkers(std::vector<std::vector<cv::Point2f>>{d->corners},
-                                             static_cast<float>(s.spec->size), camera.matrix(),
-                                             cv::noArray(), rvecs, tvecs);
-        const Eigen::Vector3d pnp(tvecs[0][0], tvecs[0][1], tvecs[0][2]);
+        s.entity_rotation = s.measured;
         Eigen::Vector3d point = pnp;
         if (settings.depth_correction) {
           const double z = depth_at(depth_mm, c);
@@ -237,6 +280,7 @@ struct MarkerExtractor::Impl {
         s.tracking = false;
         s.tracked_frames = 0;
         result.positions[s.entity] = entity_position(s, point);
+        result.orientations[s.entity] = Eigen::Quaterniond(s.entity_rotation);
         result.sources[s.entity] = Source::Marker;
         continue;
       }
@@ -271,6 +315,7 @@ struct MarkerExtractor::Impl {
           s.detected_prev = false;
           ++s.tracked_frames;
           result.positions[s.entity] = entity_position(s, camera.back_project(c.x, c.y, z));
+          result.orientations[s.entity] = Eigen::Quaterniond(s.entity_rotation);
           result.sources[s.entity] = Source::Tracker;
           continue;
         }
@@ -289,6 +334,10 @@ MarkerExtractor::MarkerExtractor(std::vector<std::string> entities, MarkerSet ma
     : impl_(std::make_unique<Impl>(std::move(entities), std::move(markers), camera,
                                    std::move(settings))) {
   Impl& m = *impl_;
+  m.fixed_orientations.assign(m.entities.size(), Eigen::Quaterniond::Identity());
+  for (std::size_t e = 0; e < m.entities.size() && world; ++e)
+    if (const WorldEntity* w = world->find(m.entities[e]))
+      m.fixed_orientations[e] = w->initial.orientation.normalized();
   for (const auto& spec : m.markers.markers) {
     const auto it = std::find(m.entities.begin(), m.entities.end(), spec.entity);
     if (it == m.entities.end()) continue;  // a marker of an entity the pipeline does not track
@@ -296,8 +345,10 @@ MarkerExtractor::MarkerExtractor(std::vector<std::string> entities, MarkerSet ma
     s.spec = &spec;
     s.entity = static_cast<int>(it - m.entities.begin());
     if (world)
-      if (const WorldEntity* e = world->find(spec.entity))
+      if (const WorldEntity* e = world->find(spec.entity)) {
         s.entity_rotation = e->initial.orientation.normalized().toRotationMatrix();
+        s.fixture = e->fixture;
+      }
     s.tracker = make_tracker(m.settings.tracker);
     m.states.push_back(s);
   }
@@ -316,6 +367,7 @@ FrameResult MarkerExtractor::skip() {
   ++m.frame;
   FrameResult r;
   r.positions.assign(m.entities.size(), Eigen::Vector3d::Constant(kNaN));
+  r.orientations = m.fixed_orientations;
   r.sources.assign(m.entities.size(), Source::Missing);
   return r;
 }

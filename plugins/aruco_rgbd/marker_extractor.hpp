@@ -36,6 +36,10 @@ struct ExtractorSettings {
   double roi_marker_px = 48;     // detect in a region downscaled so the marker is about this wide
   double search_scale = 0.5;     // resolution of the whole-frame search
   int full_search_interval = 1;  // while a marker is lost: whole-frame search every N frames
+  // Entity orientation from the marker's pose (IPPE on its four corners; of
+  // the two planar solutions the one nearest the last orientation), used for
+  // the marker offset too. false: the world file's fixed orientation.
+  bool measure_orientation = true;
 };
 
 /// How one entity's position was obtained in a frame.
@@ -43,6 +47,9 @@ enum class Source : unsigned char { Missing, Marker, Tracker, Landmarks };
 
 struct FrameResult {
   std::vector<Eigen::Vector3d> positions;  // per entity, world frame; NaN = missing
+  /// Per entity, world frame: measured at a detection, the last measured one
+  /// while the tracker bridges, the world's (or identity) otherwise.
+  std::vector<Eigen::Quaterniond> orientations;
   std::vector<Source> sources;
   std::vector<int> unknown_ids;  // detected ids no entity has
 };

@@ -41,6 +41,7 @@ class ArucoRgbd : public Extractor {
     s.roi_marker_px = params["roi_marker_px"].as<double>();
     s.search_scale = params["search_scale"].as<double>();
     s.full_search_interval = params["full_search_interval"].as<int>();
+    s.measure_orientation = params["orientation"].as<std::string>() == "marker";
     options_.smooth = params["smooth"].as<int>();
     const YAML::Node lm = params["landmarks"];
     options_.landmarks_file = lm["file"].as<std::string>();
@@ -93,6 +94,7 @@ const char* params_schema() {
     "roi_margin": {"description": "Region = the marker's box grown by this many marker sizes on each side, plus its last motion.", "type": "number", "minimum": 0, "default": 1.0},
     "roi_marker_px": {"description": "A region is downscaled so its marker is about this many pixels wide (corners are refined at full resolution).", "type": "number", "minimum": 16, "default": 48},
     "search_scale": {"description": "Resolution of the whole-frame search for lost markers (every tenth at full resolution).", "type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.5},
+    "orientation": {"description": "Entity orientation: 'marker' = from each detected marker's pose (IPPE; a marker lies in its entity's x-y plane facing +z), also for the marker offset, kept while the tracker bridges; world fixtures keep the world's; 'world' = the world file's fixed orientation.", "type": "string", "enum": ["marker", "world"], "default": "marker"},
     "full_search_interval": {"description": "While a marker is lost, search the whole frame every this many frames.", "type": "integer", "minimum": 1, "default": 1},
     "landmarks": {
       "description": "Hand landmarks from a per-frame landmark file in the recording (frame,landmark,x,y,z in camera coordinates, metres: a MediaPipe hand export lifted with depth). They fill entities no marker gave in a frame.",

@@ -183,9 +183,7 @@ ExtractionResult extract_recording(const Recording& rec, const std::vector<std::
     for (std::size_t e = 0; e < entities.size(); ++e) {
       Pose pose;
       pose.position = r.positions[e];
-      if (world)
-        if (const WorldEntity* w = world->find(entities[e]))
-          pose.orientation = w->initial.orientation;
+      pose.orientation = r.orientations[e];
       result.track.set_pose(f, static_cast<int>(e), pose);
       EntityCoverage& c = result.coverage[e];
       switch (r.sources[e]) {

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <vector>
 
 #include "aruco_rgbd/marker_extractor.hpp"
@@ -47,8 +48,10 @@ class RgbdRig {
   }
 
   /// `count` frames of `demo` from the first frame of `action` minus `lead`.
+  /// `edit` may change the truth before it is rendered (turn an object).
   RgbdClip clip(const Recording& demo, const std::string& action, int lead, int count,
-                const rgbd::RenderSettings& settings, std::uint64_t seed = 7) const {
+                const rgbd::RenderSettings& settings, std::uint64_t seed = 7,
+                const std::function<void(PoseTrack&)>& edit = {}) const {
     int first = 0;
     for (const auto& s : *demo.labels)
       if (s.action == action) {
@@ -59,6 +62,7 @@ class RgbdRig {
     RgbdClip clip;
     clip.truth = PoseTrack::missing(demo.poses->entities, count, demo.poses->fps);
     clip.truth.data = demo.poses->data.middleRows(first, count);
+    if (edit) edit(clip.truth);
     const rgbd::RgbdRenderer renderer(world, markers, camera, settings);
     cv::RNG rng(seed);
     for (int f = 0; f < count; ++f) {
@@ -80,6 +84,7 @@ class RgbdRig {
       for (std::size_t e = 0; e < entities.size(); ++e) {
         Pose p;
         p.position = r.positions[e];
+        p.orientation = r.orientations[e];
         track.set_pose(f, static_cast<int>(e), p);
       }
       if (sources) sources->push_back(r.sources);
@@ -104,6 +109,20 @@ inline std::vector<double> position_errors(const PoseTrack& track, const PoseTra
   for (int f = 0; f < track.frames(); ++f) {
     const Pose p = track.pose(f, e), q = truth.pose(f, t);
     if (p.valid() && q.valid()) errors.push_back((p.position - q.position).norm());
+  }
+  return errors;
+}
+
+/// Orientation errors (degrees) of `entity` over the frames where `track` has a pose.
+inline std::vector<double> orientation_errors(const PoseTrack& track, const PoseTrack& truth,
+                                              const std::string& entity) {
+  std::vector<double> errors;
+  const int e = track.entity_index(entity), t = truth.entity_index(entity);
+  for (int f = 0; f < track.frames(); ++f) {
+    const Pose p = track.pose(f, e), q = truth.pose(f, t);
+    if (p.valid() && q.valid())
+      errors.push_back(Eigen::AngleAxisd(p.orientation.conjugate() * q.orientation).angle() *
+                       180.0 / M_PI);
   }
   return errors;
 }

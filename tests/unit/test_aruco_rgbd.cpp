@@ -98,6 +98,49 @@ TEST_CASE("aruco_rgbd: under motion blur the tracker keeps a position in over 98
   CHECK(worst_without < 0.9);
 }
 
+TEST_CASE("aruco_rgbd: orientations from the markers, and offsets turned with them",
+          "[aruco_rgbd]") {
+  // The trash turned 30 degrees about the vertical, the lid 50 degrees the
+  // other way and tipped 15 degrees: the lid's marker sits 6 cm off its centre,
+  // so the world's fixed orientation would put the lid ~5 cm off.
+  const Eigen::Quaterniond trash_q(Eigen::AngleAxisd(30 * M_PI / 180, Eigen::Vector3d::UnitZ()));
+  const Eigen::Quaterniond lid_q(Eigen::AngleAxisd(-50 * M_PI / 180, Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(15 * M_PI / 180, Eigen::Vector3d::UnitX()));
+  auto turn = [&](PoseTrack& truth) {
+    for (int f = 0; f < truth.frames(); ++f)
+      for (const auto& [name, q] : {std::pair{"trash", trash_q}, std::pair{"lid", lid_q}}) {
+        const int e = truth.entity_index(name);
+        Pose p = truth.pose(f, e);
+        p.orientation = q;
+        truth.set_pose(f, e, p);
+      }
+  };
+  rgbd::RenderSettings settings;
+  const test::RgbdClip clip =
+      rig().clip(rig().demonstration(3), "move_to_trash", 10, 40, settings, 7, turn);
+  rgbd::ExtractorSettings measured, fixed;
+  fixed.measure_orientation = false;
+  const PoseTrack track = rig().extract(clip, measured, 5);
+  const PoseTrack world = rig().extract(clip, fixed, 5);
+  for (const char* entity : {"trash", "lid"}) {
+    const auto angles = test::orientation_errors(track, clip.truth, entity);
+    const auto errors = test::position_errors(track, clip.truth, entity);
+    INFO(entity << ": orientation median " << test::quantile(angles, 0.5) << " deg, p95 "
+                << test::quantile(angles, 0.95) << "; position median "
+                << test::quantile(errors, 0.5) << " m");
+    CHECK(test::coverage(track, entity) >= 0.98);
+    CHECK(test::quantile(angles, 0.5) <= 3.0);
+    CHECK(test::quantile(angles, 0.95) <= 8.0);
+    CHECK(test::quantile(errors, 0.5) <= 0.01);
+    CHECK(test::quantile(errors, 0.95) <= 0.03);
+  }
+  CHECK(test::quantile(test::position_errors(world, clip.truth, "lid"), 0.5) > 0.03);
+  // A fixture keeps the world's orientation whatever its marker says.
+  const int can = track.entity_index("trashcan");
+  CHECK(track.pose(0, can).orientation.isApprox(
+      rig().world.find("trashcan")->initial.orientation.normalized()));
+}
+
 TEST_CASE("aruco_rgbd: the moving average keeps missing frames missing", "[aruco_rgbd]") {
   PoseTrack t = PoseTrack::missing({"a"}, 7, 30);
   for (int f = 0; f < 7; ++f) {

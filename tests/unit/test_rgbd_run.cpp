@@ -33,9 +33,10 @@ std::map<std::string, Range> ranges(const LearnedModel& m) {
 
 }  // namespace
 
-TEST_CASE("ilbert run pipelines/trash_disposal_rgbd.yaml learns from rendered frames a tree that "
-          "disposes of the trash",
-          "[.][rgbd_run]") {
+TEST_CASE(
+    "ilbert run pipelines/trash_disposal_rgbd.yaml learns from rendered frames a tree that "
+    "disposes of the trash",
+    "[.][rgbd_run]") {
   test::TempDir dir("rgbd-run");
   const std::string rgbd = (test::source_dir() / "pipelines/trash_disposal_rgbd.yaml").string();
   const auto run =
@@ -83,7 +84,7 @@ TEST_CASE("ilbert run pipelines/trash_disposal_rgbd.yaml learns from rendered fr
     ++compared;
     differ += !(r == it->second);
     INFO(key << ": frames [" << r.lo << ", " << r.hi << "], truth [" << it->second.lo << ", "
-              << it->second.hi << "]");
+             << it->second.hi << "]");
     CHECK(std::abs(r.lo - it->second.lo) < 0.05);
     CHECK(std::abs(r.hi - it->second.hi) < 0.05);
   }
