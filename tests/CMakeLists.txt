@@ -21,7 +21,7 @@ set_tests_properties(unit PROPERTIES TIMEOUT 1200)
 # `ilbert run pipelines/trash_disposal_rgbd.yaml` renders and extracts some
 # 1200 frames: its own entry (hidden tag), so ctest -j runs it beside the rest.
 add_test(NAME rgbd_run COMMAND ilbert_unit_tests "[rgbd_run]")
-set_tests_properties(rgbd_run PROPERTIES TIMEOUT 1200)
+set_tests_properties(rgbd_run PROPERTIES TIMEOUT 1200 COST 1000)  # start it first
 
 add_subdirectory(fixtures)
 

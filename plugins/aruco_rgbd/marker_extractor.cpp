@@ -51,6 +51,7 @@ struct MarkerExtractor::Impl {
     int entity = -1;
     Eigen::Matrix3d entity_rotation = Eigen::Matrix3d::Identity();  // world_R_entity, last known
     Eigen::Matrix3d measured = Eigen::Matrix3d::Identity();         // from this frame's marker
+    Eigen::Matrix3d world_rotation = Eigen::Matrix3d::Identity();   // the world file's
     bool fixture = false;        // a world fixture never turns: its orientation is the world's
     bool seen_prev = false;      // found, by detection or tracker, in the previous frame
     bool detected_prev = false;  // detected in the previous frame (tracker not yet initialised)
@@ -172,7 +173,8 @@ struct MarkerExtractor::Impl {
 
   Eigen::Vector3d entity_position(const MarkerState& s,
                                   const Eigen::Vector3d& marker_camera) const {
-    return camera.to_world(marker_camera) - s.entity_rotation * s.spec->offset;
+    const Eigen::Matrix3d& r = settings.turn_offset ? s.entity_rotation : s.world_rotation;
+    return camera.to_world(marker_camera) - r * s.spec->offset;
   }
 
   FrameResult run(const cv::Mat& color, const cv::Mat& depth_mm) {
@@ -347,6 +349,7 @@ MarkerExtractor::MarkerExtractor(std::vector<std::string> entities, MarkerSet ma
     if (world)
       if (const WorldEntity* e = world->find(spec.entity)) {
         s.entity_rotation = e->initial.orientation.normalized().toRotationMatrix();
+        s.world_rotation = s.entity_rotation;
         s.fixture = e->fixture;
       }
     s.tracker = make_tracker(m.settings.tracker);

@@ -37,9 +37,14 @@ struct ExtractorSettings {
   double search_scale = 0.5;     // resolution of the whole-frame search
   int full_search_interval = 1;  // while a marker is lost: whole-frame search every N frames
   // Entity orientation from the marker's pose (IPPE on its four corners; of
-  // the two planar solutions the one nearest the last orientation), used for
-  // the marker offset too. false: the world file's fixed orientation.
+  // the two planar solutions the one nearest the last orientation). false:
+  // the world file's fixed orientation. Fixtures always keep the world's.
   bool measure_orientation = true;
+  // Turn the marker offset by the measured orientation (objects that turn).
+  // Off by default: a small or blurred marker's tilt noise (p95 15 degrees
+  // on the rendered carry) times its offset costs more position accuracy
+  // than the world's fixed orientation does on the upright tabletop objects.
+  bool turn_offset = false;
 };
 
 /// How one entity's position was obtained in a frame.

@@ -42,6 +42,7 @@ class ArucoRgbd : public Extractor {
     s.search_scale = params["search_scale"].as<double>();
     s.full_search_interval = params["full_search_interval"].as<int>();
     s.measure_orientation = params["orientation"].as<std::string>() == "marker";
+    s.turn_offset = params["turn_offset"].as<bool>();
     options_.smooth = params["smooth"].as<int>();
     const YAML::Node lm = params["landmarks"];
     options_.landmarks_file = lm["file"].as<std::string>();
@@ -94,7 +95,8 @@ const char* params_schema() {
     "roi_margin": {"description": "Region = the marker's box grown by this many marker sizes on each side, plus its last motion.", "type": "number", "minimum": 0, "default": 1.0},
     "roi_marker_px": {"description": "A region is downscaled so its marker is about this many pixels wide (corners are refined at full resolution).", "type": "number", "minimum": 16, "default": 48},
     "search_scale": {"description": "Resolution of the whole-frame search for lost markers (every tenth at full resolution).", "type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.5},
-    "orientation": {"description": "Entity orientation: 'marker' = from each detected marker's pose (IPPE; a marker lies in its entity's x-y plane facing +z), also for the marker offset, kept while the tracker bridges; world fixtures keep the world's; 'world' = the world file's fixed orientation.", "type": "string", "enum": ["marker", "world"], "default": "marker"},
+    "orientation": {"description": "Entity orientation written to the pose track: 'marker' = from each detected marker's pose (IPPE; a marker lies in its entity's x-y plane facing +z), kept while the tracker bridges; world fixtures keep the world's; 'world' = the world file's fixed orientation.", "type": "string", "enum": ["marker", "world"], "default": "marker"},
+    "turn_offset": {"description": "Turn the marker offset by the measured orientation (objects that turn). Off: the world's fixed orientation, robust against the tilt noise of small or blurred markers.", "type": "boolean", "default": false},
     "full_search_interval": {"description": "While a marker is lost, search the whole frame every this many frames.", "type": "integer", "minimum": 1, "default": 1},
     "landmarks": {
       "description": "Hand landmarks from a per-frame landmark file in the recording (frame,landmark,x,y,z in camera coordinates, metres: a MediaPipe hand export lifted with depth). They fill entities no marker gave in a frame.",

@@ -98,11 +98,11 @@ TEST_CASE("aruco_rgbd: under motion blur the tracker keeps a position in over 98
   CHECK(worst_without < 0.9);
 }
 
-TEST_CASE("aruco_rgbd: orientations from the markers, and offsets turned with them",
+TEST_CASE("aruco_rgbd: orientations from the markers, and offsets turned with them on request",
           "[aruco_rgbd]") {
   // The trash turned 30 degrees about the vertical, the lid 50 degrees the
   // other way and tipped 15 degrees: the lid's marker sits 6 cm off its centre,
-  // so the world's fixed orientation would put the lid ~5 cm off.
+  // so without turn_offset the lid is placed ~5 cm off.
   const Eigen::Quaterniond trash_q(Eigen::AngleAxisd(30 * M_PI / 180, Eigen::Vector3d::UnitZ()));
   const Eigen::Quaterniond lid_q(Eigen::AngleAxisd(-50 * M_PI / 180, Eigen::Vector3d::UnitZ()) *
                                  Eigen::AngleAxisd(15 * M_PI / 180, Eigen::Vector3d::UnitX()));
@@ -119,7 +119,7 @@ TEST_CASE("aruco_rgbd: orientations from the markers, and offsets turned with th
   const test::RgbdClip clip =
       rig().clip(rig().demonstration(3), "move_to_trash", 10, 40, settings, 7, turn);
   rgbd::ExtractorSettings measured, fixed;
-  fixed.measure_orientation = false;
+  measured.turn_offset = true;
   const PoseTrack track = rig().extract(clip, measured, 5);
   const PoseTrack world = rig().extract(clip, fixed, 5);
   for (const char* entity : {"trash", "lid"}) {

@@ -124,7 +124,7 @@ TEST_CASE("a world that is not YAML is an error at its position", "[world]") {
   const auto errors = load_errors(dir / "w.yaml");
   REQUIRE(errors.size() == 1);
   CHECK(errors.front().where().line > 0);
-  CHECK(errors.front().message().find("not valid YAML") != std::string::npos);
+  CHECK(errors.front().message().find("YAML syntax error") != std::string::npos);
 }
 
 TEST_CASE("a pipeline whose world has a negative size fails validation with exit 2",

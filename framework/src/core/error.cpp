@@ -23,13 +23,28 @@ std::string join_errors(const std::vector<InputError>& errors) {
 }
 }  // namespace
 
+/// One error, one line: a line break quoted from the input (a key spanning
+/// lines) is shown as \n.
+static std::string one_line(const std::string& message) {
+  std::string s;
+  for (char c : message) {
+    if (c == '\n')
+      s += "\\n";
+    else if (c == '\r')
+      s += "\\r";
+    else
+      s += c;
+  }
+  return s;
+}
+
 InputError::InputError(SourceLocation where, const std::string& message)
-    : std::runtime_error(where.str() + ": " + message),
+    : std::runtime_error(where.str() + ": " + one_line(message)),
       where_(std::move(where)),
-      message_(message) {}
+      message_(one_line(message)) {}
 
 InputError::InputError(const std::string& message)
-    : std::runtime_error(message), message_(message) {}
+    : std::runtime_error(one_line(message)), message_(one_line(message)) {}
 
 InputErrors::InputErrors(std::vector<InputError> errors)
     : InputError(errors.empty() ? SourceLocation{} : errors.front().where(),

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "ilbert/error.hpp"
@@ -98,14 +99,38 @@ std::string read_file(const fs::path& path) {
   return ss.str();
 }
 
+namespace {
+
+/// YAML forbids a key twice in one map; yaml-cpp keeps both, and which one a
+/// reader sees would depend on how it looks. An error at the second one.
+void reject_duplicate_keys(const YAML::Node& node, const fs::path& path) {
+  if (node.IsMap()) {
+    std::set<std::string> seen;
+    for (const auto& kv : node) {
+      if (kv.first.IsScalar() && !seen.insert(kv.first.Scalar()).second)
+        throw InputError(
+            SourceLocation{path.string(), kv.first.Mark().line + 1, kv.first.Mark().column + 1},
+            "duplicate key '" + kv.first.Scalar() + "'");
+      reject_duplicate_keys(kv.second, path);
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& item : node) reject_duplicate_keys(item, path);
+  }
+}
+
+}  // namespace
+
 YAML::Node load_yaml_file(const fs::path& path) {
   const std::string text = read_file(path);
+  YAML::Node root;
   try {
-    return YAML::Load(text);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(SourceLocation{path.string(), e.mark.line + 1, e.mark.column + 1},
                      "YAML syntax error: " + e.msg);
   }
+  reject_duplicate_keys(root, path);
+  return root;
 }
 
 }  // namespace ilbert

@@ -258,7 +258,7 @@ ModelStore ModelStore::open(const fs::path& dir, const Pipeline& pipeline) {
       json j;
       try {
         j = json::parse(lines[i]);
-      } catch (const json::parse_error&) {
+      } catch (const json::exception&) {  // bad syntax, a number out of range
         if (i + 1 ==
             lines.size()) {  // a line cut by a crash before its fsync returned: never confirmed
           spdlog::warn("{}:{}: ignoring a truncated last history line", hist.string(), lineno);
@@ -273,7 +273,12 @@ ModelStore ModelStore::open(const fs::path& dir, const Pipeline& pipeline) {
         throw InputError(SourceLocation{hist.string(), lineno},
                          std::string("bad history entry: ") + e.what());
       }
-      if (r.revision > base) apply_record(s.model_, r);
+      try {
+        if (r.revision > base) apply_record(s.model_, r);
+      } catch (const InputError& e) {
+        if (!e.where().file.empty()) throw;
+        throw InputError(SourceLocation{hist.string(), lineno}, e.message());
+      }
       s.history_.push_back(std::move(r));
     }
   }

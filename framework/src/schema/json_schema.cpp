@@ -5,6 +5,8 @@
 // tell apart: it calls every scalar a string), validated by valijson with
 // strong types, and each error's context path is walked back through the YAML
 // to the node it names, whose mark gives line and column.
+#include <cerrno>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <valijson/adapters/nlohmann_json_adapter.hpp>
@@ -29,14 +31,22 @@ json scalar_to_json(const YAML::Node& node) {
   if (s.empty() || s == "~" || s == "null" || s == "Null" || s == "NULL") return nullptr;
   if (s == "true" || s == "True" || s == "TRUE") return true;
   if (s == "false" || s == "False" || s == "FALSE") return false;
+  // A number beyond double's range stays a string: the schema then reports a
+  // wrong type at its line, where stod would throw out_of_range.
+  auto real = [&]() -> json {
+    errno = 0;
+    const double v = std::strtod(s.c_str(), nullptr);
+    if (errno == ERANGE && std::isinf(v)) return s;
+    return v;
+  };
   if (std::regex_match(s, kInt)) {
     try {
       return std::stoll(s);
     } catch (const std::out_of_range&) {
-      return std::stod(s);
+      return real();
     }
   }
-  if (std::regex_match(s, kFloat)) return std::stod(s);
+  if (std::regex_match(s, kFloat)) return real();
   if (s == ".inf" || s == "+.inf" || s == ".Inf") return std::numeric_limits<double>::infinity();
   if (s == "-.inf" || s == "-.Inf") return -std::numeric_limits<double>::infinity();
   return s;

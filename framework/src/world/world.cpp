@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/embedded_schemas.hpp"
+#include "ilbert/files.hpp"
 #include "ilbert/schema.hpp"
 #include "ilbert/world.hpp"
 
@@ -122,19 +123,6 @@ std::optional<Shape> read_shape(const YAML::Node& raw, const YAML::Node& full, c
   return s;
 }
 
-YAML::Node parse_file(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(SourceLocation{file.string()}, "cannot open world file");
-  std::stringstream text;
-  text << in.rdbuf();
-  try {
-    return YAML::Load(text.str());
-  } catch (const YAML::Exception& e) {
-    throw InputError(SourceLocation{file.string(), e.mark.line + 1, e.mark.column + 1},
-                     "not valid YAML: " + e.msg);
-  }
-}
-
 }  // namespace
 
 const WorldEntity* World::find(const std::string& entity) const {
@@ -146,7 +134,7 @@ const WorldEntity* World::find(const std::string& entity) const {
 World World::load(const fs::path& path) {
   const fs::path file = fs::absolute(path).lexically_normal();
   const std::string where = file.string();
-  const YAML::Node raw = parse_file(file);
+  const YAML::Node raw = load_yaml_file(file);
   if (!raw.IsMap()) throw InputError(SourceLocation{where, 1, 1}, "a world file is a YAML map");
 
   Problems problems(where);
