@@ -24,11 +24,6 @@ nlohmann::json runs_json(const std::vector<StudyRun>& runs) {
   return a;
 }
 
-nlohmann::json table_json(const ChangeTable& t) {
-  return {
-      {"pre", t.pre}, {"post", t.post}, {"pre_total", t.pre_total}, {"post_total", t.post_total}};
-}
-
 std::string row(const StudyResult& r) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(2) << "| " << r.scenario << " | " << r.successes(r.first)
@@ -127,13 +122,13 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
                                    {{"success", r.successes(r.first)},
                                     {"mean_pre", r.mean_pre(r.first)},
                                     {"mean_post", r.mean_post(r.first)},
-                                    {"changes", table_json(r.first_table)},
+                                    {"changes", change_table_json(r.first_table)},
                                     {"runs", runs_json(r.first)}}},
                                   {"second",
                                    {{"success", r.successes(r.second)},
                                     {"mean_pre", r.mean_pre(r.second)},
                                     {"mean_post", r.mean_post(r.second)},
-                                    {"changes", table_json(r.second_table)},
+                                    {"changes", change_table_json(r.second_table)},
                                     {"runs", runs_json(r.second)}}}});
         human += row(r);
         tables += table4(r);

@@ -55,12 +55,6 @@ std::string human_execution(const ExecutionReport& r) {
   return s.str();
 }
 
-/// Table 4 of the paper: changes per action and feature, with totals.
-nlohmann::json table_json(const ChangeTable& t) {
-  return {
-      {"pre", t.pre}, {"post", t.post}, {"pre_total", t.pre_total}, {"post_total", t.post_total}};
-}
-
 std::string human_refinement(const RefinementReport& r) {
   std::ostringstream s;
   s << human_execution(r.execution) << "\n  " << r.questions << " questions, " << r.table.pre_total
@@ -92,7 +86,7 @@ int execute_model(const Options& opts, Session& session, const fs::path& model_d
     Refiner refiner(session, store, *teacher);
     RefinementReport r = refiner.execute(eo);
     summary["execution"] = execution_summary(r.execution);
-    summary["changes"] = table_json(r.table);
+    summary["changes"] = change_table_json(r.table);
     summary["questions"] = r.questions;
     summary["followed"] = r.followed;
     summary["refinements"] = r.records.size();
@@ -245,6 +239,11 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
                            human_model(p.task, recordings.size(), m));
     };
   });
+}
+
+nlohmann::json change_table_json(const ChangeTable& t) {
+  return {
+      {"pre", t.pre}, {"post", t.post}, {"pre_total", t.pre_total}, {"post_total", t.post_total}};
 }
 
 }  // namespace ilbert::cli

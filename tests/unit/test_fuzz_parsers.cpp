@@ -51,8 +51,9 @@ std::string mutate(const std::string& text, std::mt19937_64& rng) {
   auto pick = [&](std::size_t n) {
     return n ? std::uniform_int_distribution<std::size_t>(0, n - 1)(rng) : 0;
   };
-  static const char* junk[] = {"nan", "-1e308", "1e999", "", "[", "]", "{", "}", ":", "- ",
-                               "\t", "\"", "'", "&a", "*a", "!!binary", "~", "0x", ",,,", "\xff"};
+  static const char* junk[] = {"nan", "-1e308",   "1e999", "",   "[",   "]",   "{",
+                               "}",   ":",        "- ",    "\t", "\"",  "'",   "&a",
+                               "*a",  "!!binary", "~",     "0x", ",,,", "\xff"};
   std::string s = text;
   std::vector<std::string> lines = lines_of(text);
   switch (pick(7)) {
@@ -122,6 +123,15 @@ void fuzz(const fs::path& file, const std::string& original, int rounds, std::ui
   CHECK(rejected > 0);  // the mutations really produced bad input
 }
 
+/// The trash pipeline's session, for making recordings and models to mutate.
+struct TrashSession {
+  std::unique_ptr<PluginRegistry> registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session session{
+      load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", registry.get()),
+      *registry, quiet};
+};
+
 }  // namespace
 
 TEST_CASE("fuzz: pipeline and world files give InputError or load", "[fuzz]") {
@@ -140,11 +150,8 @@ TEST_CASE("fuzz: pipeline and world files give InputError or load", "[fuzz]") {
 
 TEST_CASE("fuzz: recordings give InputError or load", "[fuzz]") {
   test::TempDir dir("fuzz-recording");
-  auto registry = PluginRegistry::discover();
-  NoProgress quiet;
-  Session session(load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml",
-                                registry.get()),
-                  *registry, quiet);
+  TrashSession trash;
+  Session& session = trash.session;
   DemoRequest req;
   req.out_dir = dir / "recs";
   req.demos_per_participant = 1;
@@ -159,11 +166,8 @@ TEST_CASE("fuzz: recordings give InputError or load", "[fuzz]") {
 
 TEST_CASE("fuzz: model folders give InputError or load", "[fuzz]") {
   test::TempDir dir("fuzz-model");
-  auto registry = PluginRegistry::discover();
-  NoProgress quiet;
-  Session session(load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml",
-                                registry.get()),
-                  *registry, quiet);
+  TrashSession trash;
+  Session& session = trash.session;
   DemoRequest req;
   req.out_dir = dir / "recs";
   req.seed = 4;
@@ -189,7 +193,8 @@ TEST_CASE("fuzz: model folders give InputError or load", "[fuzz]") {
   fuzz(dir / "behind" / "history.jsonl", history, 300, 8,
        [&] { (void)ModelStore::open(dir / "behind", session.pipeline()); });
   const std::string xml = read(dir / "model" / "bt.xml");
-  fuzz(dir / "tree.xml", xml, 200, 6, [&] { (void)from_btcpp_xml(read(dir / "tree.xml"), "tree.xml"); });
+  fuzz(dir / "tree.xml", xml, 200, 6,
+       [&] { (void)from_btcpp_xml(read(dir / "tree.xml"), "tree.xml"); });
 }
 
 TEST_CASE("fuzz: hand landmark files give InputError or load", "[fuzz]") {
