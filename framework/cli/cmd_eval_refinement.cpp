@@ -44,12 +44,12 @@ std::string table4(const StudyResult& r) {
     const auto& a = pre ? r.first_table.pre : r.first_table.post;
     const auto& b = pre ? r.second_table.pre : r.second_table.post;
     std::map<std::string, std::map<std::string, std::pair<int, int>>> both;
-    for (const auto& [action, fs] : a)
-      for (const auto& [f, n] : fs) both[action][f].first = n;
-    for (const auto& [action, fs] : b)
-      for (const auto& [f, n] : fs) both[action][f].second = n;
-    for (const auto& [action, fs] : both)
-      for (const auto& [f, n] : fs)
+    for (const auto& [action, features] : a)
+      for (const auto& [f, n] : features) both[action][f].first = n;
+    for (const auto& [action, features] : b)
+      for (const auto& [f, n] : features) both[action][f].second = n;
+    for (const auto& [action, features] : both)
+      for (const auto& [f, n] : features)
         s << "| " << side << " | " << action << " | " << f << " | " << n.first << " | " << n.second
           << " |\n";
   }
@@ -116,7 +116,8 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
         so.teacher = a->teacher;
         so.work_dir = work / scenarios[k];
         const StudyResult r = run_refinement_study(session, so);
-        all_done = all_done && r.successes(r.first) == a->seeds;
+        all_done =
+            all_done && r.successes(r.first) == a->seeds && r.successes(r.second) == a->seeds;
         j["scenarios"].push_back({{"scenario", r.scenario},
                                   {"first",
                                    {{"success", r.successes(r.first)},

@@ -143,7 +143,7 @@ struct MarkerExtractor::Impl {
     const float h = static_cast<float>(s.spec->size / 2);
     const std::vector<cv::Point3f> square{{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
     std::vector<cv::Mat> rvecs, tvecs;
-    cv::Mat errors;
+    cv::Mat_<double> errors;  // fixed type: OpenCV would pick float for float points
     const int n =
         cv::solvePnPGeneric(square, corners, camera.matrix(), cv::noArray(), rvecs, tvecs, false,
                             cv::SOLVEPNP_IPPE_SQUARE, cv::noArray(), cv::noArray(), errors);
@@ -151,9 +151,9 @@ struct MarkerExtractor::Impl {
     const Eigen::Matrix3d world_r_camera = camera.world_T_camera().linear();
     int best = 0;
     double best_angle = kNaN;
-    const double least = errors.at<double>(0);
+    const double least = errors(0);
     for (int k = 0; k < n; ++k) {
-      if (errors.at<double>(k) > 2 * least + 0.5) continue;
+      if (errors(k) > 2 * least + 0.5) continue;
       cv::Mat r;
       cv::Rodrigues(rvecs[k], r);
       Eigen::Matrix3d camera_r_marker;

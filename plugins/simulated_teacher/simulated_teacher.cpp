@@ -56,7 +56,11 @@ class SimulatedTeacher : public Teacher {
     vary_scene_ = params["vary_scene"].as<bool>();
     rng_.seed(params["seed"].as<std::uint64_t>());
     seed_ = params["seed"].as<std::uint64_t>();
-    if (context.pipeline) entities_ = context.pipeline->entity_names();
+    if (context.pipeline) {
+      entities_ = context.pipeline->entity_names();
+      for (const auto& e : context.pipeline->entities)
+        if (e.hand) hand_.push_back(e.name);
+    }
   }
 
   Answer ask(const Question& q, const TeacherContext& ctx) override {
@@ -104,6 +108,8 @@ class SimulatedTeacher : public Teacher {
     if (!rule) return out;
     for (const auto& [fact, must] : rule->when) {
       if (!must) continue;
+      // Something held stays in the hand: the hand stays too.
+      if (fact.rfind("held:", 0) == 0) out.insert(hand_.begin(), hand_.end());
       std::size_t from = fact.find(':');
       while (from != std::string::npos) {
         const std::size_t to = fact.find(':', from + 1);
@@ -147,7 +153,9 @@ class SimulatedTeacher : public Teacher {
     }
     if (show.empty()) return {};
     DemoRequest req;
-    req.out_dir = ctx.scratch_dir / ("ask_" + std::to_string(++asked_));
+    // A folder no earlier run of this model wrote (its recordings stay).
+    do req.out_dir = ctx.scratch_dir / ("ask_" + std::to_string(++asked_));
+    while (std::filesystem::exists(req.out_dir));
     req.demos_per_participant = demonstrations_;
     req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
     req.profile = profile_;
@@ -170,6 +178,7 @@ class SimulatedTeacher : public Teacher {
   std::uint64_t seed_ = 1;
   int asked_ = 0;
   std::vector<std::string> entities_;
+  std::vector<std::string> hand_;  // the pipeline's hand entities
 };
 
 }  // namespace
@@ -199,7 +208,7 @@ ILBERT_REGISTER_PLUGIN(SimulatedTeacher, "simulated_teacher", "1.0.0", R"json({
     "confusion_rate": {"description": "Probability of answering with the other action of a confusion pair.", "type": "number", "minimum": 0, "maximum": 1, "default": 0},
     "confusion_pairs": {"description": "Actions the user may mix up.", "type": "array", "items": {"type": "array", "items": {"type": "string"}}, "default": [["move_to_trash", "move_to_trashcan"]]},
     "demonstrations": {"description": "Demonstrations given when asked for the missing actions.", "type": "integer", "minimum": 1, "default": 3},
-    "vary_scene": {"description": "Between extra demonstrations the user sets the scene up anew: the first starts where the robot is stuck, the others keep only the entities named by the facts that called for the shown actions. false: all start where the robot is stuck.", "type": "boolean", "default": true},
+    "vary_scene": {"description": "Between extra demonstrations the user sets the scene up anew: the first starts where the robot is stuck, the others keep only the entities named by the facts that called for the shown actions (and the hand if something is held). false: all start where the robot is stuck.", "type": "boolean", "default": true},
     "profile": {"description": "Demo-source profile of the user's extra demonstrations.", "type": "string", "default": "careful"},
     "seed": {"description": "Seed of the confusion and of the extra demonstrations.", "type": "integer", "minimum": 0, "default": 1}
   }

@@ -132,7 +132,8 @@ class TerminalTeacher : public Teacher {
         }
         if (!ctx.demos)
           throw InputError("terminal_teacher: the pipeline has no demo source to synthesize with");
-        req.out_dir = ctx.scratch_dir / ("terminal_" + std::to_string(++asked_));
+        do req.out_dir = ctx.scratch_dir / ("terminal_" + std::to_string(++asked_));
+        while (std::filesystem::exists(req.out_dir));  // keep earlier runs' recordings
         req.demos_per_participant = demonstrations_;
         req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
         req.profile = profile_;

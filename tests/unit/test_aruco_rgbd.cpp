@@ -118,10 +118,12 @@ TEST_CASE("aruco_rgbd: orientations from the markers, and offsets turned with th
   rgbd::RenderSettings settings;
   const test::RgbdClip clip =
       rig().clip(rig().demonstration(3), "move_to_trash", 10, 40, settings, 7, turn);
-  rgbd::ExtractorSettings measured, fixed;
-  measured.turn_offset = true;
-  const PoseTrack track = rig().extract(clip, measured, 5);
-  const PoseTrack world = rig().extract(clip, fixed, 5);
+  rgbd::ExtractorSettings turned, unturned, world_only;
+  turned.turn_offset = true;
+  world_only.measure_orientation = false;
+  const PoseTrack track = rig().extract(clip, turned, 5);
+  const PoseTrack world = rig().extract(clip, unturned, 5);
+  const PoseTrack fixed = rig().extract(clip, world_only, 5);
   for (const char* entity : {"trash", "lid"}) {
     const auto angles = test::orientation_errors(track, clip.truth, entity);
     const auto errors = test::position_errors(track, clip.truth, entity);
@@ -134,11 +136,17 @@ TEST_CASE("aruco_rgbd: orientations from the markers, and offsets turned with th
     CHECK(test::quantile(errors, 0.5) <= 0.01);
     CHECK(test::quantile(errors, 0.95) <= 0.03);
   }
+  // Without turn_offset the orientation is still measured, the offset is not turned.
+  CHECK(test::quantile(test::orientation_errors(world, clip.truth, "lid"), 0.5) <= 3.0);
   CHECK(test::quantile(test::position_errors(world, clip.truth, "lid"), 0.5) > 0.03);
+  // orientation: world writes the world's: the turned lid is 52 degrees off.
+  CHECK(test::quantile(test::orientation_errors(fixed, clip.truth, "lid"), 0.5) > 40.0);
   // A fixture keeps the world's orientation whatever its marker says.
   const int can = track.entity_index("trashcan");
-  CHECK(track.pose(0, can).orientation.isApprox(
-      rig().world.find("trashcan")->initial.orientation.normalized()));
+  REQUIRE(test::coverage(track, "trashcan") >= 0.98);
+  for (int f = 0; f < track.frames(); ++f)
+    CHECK(track.pose(f, can).orientation.isApprox(
+        rig().world.find("trashcan")->initial.orientation.normalized()));
 }
 
 TEST_CASE("aruco_rgbd: the moving average keeps missing frames missing", "[aruco_rgbd]") {

@@ -117,3 +117,60 @@ TEST_CASE("the conformance fixture pipeline is valid and resolves paths against 
   CHECK(p.resolve("recordings") == test::source_dir() / "tests/conformance/pipelines/recordings");
   CHECK(p.stage("demos")->plugin == "recorded_demos");
 }
+
+TEST_CASE("a key twice in one map is an error at the second; so is a number beyond double",
+          "[pipeline]") {
+  test::TempDir dir("pipe");
+  auto reg = PluginRegistry::discover();
+  // yaml-cpp keeps both keys; which one a reader saw depended on how it looked.
+  test::write_text(dir / "dup.yaml", "ilbert: 1\ntask: reach\ntask: again\n");
+  try {
+    load_pipeline(dir / "dup.yaml", reg.get());
+    FAIL("no error");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()) == (dir / "dup.yaml").string() + ":3:1: duplicate key 'task'");
+  }
+  // Nested keys too (a doubled stage line).
+  test::write_text(dir / "nested.yaml",
+                   "ilbert: 1\ntask: reach\nstages:\n  learner: {plugin: a}\n  learner: {plugin: "
+                   "b}\n");
+  CHECK_THROWS_WITH(load_pipeline(dir / "nested.yaml", reg.get()),
+                    Catch::Contains(":5:3: duplicate key 'learner'"));
+  // 1e999 overflows a double: the schema reports a wrong type at its line
+  // (stod used to throw std::out_of_range past every handler).
+  std::string text = kThreeMistakes;
+  text.replace(text.find("smooth: five"), 12, "smooth: 1e999");
+  test::write_text(dir / "big.yaml", text);
+  try {
+    load_pipeline(dir / "big.yaml", reg.get());
+    FAIL("no error");
+  } catch (const InputErrors& e) {
+    CHECK(messages(e).front() ==
+          (dir / "big.yaml").string() + ":9:13: features[1].smooth: wrong type");
+  }
+}
+
+TEST_CASE("an action may not be named after the teacher's 'the task is done'", "[pipeline]") {
+  test::TempDir dir("pipe");
+  test::write_text(dir / "p.yaml", R"(ilbert: 1
+task: reach
+entities:
+  objects: [cube]
+  hand: [hand.wrist]
+features:
+  - {name: dis_hand_cube, kind: distance, of: [hand.wrist, cube]}
+actions:
+  - {name: done, primitive: move_to}
+stages:
+  segmenter: {plugin: ground_truth_labels}
+)");
+  try {
+    load_pipeline(dir / "p.yaml", nullptr);
+    FAIL("no error");
+  } catch (const InputErrors& e) {
+    bool found = false;
+    for (const auto& m : messages(e))
+      found = found || m.find("'done' is reserved") != std::string::npos;
+    CHECK(found);
+  }
+}

@@ -121,10 +121,13 @@ TEST_CASE("every scenario ends with the trash in the can with the simulated teac
     CHECK(helped == 20);  // the scenario really needs the teacher
     CHECK(second < first);
     // Table 4's layout sums to its totals.
-    int pre = 0;
+    int pre = 0, post = 0;
     for (const auto& [action, features] : r.first_table.pre)
       for (const auto& [feature, n] : features) pre += n;
+    for (const auto& [action, features] : r.first_table.post)
+      for (const auto& [feature, n] : features) post += n;
     CHECK(pre == r.first_table.pre_total);
+    CHECK(post == r.first_table.post_total);
   }
 }
 
@@ -391,4 +394,62 @@ TEST_CASE("a confused simulated user mixes up Move-to-Trash and Move-to-Trashcan
     for (const auto& c : a.pre) CHECK(find_condition(now->pre, c.feature)->range == c.range);
     for (const auto& c : a.post) CHECK(find_condition(now->post, c.feature)->range == c.range);
   }
+}
+
+TEST_CASE("after a change the tree's guards are the planner's guard_range, not the bare pre",
+          "[refinement]") {
+  Rig rig;
+  test::TempDir dir("guards");
+  rig.learn(dir.path(), 2);
+  LearnedModel m = load_model(dir / "model", rig.session.pipeline());
+  ActionModel& a = *m.model.find_action("move_to_trash");
+  // Widen a pre range the action changes: the guard must stay the hull with the post.
+  REQUIRE_FALSE(a.post.empty());
+  const Condition* post = &a.post.front();
+  for (auto& c : a.pre)
+    if (c.feature == post->feature) c.range.hi += 0.05;
+  sync_tree_ranges(m.tree, m.model);
+  const auto contexts = classify_conditions(m.tree);
+  int guards = 0;
+  for (NodeId id : m.tree.preorder()) {
+    const BtNode& n = m.tree.node(id);
+    if (n.kind != NodeKind::RangeCondition || contexts[id].role != ConditionRole::Pre) continue;
+    const ActionModel& owner = m.model.actions[contexts[id].action];
+    const Condition* pre = find_condition(owner.pre, n.condition.feature);
+    REQUIRE(pre);
+    CHECK(n.condition.range == guard_range(owner, *pre));
+    guards += find_condition(owner.post, n.condition.feature) != nullptr;
+  }
+  CHECK(guards > 0);  // some guards really are hulls with a post range
+}
+
+TEST_CASE("'the task is done' adapts the goal; a confirmed action's guard follows its motion",
+          "[refinement]") {
+  Rig rig;
+  int done = 0, followed = 0, seeds = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    test::TempDir dir("done");
+    rig.learn(dir.path(), seed);
+    // The trash dropped from higher up lies deeper than in any demonstration.
+    const RefinementReport high = rig.refine(dir / "model", "release_height", seed);
+    CHECK(high.execution.success);
+    CHECK(high.execution.status == Status::Success);  // the tree, not only the ground truth
+    for (const auto& r : high.records) done += r.resolution == "adapt_goal";
+
+    test::TempDir far("follow");
+    rig.learn(far.path(), seed);
+    const RefinementReport out = rig.refine(far / "model", "trash_outside_area", seed);
+    CHECK(out.execution.success);
+    followed += out.followed;
+    for (const auto& r : out.records) {
+      if (r.resolution != "follow_confirmed") continue;
+      CHECK(r.dialogue.empty());  // no question asked
+      REQUIRE_FALSE(r.changes.empty());
+      CHECK(r.changes.front().side == "pre");
+      CHECK(r.changes.front().action == r.action);
+    }
+    ++seeds;
+  }
+  CHECK(done == seeds);  // every release_height run ended by "the task is done"
+  CHECK(followed >= 2);  // the hand passing the lid on the way out was followed
 }

@@ -9,6 +9,7 @@
 #include "ilbert/pipeline.hpp"
 #include "ilbert/plugin_registry.hpp"
 #include "ilbert/schema.hpp"
+#include "ilbert/teacher.hpp"
 #include "ilbert/world.hpp"
 
 namespace ilbert {
@@ -146,6 +147,9 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
     spec.where = location_of(a, file);
     if (!action_names.insert(spec.name).second)
       check.add(a["name"], "duplicate action '" + spec.name + "'");
+    if (spec.name == kTaskDone)
+      check.add(a["name"], "action name '" + spec.name +
+                               "' is reserved: it is the teacher's answer 'the task is finished'");
     p.actions.push_back(std::move(spec));
   }
 

@@ -258,13 +258,16 @@ ModelStore ModelStore::open(const fs::path& dir, const Pipeline& pipeline) {
       json j;
       try {
         j = json::parse(lines[i]);
-      } catch (const json::exception&) {  // bad syntax, a number out of range
+      } catch (const json::parse_error&) {
         if (i + 1 ==
             lines.size()) {  // a line cut by a crash before its fsync returned: never confirmed
           spdlog::warn("{}:{}: ignoring a truncated last history line", hist.string(), lineno);
           break;
         }
         throw InputError(SourceLocation{hist.string(), lineno}, "history line is not JSON");
+      } catch (const json::exception& e) {  // complete, but e.g. a number out of range
+        throw InputError(SourceLocation{hist.string(), lineno},
+                         std::string("bad history line: ") + e.what());
       }
       RefinementRecord r;
       try {
@@ -276,8 +279,12 @@ ModelStore ModelStore::open(const fs::path& dir, const Pipeline& pipeline) {
       try {
         if (r.revision > base) apply_record(s.model_, r);
       } catch (const InputError& e) {
-        if (!e.where().file.empty()) throw;
-        throw InputError(SourceLocation{hist.string(), lineno}, e.message());
+        // At this history line; a tree in the record reports its own XML line.
+        throw InputError(
+            SourceLocation{hist.string(), lineno},
+            e.where().line > 0
+                ? "the record's tree, line " + std::to_string(e.where().line) + ": " + e.message()
+                : e.message());
       }
       s.history_.push_back(std::move(r));
     }

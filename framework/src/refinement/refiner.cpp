@@ -121,6 +121,20 @@ struct Refiner::Run {
     }
   }
 
+  /// Alg. 3 on the pre-conditions of `action` whose guard fails now: the
+  /// guard admits the post range too (guard_range), so a feature still on its
+  /// way to the post range is not widened.
+  void adapt_pre(int action, RefinementRecord& rec) {
+    ActionModel& a = model.model.actions[action];
+    for (auto& c : a.pre) {
+      if (guard_range(a, c).contains(values[c.feature])) continue;
+      Range before = c.range;
+      if (adapt_range(c.range, values[c.feature], self.options_.epsilon))
+        rec.changes.push_back(
+            RangeChange{a.name, "pre", model.model.features[c.feature], before, c.range});
+    }
+  }
+
   /// Re-adapts adjacent actions (Alg. 1 loop), keeps the tree's ranges in
   /// step, records every range that differs from the snapshot and commits.
   void commit(RefinementRecord rec) {
@@ -407,19 +421,38 @@ struct Refiner::Run {
     follow.features.emplace_back(feature, up);
   }
 
-  /// The confirmed (feature, side) of the running action that `rep` failed on, or -1.
-  int followed_feature(const TickReport& rep) const {
-    if (follow.action < 0 || rep.failed_condition < 0 ||
+  /// Whether the robot's own motion during `action` moves feature f: the
+  /// action changes it (its post-condition), or f measures the hand.
+  bool moves_with_robot(int action, int f) const {
+    if (find_condition(model.model.actions[action].post, f)) return true;
+    const int spec = pipeline.feature_index(model.model.features[f]);
+    if (spec < 0) return false;
+    for (int e : pipeline.features[spec].operands)
+      if (e >= 0 && pipeline.entities[e].hand) return true;
+    return false;
+  }
+
+  /// The confirmed (feature, side) that `rep` failed on, or -1: only while
+  /// the confirmed action was running until this tick, only for a feature
+  /// its own motion moves, and only for a smooth step (less than Alg. 3's
+  /// margin since the last tick; a disturbance jumps).
+  int followed_feature(const TickReport& rep, int was_running,
+                       const std::vector<double>& before) const {
+    if (follow.action < 0 || was_running != follow.action || rep.failed_condition < 0 ||
         rep.failed_context.role != ConditionRole::Pre || rep.failed_context.action != follow.action)
       return -1;
     const Condition& c = model.tree.node(rep.failed_condition).condition;
     const double v = values[c.feature];
+    if (!moves_with_robot(follow.action, c.feature) || before.size() != values.size() ||
+        !(std::abs(v - before[c.feature]) <= self.options_.epsilon * std::abs(v)))
+      return -1;
     for (const auto& [f, up] : follow.features)
       if (f == c.feature && (up ? v > c.range.hi : v < c.range.lo)) return f;
     return -1;
   }
 
-  void follow_motion(int feature) {
+  /// Widens the followed guard; false if Alg. 3 changed nothing.
+  bool follow_motion(int feature) {
     snapshot = model.model;
     dialogue_so_far.clear();
     const ActionModel& a = model.model.actions[follow.action];
@@ -430,9 +463,11 @@ struct Refiner::Run {
         rec.changes.push_back(
             RangeChange{a.name, "pre", model.model.features[c.feature], before, c.range});
     }
+    if (rec.changes.empty()) return false;
     rec.resolution = "follow_confirmed";
     ++report.followed;
     commit(rec);
+    return true;
   }
 
   /// The root failed with no action running: find out why and fix it.
@@ -482,6 +517,7 @@ struct Refiner::Run {
     const auto finish = [&] {
       if (!accept_as_goal(rec)) return false;
       rec.failure = "goal_condition";
+      rec.action.clear();
       rec.resolution = "adapt_goal";
       commit(rec);
       return true;
@@ -492,11 +528,12 @@ struct Refiner::Run {
       const int suggestion = most_helpful(a, feature);
       Answer pick = ask(
           choose("Which action should I perform now?", model.model.actions[suggestion].name), rec);
+      if (pick.action == kTaskDone) return finish();
       const int b = model.model.action_index(pick.action);
       if (b >= 0) {
         const Condition* was = find_condition(model.model.actions[b].pre, feature);
         const bool up = was && values[feature] > was->range.hi;
-        adapt_set(model.model.actions[b].pre, model.model.actions[b].name, "pre", rec);
+        adapt_pre(b, rec);
         rec.resolution = "widen_pre";
         if (!rec.changes.empty()) {
           if (b == a) confirm_follow(a, feature, up);
@@ -514,16 +551,21 @@ struct Refiner::Run {
       }
       if (b >= 0) {
         TaskModel saved = model.model;
-        if (backtrack_to(b, rec) && !rec.changes.empty()) {
-          rec.resolution = "backtrack_post";
-          commit(rec);
-          return true;
+        if (backtrack_to(b, rec)) {
+          // The tick reaches B now; B's own guard may still fail there.
+          const bool routed = !rec.changes.empty();
+          adapt_pre(b, rec);
+          if (!rec.changes.empty()) {
+            rec.resolution = routed ? "backtrack_post" : "widen_pre";
+            commit(rec);
+            return true;
+          }
         }
         // The tick cannot be routed there by post-conditions alone: the
         // right action's own pre-condition is too narrow.
         model.model = saved;
         rec.changes.clear();
-        adapt_set(model.model.actions[b].pre, model.model.actions[b].name, "pre", rec);
+        adapt_pre(b, rec);
         if (!rec.changes.empty()) {
           rec.resolution = "widen_pre";
           commit(rec);
@@ -600,10 +642,15 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
   Status status = Status::Running;
   TickReport last;
   int changes = 0;
+  int running = -1;                 // the action running after the previous tick
+  std::vector<double> before_tick;  // the features at the previous tick
   for (; run.tick < max_ticks; ++run.tick) {
+    before_tick = run.values;
     run.world->observe(run.values, true);
     status = run.executor->tick(run.values.data(), *run.runner);
     last = run.executor->last_tick();
+    const int was_running = running;
+    running = last.running_action;
     if (options.on_tick) options.on_tick(last, run.values);
     ++run.report.execution.ticks;
     if (last.succeeded_action >= 0) last_succeeded = last.succeeded_action;
@@ -611,9 +658,10 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
     if (status == Status::Success) break;
     if (last.running_action >= 0 && last.running_action != run.follow.action) run.follow = {};
     if (status == Status::Failure) {
-      if (const int f = run.followed_feature(last); f >= 0) {
-        run.follow_motion(f);
-        continue;  // tick the widened guard at once: the action goes on
+      const int f = run.followed_feature(last, was_running, before_tick);
+      if (f >= 0 && run.follow_motion(f)) {
+        running = was_running;  // the action goes on: tick the widened guard at once
+        continue;
       }
     }
     failing = status == Status::Failure ? failing + 1 : 0;
