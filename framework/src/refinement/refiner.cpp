@@ -7,23 +7,13 @@
 
 #include "ilbert/bt_export.hpp"
 #include "ilbert/refinement.hpp"
+#include "refinement/confirmed_motion.hpp"
+#include "refinement/tree_queries.hpp"
 #include "session/backend_runner.hpp"
 
 namespace ilbert {
 
 namespace {
-
-/// Starts nothing for real: records which action the tree would run.
-class DryRunner final : public ActionRunner {
- public:
-  Status start(int action) override {
-    if (first < 0) first = action;
-    return Status::Running;
-  }
-  Status update(int) override { return Status::Running; }
-  void halt(int) override {}
-  int first = -1;
-};
 
 std::vector<std::string> names_of(const TaskModel& m) {
   std::vector<std::string> n;
@@ -177,21 +167,6 @@ struct Refiner::Run {
     runner->remap(backend_indices(model.model, pipeline));
   }
 
-  int action_of_node(NodeId n) const { return n < 0 ? -1 : model.tree.node(n).action; }
-
-  /// Where the tick goes from the current values: the action it would start
-  /// and its node, else the action whose guard fails and the failing guard.
-  std::pair<int, NodeId> dry_target() {
-    TreeExecutor dry(model.tree, world->features.size());
-    DryRunner r;
-    dry.tick(values.data(), r);
-    const TickReport& t = dry.last_tick();
-    if (r.first >= 0) return {r.first, t.running_node};
-    if (t.failed_condition >= 0 && t.failed_context.role == ConditionRole::Pre)
-      return {t.failed_context.action, t.failed_condition};
-    return {-1, -1};
-  }
-
   /// Figure 8B, blue (pre-condition failure, user says no): the tick went
   /// into the branch of an action x because x's post-condition check failed;
   /// that check "sent the tick the wrong way". Adapt it (Alg. 3) and tick
@@ -204,7 +179,7 @@ struct Refiner::Run {
     // others do.
     if (check_more_post(wanted, rec)) sync_tree_ranges(model.tree, model.model);
     for (int round = 0; round < 8; ++round) {
-      const auto [x, at] = dry_target();
+      const auto [x, at] = refine::dry_target(model.tree, values);
       if (x == wanted) return true;
       if (x < 0) return false;
       const auto parents = model.tree.parents();
@@ -217,9 +192,10 @@ struct Refiner::Run {
       }
       if (fallback < 0) return false;
       // `wanted` inside x's branch: the tick passed it, its own check holds.
-      if (runs_action(fallback, wanted)) return false;
+      if (refine::runs_action(model.tree, fallback, wanted)) return false;
       std::set<int> failing;
-      collect_failing(model.tree.node(fallback).children.front(), failing);
+      refine::failing_features(model.tree, model.tree.node(fallback).children.front(), values,
+                               failing);
       bool changed = false;
       for (auto& c : model.model.actions[x].post) {
         if (!failing.count(c.feature)) continue;
@@ -233,24 +209,7 @@ struct Refiner::Run {
       if (!changed) return false;
       sync_tree_ranges(model.tree, model.model);
     }
-    return dry_target().first == wanted;
-  }
-
-  bool runs_action(NodeId node, int action) const {
-    const BtNode& n = model.tree.node(node);
-    if (n.kind == NodeKind::Action && n.action == action) return true;
-    for (NodeId c : n.children)
-      if (runs_action(c, action)) return true;
-    return false;
-  }
-
-  /// The features of the RangeConditions under `node` that fail now.
-  void collect_failing(NodeId node, std::set<int>& out) const {
-    const BtNode& n = model.tree.node(node);
-    if (n.kind == NodeKind::RangeCondition &&
-        !n.condition.range.contains(values[n.condition.feature]))
-      out.insert(n.condition.feature);
-    for (NodeId c : n.children) collect_failing(c, out);
+    return refine::dry_target(model.tree, values).first == wanted;
   }
 
   bool check_more_post(int wanted, RefinementRecord& rec) {
@@ -260,7 +219,7 @@ struct Refiner::Run {
       if (n.kind != NodeKind::ReactiveFallback && n.kind != NodeKind::Fallback) continue;
       if (subtree_action(model.tree, id) != wanted || n.children.empty()) continue;
       const NodeId left = n.children.front();
-      if (!post_child_holds(left)) continue;
+      if (!refine::checks_hold(model.tree, left, values)) continue;
       std::vector<NodeId> added;
       for (const auto& c : model.model.actions[wanted].post)
         if (!c.range.contains(values[c.feature])) {
@@ -282,17 +241,6 @@ struct Refiner::Run {
       return true;
     }
     return false;
-  }
-
-  /// Whether the RangeConditions under `node` (a post-condition child: one
-  /// condition or a sequence of them) all hold for the current values.
-  bool post_child_holds(NodeId node) const {
-    const BtNode& n = model.tree.node(node);
-    if (n.kind == NodeKind::RangeCondition)
-      return n.condition.range.contains(values[n.condition.feature]);
-    for (NodeId c : n.children)
-      if (!post_child_holds(c)) return false;
-    return true;
   }
 
   /// The action whose post-condition covers the failed feature's current
@@ -317,13 +265,6 @@ struct Refiner::Run {
       q.infos.push_back(p >= 0 ? pipeline.actions[p].info : "");
     }
     return q;
-  }
-
-  bool in_tree(int action) const {
-    for (NodeId id : model.tree.preorder())
-      if (model.tree.node(id).kind == NodeKind::Action && model.tree.node(id).action == action)
-        return true;
-    return false;
   }
 
   /// The named action is known but not in the tree (it was shown only in
@@ -405,59 +346,23 @@ struct Refiner::Run {
     return true;
   }
 
-  /// A guard the user confirmed for an action (magenta in Figure 8B): while
-  /// that action keeps running, its own motion may carry the same feature
-  /// further out the same way. That is the state the user already judged, so
-  /// the range follows it without a new question (§4.3.4: the users asked
-  /// the robot to go on by itself). Anything else (another action, another
-  /// feature, the other side) asks again.
-  struct Follow {
-    int action = -1;
-    std::vector<std::pair<int, bool>> features;  // feature, beyond the upper end
-  } follow;
+  refine::ConfirmedMotion follow;  // see its header
 
-  void confirm_follow(int action, int feature, bool up) {
-    if (follow.action != action) follow = Follow{action, {}};
-    follow.features.emplace_back(feature, up);
-  }
-
-  /// Whether the robot's own motion during `action` moves feature f: the
-  /// action changes it (its post-condition), or f measures the hand.
-  bool moves_with_robot(int action, int f) const {
-    if (find_condition(model.model.actions[action].post, f)) return true;
-    const int spec = pipeline.feature_index(model.model.features[f]);
-    if (spec < 0) return false;
-    for (int e : pipeline.features[spec].operands)
-      if (e >= 0 && pipeline.entities[e].hand) return true;
-    return false;
-  }
-
-  /// The confirmed (feature, side) that `rep` failed on, or -1: only while
-  /// the confirmed action was running until this tick, only for a feature
-  /// its own motion moves, and only for a smooth step (less than Alg. 3's
-  /// margin since the last tick; a disturbance jumps).
   int followed_feature(const TickReport& rep, int was_running,
                        const std::vector<double>& before) const {
-    if (follow.action < 0 || was_running != follow.action || rep.failed_condition < 0 ||
-        rep.failed_context.role != ConditionRole::Pre || rep.failed_context.action != follow.action)
-      return -1;
-    const Condition& c = model.tree.node(rep.failed_condition).condition;
-    const double v = values[c.feature];
-    if (!moves_with_robot(follow.action, c.feature) || before.size() != values.size() ||
-        !(std::abs(v - before[c.feature]) <= self.options_.epsilon * std::abs(v)))
-      return -1;
-    for (const auto& [f, up] : follow.features)
-      if (f == c.feature && (up ? v > c.range.hi : v < c.range.lo)) return f;
-    return -1;
+    return follow.followed(
+        rep, was_running, model.tree, values, before,
+        [&](int f) { return refine::moves_with_robot(pipeline, model.model, follow.action(), f); },
+        self.options_.epsilon);
   }
 
   /// Widens the followed guard; false if Alg. 3 changed nothing.
   bool follow_motion(int feature) {
     snapshot = model.model;
     dialogue_so_far.clear();
-    const ActionModel& a = model.model.actions[follow.action];
-    RefinementRecord rec = record("pre_condition", follow.action, model.model.features[feature]);
-    for (auto& c : model.model.actions[follow.action].pre) {
+    const ActionModel& a = model.model.actions[follow.action()];
+    RefinementRecord rec = record("pre_condition", follow.action(), model.model.features[feature]);
+    for (auto& c : model.model.actions[follow.action()].pre) {
       Range before = c.range;
       if (c.feature == feature && adapt_range(c.range, values[c.feature], self.options_.epsilon))
         rec.changes.push_back(
@@ -536,7 +441,7 @@ struct Refiner::Run {
         adapt_pre(b, rec);
         rec.resolution = "widen_pre";
         if (!rec.changes.empty()) {
-          if (b == a) confirm_follow(a, feature, up);
+          if (b == a) follow.confirm(a, feature, up);
           commit(rec);
           return true;
         }
@@ -545,7 +450,8 @@ struct Refiner::Run {
       Answer pick = ask(choose("Which action should I perform instead?", ""), rec);
       if (pick.action == kTaskDone) return finish();
       const int b = model.model.action_index(pick.action);
-      if (b >= 0 && !in_tree(b) && grow_here(failed, rec)) {
+      if (b >= 0 && !refine::runs_action(model.tree, model.tree.root, b) &&
+          grow_here(failed, rec)) {
         commit(rec);
         return true;
       }
@@ -596,7 +502,7 @@ struct Refiner::Run {
       const int x = subtree_action(model.tree, child);
       if (x < 0) continue;
       std::set<int> failing;
-      collect_failing(n.children.front(), failing);
+      refine::failing_features(model.tree, n.children.front(), values, failing);
       for (auto& c : model.model.actions[x].post) {
         Range before = c.range;
         if (failing.count(c.feature) &&
@@ -656,7 +562,7 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
     if (last.succeeded_action >= 0) last_succeeded = last.succeeded_action;
     if (last.running_action >= 0 && last.running_action != last_succeeded) last_succeeded = -1;
     if (status == Status::Success) break;
-    if (last.running_action >= 0 && last.running_action != run.follow.action) run.follow = {};
+    if (last.running_action >= 0 && last.running_action != run.follow.action()) run.follow.clear();
     if (status == Status::Failure) {
       const int f = run.followed_feature(last, was_running, before_tick);
       if (f >= 0 && run.follow_motion(f)) {
