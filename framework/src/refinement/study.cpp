@@ -15,10 +15,11 @@ void add_table(ChangeTable& sum, const ChangeTable& t) {
   sum.post_total += t.post_total;
 }
 
+/// One refined execution by simulated user `user` from start state `seed`.
 StudyRun refined_run(Session& session, const std::filesystem::path& model, const StudyOptions& o,
-                     std::uint64_t seed, ChangeTable& sum) {
+                     std::uint64_t user, std::uint64_t seed, ChangeTable& sum) {
   ModelStore store = ModelStore::open(model, session.pipeline());
-  auto teacher = session.make_teacher(o.teacher, o.scenario);
+  auto teacher = session.make_teacher(o.teacher, o.scenario, user);  // one user per seed
   Refiner refiner(session, store, *teacher);
   ExecuteOptions eo;
   eo.scenario = o.scenario;
@@ -70,9 +71,9 @@ StudyResult run_refinement_study(Session& session, const StudyOptions& o) {
     req.demos_per_participant = session.pipeline().demos_per_participant;
     req.seed = seed;
     save_model(session.learn(session.prepare_all(session.make_demos(req))), dir / "model");
-    result.first.push_back(refined_run(session, dir / "model", o, seed, result.first_table));
+    result.first.push_back(refined_run(session, dir / "model", o, seed, seed, result.first_table));
     result.second.push_back(
-        refined_run(session, dir / "model", o, seed + o.second_offset, result.second_table));
+        refined_run(session, dir / "model", o, seed, seed + o.second_offset, result.second_table));
   }
   return result;
 }

@@ -1,5 +1,7 @@
 // The pipeline's stages in data-flow order (BRIEF.md "Data flow").
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
+#include <optional>
 
 #include <cmath>
 #include <sstream>
@@ -76,6 +78,17 @@ PluginPtr<Backend> Session::make_backend(const std::string& scenario) {
 }
 
 PluginPtr<Teacher> Session::make_teacher(const std::string& name, const std::string& scenario) {
+  return make_seeded_teacher(name, scenario, std::nullopt);
+}
+
+PluginPtr<Teacher> Session::make_teacher(const std::string& name, const std::string& scenario,
+                                         std::uint64_t seed) {
+  return make_seeded_teacher(name, scenario, seed);
+}
+
+PluginPtr<Teacher> Session::make_seeded_teacher(const std::string& name,
+                                                const std::string& scenario,
+                                                std::optional<std::uint64_t> seed) {
   const StageSpec* stage = pipeline_.stage("teacher");
   const std::string plugin = name.empty() ? (stage ? stage->plugin : std::string()) : name;
   if (plugin.empty())
@@ -86,6 +99,14 @@ PluginPtr<Teacher> Session::make_teacher(const std::string& name, const std::str
   if (!scenario.empty()) {
     const ScenarioSpec* sc = pipeline_.scenario(scenario);
     if (sc && sc->teacher && !sc->teacher.IsNull()) params = merge_yaml(params, sc->teacher);
+  }
+  if (seed) {
+    const PluginInfo* info = registry_.find(plugin);
+    if (info && nlohmann::json::parse(info->params_schema)["properties"].contains("seed")) {
+      YAML::Node with_seed;
+      with_seed["seed"] = *seed;
+      params = merge_yaml(params, with_seed);
+    }
   }
   PluginContext ctx;
   ctx.pipeline = &pipeline_;
