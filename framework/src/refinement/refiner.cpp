@@ -85,15 +85,38 @@ struct Refiner::Run {
     return r;
   }
 
+  /// Alg. 3 on the conditions of `set` that `chosen` picks and the current
+  /// values violate, each change recorded; returns how many changed.
+  template <class Chosen>
+  int adapt_where(ConditionSet& set, const std::string& action, const std::string& side,
+                  RefinementRecord& rec, Chosen chosen) {
+    int changed = 0;
+    for (auto& c : set) {
+      if (!chosen(c)) continue;
+      Range before = c.range;
+      if (adapt_range(c.range, values[c.feature], self.options_.epsilon)) {
+        rec.changes.push_back(
+            RangeChange{action, side, model.model.features[c.feature], before, c.range});
+        ++changed;
+      }
+    }
+    return changed;
+  }
+
   /// Alg. 3 on every condition of `set` that the current values violate.
   void adapt_set(ConditionSet& set, const std::string& action, const std::string& side,
                  RefinementRecord& rec) {
-    for (auto& c : set) {
-      Range before = c.range;
-      if (adapt_range(c.range, values[c.feature], self.options_.epsilon))
-        rec.changes.push_back(
-            RangeChange{action, side, model.model.features[c.feature], before, c.range});
-    }
+    adapt_where(set, action, side, rec, [](const Condition&) { return true; });
+  }
+
+  /// Alg. 3 on x's post-conditions on the features whose RangeConditions
+  /// under `check` (x's post-condition check in the tree) fail now.
+  int adapt_failing_check(int x, NodeId check, RefinementRecord& rec) {
+    std::set<int> failing;
+    refine::failing_features(model.tree, check, values, failing);
+    ActionModel& a = model.model.actions[x];
+    return adapt_where(a.post, a.name, "post", rec,
+                       [&](const Condition& c) { return failing.count(c.feature) > 0; });
   }
 
   /// The model as it was when the current dialogue began: a record's
@@ -116,13 +139,8 @@ struct Refiner::Run {
   /// way to the post range is not widened.
   void adapt_pre(int action, RefinementRecord& rec) {
     ActionModel& a = model.model.actions[action];
-    for (auto& c : a.pre) {
-      if (guard_range(a, c).contains(values[c.feature])) continue;
-      Range before = c.range;
-      if (adapt_range(c.range, values[c.feature], self.options_.epsilon))
-        rec.changes.push_back(
-            RangeChange{a.name, "pre", model.model.features[c.feature], before, c.range});
-    }
+    adapt_where(a.pre, a.name, "pre", rec,
+                [&](const Condition& c) { return !guard_range(a, c).contains(values[c.feature]); });
   }
 
   /// Re-adapts adjacent actions (Alg. 1 loop), keeps the tree's ranges in
@@ -193,20 +211,8 @@ struct Refiner::Run {
       if (fallback < 0) return false;
       // `wanted` inside x's branch: the tick passed it, its own check holds.
       if (refine::runs_action(model.tree, fallback, wanted)) return false;
-      std::set<int> failing;
-      refine::failing_features(model.tree, model.tree.node(fallback).children.front(), values,
-                               failing);
-      bool changed = false;
-      for (auto& c : model.model.actions[x].post) {
-        if (!failing.count(c.feature)) continue;
-        Range before = c.range;
-        if (adapt_range(c.range, values[c.feature], self.options_.epsilon)) {
-          rec.changes.push_back(RangeChange{model.model.actions[x].name, "post",
-                                            model.model.features[c.feature], before, c.range});
-          changed = true;
-        }
-      }
-      if (!changed) return false;
+      if (adapt_failing_check(x, model.tree.node(fallback).children.front(), rec) == 0)
+        return false;
       sync_tree_ranges(model.tree, model.model);
     }
     return refine::dry_target(model.tree, values).first == wanted;
@@ -360,15 +366,11 @@ struct Refiner::Run {
   bool follow_motion(int feature) {
     snapshot = model.model;
     dialogue_so_far.clear();
-    const ActionModel& a = model.model.actions[follow.action()];
+    ActionModel& a = model.model.actions[follow.action()];
     RefinementRecord rec = record("pre_condition", follow.action(), model.model.features[feature]);
-    for (auto& c : model.model.actions[follow.action()].pre) {
-      Range before = c.range;
-      if (c.feature == feature && adapt_range(c.range, values[c.feature], self.options_.epsilon))
-        rec.changes.push_back(
-            RangeChange{a.name, "pre", model.model.features[c.feature], before, c.range});
-    }
-    if (rec.changes.empty()) return false;
+    if (adapt_where(a.pre, a.name, "pre", rec,
+                    [&](const Condition& c) { return c.feature == feature; }) == 0)
+      return false;
     rec.resolution = "follow_confirmed";
     ++report.followed;
     commit(rec);
@@ -500,16 +502,7 @@ struct Refiner::Run {
           n.children.empty())
         continue;
       const int x = subtree_action(model.tree, child);
-      if (x < 0) continue;
-      std::set<int> failing;
-      refine::failing_features(model.tree, n.children.front(), values, failing);
-      for (auto& c : model.model.actions[x].post) {
-        Range before = c.range;
-        if (failing.count(c.feature) &&
-            adapt_range(c.range, values[c.feature], self.options_.epsilon))
-          rec.changes.push_back(RangeChange{model.model.actions[x].name, "post",
-                                            model.model.features[c.feature], before, c.range});
-      }
+      if (x >= 0) adapt_failing_check(x, n.children.front(), rec);
     }
     return !rec.changes.empty();
   }
