@@ -100,17 +100,14 @@ class Session {
   PluginPtr<Backend> make_backend(const std::string& scenario);
   /// The teacher `name` (empty = stages.teacher's plugin) with stages.teacher
   /// params if it is that plugin, merged with the scenario's teacher overrides.
-  PluginPtr<Teacher> make_teacher(const std::string& name, const std::string& scenario);
-  /// The same, with `seed` as the teacher's `seed` param if its schema has
-  /// one: one simulated user per seed (the refinement study).
+  /// With `seed`, that is the teacher's `seed` param if its schema has one:
+  /// one simulated user per seed (the refinement study).
   PluginPtr<Teacher> make_teacher(const std::string& name, const std::string& scenario,
-                                  std::uint64_t seed);
+                                  std::optional<std::uint64_t> seed = std::nullopt);
 
  private:
   template <class T>
   PluginPtr<T> make(const std::string& role, const YAML::Node* overrides = nullptr);
-  PluginPtr<Teacher> make_seeded_teacher(const std::string& name, const std::string& scenario,
-                                         std::optional<std::uint64_t> seed);
 
   Pipeline pipeline_;
   const PluginRegistry& registry_;

@@ -77,18 +77,8 @@ PluginPtr<Backend> Session::make_backend(const std::string& scenario) {
   return backend;
 }
 
-PluginPtr<Teacher> Session::make_teacher(const std::string& name, const std::string& scenario) {
-  return make_seeded_teacher(name, scenario, std::nullopt);
-}
-
 PluginPtr<Teacher> Session::make_teacher(const std::string& name, const std::string& scenario,
-                                         std::uint64_t seed) {
-  return make_seeded_teacher(name, scenario, seed);
-}
-
-PluginPtr<Teacher> Session::make_seeded_teacher(const std::string& name,
-                                                const std::string& scenario,
-                                                std::optional<std::uint64_t> seed) {
+                                         std::optional<std::uint64_t> seed) {
   const StageSpec* stage = pipeline_.stage("teacher");
   const std::string plugin = name.empty() ? (stage ? stage->plugin : std::string()) : name;
   if (plugin.empty())
