@@ -50,7 +50,6 @@ struct MarkerExtractor::Impl {
     const MarkerSpec* spec = nullptr;
     int entity = -1;
     Eigen::Matrix3d entity_rotation = Eigen::Matrix3d::Identity();  // world_R_entity, last known
-    Eigen::Matrix3d measured = Eigen::Matrix3d::Identity();         // from this frame's marker
     Eigen::Matrix3d world_rotation = Eigen::Matrix3d::Identity();   // the world file's
     bool fixture = false;        // a world fixture never turns: its orientation is the world's
     bool seen_prev = false;      // found, by detection or tracker, in the previous frame
@@ -139,7 +138,10 @@ struct MarkerExtractor::Impl {
   /// IPPE gives two planar solutions; nearly face-on they fit the corners
   /// alike, so the one nearest the last orientation wins unless it fits
   /// clearly worse.
-  Eigen::Vector3d marker_pose(MarkerState& s, const std::vector<cv::Point2f>& corners) const {
+  /// The entity's orientation to use comes back in `rotation` (unchanged for
+  /// a fixture or without measure_orientation); NaN centre: no solution.
+  Eigen::Vector3d marker_pose(const MarkerState& s, const std::vector<cv::Point2f>& corners,
+                              Eigen::Matrix3d& rotation) const {
     const float h = static_cast<float>(s.spec->size / 2);
     const std::vector<cv::Point3f> square{{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
     std::vector<cv::Mat> rvecs, tvecs;
@@ -147,6 +149,7 @@ struct MarkerExtractor::Impl {
     const int n =
         cv::solvePnPGeneric(square, corners, camera.matrix(), cv::noArray(), rvecs, tvecs, false,
                             cv::SOLVEPNP_IPPE_SQUARE, cv::noArray(), cv::noArray(), errors);
+    rotation = s.entity_rotation;
     if (n <= 0) return Eigen::Vector3d::Constant(kNaN);
     const Eigen::Matrix3d world_r_camera = camera.world_T_camera().linear();
     int best = 0;
@@ -164,7 +167,7 @@ struct MarkerExtractor::Impl {
       if (!(angle >= best_angle)) {
         best_angle = angle;
         best = k;
-        if (settings.measure_orientation && !s.fixture) s.measured = world_r;
+        if (settings.measure_orientation && !s.fixture) rotation = world_r;
       }
     }
     const cv::Mat& t = tvecs[static_cast<std::size_t>(best)];
@@ -257,14 +260,14 @@ struct MarkerExtractor::Impl {
       for (const auto& f : found)
         if (f.id == s.spec->id) d = &f;
       Eigen::Vector3d pnp = Eigen::Vector3d::Constant(kNaN);
+      Eigen::Matrix3d rotation;
       if (d) {
-        s.measured = s.entity_rotation;
-        pnp = marker_pose(s, d->corners);
+        pnp = marker_pose(s, d->corners, rotation);
         if (!pnp.allFinite()) d = nullptr;  // degenerate corners: as if not detected
       }
       if (d) {
         const cv::Point2d c = marker_centre(d->corners);
-        s.entity_rotation = s.measured;
+        s.entity_rotation = rotation;
         Eigen::Vector3d point = pnp;
         if (settings.depth_correction) {
           const double z = depth_at(depth_mm, c);
