@@ -20,6 +20,7 @@
 #include "ilbert/session.hpp"
 #include "ilbert/world.hpp"
 #include "support/test_util.hpp"
+#include "support/trash_session.hpp"
 
 using namespace ilbert;
 namespace fs = std::filesystem;
@@ -123,15 +124,6 @@ void fuzz(const fs::path& file, const std::string& original, int rounds, std::ui
   CHECK(rejected > 0);  // the mutations really produced bad input
 }
 
-/// The trash pipeline's session, for making recordings and models to mutate.
-struct TrashSession {
-  std::unique_ptr<PluginRegistry> registry = PluginRegistry::discover();
-  NoProgress quiet;
-  Session session{
-      load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", registry.get()),
-      *registry, quiet};
-};
-
 }  // namespace
 
 TEST_CASE("fuzz: pipeline and world files give InputError or load", "[fuzz]") {
@@ -150,7 +142,7 @@ TEST_CASE("fuzz: pipeline and world files give InputError or load", "[fuzz]") {
 
 TEST_CASE("fuzz: recordings give InputError or load", "[fuzz]") {
   test::TempDir dir("fuzz-recording");
-  TrashSession trash;
+  test::TrashSession trash;
   Session& session = trash.session;
   DemoRequest req;
   req.out_dir = dir / "recs";
@@ -166,12 +158,9 @@ TEST_CASE("fuzz: recordings give InputError or load", "[fuzz]") {
 
 TEST_CASE("fuzz: model folders give InputError or load", "[fuzz]") {
   test::TempDir dir("fuzz-model");
-  TrashSession trash;
+  test::TrashSession trash;
   Session& session = trash.session;
-  DemoRequest req;
-  req.out_dir = dir / "recs";
-  req.seed = 4;
-  LearnedModel m = session.learn(session.prepare_all(session.make_demos(req)));
+  LearnedModel m = trash.learn(dir / "recs", 4);
   save_model(m, dir / "model");
   for (const char* name : {"conditions.yaml", "bt.xml"})
     fuzz(dir / "model" / name, read(dir / "model" / name), 200, 5,

@@ -19,27 +19,17 @@
 #include "ilbert/bt_export.hpp"
 #include "ilbert/refinement.hpp"
 #include "support/test_util.hpp"
+#include "support/trash_session.hpp"
 
 using namespace ilbert;
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Rig {
-  std::unique_ptr<PluginRegistry> registry = PluginRegistry::discover();
-  NoProgress quiet;
-  Session session{
-      load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", registry.get()),
-      *registry, quiet};
-
-  /// Three demonstrations of one careful participant, learned into `dir`.
+struct Rig : test::TrashSession {
+  /// Three demonstrations of one careful participant, learned into `dir`/model.
   void learn(const fs::path& dir, std::uint64_t seed) {
-    DemoRequest req;
-    req.out_dir = dir / "recordings";
-    req.demos_per_participant = 3;
-    req.seed = seed;
-    LearnedModel m = session.learn(session.prepare_all(session.make_demos(req)));
-    save_model(m, dir / "model");
+    save_model(TrashSession::learn(dir / "recordings", seed), dir / "model");
   }
 
   RefinementReport refine(const fs::path& model, const std::string& scenario, std::uint64_t seed) {

@@ -6,26 +6,11 @@
 
 #include "ilbert/session.hpp"
 #include "support/test_util.hpp"
+#include "support/trash_session.hpp"
 
 using namespace ilbert;
 
-namespace {
-struct Trash {
-  std::unique_ptr<PluginRegistry> registry = PluginRegistry::discover();
-  NoProgress quiet;
-  Session session{
-      load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", registry.get()),
-      *registry, quiet};
-
-  LearnedModel learn(const std::filesystem::path& dir, std::uint64_t seed) {
-    DemoRequest req;
-    req.out_dir = dir;
-    req.demos_per_participant = 3;
-    req.seed = seed;
-    return session.learn(session.prepare_all(session.make_demos(req)));
-  }
-};
-}  // namespace
+using Trash = test::TrashSession;
 
 TEST_CASE("the learned tree disposes of the trash without help for at least 19 of 20 seeds",
           "[end_to_end]") {
