@@ -64,19 +64,20 @@ demo: build
 
 test: btcpp build format-check web-setup
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+	@$(MAKE) --no-print-directory sanitize
 
-# The unit suite (without the hidden RGB-D end-to-end run) built with ASan and
-# UBSan at -O1 in its own folder; any finding fails it (docs/reliability.md).
-# Not yet part of `test`: its cost on the 2-core CI is not measured.
-sanitize: setup btcpp
+# The unit suite built with ASan and UBSan at -O1 in its own folder; any
+# finding fails it (docs/reliability.md). Part of `test`. The hidden RGB-D
+# end-to-end run (rendering and tracking some 1200 frames, no parser the rest
+# of the suite does not reach) stays in the plain build.
+SAN_TESTS ?= ~[rgbd_run]
+sanitize: setup
 	cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
-	  -DILBERT_SANITIZE=ON -DILBERT_BUILD_BENCH=OFF -DCMAKE_PREFIX_PATH="$(BTCPP_PREFIX)"
+	  -DILBERT_SANITIZE=ON -DILBERT_BUILD_BENCH=OFF $(LAUNCHER)
 	cmake --build $(SAN_BUILD) -j$(JOBS)
 	cd $(SAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:exitcode=86 \
-	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 bin/ilbert_unit_tests --order rand --rng-seed 1
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 bin/ilbert_unit_tests "$(SAN_TESTS)" --order rand --rng-seed 1
 
-# libFuzzer over every parser of a user's file (tests/fuzz), clang from Debian,
-# FUZZ_SECONDS per target; seeds from the repository's files of each kind.
 fuzz:
 	@$(MAKE) --no-print-directory setup DEBIAN_PACKAGES="$(DEBIAN_PACKAGES) clang libclang-rt-14-dev"
 	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=Release \
