@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "ilbert/schema.hpp"
+#include "tabletop_common/camera_tracking.hpp"
 
 namespace ilbert::tabletop {
 
@@ -19,12 +20,14 @@ const char* const kSyntheticDemosSchema = R"json({
   "additionalProperties": false,
   "properties": {
     "world": {"description": "World file relative to the pipeline file; empty = the pipeline's world.", "type": "string", "format": "path", "default": ""},
-    "profile": {"description": "Participant profile when the request names none: careful, natural, marginal_placement, robot_like, marginal_grasp, start_above, pilot (a mixture with the pilot study's frequencies), or one of `profiles`.", "type": "string", "default": "careful"},
+    "profile": {"description": "Participant profile when the request names none: careful, natural, marginal_placement, robot_like, marginal_grasp, start_above, pilot (a mixture with the pilot study's frequencies), humanlike (a cohort drawn per participant from `humanlike`), or one of `profiles`.", "type": "string", "default": "careful"},
+    "humanlike": {"description": "Overrides of the built-in humanlike cohort (humanlike.yaml, docs/simulator.md): `participant` (trait -> value or distribution: {uniform: [lo, hi]}, {normal: [mean, sd], range: [lo, hi]}, {chance: p}, {choice: {VALUE: p}}) and `tracking` (hand, object: camera-like noise). Checked when the plugin is configured.", "type": "object", "default": {}},
     "profiles": {"description": "Custom profiles: name -> traits over a built-in base.", "type": "object", "default": {},
       "additionalProperties": {
         "type": "object", "additionalProperties": false,
         "properties": {
           "base": {"description": "Built-in profile these traits modify.", "type": "string", "default": "careful"},
+          "motion": {"description": "primitive (the robot's primitives performed) | humanlike (a person's hand, with the built-in style defaults; the `humanlike` profile draws the style per participant).", "type": "string", "enum": ["primitive", "humanlike"]},
           "placement": {"description": "stratified | random | marginal placement of the randomised objects.", "type": "string", "enum": ["stratified", "random", "marginal"]},
           "placement_noise": {"description": "Placement sd, metres.", "type": "number", "minimum": 0},
           "marginal_window": {"description": "marginal: width of the window all placements fall in, metres.", "type": "number", "minimum": 0},
@@ -207,6 +210,7 @@ void SyntheticDemos::configure_with(const YAML::Node& params,
     p.name = name;
     custom_profiles_[name] = p;
   }
+  humanlike_ = load_humanlike_cohort(full["humanlike"], where);
   default_profile_ = full["profile"].as<std::string>();
   profile_named(default_profile_);  // unknown name: an error now, not at produce
 }
@@ -214,8 +218,9 @@ void SyntheticDemos::configure_with(const YAML::Node& params,
 Profile SyntheticDemos::profile_named(const std::string& name) const {
   if (auto it = custom_profiles_.find(name); it != custom_profiles_.end()) return it->second;
   if (auto it = builtin_profiles().find(name); it != builtin_profiles().end()) return it->second;
-  if (name == "pilot") return builtin_profiles().at("natural");  // drawn per participant
-  std::string known = "pilot";
+  if (name == "pilot") return builtin_profiles().at("natural");      // drawn per participant
+  if (name == "humanlike") return builtin_profiles().at("careful");  // drawn per participant
+  std::string known = "pilot, humanlike";
   for (const auto& kv : builtin_profiles()) known += ", " + kv.first;
   for (const auto& kv : custom_profiles_) known += ", " + kv.first;
   throw InputError(where_,
@@ -231,7 +236,10 @@ std::vector<DemoPlan> SyntheticDemos::plan_cohort(const DemoRequest& request) co
   std::vector<DemoPlan> plans;
   for (int p = 0; p < request.participants; ++p) {
     Rng rng(mix_seed(request.seed, static_cast<std::uint64_t>(p) + 1));
-    const Profile profile = name == "pilot" ? draw_pilot_participant(pilot_mix_, rng) : named;
+    const Profile profile = name == "pilot" ? draw_pilot_participant(pilot_mix_, rng)
+                            : name == "humanlike"
+                                ? draw_humanlike_participant(humanlike_, rng, where_.file)
+                                : named;
     const double speed_factor = std::max(0.5, 1.0 + rng.normal(0.0, profile.speed_variation));
     const double hand_scale = std::max(0.5, 1.0 + rng.normal(0.0, profile.hand_scale_variation));
     const int n = request.demos_per_participant;
@@ -394,29 +402,62 @@ Recording SyntheticDemos::record(const DemoPlan& plan, std::uint64_t seed) const
   }
 
   const std::unique_ptr<HandMotion> motion =
-      make_primitive_motion(scene, profile, rng, fps_, wrist_offset, plan.speed_factor, recorded);
+      make_motion(scene, profile, rng, fps_, wrist_offset, plan.speed_factor, recorded);
   HandMotion& human = *motion;
   human.begin(start, next_grasp(0));
   human.still(profile.idle_s, next_grasp(0));
   Segmentation labels;
   for (std::size_t k = 0; k < steps.size(); ++k) {
     const PrimitiveSpec& spec = *steps[k];
-    const int first = k == 0 && label_lead_in_ ? 0 : human.frames();
+    int first = k == 0 && label_lead_in_ ? 0 : human.frames();
+    const PrimitiveSpec* next = k + 1 < steps.size() ? steps[k + 1] : nullptr;
     switch (spec.kind) {
       case PrimitiveKind::MoveTo: {
-        Eigen::Vector3d goal = spec.goal(scene) + rng.normal3(profile.end_precision);
-        if (k + 1 < steps.size() && steps[k + 1]->kind == PrimitiveKind::Release)
-          goal.z() +=
+        Reach reach;
+        reach.goal = spec.goal(scene) + rng.normal3(profile.end_precision);
+        if (next && next->kind == PrimitiveKind::Release)
+          reach.goal.z() +=
               rng.uniform(-profile.release_height_variation, profile.release_height_variation);
-        human.move(goal, spec.arc, next_grasp(k + 1));
+        reach.arc = spec.arc;
+        reach.target = spec.target;
+        reach.grasp = next && next->kind == PrimitiveKind::Grasp ? next->target : -1;
+        reach.release = next && next->kind == PrimitiveKind::Release;
+        reach.next_grasp = next_grasp(k + 1);
+        human.move(reach);
         break;
       }
-      case PrimitiveKind::Grasp:
-        // A hand already at the grasp point (within 2 cm) just closes.
-        if (spec.approach && (spec.goal(scene) - scene.tcp()).norm() > 0.02)
-          human.move(spec.goal(scene), 0.0, spec.target);
-        human.close_on(spec.target);
+      case PrimitiveKind::Grasp: {
+        auto grasp = [&] {
+          // A hand already where it can close just closes.
+          if (spec.approach && !human.ready_to_grasp(spec.target, spec.goal(scene))) {
+            Reach approach;
+            approach.goal = spec.goal(scene);
+            approach.target = approach.grasp = approach.next_grasp = spec.target;
+            human.move(approach);
+          }
+          return human.close_on(spec.target);
+        };
+        // A grasp that closed on nothing is shown again, labelled as what it
+        // is: the failed grasp, the reach again (if the task has one before
+        // it), the grasp again. At most twice.
+        bool held = grasp();
+        for (int again = 0; !held && again < 2; ++again) {
+          human.still(profile.hold_s, spec.target);
+          labels.push_back(Segment{spec.action, first, human.frames() - 1});
+          if (k > 0 && steps[k - 1]->kind == PrimitiveKind::MoveTo) {
+            const int reach_first = human.frames();
+            Reach reach;
+            reach.goal = steps[k - 1]->goal(scene);
+            reach.target = steps[k - 1]->target;
+            reach.grasp = reach.next_grasp = spec.target;
+            human.move(reach);
+            labels.push_back(Segment{steps[k - 1]->action, reach_first, human.frames() - 1});
+          }
+          first = human.frames();
+          held = grasp();
+        }
         break;
+      }
       case PrimitiveKind::Release:
         human.open_up(next_grasp(k + 1));
         break;
@@ -425,10 +466,33 @@ Recording SyntheticDemos::record(const DemoPlan& plan, std::uint64_t seed) const
     labels.push_back(Segment{spec.action, first, human.frames() - 1});
   }
   // Back to the end position, unlabelled (the paper's "Nothing").
-  human.move(hand_position(), 0.0, -1);
+  Reach back;
+  back.goal = hand_position();
+  back.way_back = true;
+  human.move(back);
   human.still(profile.idle_s, -1);
 
   const auto& frames = human.recorded_frames();
+  PoseTrack track = profile.motion == "humanlike"
+                        ? camera_track(frames, recorded, entities_, fps_, humanlike_.hand,
+                                       humanlike_.object, profile.style, scene, noise)
+                        : gaussian_track(frames, recorded, noise);
+
+  Recording rec;
+  rec.meta.task = task_;
+  rec.meta.participant = plan.participant;
+  rec.meta.demo = plan.demo;
+  rec.meta.fps = fps_;
+  rec.meta.frames = track.frames();
+  rec.meta.entities = entities_;
+  rec.meta.profile = profile.name;
+  rec.poses = std::move(track);
+  rec.labels = std::move(labels);
+  return rec;
+}
+
+PoseTrack SyntheticDemos::gaussian_track(const std::vector<std::vector<Eigen::Vector3d>>& frames,
+                                         const RecordedColumns& recorded, Rng& noise) const {
   PoseTrack track = PoseTrack::missing(entities_, static_cast<int>(frames.size()), fps_);
   for (std::size_t e = 0; e < entities_.size(); ++e) {
     const double sd = recorded[e].first == Landmark::Object ? tracking_.object : tracking_.hand;
@@ -446,18 +510,7 @@ Recording SyntheticDemos::record(const DemoPlan& plan, std::uint64_t seed) const
       track.set_pose(static_cast<int>(f), static_cast<int>(e), pose);
     }
   }
-
-  Recording rec;
-  rec.meta.task = task_;
-  rec.meta.participant = plan.participant;
-  rec.meta.demo = plan.demo;
-  rec.meta.fps = fps_;
-  rec.meta.frames = track.frames();
-  rec.meta.entities = entities_;
-  rec.meta.profile = profile.name;
-  rec.poses = std::move(track);
-  rec.labels = std::move(labels);
-  return rec;
+  return track;
 }
 
 std::vector<fs::path> SyntheticDemos::produce(const DemoRequest& request, Progress& progress) {

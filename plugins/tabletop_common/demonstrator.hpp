@@ -1,9 +1,11 @@
 // synthetic_demos: human demonstrations generated in the tabletop world, as
 // labelled pose tracks at `fps` with hand landmarks (wrist, thumb, index),
-// minimum-jerk hand motion, tracking noise and short dropouts (NaN). A
-// demonstrator performs the pipeline's own actions (the same primitive params
-// the robot executes), so by default humans and robot end where the other
-// ends. Written with Recording::save: learning reads them like any recording.
+// tracking noise and dropouts (NaN). The task (which actions, which targets)
+// is the pipeline's; the hand is a motion model (motion_model.hpp): by
+// default the robot's own primitives performed, so humans and robot end where
+// the other ends; with `motion: humanlike` a person's hand that goes where a
+// person would. Written with Recording::save: learning reads them like any
+// recording.
 #pragma once
 
 #include <filesystem>
@@ -82,6 +84,9 @@ class SyntheticDemos : public DemoSource {
 
  private:
   Profile profile_named(const std::string& name) const;
+  /// The plugin's `tracking` params: Gaussian noise and short dropouts.
+  PoseTrack gaussian_track(const std::vector<std::vector<Eigen::Vector3d>>& frames,
+                           const RecordedColumns& recorded, Rng& noise) const;
 
   std::shared_ptr<const SceneModel> model_;
   std::string task_;
@@ -90,6 +95,7 @@ class SyntheticDemos : public DemoSource {
   std::string default_profile_;
   std::map<std::string, Profile> custom_profiles_;
   PilotMix pilot_mix_;
+  HumanlikeCohort humanlike_;
   std::vector<Variant> variants_;
   double fps_ = 30.0;
   TrackingNoise tracking_;

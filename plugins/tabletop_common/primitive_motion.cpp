@@ -70,7 +70,10 @@ class PrimitiveMotion : public HandMotion {
 
   /// A reach or transport to `goal` along the action's path (arc), as this
   /// participant moves.
-  void move(const Eigen::Vector3d& goal, double arc, int next_grasp) override {
+  void move(const Reach& reach) override {
+    const Eigen::Vector3d& goal = reach.goal;
+    const double arc = reach.arc;
+    const int next_grasp = reach.next_grasp;
     const Eigen::Vector3d from = tcp_;
     if (profile_.trajectory == "right_angle") {
       // One axis at a time; up first when going up, down last when going down.
@@ -91,6 +94,11 @@ class PrimitiveMotion : public HandMotion {
     const Eigen::Vector3d chord = goal - from;
     if (chord.norm() > 1e-6) deviation -= deviation.dot(chord.normalized()) * chord.normalized();
     segment(from, goal, bulge, deviation, next_grasp);
+  }
+
+  /// Within 2 cm of the robot's grasp point: a grasp just closes.
+  bool ready_to_grasp(int, const Eigen::Vector3d& goal) const override {
+    return (goal - scene_.tcp()).norm() <= 0.02;
   }
 
   /// Closes the pinch on `object` (grasp) over close_duration.
@@ -188,6 +196,14 @@ class PrimitiveMotion : public HandMotion {
 };
 
 }  // namespace
+
+std::unique_ptr<HandMotion> make_motion(Scene& scene, const Profile& profile, Rng& rng, double fps,
+                                        const Eigen::Vector3d& wrist_offset, double speed_factor,
+                                        const RecordedColumns& recorded) {
+  if (profile.motion == "humanlike")
+    return make_humanlike_motion(scene, profile, rng, fps, wrist_offset, speed_factor, recorded);
+  return make_primitive_motion(scene, profile, rng, fps, wrist_offset, speed_factor, recorded);
+}
 
 std::unique_ptr<HandMotion> make_primitive_motion(Scene& scene, const Profile& profile, Rng& rng,
                                                   double fps, const Eigen::Vector3d& wrist_offset,

@@ -1,6 +1,13 @@
 // Built-in participant profiles and their YAML form.
 #include "tabletop_common/profiles.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <type_traits>
+#include <variant>
+
+#include "ilbert/schema.hpp"
+
 namespace ilbert::tabletop {
 
 const std::map<std::string, Profile>& builtin_profiles() {
@@ -46,45 +53,128 @@ const std::map<std::string, Profile>& builtin_profiles() {
   return profiles;
 }
 
-Profile profile_from_yaml(const YAML::Node& traits, Profile p, const std::string& file) {
-  (void)file;  // enum values are checked by the params schema
-  auto number = [&](const char* key, double& field) {
-    if (traits[key]) field = traits[key].as<double>();
+namespace {
+
+// Every YAML-settable trait of a Profile or of its HumanStyle, by name: one
+// table that both profile_from_yaml and the cohort loader read.
+using Field = std::variant<double Profile::*, std::string Profile::*, bool Profile::*,
+                           double HumanStyle::*, bool HumanStyle::*>;
+struct Trait {
+  const char* key;
+  Field field;
+  std::vector<std::string> values;  // allowed values of a text trait
+};
+
+const std::vector<Trait>& traits() {
+  static const std::vector<Trait> t = {
+      {"motion", &Profile::motion, {"primitive", "humanlike"}},
+      {"placement", &Profile::placement, {"stratified", "random", "marginal"}},
+      {"placement_noise", &Profile::placement_noise, {}},
+      {"marginal_window", &Profile::marginal_window, {}},
+      {"speed", &Profile::speed, {}},
+      {"speed_variation", &Profile::speed_variation, {}},
+      {"min_duration", &Profile::min_duration, {}},
+      {"trajectory", &Profile::trajectory, {"straight", "arc", "right_angle"}},
+      {"arc_height", &Profile::arc_height, {}},
+      {"path_deviation", &Profile::path_deviation, {}},
+      {"end_precision", &Profile::end_precision, {}},
+      {"tremor", &Profile::tremor, {}},
+      {"grasp_style", &Profile::grasp_style, {"wide", "marginal"}},
+      {"open_width", &Profile::open_width, {}},
+      {"aperture_wobble", &Profile::aperture_wobble, {}},
+      {"marginal_margin", &Profile::marginal_margin, {}},
+      {"fingertip_pad", &Profile::fingertip_pad, {}},
+      {"close_duration", &Profile::close_duration, {}},
+      {"open_duration", &Profile::open_duration, {}},
+      {"hold_s", &Profile::hold_s, {}},
+      {"sequence_choice", &Profile::sequence_choice, {"first", "other", "alternate"}},
+      {"start_above_first_target", &Profile::start_above_first_target, {}},
+      {"above_height", &Profile::above_height, {}},
+      {"fixed_start", &Profile::fixed_start, {}},
+      {"start_noise", &Profile::start_noise, {}},
+      {"start_spread", &Profile::start_spread, {}},
+      {"release_height_variation", &Profile::release_height_variation, {}},
+      {"hand_scale_variation", &Profile::hand_scale_variation, {}},
+      {"idle_s", &Profile::idle_s, {}},
+      {"robot_like", &HumanStyle::robot_like, {}},
+      {"velocity_skew", &HumanStyle::velocity_skew, {}},
+      {"curvature", &HumanStyle::curvature, {}},
+      {"trajectory_variation", &HumanStyle::trajectory_variation, {}},
+      {"lift", &HumanStyle::lift, {}},
+      {"approach_tilt_deg", &HumanStyle::approach_tilt_deg, {}},
+      {"approach_distance", &HumanStyle::approach_distance, {}},
+      {"grasp_height", &HumanStyle::grasp_height, {}},
+      {"grasp_variation", &HumanStyle::grasp_variation, {}},
+      {"marginal_opening", &HumanStyle::marginal_opening, {}},
+      {"release_clearance", &HumanStyle::release_clearance, {}},
+      {"release_variation", &HumanStyle::release_variation, {}},
+      {"release_offset", &HumanStyle::release_offset, {}},
+      {"linger_s", &HumanStyle::linger_s, {}},
+      {"pause_rate", &HumanStyle::pause_rate, {}},
+      {"pause_s", &HumanStyle::pause_s, {}},
+      {"hesitation_rate", &HumanStyle::hesitation_rate, {}},
+      {"overshoot_rate", &HumanStyle::overshoot_rate, {}},
+      {"overshoot", &HumanStyle::overshoot, {}},
+      {"regrasp_rate", &HumanStyle::regrasp_rate, {}},
+      {"missed_grasp_rate", &HumanStyle::missed_grasp_rate, {}},
+      {"hand_lost_at_start", &HumanStyle::hand_lost_at_start, {}},
+      {"hand_lost_s", &HumanStyle::hand_lost_s, {}},
+      {"hand_scale", &HumanStyle::hand_scale, {}},
   };
-  auto text = [&](const char* key, std::string& field) {
-    if (traits[key]) field = traits[key].as<std::string>();
+  return t;
+}
+
+const Trait* find_trait(const std::string& key) {
+  for (const Trait& t : traits())
+    if (key == t.key) return &t;
+  return nullptr;
+}
+
+}  // namespace
+
+void set_trait(Profile& p, const std::string& key, const YAML::Node& value,
+               const std::string& file) {
+  const Trait* t = find_trait(key);
+  if (!t) throw InputError(location_of(value, file), "unknown profile trait '" + key + "'");
+  auto fail = [&](const std::string& what) {
+    throw InputError(location_of(value, file), "profile trait '" + key + "': " + what);
   };
-  auto flag = [&](const char* key, bool& field) {
-    if (traits[key]) field = traits[key].as<bool>();
-  };
-  text("placement", p.placement);
-  number("placement_noise", p.placement_noise);
-  number("marginal_window", p.marginal_window);
-  number("speed", p.speed);
-  number("speed_variation", p.speed_variation);
-  number("min_duration", p.min_duration);
-  text("trajectory", p.trajectory);
-  number("arc_height", p.arc_height);
-  number("path_deviation", p.path_deviation);
-  number("end_precision", p.end_precision);
-  number("tremor", p.tremor);
-  text("grasp_style", p.grasp_style);
-  number("open_width", p.open_width);
-  number("aperture_wobble", p.aperture_wobble);
-  number("marginal_margin", p.marginal_margin);
-  number("fingertip_pad", p.fingertip_pad);
-  number("close_duration", p.close_duration);
-  number("open_duration", p.open_duration);
-  number("hold_s", p.hold_s);
-  text("sequence_choice", p.sequence_choice);
-  flag("start_above_first_target", p.start_above_first_target);
-  number("above_height", p.above_height);
-  flag("fixed_start", p.fixed_start);
-  number("start_noise", p.start_noise);
-  number("start_spread", p.start_spread);
-  number("release_height_variation", p.release_height_variation);
-  number("hand_scale_variation", p.hand_scale_variation);
-  number("idle_s", p.idle_s);
+  if (!value.IsScalar()) fail("expected a scalar");
+  try {
+    std::visit(
+        [&](auto member) {
+          using M = decltype(member);
+          if constexpr (std::is_same_v<M, std::string Profile::*>) {
+            const std::string v = value.as<std::string>();
+            if (std::find(t->values.begin(), t->values.end(), v) == t->values.end())
+              fail("'" + v + "' is not one of the allowed values");
+            p.*member = v;
+          } else if constexpr (std::is_same_v<M, double Profile::*>) {
+            const double v = value.as<double>();
+            if (!std::isfinite(v) || v < 0.0) fail("expected a number >= 0");
+            p.*member = v;
+          } else if constexpr (std::is_same_v<M, bool Profile::*>) {
+            p.*member = value.as<bool>();
+          } else if constexpr (std::is_same_v<M, double HumanStyle::*>) {
+            const double v = value.as<double>();
+            if (!std::isfinite(v) || v < 0.0) fail("expected a number >= 0");
+            p.style.*member = v;
+          } else {
+            p.style.*member = value.as<bool>();
+          }
+        },
+        t->field);
+  } catch (const YAML::BadConversion&) {
+    fail("'" + value.as<std::string>() + "' has the wrong type");
+  }
+}
+
+Profile profile_from_yaml(const YAML::Node& traits_node, Profile p, const std::string& file) {
+  for (const auto& kv : traits_node) {
+    const std::string key = kv.first.as<std::string>();
+    if (key == "base") continue;
+    set_trait(p, key, kv.second, file);
+  }
   return p;
 }
 
