@@ -47,7 +47,9 @@ PoseTrack camera_track(const std::vector<std::vector<Eigen::Vector3d>>& frames,
     const std::vector<char> lost = is_object ? lost_runs(n, t, noise) : hand_lost;
     // Inside a container the marker is hidden: this demonstration reports
     // it at a wrong place (§4.3.2), or not.
-    const bool misdetect = is_object && noise.chance(t.occluded_misdetection);
+    const bool movable =
+        is_object && !scene.model().objects()[static_cast<std::size_t>(recorded[e].second)].fixture;
+    const bool misdetect = noise.chance(t.occluded_misdetection) && movable;
     const double angle = noise.uniform(0.0, 2.0 * std::numbers::pi);
     const Eigen::Vector3d off = t.misdetection_offset * noise.uniform(0.5, 1.0) *
                                 Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.3);
@@ -66,8 +68,8 @@ PoseTrack camera_track(const std::vector<std::vector<Eigen::Vector3d>>& frames,
           seen = last;  // motion blur: the tracker predicts where it was
         if (misdetect)
           for (int c : containers)
-            if (scene.model().objects()[static_cast<std::size_t>(c)].shape->contains(
-                    scene.pose(c), truth))
+            if (scene.model().objects()[static_cast<std::size_t>(c)].shape->contains(scene.pose(c),
+                                                                                     truth))
               seen = truth + off + noise.normal3(t.jitter);
       }
       Pose pose;

@@ -67,14 +67,19 @@ TraitDistribution parse_distribution(const std::string& trait, const YAML::Node&
       throw InputError(location_of(n, file), what + ": choice probabilities must sum to 1");
   } else {
     throw InputError(location_of(n, file),
-                     what + ": expected a value, {uniform: [lo, hi]}, {normal: [mean, sd], "
-                            "range: [lo, hi]}, {chance: p} or {choice: {VALUE: p, ...}}");
+                     what +
+                         ": expected a value, {uniform: [lo, hi]}, {normal: [mean, sd], "
+                         "range: [lo, hi]}, {chance: p} or {choice: {VALUE: p, ...}}");
   }
   // Every value the distribution can give must be a valid trait value.
   Profile probe;
   if (d.kind == TraitDistribution::Kind::Constant) set_trait(probe, trait, d.constant, file);
   if (d.kind == TraitDistribution::Kind::Uniform || d.kind == TraitDistribution::Kind::Normal) {
-    set_trait(probe, trait, YAML::Node(d.kind == TraitDistribution::Kind::Uniform ? d.a : d.lo > -1e299 ? d.lo : d.a), file);
+    set_trait(probe, trait,
+              YAML::Node(d.kind == TraitDistribution::Kind::Uniform ? d.a
+                         : d.lo > -1e299                            ? d.lo
+                                                                    : d.a),
+              file);
   }
   if (d.kind == TraitDistribution::Kind::Chance) set_trait(probe, trait, YAML::Node(true), file);
   for (const auto& c : d.choices) {
@@ -82,7 +87,8 @@ TraitDistribution parse_distribution(const std::string& trait, const YAML::Node&
     try {
       set_trait(probe, trait, v, file);
     } catch (const InputError& e) {
-      throw InputError(location_of(n, file), what + ": choice '" + c.first + "' is not a valid value");
+      throw InputError(location_of(n, file),
+                       what + ": choice '" + c.first + "' is not a valid value");
     }
   }
   return d;
@@ -104,24 +110,35 @@ CameraTracking parse_tracking(const YAML::Node& n, const std::string& file,
       nonneg(field);
       if (field > 1) throw InputError(location_of(kv.second, file), what + ": must be <= 1");
     };
-    if (key == "jitter") nonneg(t.jitter);
-    else if (key == "drift") nonneg(t.drift);
+    if (key == "jitter")
+      nonneg(t.jitter);
+    else if (key == "drift")
+      nonneg(t.drift);
     else if (key == "drift_time_s") {
       nonneg(t.drift_time_s);
-      if (t.drift_time_s <= 0) throw InputError(location_of(kv.second, file), what + ": must be > 0");
-    } else if (key == "dropout_rate") rate(t.dropout_rate);
+      if (t.drift_time_s <= 0)
+        throw InputError(location_of(kv.second, file), what + ": must be > 0");
+    } else if (key == "dropout_rate")
+      rate(t.dropout_rate);
     else if (key == "dropout_frames") {
       const auto [a, b] = pair_of(kv.second, file, what);
       if (a < 1) throw InputError(location_of(kv.second, file), what + ": at least 1 frame");
       t.dropout_min = static_cast<int>(a);
       t.dropout_max = static_cast<int>(b);
-    } else if (key == "outlier_rate") rate(t.outlier_rate);
-    else if (key == "outlier_size") nonneg(t.outlier_size);
-    else if (object && key == "blur_speed") nonneg(t.blur_speed);
-    else if (object && key == "blur_loss") rate(t.blur_loss);
-    else if (object && key == "occluded_misdetection") rate(t.occluded_misdetection);
-    else if (object && key == "misdetection_offset") nonneg(t.misdetection_offset);
-    else throw InputError(location_of(kv.first, file), "unknown key '" + what + "'");
+    } else if (key == "outlier_rate")
+      rate(t.outlier_rate);
+    else if (key == "outlier_size")
+      nonneg(t.outlier_size);
+    else if (object && key == "blur_speed")
+      nonneg(t.blur_speed);
+    else if (object && key == "blur_loss")
+      rate(t.blur_loss);
+    else if (object && key == "occluded_misdetection")
+      rate(t.occluded_misdetection);
+    else if (object && key == "misdetection_offset")
+      nonneg(t.misdetection_offset);
+    else
+      throw InputError(location_of(kv.first, file), "unknown key '" + what + "'");
   }
   return t;
 }
@@ -174,7 +191,8 @@ HumanlikeCohort load_humanlike_cohort(const YAML::Node& overrides, const SourceL
       const std::string key = kv.first.as<std::string>();
       if (key == "participant") {
         if (!kv.second.IsMap())
-          throw InputError(location_of(kv.second, where.file), "humanlike.participant: expected a map");
+          throw InputError(location_of(kv.second, where.file),
+                           "humanlike.participant: expected a map");
         for (const auto& t : kv.second) {
           const std::string trait = t.first.as<std::string>();
           bool replaced = false;

@@ -83,12 +83,12 @@ class HumanlikeMotion : public HandMotion {
                        75.0) *
             kPi / 180.0;
     azimuth_offset_ = rng_.normal(0.0, 0.6 * st_.grasp_variation + 0.1);
-    grasp_height_ = std::clamp(st_.grasp_height + rng_.normal(0.0, 0.2 * st_.grasp_variation), 0.2,
-                               0.9);
+    grasp_height_ =
+        std::clamp(st_.grasp_height + rng_.normal(0.0, 0.2 * st_.grasp_variation), 0.2, 0.9);
     approach_distance_ = std::max(
         0.015, st_.approach_distance * (1.0 + rng_.normal(0.0, 0.4 * st_.trajectory_variation)));
-    clearance_ = std::max(0.01, st_.release_clearance *
-                                    (1.0 + rng_.normal(0.0, 0.5 * st_.release_variation)));
+    clearance_ = std::max(
+        0.01, st_.release_clearance * (1.0 + rng_.normal(0.0, 0.5 * st_.release_variation)));
     release_dx_ = rng_.normal(0.0, st_.release_offset);
     release_dy_ = rng_.normal(0.0, st_.release_offset);
     yaw_ = rng_.normal(0.0, 0.25);
@@ -118,11 +118,14 @@ class HumanlikeMotion : public HandMotion {
     }
   }
 
+  /// After a reach for `object` the hand closes where it is (even beside the
+  /// object: a missed grasp); otherwise it first reaches.
   bool ready_to_grasp(int object, const Eigen::Vector3d&) const override {
-    return scene_.between_fingers(object);
+    return reached_ == object || scene_.between_fingers(object);
   }
 
   void move(const Reach& r) override {
+    reached_ = -1;
     if (r.way_back) {
       // The hand left near the object after the last release, drifting.
       linger(st_.linger_s * rng_.uniform(0.6, 1.4));
@@ -146,9 +149,9 @@ class HumanlikeMotion : public HandMotion {
       // A re-grasp: opens a little (letting go), shifts the pinch, closes again.
       change_aperture(held_aperture(object) + rng_.uniform(0.02, 0.035), 0.3);
       const Eigen::AlignedBox3d box = object_box(object);
-      Eigen::Vector3d shifted = tcp_ + Eigen::Vector3d(rng_.normal(0.0, 0.004),
-                                                      rng_.normal(0.0, 0.004),
-                                                      rng_.uniform(-0.01, 0.01));
+      Eigen::Vector3d shifted =
+          tcp_ + Eigen::Vector3d(rng_.normal(0.0, 0.004), rng_.normal(0.0, 0.004),
+                                 rng_.uniform(-0.01, 0.01));
       shifted = shifted.cwiseMax(box.min() + Eigen::Vector3d::Constant(0.004))
                     .cwiseMin(box.max() - Eigen::Vector3d::Constant(0.004));
       straight(tcp_, shifted, 0.3);
@@ -198,8 +201,7 @@ class HumanlikeMotion : public HandMotion {
   /// `from` at the demonstration's tilt: behind the fingers along the approach.
   Eigen::Vector3d approach_dir(const Eigen::Vector3d& at, const Eigen::Vector3d& from) const {
     const Eigen::Vector3d h = horizontal(from - at);
-    const double phi =
-        (h.norm() > 1e-6 ? std::atan2(h.y(), h.x()) : 0.0) + azimuth_offset_;
+    const double phi = (h.norm() > 1e-6 ? std::atan2(h.y(), h.x()) : 0.0) + azimuth_offset_;
     return {std::sin(tilt_) * std::cos(phi), std::sin(tilt_) * std::sin(phi), std::cos(tilt_)};
   }
 
@@ -228,6 +230,7 @@ class HumanlikeMotion : public HandMotion {
     // Homing in: slow, along the approach direction.
     const double home_s = std::max(0.35, approach_distance_ / (0.35 * speed_));
     straight(pre, pinch, home_s);
+    reached_ = object;
   }
 
   /// Carry what the hand holds over `target` (an object, or -1: the robot's
@@ -288,8 +291,7 @@ class HumanlikeMotion : public HandMotion {
     Eigen::Vector3d past = Eigen::Vector3d::Zero();
     if (overshoot) {
       const Eigen::Vector3d travel = path.at(1.0) - path.at(0.95);
-      if (travel.norm() > 1e-6)
-        past = travel.normalized() * st_.overshoot * rng_.uniform(0.6, 1.4);
+      if (travel.norm() > 1e-6) past = travel.normalized() * st_.overshoot * rng_.uniform(0.6, 1.4);
     }
     auto part = [&](double s0, double s1) {
       const int n = std::max(1, static_cast<int>(std::lround(total * (s1 - s0) / dt_)));
@@ -299,8 +301,8 @@ class HumanlikeMotion : public HandMotion {
         const double s = s0 + (s1 - s0) * min_jerk(t);
         hand_dir_ = (dir_from + s * (dir - dir_from)).normalized();
         if (scene_.held() < 0)
-          aperture_ = aperture_from +
-                      (open_aperture(next_grasp) - aperture_from) * std::min(1.0, s / 0.4);
+          aperture_ =
+              aperture_from + (open_aperture(next_grasp) - aperture_from) * std::min(1.0, s / 0.4);
         tcp_ = path.at(s) + past * min_jerk((s - 0.5) / 0.5);
         emit(tcp_ + rng_.normal3(profile_.tremor));
       }
@@ -393,6 +395,7 @@ class HumanlikeMotion : public HandMotion {
   bool miss_ = false;
   double wobble_phase_ = 0.0;
   std::set<int> missed_;
+  int reached_ = -1;  // the object the last move reached for
   Eigen::Vector3d tcp_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d hand_dir_ = Eigen::Vector3d::UnitZ();
   double aperture_ = 0.0;
