@@ -71,25 +71,38 @@ TraitDistribution parse_distribution(const std::string& trait, const YAML::Node&
                          ": expected a value, {uniform: [lo, hi]}, {normal: [mean, sd], "
                          "range: [lo, hi]}, {chance: p} or {choice: {VALUE: p, ...}}");
   }
-  // Every value the distribution can give must be a valid trait value.
-  Profile probe;
-  if (d.kind == TraitDistribution::Kind::Constant) set_trait(probe, trait, d.constant, file);
-  if (d.kind == TraitDistribution::Kind::Uniform || d.kind == TraitDistribution::Kind::Normal) {
-    set_trait(probe, trait,
-              YAML::Node(d.kind == TraitDistribution::Kind::Uniform ? d.a
-                         : d.lo > -1e299                            ? d.lo
-                                                                    : d.a),
-              file);
-  }
-  if (d.kind == TraitDistribution::Kind::Chance) set_trait(probe, trait, YAML::Node(true), file);
-  for (const auto& c : d.choices) {
-    YAML::Node v(c.first);
+  // Every value the distribution can give must be a valid trait value (its
+  // ends for a range: a normal needs one unless it may go negative).
+  auto check = [&](const YAML::Node& value, const std::string& label) {
+    Profile probe;
     try {
-      set_trait(probe, trait, v, file);
+      set_trait(probe, trait, value, file);
     } catch (const InputError& e) {
       throw InputError(location_of(n, file),
-                       what + ": choice '" + c.first + "' is not a valid value");
+                       what + ": " + label + " is not a valid value (" + e.what() + ")");
     }
+  };
+  switch (d.kind) {
+    case TraitDistribution::Kind::Constant: {
+      Profile probe;
+      set_trait(probe, trait, d.constant, file);
+      break;
+    }
+    case TraitDistribution::Kind::Uniform:
+      check(YAML::Node(d.a), "the low end");
+      check(YAML::Node(d.b), "the high end");
+      break;
+    case TraitDistribution::Kind::Normal:
+      if (d.lo < -1e299 && d.a - 6 * d.b < 0) check(YAML::Node(-1.0), "a negative draw");
+      if (d.lo > -1e299) check(YAML::Node(d.lo), "the range's low end");
+      if (d.hi < 1e299) check(YAML::Node(d.hi), "the range's high end");
+      break;
+    case TraitDistribution::Kind::Chance:
+      check(YAML::Node(true), "true");
+      break;
+    case TraitDistribution::Kind::Choice:
+      for (const auto& c : d.choices) check(YAML::Node(c.first), "'" + c.first + "'");
+      break;
   }
   return d;
 }
@@ -204,12 +217,18 @@ HumanlikeCohort load_humanlike_cohort(const YAML::Node& overrides, const SourceL
           if (!replaced) entries.push_back({trait, {t.second, where.file}});
         }
       } else if (key == "tracking") {
+        if (!kv.second.IsMap())
+          throw InputError(location_of(kv.second, where.file),
+                           "humanlike.tracking: expected a map");
         for (const auto& t : kv.second) {
           const std::string which = t.first.as<std::string>();
           YAML::Node& target = which == "hand" ? tracking_hand : tracking_object;
           if (which != "hand" && which != "object")
             throw InputError(location_of(t.first, where.file),
                              "unknown key 'humanlike.tracking." + which + "' (hand, object)");
+          if (!t.second.IsMap())
+            throw InputError(location_of(t.second, where.file),
+                             "humanlike.tracking." + which + ": expected a map");
           // Key by key over the built-in values.
           YAML::Node merged = YAML::Clone(target);
           for (const auto& f : t.second) merged[f.first.as<std::string>()] = f.second;
