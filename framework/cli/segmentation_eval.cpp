@@ -277,6 +277,11 @@ nlohmann::json to_json(const Evaluation& e) {
          {"sequence_exact", {{"argmax", m.exact_argmax}, {"decoded", m.exact_decoded}}},
          {"participants_exact",
           {{"argmax", m.participants_argmax}, {"decoded", m.participants_decoded}}},
+         // What the decoder adds over the paper's per-frame argmax.
+         {"decoder_gain",
+          {{"f1", m.test_decoded.f1 - m.test.f1},
+           {"sequence_exact", m.exact_decoded - m.exact_argmax},
+           {"participants_exact", m.participants_decoded - m.participants_argmax}}},
          {"train_seconds_per_fold", m.train_seconds},
          {"confusion", {{"argmax", m.confusion_argmax}, {"decoded", m.confusion_decoded}}}});
   return {{"participants", e.participants},
@@ -292,16 +297,17 @@ std::string to_markdown(const Evaluation& e) {
     << " demonstrations, " << e.frames << " frames\n\n"
     << "| Model | Acc. train | Acc. test | F1 train | F1 test | Precision | Recall | F1 test "
        "(decoded) | Exact seq. argmax | Exact seq. decoded | Participants argmax | Participants "
-       "decoded | Train s/fold |\n"
-    << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "decoded | Decoder gain F1 | Decoder gain exact seq. | Train s/fold |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   char buf[512];
   for (const auto& m : e.models) {
     std::snprintf(buf, sizeof buf,
                   "| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | "
-                  "%.3f | %.2f |\n",
+                  "%.3f | %+.3f | %+.3f | %.2f |\n",
                   m.model.c_str(), m.train.accuracy, m.test.accuracy, m.train.f1, m.test.f1,
                   m.test.precision, m.test.recall, m.test_decoded.f1, m.exact_argmax,
-                  m.exact_decoded, m.participants_argmax, m.participants_decoded, m.train_seconds);
+                  m.exact_decoded, m.participants_argmax, m.participants_decoded,
+                  m.test_decoded.f1 - m.test.f1, m.exact_decoded - m.exact_argmax, m.train_seconds);
     s << buf;
   }
   return s.str();
