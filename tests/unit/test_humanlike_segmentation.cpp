@@ -25,14 +25,14 @@ TEST_CASE("segmentation on a humanlike cohort is harder, the decoder's gain is r
   test::write_text(dir / "p.yaml", text);
   auto evaluate = [&](const std::string& profile) {
     const auto cohort = dir / profile;
-    const auto c = test::run_cli("demos " + (dir / "p.yaml").string() + " --out " +
-                                 cohort.string() + " --participants 3 --seed 4711 --profile " +
-                                 profile);
+    const auto c =
+        test::run_cli("demos " + (dir / "p.yaml").string() + " --out " + cohort.string() +
+                      " --participants 3 --seed 4711 --profile " + profile);
     INFO(c.err);
     REQUIRE(c.exit_code == 0);
-    const auto r = test::run_cli("--json eval segmentation " + (dir / "p.yaml").string() +
-                                 " --demos " + cohort.string() +
-                                 " --models linear_svm,svm_poly3,knn,decision_tree");
+    const auto r =
+        test::run_cli("--json eval segmentation " + (dir / "p.yaml").string() + " --demos " +
+                      cohort.string() + " --models linear_svm,svm_poly3,knn,decision_tree");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
     return nlohmann::json::parse(r.out);
