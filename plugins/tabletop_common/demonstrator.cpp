@@ -210,7 +210,12 @@ void SyntheticDemos::configure_with(const YAML::Node& params,
     p.name = name;
     custom_profiles_[name] = p;
   }
-  humanlike_ = load_humanlike_cohort(full["humanlike"], where);
+  try {
+    humanlike_ = load_humanlike_cohort(full["humanlike"], where);
+  } catch (const YAML::Exception& e) {  // a key that is no scalar, and the like
+    throw InputError(located(full["humanlike"]),
+                     std::string("synthetic_demos: humanlike: ") + e.what());
+  }
   default_profile_ = full["profile"].as<std::string>();
   profile_named(default_profile_);  // unknown name: an error now, not at produce
 }

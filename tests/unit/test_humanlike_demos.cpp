@@ -95,6 +95,19 @@ TEST_CASE("a humanlike cohort is the same for a seed and another for another see
   CHECK(p11[0].profile.speed != p11[3].profile.speed);  // participants 1 and 2
   CHECK(p11[0].profile.speed == p11[1].profile.speed);  // one participant, three demos
   CHECK(p11[0].profile.motion == "humanlike");
+
+  // A custom profile can name the motion: the humanlike hand, the style's defaults.
+  Rig custom("{profiles: {steady: {motion: humanlike, speed: 0.3}}}");
+  auto r = custom.request(11, 1);
+  r.profile = "steady";
+  const auto steady = custom.cohort(r);
+  CHECK(steady[0].meta.profile == "steady");
+  CHECK(action_sequence(*steady[0].labels).size() == 4);
+  CHECK(csv_of(steady[0]) != csv_of(custom.cohort([&] {
+          auto c = r;
+          c.profile = "careful";
+          return c;
+        }())[0]));
 }
 
 TEST_CASE("humanlike traits are drawn at the rates humanlike.yaml declares", "[demos][humanlike]") {
