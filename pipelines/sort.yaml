@@ -70,15 +70,18 @@ stages:
   teacher:
     plugin: simulated_teacher
     params:
+      # What a person at the table sees (Backend::facts, from poses only).
       expert:
         - {next: done, when: ["in:cube:bin_a", "in:can:bin_b", "!held:can"]}
-        - {next: "drop(object=can,bin=bin_b)", when: ["held:can", "at:place(object=can,bin=bin_b)"]}
+        - {next: "drop(object=can,bin=bin_b)", when: ["held:can", "over:can:bin_b"]}
         - {next: "place(object=can,bin=bin_b)", when: ["held:can"]}
-        - {next: "pick(object=can)", when: ["in:cube:bin_a", "at:reach(object=can)"]}
+        - {next: "pick(object=can)", when: ["in:cube:bin_a", "near:hand:can"]}
+        - {next: "pick(object=can)", when: ["in:cube:bin_a", "above:hand:can"]}
         - {next: "reach(object=can)", when: ["in:cube:bin_a"]}
-        - {next: "drop(object=cube,bin=bin_a)", when: ["held:cube", "at:place(object=cube,bin=bin_a)"]}
+        - {next: "drop(object=cube,bin=bin_a)", when: ["held:cube", "over:cube:bin_a"]}
         - {next: "place(object=cube,bin=bin_a)", when: ["held:cube"]}
-        - {next: "pick(object=cube)", when: ["at:reach(object=cube)"]}
+        - {next: "pick(object=cube)", when: ["near:hand:cube"]}
+        - {next: "pick(object=cube)", when: ["above:hand:cube"]}
         - {next: "reach(object=cube)", when: []}
       sequences:
         - ["reach(object=cube)", "pick(object=cube)", "place(object=cube,bin=bin_a)",

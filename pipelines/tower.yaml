@@ -61,15 +61,18 @@ stages:
   teacher:
     plugin: simulated_teacher
     params:
+      # What a person at the table sees (Backend::facts, from poses only).
       expert:
         - {next: done, when: ["on:block_c:block_b", "on:block_b:block_a", "!held:block_c"]}
-        - {next: release_c, when: ["held:block_c", "at:carry_c_onto_b"]}
+        - {next: release_c, when: ["held:block_c", "over:block_c:block_b", "near:block_c:block_b"]}
         - {next: carry_c_onto_b, when: ["held:block_c"]}
-        - {next: grasp_c, when: ["on:block_b:block_a", "at:move_to_c"]}
+        - {next: grasp_c, when: ["on:block_b:block_a", "near:hand:block_c"]}
+        - {next: grasp_c, when: ["on:block_b:block_a", "above:hand:block_c"]}
         - {next: move_to_c, when: ["on:block_b:block_a"]}
-        - {next: release_b, when: ["held:block_b", "at:carry_b_onto_a"]}
+        - {next: release_b, when: ["held:block_b", "over:block_b:block_a", "near:block_b:block_a"]}
         - {next: carry_b_onto_a, when: ["held:block_b"]}
-        - {next: grasp_b, when: ["at:move_to_b"]}
+        - {next: grasp_b, when: ["near:hand:block_b"]}
+        - {next: grasp_b, when: ["above:hand:block_b"]}
         - {next: move_to_b, when: []}
       sequences:
         - [move_to_b, grasp_b, carry_b_onto_a, release_b, move_to_c, grasp_c, carry_c_onto_b, release_c]

@@ -104,15 +104,20 @@ stages:
   teacher:
     plugin: simulated_teacher
     params:
+      # What a person at the table sees (Backend::facts, from poses only):
+      # the hand at or right above the trash calls for a grasp, the trash
+      # held over the can's opening for the release (docs/refinement.md).
       expert:
         - {next: done, when: ["in:trash:trashcan", "!held:trash"]}
-        - {next: release_lid, when: ["held:lid", "at:move_to_drop_off"]}
+        - {next: release_lid, when: ["held:lid", "over:lid:drop_off"]}
         - {next: move_to_drop_off, when: ["held:lid"]}
-        - {next: grasp_lid, when: ["on:lid:trashcan", "at:move_to_lid"]}
+        - {next: grasp_lid, when: ["on:lid:trashcan", "near:hand:lid"]}
+        - {next: grasp_lid, when: ["on:lid:trashcan", "above:hand:lid"]}
         - {next: move_to_lid, when: ["on:lid:trashcan"]}
-        - {next: release_trash, when: ["held:trash", "at:move_to_trashcan"]}
+        - {next: release_trash, when: ["held:trash", "over:trash:trashcan"]}
         - {next: move_to_trashcan, when: ["held:trash"]}
-        - {next: grasp_trash, when: ["at:move_to_trash"]}
+        - {next: grasp_trash, when: ["near:hand:trash"]}
+        - {next: grasp_trash, when: ["above:hand:trash"]}
         - {next: move_to_trash, when: []}
       sequences:
         - [move_to_lid, grasp_lid, move_to_drop_off, release_lid, move_to_trash, grasp_trash, move_to_trashcan, release_trash]

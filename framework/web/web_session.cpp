@@ -57,6 +57,8 @@ const char* kind_name(Question::Kind k) {
       return "succeeded";
     case Question::Kind::Demonstrate:
       return "demonstrate";
+    case Question::Kind::Contradiction:
+      return "contradiction";
   }
   return "?";
 }

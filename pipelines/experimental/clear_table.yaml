@@ -77,17 +77,21 @@ stages:
     plugin: simulated_teacher
     params:
       profile: any_order
+      # What a person at the table sees (Backend::facts, from poses only).
       expert:
         - {next: done, when: ["in:block:box", "in:can:box", "in:ball:box", "!held:block", "!held:can", "!held:ball"]}
-        - {next: "drop(object=block)", when: ["held:block", "at:place(object=block)"]}
+        - {next: "drop(object=block)", when: ["held:block", "over:block:box"]}
         - {next: "place(object=block)", when: ["held:block"]}
-        - {next: "drop(object=can)", when: ["held:can", "at:place(object=can)"]}
+        - {next: "drop(object=can)", when: ["held:can", "over:can:box"]}
         - {next: "place(object=can)", when: ["held:can"]}
-        - {next: "drop(object=ball)", when: ["held:ball", "at:place(object=ball)"]}
+        - {next: "drop(object=ball)", when: ["held:ball", "over:ball:box"]}
         - {next: "place(object=ball)", when: ["held:ball"]}
-        - {next: "pick(object=block)", when: ["!in:block:box", "at:reach(object=block)"]}
-        - {next: "pick(object=can)", when: ["!in:can:box", "at:reach(object=can)"]}
-        - {next: "pick(object=ball)", when: ["!in:ball:box", "at:reach(object=ball)"]}
+        - {next: "pick(object=block)", when: ["!in:block:box", "near:hand:block"]}
+        - {next: "pick(object=block)", when: ["!in:block:box", "above:hand:block"]}
+        - {next: "pick(object=can)", when: ["!in:can:box", "near:hand:can"]}
+        - {next: "pick(object=can)", when: ["!in:can:box", "above:hand:can"]}
+        - {next: "pick(object=ball)", when: ["!in:ball:box", "near:hand:ball"]}
+        - {next: "pick(object=ball)", when: ["!in:ball:box", "above:hand:ball"]}
         - {next: "reach(object=block)", when: ["!in:block:box"]}
         - {next: "reach(object=can)", when: ["!in:can:box"]}
         - {next: "reach(object=ball)", when: ["!in:ball:box"]}

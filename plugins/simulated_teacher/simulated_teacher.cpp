@@ -1,21 +1,25 @@
-// A simulated user for the refinement dialogue (paper Figure 8B). It answers
-// from the backend's ground truth (Backend::facts): an ordered list of rules
-// in its params says which action is right in which true state, so nothing
-// about a task is written in C++. It demonstrates missing actions with the
-// pipeline's demo source (the first from the state the robot is stuck in, the
-// others from a scene set up anew but for what called for them), and it can be
-// confused like the paper's participant who mixed up two actions (§4.3.3).
+// A simulated user for the refinement dialogue (paper Figure 8B). It sees
+// what a person at the table sees (TeacherContext::view: poses and facts
+// computed from them, never the robot's internals) and answers from an
+// ordered list of rules in its params that say which action is right in which
+// seen state, so nothing about a task is written in C++. It demonstrates
+// missing actions with the pipeline's demo source (the first from the state
+// the robot is stuck in, the others from a scene set up anew but for what
+// called for them). It can be wrong like the paper's participants (§4.3.3):
+// a per-participant error model (error_model.hpp) mixes up two actions, says
+// "yes, it succeeded" when it did not, answers late, asks what an action
+// does, and may notice a slip of its own at the next question and undo it.
 #include <algorithm>
-#include <random>
 #include <set>
 
-#include "ilbert/backend.hpp"
 #include "ilbert/demo_source.hpp"
 #include "ilbert/teacher.hpp"
+#include "error_model.hpp"
 
 namespace {
 
 using namespace ilbert;
+using simteacher::ErrorModel;
 
 struct Rule {
   std::string next;
@@ -25,7 +29,6 @@ struct Rule {
 class SimulatedTeacher : public Teacher {
  public:
   void configure(const YAML::Node& params, const PluginContext& context) override {
-    const std::string file = context.where.file;
     for (const auto& r : params["expert"]) {
       Rule rule;
       rule.next = r["next"].as<std::string>();
@@ -43,18 +46,11 @@ class SimulatedTeacher : public Teacher {
       throw InputError(context.where, "simulated_teacher: 'expert' needs at least one rule");
     for (const auto& s : params["sequences"])
       sequences_.push_back(s.as<std::vector<std::string>>());
-    for (const auto& p : params["confusion_pairs"]) {
-      auto pair = p.as<std::vector<std::string>>();
-      if (pair.size() != 2)
-        throw InputError(context.where, "simulated_teacher: confusion_pairs items are [a, b]");
-      confusion_.emplace_back(pair[0], pair[1]);
-    }
-    confusion_rate_ = params["confusion_rate"].as<double>();
     demonstrations_ = params["demonstrations"].as<int>();
     profile_ = params["profile"].as<std::string>();
     vary_scene_ = params["vary_scene"].as<bool>();
-    rng_.seed(params["seed"].as<std::uint64_t>());
     seed_ = params["seed"].as<std::uint64_t>();
+    errors_ = ErrorModel(params, seed_, context.where);
     if (context.pipeline) {
       entities_ = context.pipeline->entity_names();
       for (const auto& e : context.pipeline->entities)
@@ -63,32 +59,75 @@ class SimulatedTeacher : public Teacher {
   }
 
   Answer ask(const Question& q, const TeacherContext& ctx) override {
-    if (!ctx.backend) throw LogicError("simulated_teacher needs the backend's ground truth");
-    const Rule* rule = expert_rule(ctx.backend->facts());
-    const std::string truth = believed(rule ? rule->next : "done");
+    const Rule* rule = expert_rule(ctx.view.facts);
+    const std::string truth = rule ? rule->next : "done";
+    if (q.kind == Question::Kind::Demonstrate) {
+      Answer a;
+      a.demos = demonstrate(q, truth, rule, ctx);
+      return a;
+    }
+    if (q.kind == Question::Kind::Contradiction) {
+      // Confronted with both answers the user looks again, carefully: the
+      // new answer stands unless it was the slip.
+      Answer a;
+      a.yes = !last_slip_;
+      last_slip_ = false;
+      return a;
+    }
+    Answer a;
+    // A slip of the previous answer, noticed now: take it back first.
+    if (last_slip_ && errors_.draw(errors_.notice_rate)) {
+      last_slip_ = false;
+      errors_.learned(last_slip_action_);
+      a.undo_previous = true;
+      return a;
+    }
+    last_slip_ = false;
+    const bool informed = !q.infos.empty() || q.kind == Question::Kind::ChooseAction;
+    if (!informed && errors_.draw(errors_.info_rate)) {
+      a.wants_info = true;
+      return a;
+    }
+    // Asked again after its answer was withdrawn, or having read what the
+    // action does (Question::infos), the user answers with care.
+    const bool careful = !q.withdrawn.empty() || errors_.careful_about(q.action) ||
+                         (!q.infos.empty() && q.kind != Question::Kind::ChooseAction);
+    const std::string believed = careful ? truth : errors_.believed(truth);
+    a = answer_for(q, believed);
+    if (q.kind == Question::Kind::ActionSucceeded && !a.yes && !careful &&
+        errors_.draw(errors_.wrong_success_rate))
+      a.yes = true;  // "yes, it succeeded" although it did not
+    const Answer right = answer_for(q, truth);
+    last_slip_ = a.yes != right.yes || a.action != right.action;
+    last_slip_action_ = truth;
+    a.delay_s = errors_.delay();
+    return a;
+  }
+
+ private:
+  /// What the user says if `next` is the action they believe right now.
+  static Answer answer_for(const Question& q, const std::string& next) {
     Answer a;
     switch (q.kind) {
       case Question::Kind::ConfirmNextAction:
-        a.yes = q.action.empty() ? truth == "done" : q.action == truth;
+        a.yes = q.action.empty() ? next == "done" : q.action == next;
         break;
       case Question::Kind::ChooseAction:
-        if (truth == "done")
+        if (next == "done")
           a.action = kTaskDone;
-        else if (std::find(q.options.begin(), q.options.end(), truth) != q.options.end())
-          a.action = truth;
+        else if (std::find(q.options.begin(), q.options.end(), next) != q.options.end())
+          a.action = next;
         break;
       case Question::Kind::ActionSucceeded:
-        // It succeeded if the expert would not do it again now.
-        a.yes = truth != q.action;
+        // It succeeded if the user would not do it again now.
+        a.yes = next != q.action;
         break;
-      case Question::Kind::Demonstrate:
-        a.demos = demonstrate(q, truth, rule, ctx);
+      default:
         break;
     }
     return a;
   }
 
- private:
   /// The first rule whose facts hold, or null ("done").
   const Rule* expert_rule(const std::vector<std::string>& facts) const {
     const std::set<std::string> have(facts.begin(), facts.end());
@@ -122,19 +161,6 @@ class SimulatedTeacher : public Teacher {
     return out;
   }
 
-  /// With probability confusion_rate the teacher takes one action of a
-  /// confusion pair for the other.
-  std::string believed(const std::string& truth) {
-    if (confusion_rate_ <= 0) return truth;
-    std::uniform_real_distribution<double> u(0, 1);
-    if (u(rng_) >= confusion_rate_) return truth;
-    for (const auto& [x, y] : confusion_) {
-      if (truth == x) return y;
-      if (truth == y) return x;
-    }
-    return truth;
-  }
-
   std::vector<std::filesystem::path> demonstrate(const Question& q, const std::string& next,
                                                  const Rule* rule, const TeacherContext& ctx) {
     if (!ctx.demos)
@@ -159,7 +185,7 @@ class SimulatedTeacher : public Teacher {
     req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
     req.profile = profile_;
     req.actions = show;
-    PoseFrame now = ctx.backend->observe(entities_);
+    PoseFrame now = ctx.view.poses;
     if (now.entities.empty()) now.entities = entities_;
     NoProgress quiet;
     // What called for the shown actions stays; the user resets the rest.
@@ -168,14 +194,14 @@ class SimulatedTeacher : public Teacher {
 
   std::vector<Rule> rules_;
   std::vector<std::vector<std::string>> sequences_;
-  std::vector<std::pair<std::string, std::string>> confusion_;
-  double confusion_rate_ = 0;
+  ErrorModel errors_;
   int demonstrations_ = 3;
   std::string profile_;
   bool vary_scene_ = true;
-  std::mt19937_64 rng_;
   std::uint64_t seed_ = 1;
   int asked_ = 0;
+  bool last_slip_ = false;         // the previous answer was not what the user saw
+  std::string last_slip_action_;   // the action that answer was about
   std::vector<std::string> entities_;
   std::vector<std::string> hand_;  // the pipeline's hand entities
 };
@@ -187,9 +213,18 @@ ILBERT_REGISTER_PLUGIN(SimulatedTeacher, "simulated_teacher", "1.0.0", R"json({
   "title": "simulated_teacher params",
   "type": "object",
   "additionalProperties": false,
+  "definitions": {
+    "rate": {
+      "description": "A probability, or [lo, hi]: each participant (seed) draws theirs uniformly from it.",
+      "oneOf": [
+        {"type": "number", "minimum": 0, "maximum": 1},
+        {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "minItems": 2, "maxItems": 2}
+      ]
+    }
+  },
   "properties": {
     "expert": {
-      "description": "The correct next action for the true state: the first rule whose facts (Backend::facts; '!fact' = must not hold) all hold. 'done' = the task is complete.",
+      "description": "The correct next action for the seen state: the first rule whose facts (Backend::facts, computed from poses: held, open, in, on, near, over, above; '!fact' = must not hold) all hold. 'done' = the task is complete.",
       "type": "array",
       "default": [{"next": "done", "when": []}],
       "items": {
@@ -204,11 +239,16 @@ ILBERT_REGISTER_PLUGIN(SimulatedTeacher, "simulated_teacher", "1.0.0", R"json({
       "description": "Action orders the user knows; a demonstration shows the part from the expert's next action up to the failed one.",
       "type": "array", "items": {"type": "array", "items": {"type": "string"}}, "default": []
     },
-    "confusion_rate": {"description": "Probability of answering with the other action of a confusion pair.", "type": "number", "minimum": 0, "maximum": 1, "default": 0},
+    "confusion_rate": {"$ref": "#/definitions/rate", "description": "Probability of answering with the other action of a confusion pair (not once the user read the action's info, nor for a pair whose slip they noticed).", "default": 0},
     "confusion_pairs": {"description": "Actions the user may mix up.", "type": "array", "items": {"type": "array", "items": {"type": "string"}}, "default": []},
+    "wrong_success_rate": {"$ref": "#/definitions/rate", "description": "Probability of answering 'yes, it succeeded' about an action the user sees must run again.", "default": 0},
+    "late_rate": {"$ref": "#/definitions/rate", "description": "Probability that an answer comes late (the robot waits while the world goes on).", "default": 0},
+    "late_s": {"description": "Seconds a late answer takes: [lo, hi], drawn per late answer.", "type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 2, "maxItems": 2, "default": [2, 10]},
+    "info_rate": {"$ref": "#/definitions/rate", "description": "Probability of asking what the action does before answering a question about it (the answer after reading it is careful).", "default": 0},
+    "notice_rate": {"$ref": "#/definitions/rate", "description": "Probability that the user notices a slip of their previous answer at the next question and undoes it.", "default": 0},
     "demonstrations": {"description": "Demonstrations given when asked for the missing actions.", "type": "integer", "minimum": 1, "default": 3},
     "vary_scene": {"description": "Between extra demonstrations the user sets the scene up anew: the first starts where the robot is stuck, the others keep only the entities named by the facts that called for the shown actions (and the hand if something is held). false: all start where the robot is stuck.", "type": "boolean", "default": true},
     "profile": {"description": "Demo-source profile of the user's extra demonstrations.", "type": "string", "default": "careful"},
-    "seed": {"description": "Seed of the confusion and of the extra demonstrations.", "type": "integer", "minimum": 0, "default": 1}
+    "seed": {"description": "The participant: draws their rates from the ranges, then their slips and the extra demonstrations.", "type": "integer", "minimum": 0, "default": 1}
   }
 })json")

@@ -52,8 +52,9 @@ class SimTabletop : public Backend {
   void halt(int action) override;
   void step(double dt) override;
   double time() const override { return time_; }
-  /// held:OBJ, open, in:OBJ:CONTAINER, on:OBJ:SUPPORT, at:MOVE_ACTION
-  /// (sim_facts.cpp): the ground truth simulated teachers read.
+  /// held:OBJ, open, in:OBJ:CONTAINER, on:OBJ:SUPPORT, near/over/above:A:B
+  /// with A an object or `hand` (sim_facts.cpp): what a person at the table
+  /// sees, from poses and shapes only; no primitive goal enters.
   std::vector<std::string> facts() const override;
 
   const Scene& scene() const { return *scene_; }

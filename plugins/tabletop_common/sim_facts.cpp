@@ -1,6 +1,9 @@
-// Ground-truth facts of the tabletop state for simulated teachers
-// (Backend::facts). Generic predicates only; which action they call for is
-// the teacher's params' business (pipelines/trash_disposal.yaml).
+// Facts of the tabletop state for simulated teachers (Backend::facts): what a
+// person at the table sees, computed from object and hand poses and the
+// objects' shapes only, never from the robot's primitives (their goals are
+// the robot's internals, and a teacher reading them would approve every
+// deviation of the robot). Generic predicates only; which action they call
+// for is the teacher's params' business (pipelines/trash_disposal.yaml).
 #include <cmath>
 
 #include "tabletop_common/sim_backend.hpp"
@@ -8,11 +11,29 @@
 namespace ilbert::tabletop {
 
 namespace {
-// A move counts as done within this distance of its goal (well above the
-// gripper's position tolerance, well below any distance between two goals).
-constexpr double kAtTolerance = 0.02;
 // Resting on a support: bottom within this height above the support's top.
 constexpr double kOnTolerance = 0.015;
+// near:A:B: A within a finger's width (3 cm) of B's surface (bounding box):
+// "the hand is at the trash", "block B is right at block A".
+constexpr double kNear = 0.03;
+// above:A:B: A over B's footprint, its bottom at most a hand's length (15 cm)
+// higher than B's top: "the hand is right above the trash".
+constexpr double kAbove = 0.15;
+// A bottom this far below a top still counts as at its height (resting).
+constexpr double kSlack = 1e-3;
+
+/// Distance between two axis-aligned boxes (0 if they overlap).
+double box_distance(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
+  const Eigen::Vector3d gap =
+      (a.min() - b.max()).cwiseMax(b.min() - a.max()).cwiseMax(Eigen::Vector3d::Zero());
+  return gap.norm();
+}
+
+/// A's reference point (xy) over B's footprint, A's bottom not below B's top.
+bool over(const Eigen::Vector3d& ref, double bottom, const Eigen::AlignedBox3d& b) {
+  return ref.x() >= b.min().x() && ref.x() <= b.max().x() && ref.y() >= b.min().y() &&
+         ref.y() <= b.max().y() && bottom >= b.max().z() - kSlack;
+}
 }  // namespace
 
 std::vector<std::string> SimTabletop::facts() const {
@@ -23,27 +44,40 @@ std::vector<std::string> SimTabletop::facts() const {
   const int held = s.held();
   if (held >= 0) out.push_back("held:" + objects[held].name);
   if (s.gap() >= 0.9 * s.model().gripper().stroke) out.push_back("open");
+  // The relations of `a` (a movable object's box, or the hand's grasp point
+  // as a point box) to every object with a shape.
+  auto relations = [&](const std::string& a, int self, const Eigen::Vector3d& ref,
+                       const Eigen::AlignedBox3d& box) {
+    for (size_t j = 0; j < objects.size(); ++j) {
+      if (static_cast<int>(j) == self || !objects[j].shape) continue;
+      const Eigen::AlignedBox3d bj = objects[j].shape->bounds(s.pose(static_cast<int>(j)));
+      const std::string pair = a + ":" + objects[j].name;
+      if (box_distance(box, bj) <= kNear) out.push_back("near:" + pair);
+      if (over(ref, box.min().z(), bj)) {
+        out.push_back("over:" + pair);
+        if (box.min().z() <= bj.max().z() + kAbove) out.push_back("above:" + pair);
+      }
+    }
+  };
+  relations("hand", -1, s.tcp(), Eigen::AlignedBox3d(s.tcp(), s.tcp()));
   for (size_t i = 0; i < objects.size(); ++i) {
-    if (!objects[i].shape || objects[i].fixture || static_cast<int>(i) == held) continue;
+    if (!objects[i].shape || objects[i].fixture) continue;
     const Pose& pi = s.pose(static_cast<int>(i));
     const Eigen::AlignedBox3d bi = objects[i].shape->bounds(pi);
+    relations(objects[i].name, static_cast<int>(i), pi.position, bi);
+    if (static_cast<int>(i) == held) continue;
     for (size_t j = 0; j < objects.size(); ++j) {
       if (i == j || !objects[j].shape) continue;
       const Pose& pj = s.pose(static_cast<int>(j));
       if (objects[j].shape->shape().hollow && objects[j].shape->contains(pj, pi.position))
         out.push_back("in:" + objects[i].name + ":" + objects[j].name);
       const Eigen::AlignedBox3d bj = objects[j].shape->bounds(pj);
-      const bool above =
-          bi.min().z() >= bj.max().z() - 1e-3 && bi.min().z() <= bj.max().z() + kOnTolerance;
-      const bool over = pi.position.x() >= bj.min().x() && pi.position.x() <= bj.max().x() &&
-                        pi.position.y() >= bj.min().y() && pi.position.y() <= bj.max().y();
-      if (above && over && !s.falling(static_cast<int>(i)))
+      const bool resting =
+          bi.min().z() >= bj.max().z() - kSlack && bi.min().z() <= bj.max().z() + kOnTolerance;
+      if (resting && over(pi.position, bi.min().z(), bj) && !s.falling(static_cast<int>(i)))
         out.push_back("on:" + objects[i].name + ":" + objects[j].name);
     }
   }
-  for (const auto& p : primitives_)
-    if (p.kind == PrimitiveKind::MoveTo && (s.tcp() - p.goal(s)).norm() < kAtTolerance)
-      out.push_back("at:" + p.action);
   return out;
 }
 

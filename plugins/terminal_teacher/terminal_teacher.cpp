@@ -5,7 +5,6 @@
 #include <iostream>
 #include <sstream>
 
-#include "ilbert/backend.hpp"
 #include "ilbert/demo_source.hpp"
 #include "ilbert/recording.hpp"
 #include "ilbert/teacher.hpp"
@@ -41,6 +40,7 @@ class TerminalTeacher : public Teacher {
     switch (q.kind) {
       case Question::Kind::ConfirmNextAction:
       case Question::Kind::ActionSucceeded:
+      case Question::Kind::Contradiction:
         a.yes = yes_no();
         break;
       case Question::Kind::ChooseAction:
@@ -137,8 +137,7 @@ class TerminalTeacher : public Teacher {
         req.demos_per_participant = demonstrations_;
         req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
         req.profile = profile_;
-        PoseFrame now;
-        if (ctx.backend) now = ctx.backend->observe(entities_);
+        PoseFrame now = ctx.view.poses;
         if (now.entities.empty() && !now.poses.empty()) now.entities = entities_;
         NoProgress quiet;
         return demonstrate_from(*ctx.demos, req, now, vary, keep, quiet);

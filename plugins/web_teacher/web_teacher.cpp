@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <set>
 
-#include "ilbert/backend.hpp"
 #include "ilbert/demo_source.hpp"
 #include "ilbert/dialogue.hpp"
 #include "ilbert/teacher.hpp"
@@ -35,6 +34,7 @@ class WebTeacher : public Teacher {
     switch (q.kind) {
       case Question::Kind::ConfirmNextAction:
       case Question::Kind::ActionSucceeded:
+      case Question::Kind::Contradiction:
         a.yes = r.yes;
         break;
       case Question::Kind::ChooseAction:
@@ -63,8 +63,7 @@ class WebTeacher : public Teacher {
     req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
     req.profile = r.profile.empty() ? profile_ : r.profile;
     req.actions = r.show;
-    PoseFrame now;
-    if (ctx.backend) now = ctx.backend->observe(entities_);
+    PoseFrame now = ctx.view.poses;
     if (now.entities.empty() && !now.poses.empty()) now.entities = entities_;
     const std::set<std::string> keep(r.keep.begin(), r.keep.end());
     NoProgress quiet;

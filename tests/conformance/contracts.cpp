@@ -269,7 +269,10 @@ TEST_CASE("a teacher answers every kind of question", "[teacher]") {
     backend->reset(1);
   }
   TeacherContext ctx;
-  ctx.backend = backend.get();
+  if (backend) {
+    ctx.view.poses = backend->observe(c.loaded->entity_names());
+    ctx.view.facts = backend->facts();
+  }
   ctx.scratch_dir = temp_dir("teacher");
   Question q;
   q.kind = Question::Kind::ConfirmNextAction;

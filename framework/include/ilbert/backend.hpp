@@ -42,8 +42,10 @@ class Backend : public Plugin {
   virtual double time() const = 0;
 
   /// Ground truth for simulated teachers and evaluations: symbolic facts of
-  /// the true state, e.g. "held:trash", "on:lid:trashcan", "in:trash:trashcan",
-  /// "at:move_to_trash" (the gripper is where that move action ends), "open".
+  /// the true state that a person at the table sees, computed from object and
+  /// hand poses only, e.g. "held:trash", "on:lid:trashcan", "in:trash:trashcan",
+  /// "near:hand:trash", "over:trash:trashcan", "open" (docs/refinement.md).
+  /// Never the robot's internals such as where its next move would end.
   /// A real robot knows none and returns an empty list.
   virtual std::vector<std::string> facts() const { return {}; }
 };

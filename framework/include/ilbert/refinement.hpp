@@ -87,6 +87,12 @@ class ModelStore {
   /// Returns false if there is nothing to undo.
   bool undo_last();
 
+  /// Reverts the change of `revision`, as a new "undo" record: its ranges go
+  /// back where no later change moved them on; a grow only if no later change
+  /// stands. Returns false if it cannot (unknown, already undone, an undo, or
+  /// a grow with later changes).
+  bool undo(long revision);
+
  private:
   void write_files();
   std::filesystem::path dir_;
@@ -142,6 +148,14 @@ struct RefinementReport {
   /// and in table's totals).
   int followed = 0;
   bool gave_up = false;  // max_changes reached
+  /// A user who can be wrong (docs/refinement.md): answers taken back (the
+  /// user's own undo, or the earlier answer of a contradiction that lost),
+  /// contradictions with earlier answers asked about, requests for an
+  /// action's info, and the time the robot waited for late answers.
+  int undone = 0;
+  int contradictions = 0;
+  int info_requests = 0;
+  double waited_s = 0;
   /// The dialogue of the last failure that no answer could resolve (it
   /// changed nothing, so it is not in the history), if the run ended so.
   std::vector<std::pair<std::string, std::string>> unresolved;

@@ -1,6 +1,7 @@
 // The model folder with its append-only history (history.jsonl).
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -342,30 +343,45 @@ bool ModelStore::undo_last() {
   std::set<long> undone;
   for (const auto& r : history_)
     if (r.failure == "undo") undone.insert(r.undoes);
-  for (auto it = history_.rbegin(); it != history_.rend(); ++it) {
-    if (it->failure == "undo" || undone.count(it->revision)) continue;
-    RefinementRecord u;
-    u.failure = "undo";
-    u.resolution = "undo";
-    u.undoes = it->revision;
-    u.action = it->action;
-    for (const auto& c : it->changes)
-      u.changes.push_back(RangeChange{c.action, c.side, c.feature, c.after, c.before});
-    if (!it->tree_after_xml.empty()) {
-      u.added_actions = it->added_actions;
-      u.added_sequences = it->added_sequences;
-      u.added_starts = it->added_starts;
-      u.tree_after_xml = it->tree_before_xml;
-      u.tree_before_xml = it->tree_after_xml;
-    }
-    RefinementRecord copy = u;
-    copy.revision = model_.revision + 1;
-    apply_record(model_, copy);
-    model_.revision -= 1;  // commit assigns it
-    commit(std::move(u));
-    return true;
-  }
+  for (auto it = history_.rbegin(); it != history_.rend(); ++it)
+    if (it->failure != "undo" && !undone.count(it->revision)) return undo(it->revision);
   return false;
+}
+
+bool ModelStore::undo(long revision) {
+  std::set<long> undone;
+  for (const auto& r : history_)
+    if (r.failure == "undo") undone.insert(r.undoes);
+  auto it = std::find_if(history_.begin(), history_.end(),
+                         [&](const RefinementRecord& r) { return r.revision == revision; });
+  if (it == history_.end() || it->failure == "undo" || undone.count(revision)) return false;
+  bool latest = true;  // no later change stands
+  for (auto later = it + 1; later != history_.end(); ++later)
+    latest = latest && (later->failure == "undo" || undone.count(later->revision) > 0);
+  // A grow replaced the tree: only the latest one can be taken back.
+  if (!it->tree_after_xml.empty() && !latest) return false;
+  RefinementRecord u;
+  u.failure = "undo";
+  u.resolution = "undo";
+  u.undoes = it->revision;
+  u.action = it->action;
+  // A range a later change moved on stays where that change put it.
+  for (const auto& c : it->changes)
+    if (*range_of(model_.model, c) == c.after)
+      u.changes.push_back(RangeChange{c.action, c.side, c.feature, c.after, c.before});
+  if (!it->tree_after_xml.empty()) {
+    u.added_actions = it->added_actions;
+    u.added_sequences = it->added_sequences;
+    u.added_starts = it->added_starts;
+    u.tree_after_xml = it->tree_before_xml;
+    u.tree_before_xml = it->tree_after_xml;
+  }
+  RefinementRecord copy = u;
+  copy.revision = model_.revision + 1;
+  apply_record(model_, copy);
+  model_.revision -= 1;  // commit assigns it
+  commit(std::move(u));
+  return true;
 }
 
 }  // namespace ilbert

@@ -8,6 +8,7 @@
 #include "ilbert/bt_export.hpp"
 #include "ilbert/features.hpp"
 #include "ilbert/refinement.hpp"
+#include "refinement/answer_log.hpp"
 #include "refinement/confirmed_motion.hpp"
 #include "refinement/tree_queries.hpp"
 #include "session/backend_runner.hpp"
@@ -55,9 +56,13 @@ struct Refiner::Run {
 
   std::vector<Range> domains;  // feature_domain per model feature: Alg. 3 stays inside
 
+  /// What the user sees: the entities' poses and the facts computed from
+  /// them; the backend itself (its primitives' goals) stays out of reach.
   TeacherContext teacher_context() {
     TeacherContext ctx;
-    ctx.backend = backend.get();
+    ctx.view.poses = backend->observe(pipeline.entity_names());
+    ctx.view.facts = backend->facts();
+    ctx.view.time = backend->time();
     ctx.demos = pipeline.stage("demos") ? &self.session_.demo_source() : nullptr;
     ctx.scratch_dir = self.store_.dir() / "extra_demos";
     return ctx;
@@ -66,19 +71,128 @@ struct Refiner::Run {
   std::vector<std::pair<std::string, std::string>>
       dialogue_so_far;  // of the failure being resolved
 
+  /// Thrown out of a dialogue when the user took back an answer whose change
+  /// is already undone: the tick loop ticks the model as it is now.
+  struct Restart {};
+
+  refine::AnswerLog answers;  // this run's, for the contradiction check
+  long dialogue = 0;          // the current dialogue's number
+
+  void note(RefinementRecord& rec, const std::string& q, const std::string& said) {
+    rec.dialogue.emplace_back(q, said);
+    dialogue_so_far.emplace_back(q, said);
+    spdlog::info("Q: {}  A: {}", q, said);
+  }
+
+  std::string info_of(const std::string& action) const {
+    const int p = pipeline.action_index(action);
+    return p >= 0 ? pipeline.actions[p].info : "";
+  }
+
+  /// A late answer: the robot holds still for `seconds` while the world goes
+  /// on (the clock counts against max_ticks), then looks again.
+  void wait(double seconds) {
+    const long n = std::lround(seconds / world->dt);
+    for (long i = 0; i < n; ++i) backend->step(world->dt);
+    tick += n;
+    report.waited_s += seconds;
+    world->observe(values, false);
+  }
+
+  /// Undoes the change of `revision` in the store and the running tree.
+  bool undo(long revision, RefinementRecord& rec) {
+    if (revision < 0 || !self.store_.undo(revision)) return false;
+    report.records.push_back(self.store_.history().back());
+    ++report.undone;
+    if (rec.changes.empty() && rec.tree_before_xml.empty()) snapshot = model.model;
+    follow.clear();
+    rebuild_executor();
+    return true;
+  }
+
+  /// "My previous answer was wrong": its change is undone, or, given in
+  /// this dialogue, the dialogue starts over; either way the tree is ticked
+  /// again (Restart).
+  void take_back_previous(RefinementRecord& rec) {
+    const refine::Said* prev = answers.last();
+    if (!prev) return;  // nothing said yet: the question stands
+    const long d = prev->dialogue, revision = prev->revision;
+    answers.forget(d);
+    if (d == dialogue) {
+      model.model = snapshot;  // nothing of this dialogue is committed
+      sync_tree_ranges(model.tree, model.model);
+      ++report.undone;
+      throw Restart{};
+    }
+    if (undo(revision, rec)) throw Restart{};
+  }
+
+  /// The user contradicts an earlier answer `e` with `s`: ask which stands.
+  /// Returns true if the new one does (the earlier one's change is undone).
+  bool new_answer_stands(const refine::Said& e, const refine::Said& s, RefinementRecord& rec) {
+    Question q;
+    q.kind = Question::Kind::Contradiction;
+    q.action = s.action;
+    q.earlier = e.text;
+    q.now = s.text;
+    q.text = "Earlier you answered " + e.text + "; now you answer " + s.text +
+             ", in a situation I cannot tell apart from that one. Does your new answer stand? "
+             "(no: the earlier one stands)";
+    q.feature_names = model.model.features;
+    q.feature_values = values;
+    const Answer a = self.teacher_.ask(q, teacher_context());
+    ++report.questions;
+    ++report.contradictions;
+    note(rec, q.text, a.yes ? "yes" : "no");
+    if (!a.yes) return false;
+    const long d = e.dialogue, revision = e.revision;
+    answers.forget(d);
+    undo(revision, rec);
+    return true;
+  }
+
+  /// One question to the user, with what a person may do instead of
+  /// answering: ask what the action does, take back their previous answer,
+  /// answer late; an answer contradicting an earlier one is asked about.
   Answer ask(Question q, RefinementRecord& rec) {
     q.feature_names = model.model.features;
     q.feature_values = values;
-    Answer a = self.teacher_.ask(q, teacher_context());
-    ++report.questions;
-    std::string said =
-        q.kind == Question::Kind::ChooseAction  ? (a.action.empty() ? "(none of these)" : a.action)
-        : q.kind == Question::Kind::Demonstrate ? std::to_string(a.demos.size()) + " demonstrations"
-                                                : (a.yes ? "yes" : "no");
-    rec.dialogue.emplace_back(q.text, said);
-    dialogue_so_far.emplace_back(q.text, said);
-    spdlog::info("Q: {}  A: {}", q.text, said);
-    return a;
+    for (int round = 0;; ++round) {
+      const bool last_round = round >= 4;  // a user who keeps stalling is taken at their word
+      Answer a = self.teacher_.ask(q, teacher_context());
+      ++report.questions;
+      if (a.delay_s > 0) wait(a.delay_s);
+      q.feature_values = values;
+      if (a.wants_info && !last_round) {
+        note(rec, q.text, "(what does " + q.action + " do?)");
+        ++report.info_requests;
+        q.infos = {info_of(q.action)};
+        q.text += " (" + q.action + ": " + q.infos.front() + ")";
+        continue;
+      }
+      if (a.undo_previous && !last_round) {
+        note(rec, q.text, "(my previous answer was wrong: undo it)");
+        take_back_previous(rec);
+        continue;
+      }
+      const std::string said =
+          q.kind == Question::Kind::ChooseAction
+              ? (a.action.empty() ? "(none of these)" : a.action)
+          : q.kind == Question::Kind::Demonstrate
+              ? std::to_string(a.demos.size()) + " demonstrations"
+              : (a.yes ? "yes" : "no");
+      note(rec, q.text, said);
+      if (auto s = refine::statement(q, a, said)) {
+        s->dialogue = dialogue;
+        const refine::Said* e = last_round ? nullptr : answers.contradicted(*s, model.model);
+        if (e && !new_answer_stands(*e, *s, rec)) {
+          q.withdrawn = said;  // the earlier answer stands: ask again
+          continue;
+        }
+        answers.add(std::move(*s));
+      }
+      return a;
+    }
   }
 
   RefinementRecord record(const std::string& failure, int action, const std::string& feature) {
@@ -186,6 +300,7 @@ struct Refiner::Run {
       rec.tree_after_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
     self.store_.commit(rec);
     report.records.push_back(self.store_.history().back());
+    answers.committed(dialogue, report.records.back().revision);
     rebuild_executor();
   }
 
@@ -376,6 +491,7 @@ struct Refiner::Run {
   bool follow_motion(int feature) {
     snapshot = model.model;
     dialogue_so_far.clear();
+    ++dialogue;
     ActionModel& a = model.model.actions[follow.action()];
     RefinementRecord rec = record("pre_condition", follow.action(), model.model.features[feature]);
     if (adapt_where(a.pre, a.name, "pre", rec,
@@ -392,6 +508,7 @@ struct Refiner::Run {
   bool resolve_failure(const TickReport& rep, int last_succeeded) {
     snapshot = model.model;
     dialogue_so_far.clear();
+    ++dialogue;
     // Blue: a post-condition not met after its action returned SUCCESS.
     if (last_succeeded >= 0 && !holds(model.model.actions[last_succeeded].post, values.data())) {
       const std::string name = model.model.actions[last_succeeded].name;
@@ -414,6 +531,7 @@ struct Refiner::Run {
       rec.resolution = "retry";
       self.store_.commit(rec);
       report.records.push_back(self.store_.history().back());
+      answers.committed(dialogue, report.records.back().revision);
       return retry(last_succeeded);
     }
     if (rep.failed_condition < 0) return false;
@@ -585,7 +703,14 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
           break;
         }
         const size_t before = run.report.records.size();
-        const bool fixed = run.resolve_failure(last, last_succeeded);
+        bool fixed = true;
+        try {
+          fixed = run.resolve_failure(last, last_succeeded);
+        } catch (const Run::Restart&) {
+          // The user took an answer back: tick the model as it is now. A
+          // dialogue started over counts like a change (max_changes).
+          if (run.report.records.size() == before) ++changes;
+        }
         changes += static_cast<int>(run.report.records.size() - before);
         if (!fixed) {
           run.report.unresolved = run.dialogue_so_far;

@@ -362,7 +362,7 @@ function renderQuestion() {
   } else failing.textContent = '';
   const box = $('answers');
   box.replaceChildren();
-  if (q.kind === 'confirm' || q.kind === 'succeeded') {
+  if (q.kind === 'confirm' || q.kind === 'succeeded' || q.kind === 'contradiction') {
     box.append(el('div', { class: 'row yesno' },
       el('button', { type: 'button', class: 'primary', 'data-answer': 'yes', onclick: () => sendAnswer(q, { yes: true }) }, 'Yes'),
       el('button', { type: 'button', 'data-answer': 'no', onclick: () => sendAnswer(q, { yes: false }) }, 'No')));
