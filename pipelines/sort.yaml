@@ -73,12 +73,12 @@ stages:
       # What a person at the table sees (Backend::facts, from poses only).
       expert:
         - {next: done, when: ["in:cube:bin_a", "in:can:bin_b", "!held:can"]}
-        - {next: "drop(object=can,bin=bin_b)", when: ["held:can", "over:can:bin_b"]}
+        - {next: "drop(object=can,bin=bin_b)", when: ["held:can", "clear_over:can:bin_b"]}
         - {next: "place(object=can,bin=bin_b)", when: ["held:can"]}
         - {next: "pick(object=can)", when: ["in:cube:bin_a", "near:hand:can"]}
         - {next: "pick(object=can)", when: ["in:cube:bin_a", "above:hand:can"]}
         - {next: "reach(object=can)", when: ["in:cube:bin_a"]}
-        - {next: "drop(object=cube,bin=bin_a)", when: ["held:cube", "over:cube:bin_a"]}
+        - {next: "drop(object=cube,bin=bin_a)", when: ["held:cube", "clear_over:cube:bin_a"]}
         - {next: "place(object=cube,bin=bin_a)", when: ["held:cube"]}
         - {next: "pick(object=cube)", when: ["near:hand:cube"]}
         - {next: "pick(object=cube)", when: ["above:hand:cube"]}

@@ -122,7 +122,7 @@ stages:
     params:
       # What a person at the table sees (Backend::facts, from poses only):
       # the hand at or right above the trash calls for a grasp, the trash
-      # held over the can's opening for the release (docs/refinement.md).
+      # held all over the can's opening for the release (docs/refinement.md).
       expert:
         - {next: done, when: ["in:trash:trashcan", "!held:trash"]}
         - {next: release_lid, when: ["held:lid", "over:lid:drop_off"]}
@@ -130,7 +130,7 @@ stages:
         - {next: grasp_lid, when: ["on:lid:trashcan", "near:hand:lid"]}
         - {next: grasp_lid, when: ["on:lid:trashcan", "above:hand:lid"]}
         - {next: move_to_lid, when: ["on:lid:trashcan"]}
-        - {next: release_trash, when: ["held:trash", "over:trash:trashcan"]}
+        - {next: release_trash, when: ["held:trash", "clear_over:trash:trashcan"]}
         - {next: move_to_trashcan, when: ["held:trash"]}
         - {next: grasp_trash, when: ["near:hand:trash"]}
         - {next: grasp_trash, when: ["above:hand:trash"]}

@@ -80,11 +80,11 @@ stages:
       # What a person at the table sees (Backend::facts, from poses only).
       expert:
         - {next: done, when: ["in:block:box", "in:can:box", "in:ball:box", "!held:block", "!held:can", "!held:ball"]}
-        - {next: "drop(object=block)", when: ["held:block", "over:block:box"]}
+        - {next: "drop(object=block)", when: ["held:block", "clear_over:block:box"]}
         - {next: "place(object=block)", when: ["held:block"]}
-        - {next: "drop(object=can)", when: ["held:can", "over:can:box"]}
+        - {next: "drop(object=can)", when: ["held:can", "clear_over:can:box"]}
         - {next: "place(object=can)", when: ["held:can"]}
-        - {next: "drop(object=ball)", when: ["held:ball", "over:ball:box"]}
+        - {next: "drop(object=ball)", when: ["held:ball", "clear_over:ball:box"]}
         - {next: "place(object=ball)", when: ["held:ball"]}
         - {next: "pick(object=block)", when: ["!in:block:box", "near:hand:block"]}
         - {next: "pick(object=block)", when: ["!in:block:box", "above:hand:block"]}

@@ -16,8 +16,11 @@ constexpr double kOnTolerance = 0.015;
 // near:A:B: A within a finger's width (3 cm) of B's surface (bounding box):
 // "the hand is at the trash", "block B is right at block A".
 constexpr double kNear = 0.03;
-// above:A:B: A over B's footprint, its bottom at most a hand's length (15 cm)
-// higher than B's top: "the hand is right above the trash".
+// over:A:B: A's centre (the hand: its grasp point) over B's footprint, A's
+// bottom not below B's top. above:A:B: over, and A's bottom at most a hand's
+// length (15 cm) higher than B's top: "the hand is right above the trash".
+// clear_over:A:B: over, and all of A's footprint over B's opening (inside a
+// hollow B's walls): "the trash is above the can's opening".
 constexpr double kAbove = 0.15;
 // A bottom this far below a top still counts as at its height (resting).
 constexpr double kSlack = 1e-3;
@@ -33,6 +36,16 @@ double box_distance(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) 
 bool over(const Eigen::Vector3d& ref, double bottom, const Eigen::AlignedBox3d& b) {
   return ref.x() >= b.min().x() && ref.x() <= b.max().x() && ref.y() >= b.min().y() &&
          ref.y() <= b.max().y() && bottom >= b.max().z() - kSlack;
+}
+/// A point (xy) over the opening of B (inside its walls): a circle for a
+/// cylinder, else B's bounding box, shrunk by the wall of a hollow B.
+bool over_opening(const Eigen::Vector3d& p, const Shape& shape, const Eigen::Vector3d& centre,
+                  const Eigen::AlignedBox3d& b) {
+  const double wall = shape.hollow ? shape.wall : 0.0;
+  if (shape.kind == Shape::Kind::Cylinder)
+    return (p - centre).head<2>().norm() <= shape.radius - wall;
+  return p.x() >= b.min().x() + wall && p.x() <= b.max().x() - wall &&
+         p.y() >= b.min().y() + wall && p.y() <= b.max().y() - wall;
 }
 }  // namespace
 
@@ -53,10 +66,17 @@ std::vector<std::string> SimTabletop::facts() const {
       const Eigen::AlignedBox3d bj = objects[j].shape->bounds(s.pose(static_cast<int>(j)));
       const std::string pair = a + ":" + objects[j].name;
       if (box_distance(box, bj) <= kNear) out.push_back("near:" + pair);
-      if (over(ref, box.min().z(), bj)) {
-        out.push_back("over:" + pair);
-        if (box.min().z() <= bj.max().z() + kAbove) out.push_back("above:" + pair);
-      }
+      if (!over(ref, box.min().z(), bj)) continue;
+      out.push_back("over:" + pair);
+      if (box.min().z() <= bj.max().z() + kAbove) out.push_back("above:" + pair);
+      // clear_over: all of A's footprint over B's opening (it drops in clean).
+      const Shape& sj = objects[j].shape->shape();
+      const Eigen::Vector3d cj = s.pose(static_cast<int>(j)).position + sj.offset;
+      bool clear = true;
+      for (double x : {box.min().x(), box.max().x()})
+        for (double y : {box.min().y(), box.max().y()})
+          clear = clear && over_opening(Eigen::Vector3d(x, y, 0), sj, cj, bj);
+      if (clear) out.push_back("clear_over:" + pair);
     }
   };
   relations("hand", -1, s.tcp(), Eigen::AlignedBox3d(s.tcp(), s.tcp()));
