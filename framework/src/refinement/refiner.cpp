@@ -63,6 +63,9 @@ struct Refiner::Run {
     ctx.view.poses = backend->observe(pipeline.entity_names());
     ctx.view.facts = backend->facts();
     ctx.view.time = backend->time();
+    std::string seen;
+    for (const auto& f : ctx.view.facts) seen += " " + f;
+    spdlog::info("the user sees:{}", seen);
     ctx.demos = pipeline.stage("demos") ? &self.session_.demo_source() : nullptr;
     ctx.scratch_dir = self.store_.dir() / "extra_demos";
     return ctx;
