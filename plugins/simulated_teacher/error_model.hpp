@@ -41,8 +41,7 @@ class ErrorModel {
     rng_.seed(seed);
   }
 
-  double confusion_rate = 0, wrong_success_rate = 0, late_rate = 0, info_rate = 0,
-         notice_rate = 0;
+  double confusion_rate = 0, wrong_success_rate = 0, late_rate = 0, info_rate = 0, notice_rate = 0;
   std::pair<double, double> late_s{0, 0};
   std::vector<std::pair<std::string, std::string>> pairs;
 
@@ -71,7 +70,11 @@ class ErrorModel {
 
   /// The user noticed a slip about `action`: from now on they answer about
   /// it with care (no mix-up, no wrong "it succeeded").
-  void learned(const std::string& action) { careful_.insert(action); }
+  void learned(const std::string& action) {
+    careful_.insert(action);
+    for (const auto& [x, y] : pairs)  // a mix-up noticed: both of its actions
+      if (x == action || y == action) careful_.insert({x, y});
+  }
   bool careful_about(const std::string& action) const { return careful_.count(action) > 0; }
 
  private:
@@ -81,8 +84,8 @@ class ErrorModel {
     if (!n.IsSequence()) return n.as<double>();
     const double lo = n[0].as<double>(), hi = n[1].as<double>();
     if (lo > hi)
-      throw InputError(where, std::string("simulated_teacher: ") + key +
-                                  " is a rate or [lo, hi] with lo <= hi");
+      throw InputError(
+          where, std::string("simulated_teacher: ") + key + " is a rate or [lo, hi] with lo <= hi");
     return std::uniform_real_distribution<double>(lo, hi)(who);
   }
 

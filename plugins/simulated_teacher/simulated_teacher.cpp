@@ -12,9 +12,9 @@
 #include <algorithm>
 #include <set>
 
+#include "error_model.hpp"
 #include "ilbert/demo_source.hpp"
 #include "ilbert/teacher.hpp"
-#include "error_model.hpp"
 
 namespace {
 
@@ -71,6 +71,7 @@ class SimulatedTeacher : public Teacher {
       // new answer stands unless it was the slip.
       Answer a;
       a.yes = !last_slip_;
+      if (last_slip_) errors_.learned(last_slip_action_);  // noticed: no more slips there
       last_slip_ = false;
       return a;
     }
@@ -200,8 +201,8 @@ class SimulatedTeacher : public Teacher {
   bool vary_scene_ = true;
   std::uint64_t seed_ = 1;
   int asked_ = 0;
-  bool last_slip_ = false;         // the previous answer was not what the user saw
-  std::string last_slip_action_;   // the action that answer was about
+  bool last_slip_ = false;        // the previous answer was not what the user saw
+  std::string last_slip_action_;  // the action that answer was about
   std::vector<std::string> entities_;
   std::vector<std::string> hand_;  // the pipeline's hand entities
 };

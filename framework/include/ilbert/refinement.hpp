@@ -156,6 +156,9 @@ struct RefinementReport {
   int contradictions = 0;
   int info_requests = 0;
   double waited_s = 0;
+  /// The questions and answers of dialogues the user started over by taking
+  /// an answer back before anything was committed (so in no record).
+  std::vector<std::pair<std::string, std::string>> taken_back;
   /// The dialogue of the last failure that no answer could resolve (it
   /// changed nothing, so it is not in the history), if the run ended so.
   std::vector<std::pair<std::string, std::string>> unresolved;

@@ -50,8 +50,8 @@ const Said* AnswerLog::contradicted(const Said& s, const TaskModel& model) const
   for (auto it = said_.rbegin(); it != said_.rend(); ++it) {
     const Said& e = *it;
     if (e.dialogue == s.dialogue) continue;  // one dialogue's answers build on each other
-    const bool clash = (e.action == s.action && e.next != s.next) ||
-                       (e.next && s.next && e.action != s.action);
+    const bool clash =
+        (e.action == s.action && e.next != s.next) || (e.next && s.next && e.action != s.action);
     if (clash && equivalent(model, e.values, s.values)) return &e;
   }
   return nullptr;

@@ -32,8 +32,7 @@ std::optional<Said> statement(const Question& q, const Answer& a, const std::str
 /// action's pre- and post-condition, the goal) holds in both or in neither:
 /// the model cannot tell them apart, so no tree grown from it can act on
 /// two different answers there.
-bool equivalent(const TaskModel& model, const std::vector<double>& a,
-                const std::vector<double>& b);
+bool equivalent(const TaskModel& model, const std::vector<double>& a, const std::vector<double>& b);
 
 class AnswerLog {
  public:

@@ -122,6 +122,7 @@ struct Refiner::Run {
     const long d = prev->dialogue, revision = prev->revision;
     answers.forget(d);
     if (d == dialogue) {
+      report.taken_back.insert(report.taken_back.end(), rec.dialogue.begin(), rec.dialogue.end());
       model.model = snapshot;  // nothing of this dialogue is committed
       sync_tree_ranges(model.tree, model.model);
       ++report.undone;
@@ -178,12 +179,11 @@ struct Refiner::Run {
         take_back_previous(rec);
         continue;
       }
-      const std::string said =
-          q.kind == Question::Kind::ChooseAction
-              ? (a.action.empty() ? "(none of these)" : a.action)
-          : q.kind == Question::Kind::Demonstrate
-              ? std::to_string(a.demos.size()) + " demonstrations"
-              : (a.yes ? "yes" : "no");
+      const std::string said = q.kind == Question::Kind::ChooseAction
+                                   ? (a.action.empty() ? "(none of these)" : a.action)
+                               : q.kind == Question::Kind::Demonstrate
+                                   ? std::to_string(a.demos.size()) + " demonstrations"
+                                   : (a.yes ? "yes" : "no");
       note(rec, q.text, said);
       if (auto s = refine::statement(q, a, said)) {
         s->dialogue = dialogue;
