@@ -106,8 +106,19 @@ class SimulatedTeacher : public Teacher {
   }
 
  private:
+  /// `next` comes before `action` in a sequence the user knows: what
+  /// `action` achieved is undone (the trash missed the can).
+  bool before(const std::string& next, const std::string& action) const {
+    for (const auto& seq : sequences_) {
+      const auto n = std::find(seq.begin(), seq.end(), next);
+      const auto a = std::find(seq.begin(), seq.end(), action);
+      if (n != seq.end() && a != seq.end() && n < a) return true;
+    }
+    return false;
+  }
+
   /// What the user says if `next` is the action they believe right now.
-  static Answer answer_for(const Question& q, const std::string& next) {
+  Answer answer_for(const Question& q, const std::string& next) const {
     Answer a;
     switch (q.kind) {
       case Question::Kind::ConfirmNextAction:
@@ -120,8 +131,9 @@ class SimulatedTeacher : public Teacher {
           a.action = next;
         break;
       case Question::Kind::ActionSucceeded:
-        // It succeeded if the user would not do it again now.
-        a.yes = next != q.action;
+        // It succeeded if the user would neither do it again now nor go
+        // back to an earlier step of the task.
+        a.yes = next != q.action && !before(next, q.action);
         break;
       default:
         break;

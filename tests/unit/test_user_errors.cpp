@@ -21,7 +21,9 @@ namespace {
 // The teacher's context has no way to reach the backend (its primitives'
 // goals are the robot's internals).
 template <class T>
-constexpr bool reaches_backend = requires(T t) { t.backend; };
+constexpr bool reaches_backend = requires(T t) {
+  t.backend;
+};
 static_assert(!reaches_backend<TeacherContext>);
 
 /// The trash pipeline with `teacher` lines added to its teacher's params and
@@ -214,7 +216,8 @@ TEST_CASE("the engine answers an info request and waits for a late answer", "[re
     if (d[i].second.rfind("(what does", 0) == 0) {
       REQUIRE(i + 1 < d.size());
       // Asked again with the action's info line.
-      shown = shown || d[i + 1].first.find("Move the open gripper to the trash") != std::string::npos;
+      shown =
+          shown || d[i + 1].first.find("Move the open gripper to the trash") != std::string::npos;
     } else {
       ++answers;
     }
