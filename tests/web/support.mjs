@@ -107,13 +107,15 @@ export async function screenshot(page, name) {
 // under the top view), the same rules as the pipeline's simulated teacher.
 const EXPERT = [
   ['done', ['in:trash:trashcan', '!held:trash']],
-  ['release_lid', ['held:lid', 'at:move_to_drop_off']],
+  ['release_lid', ['held:lid', 'over:lid:drop_off']],
   ['move_to_drop_off', ['held:lid']],
-  ['grasp_lid', ['on:lid:trashcan', 'at:move_to_lid']],
+  ['grasp_lid', ['on:lid:trashcan', 'near:hand:lid']],
+  ['grasp_lid', ['on:lid:trashcan', 'above:hand:lid']],
   ['move_to_lid', ['on:lid:trashcan']],
-  ['release_trash', ['held:trash', 'at:move_to_trashcan']],
+  ['release_trash', ['held:trash', 'clear_over:trash:trashcan']],
   ['move_to_trashcan', ['held:trash']],
-  ['grasp_trash', ['at:move_to_trash']],
+  ['grasp_trash', ['near:hand:trash']],
+  ['grasp_trash', ['above:hand:trash']],
   ['move_to_trash', []],
 ];
 const SEQUENCES = [
@@ -132,7 +134,13 @@ export function decide(q, facts) {
   const next = rule ? rule[0] : 'done';
   switch (q.kind) {
     case 'confirm': return { button: next === (q.action || 'done') ? 'yes' : 'no' };
-    case 'succeeded': return { button: next !== q.action ? 'yes' : 'no' };
+    case 'succeeded': {
+      // Not if it must run again, nor if the task went back to an earlier step.
+      const back = SEQUENCES.some((seq) => seq.includes(next) && seq.includes(q.action) &&
+        seq.indexOf(next) < seq.indexOf(q.action));
+      return { button: next !== q.action && !back ? 'yes' : 'no' };
+    }
+    case 'contradiction': return { button: 'yes' };  // looking again: the new answer stands
     case 'choose':
       if (next === 'done') return { button: 'done' };
       return { button: q.options.some((o) => o.name === next) ? next : 'none' };

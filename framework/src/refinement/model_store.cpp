@@ -177,6 +177,18 @@ Range* range_of(TaskModel& m, const RangeChange& c) {
   return &cond->range;
 }
 
+/// The range a change names as the model has it now, or null (no such
+/// action, feature or condition); unlike range_of it adds nothing.
+const Range* current_range(const TaskModel& m, const RangeChange& c) {
+  auto it = std::find(m.features.begin(), m.features.end(), c.feature);
+  if (it == m.features.end()) return nullptr;
+  const ActionModel* a = c.side == "goal" ? nullptr : m.find_action(c.action);
+  if (c.side != "goal" && !a) return nullptr;
+  const ConditionSet& set = c.side == "goal" ? m.goal : c.side == "pre" ? a->pre : a->post;
+  const Condition* cond = find_condition(set, static_cast<int>(it - m.features.begin()));
+  return cond ? &cond->range : nullptr;
+}
+
 std::vector<std::string> action_names(const TaskModel& m) {
   std::vector<std::string> n;
   for (const auto& a : m.actions) n.push_back(a.name);
@@ -365,10 +377,13 @@ bool ModelStore::undo(long revision) {
   u.resolution = "undo";
   u.undoes = it->revision;
   u.action = it->action;
-  // A range a later change moved on stays where that change put it.
-  for (const auto& c : it->changes)
-    if (*range_of(model_.model, c) == c.after)
+  // A range a later change moved on stays where that change put it (and one
+  // of an action a later undo took out goes with it).
+  for (const auto& c : it->changes) {
+    const Range* now = current_range(model_.model, c);
+    if (now && *now == c.after)
       u.changes.push_back(RangeChange{c.action, c.side, c.feature, c.after, c.before});
+  }
   if (!it->tree_after_xml.empty()) {
     u.added_actions = it->added_actions;
     u.added_sequences = it->added_sequences;
