@@ -14,18 +14,24 @@ entities:
   objects: [trash, trashcan, lid]
   hand: [hand.wrist, hand.thumb, hand.index]
 
-# The six condition features of Table 3, then the classifier's and the
-# success check's.
+# The six condition features of Table 3 (three of them also the
+# classifier's), then the classifier's own (those of
+# trash_disposal_classifier.yaml, for the study's segmenter) and the success
+# check's.
 features:
   - {name: dis_xy_trashcan_lid, kind: distance_xy, of: [trashcan, lid]}
   - {name: dis_xy_trash_trashcan, kind: distance_xy, of: [trash, trashcan]}
   - {name: dis_z_trash_trashcan, kind: distance_z, of: [trash, trashcan]}
-  - {name: dis_hand_trash, kind: distance, of: [hand.wrist, trash]}
+  - {name: dis_hand_trash, kind: distance, of: [hand.wrist, trash], use: both}
   # tau(f) is unspecified for the finger distance in the paper (§3.2.1: 1.5 cm
   # for all other features). 5 mm: wider than the 5-frame-smoothed tracking
   # noise of the landmarks, far narrower than any grasp.
-  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.005}
-  - {name: dis_hand_lid, kind: distance, of: [hand.wrist, lid]}
+  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.005, use: both}
+  - {name: dis_hand_lid, kind: distance, of: [hand.wrist, lid], use: both}
+  - {name: dis_hand_trashcan, kind: distance, of: [hand.wrist, trashcan], use: classifier}
+  - {name: dis_trash_trashcan, kind: distance, of: [trash, trashcan], use: classifier}
+  - {name: dis_trash_lid, kind: distance, of: [trash, lid], use: classifier}
+  - {name: dis_trashcan_lid, kind: distance, of: [trashcan, lid], use: classifier}
   - {name: vel_trash, kind: velocity, of: [trash], use: classifier}
   - {name: trash_in_trashcan, kind: containment, of: [trash, trashcan], use: check}
 
@@ -169,3 +175,17 @@ scenarios:
     backend:
       disturbances:
         - {kind: take_grasped, during: move_to_trashcan, after_s: 0.4}
+
+# The paper's study (§4.3) in simulation: `ilbert eval study` (docs/results.md).
+study:
+  # The simulated participants' profile (docs/simulator.md). `pilot` until
+  # the humanlike demonstrator is merged, then `humanlike`.
+  profile: pilot
+  demos_per_participant: 3
+  # Tables 1-2 and Figure 7A: trained leave-one-participant-out on the
+  # classifier features above; the paper's best model.
+  segmenter: {plugin: opencv_ml_window, params: {classifier: svm_poly3}}
+  # Table 2: the pilot study's 22 participants added to the main study's.
+  extended_participants: 22
+  reactivity: {scenario: reactivity_drop, trials: 1}
+  extension: {scenario: lid_on_can}

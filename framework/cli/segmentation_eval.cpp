@@ -151,106 +151,125 @@ nlohmann::json scores_json(const FrameScores& s) {
 
 }  // namespace
 
+FoldData fold_data(const Pipeline& p, const std::vector<LabelledDemo>& demos) {
+  FoldData d;
+  for (const auto& a : p.actions) d.classes.push_back(a.name);
+  const std::string idle_name = idle_class_of(p);
+  if (std::find(d.classes.begin(), d.classes.end(), idle_name) == d.classes.end())
+    d.classes.push_back(idle_name);
+  d.idle = static_cast<int>(std::find(d.classes.begin(), d.classes.end(), idle_name) -
+                            d.classes.begin());
+  for (const auto& demo : demos) {
+    if (std::find(d.participants.begin(), d.participants.end(), demo.series.participant) ==
+        d.participants.end())
+      d.participants.push_back(demo.series.participant);
+    d.truth.push_back(
+        labels_of(demo.series.labels, demo.series.features.frames(), d.classes, d.idle));
+    Segmentation actions;
+    for (const auto& s : demo.series.labels)
+      if (s.action != idle_name) actions.push_back(s);
+    d.truth_sequence.push_back(action_sequence(actions));
+  }
+  return d;
+}
+
+FoldEvaluation evaluate_fold(const Pipeline& p, const PluginRegistry& registry,
+                             const std::vector<LabelledDemo>& demos, const FoldData& data,
+                             const std::string& model, const std::string& held_out, int train_demos,
+                             const fs::path& model_file) {
+  const size_t k = data.classes.size();
+  FoldEvaluation fold;
+  fold.train = fold.test = fold.decoded = Confusion(k, std::vector<long>(k, 0));
+  std::vector<LabelledSeries> training;
+  std::map<std::string, int> used;  // training participant -> demos in the train columns
+  std::vector<size_t> train_columns;
+  for (size_t i = 0; i < demos.size(); ++i) {
+    if (demos[i].series.participant == held_out) continue;
+    training.push_back(demos[i].series);
+    if (used[demos[i].series.participant]++ < train_demos) train_columns.push_back(i);
+  }
+  YAML::Node overrides;
+  overrides["classifier"] = model;
+  overrides["model_file"] = untrained_model_file();
+  overrides["decoder"] = "viterbi";
+  auto decoded = make_trainable_segmenter(p, registry, overrides);
+  const auto started = std::chrono::steady_clock::now();
+  decoded->train(training);
+  fold.train_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  decoded->save(model_file);
+  overrides["decoder"] = "argmax";
+  auto argmax = make_trainable_segmenter(p, registry, overrides);
+  argmax->load(model_file);
+
+  for (size_t i : train_columns) {
+    Recording r;
+    r.dir = demos[i].id;
+    const auto& f = demos[i].series.features;
+    add(fold.train, data.truth[i],
+        labels_of(argmax->segment(f, r), f.frames(), data.classes, data.idle));
+  }
+  for (size_t i = 0; i < demos.size(); ++i) {
+    if (demos[i].series.participant != held_out) continue;
+    Recording r;
+    r.dir = demos[i].id;
+    const auto& f = demos[i].series.features;
+    Segmentation by_argmax = argmax->segment(f, r);
+    Segmentation by_decoder = decoded->segment(f, r);
+    add(fold.test, data.truth[i], labels_of(by_argmax, f.frames(), data.classes, data.idle));
+    add(fold.decoded, data.truth[i], labels_of(by_decoder, f.frames(), data.classes, data.idle));
+    ++fold.demos;
+    fold.exact_argmax += action_sequence(by_argmax) == data.truth_sequence[i];
+    fold.exact_decoded += action_sequence(by_decoder) == data.truth_sequence[i];
+    fold.held_out.push_back(i);
+    fold.by_argmax.push_back(std::move(by_argmax));
+    fold.by_decoder.push_back(std::move(by_decoder));
+  }
+  std::error_code ec;
+  fs::remove(model_file, ec);
+  return fold;
+}
+
 Evaluation evaluate_segmentation(const Pipeline& p, const PluginRegistry& registry,
                                  const std::vector<LabelledDemo>& demos, const EvalOptions& options,
                                  Progress& progress) {
   Evaluation e;
-  for (const auto& a : p.actions) e.classes.push_back(a.name);
-  const std::string idle_name = idle_class_of(p);
-  if (std::find(e.classes.begin(), e.classes.end(), idle_name) == e.classes.end())
-    e.classes.push_back(idle_name);
-  const int idle = static_cast<int>(std::find(e.classes.begin(), e.classes.end(), idle_name) -
-                                    e.classes.begin());
+  const FoldData data = fold_data(p, demos);
+  e.classes = data.classes;
   const size_t k = e.classes.size();
-  std::vector<std::string> participants;
-  for (const auto& d : demos) {
-    if (std::find(participants.begin(), participants.end(), d.series.participant) ==
-        participants.end())
-      participants.push_back(d.series.participant);
-    e.frames += d.series.features.frames();
-  }
-  if (participants.size() < 2)
+  for (const auto& d : demos) e.frames += d.series.features.frames();
+  if (data.participants.size() < 2)
     throw InputError("eval segmentation: leave-one-participant-out needs at least 2 participants");
-  e.participants = static_cast<int>(participants.size());
+  e.participants = static_cast<int>(data.participants.size());
   e.demonstrations = static_cast<int>(demos.size());
-  std::vector<std::vector<int>> truth;
-  std::vector<std::vector<std::string>> truth_sequence;
-  for (const auto& d : demos) {
-    truth.push_back(labels_of(d.series.labels, d.series.features.frames(), e.classes, idle));
-    Segmentation actions;
-    for (const auto& s : d.series.labels)
-      if (s.action != idle_name) actions.push_back(s);
-    truth_sequence.push_back(action_sequence(actions));
-  }
   fs::create_directories(options.scratch);
   const fs::path fold_model = options.scratch / "fold_model.yml";
-  const long steps = static_cast<long>(options.models.size() * participants.size());
+  const long steps = static_cast<long>(options.models.size() * data.participants.size());
   long step = 0;
   for (const auto& model : options.models) {
     ModelEvaluation m;
     m.model = model;
     m.confusion_argmax = m.confusion_decoded = Confusion(k, std::vector<long>(k, 0));
     int exact_argmax = 0, exact_decoded = 0, people_argmax = 0, people_decoded = 0;
-    for (const auto& held_out : participants) {
-      std::vector<LabelledSeries> training;
-      std::map<std::string, int> used;  // training participant -> demos in the train columns
-      std::vector<size_t> train_columns;
-      for (size_t i = 0; i < demos.size(); ++i) {
-        if (demos[i].series.participant == held_out) continue;
-        training.push_back(demos[i].series);
-        if (used[demos[i].series.participant]++ < options.train_demos) train_columns.push_back(i);
-      }
-      YAML::Node overrides;
-      overrides["classifier"] = model;
-      overrides["model_file"] = untrained_model_file();
-      overrides["decoder"] = "viterbi";
-      auto decoded = make_trainable_segmenter(p, registry, overrides);
-      const auto started = std::chrono::steady_clock::now();
-      decoded->train(training);
-      m.train_seconds +=
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-      decoded->save(fold_model);
-      overrides["decoder"] = "argmax";
-      auto argmax = make_trainable_segmenter(p, registry, overrides);
-      argmax->load(fold_model);
-
-      Confusion train_c(k, std::vector<long>(k, 0)), test_c = train_c, decoded_c = train_c;
-      for (size_t i : train_columns) {
-        Recording r;
-        r.dir = demos[i].id;
-        const auto& f = demos[i].series.features;
-        add(train_c, truth[i], labels_of(argmax->segment(f, r), f.frames(), e.classes, idle));
-      }
-      bool all_argmax = true, all_decoded = true;
-      for (size_t i = 0; i < demos.size(); ++i) {
-        if (demos[i].series.participant != held_out) continue;
-        Recording r;
-        r.dir = demos[i].id;
-        const auto& f = demos[i].series.features;
-        const Segmentation by_argmax = argmax->segment(f, r);
-        const Segmentation by_decoder = decoded->segment(f, r);
-        add(test_c, truth[i], labels_of(by_argmax, f.frames(), e.classes, idle));
-        add(decoded_c, truth[i], labels_of(by_decoder, f.frames(), e.classes, idle));
-        const bool a = action_sequence(by_argmax) == truth_sequence[i];
-        const bool d = action_sequence(by_decoder) == truth_sequence[i];
-        exact_argmax += a;
-        exact_decoded += d;
-        all_argmax = all_argmax && a;
-        all_decoded = all_decoded && d;
-      }
-      people_argmax += all_argmax;
-      people_decoded += all_decoded;
-      accumulate(m.train, frame_scores(train_c));
-      accumulate(m.test, frame_scores(test_c));
-      accumulate(m.test_decoded, frame_scores(decoded_c));
+    for (const auto& held_out : data.participants) {
+      const FoldEvaluation fold =
+          evaluate_fold(p, registry, demos, data, model, held_out, options.train_demos, fold_model);
+      m.train_seconds += fold.train_seconds;
+      exact_argmax += fold.exact_argmax;
+      exact_decoded += fold.exact_decoded;
+      people_argmax += fold.exact_argmax == fold.demos;
+      people_decoded += fold.exact_decoded == fold.demos;
+      accumulate(m.train, frame_scores(fold.train));
+      accumulate(m.test, frame_scores(fold.test));
+      accumulate(m.test_decoded, frame_scores(fold.decoded));
       for (size_t t = 0; t < k; ++t)
         for (size_t q = 0; q < k; ++q) {
-          m.confusion_argmax[t][q] += test_c[t][q];
-          m.confusion_decoded[t][q] += decoded_c[t][q];
+          m.confusion_argmax[t][q] += fold.test[t][q];
+          m.confusion_decoded[t][q] += fold.decoded[t][q];
         }
       progress.update("folds (" + model + ")", ++step, steps);
     }
-    const double folds = static_cast<double>(participants.size());
+    const double folds = static_cast<double>(data.participants.size());
     divide(m.train, folds);
     divide(m.test, folds);
     divide(m.test_decoded, folds);
@@ -261,8 +280,6 @@ Evaluation evaluate_segmentation(const Pipeline& p, const PluginRegistry& regist
     m.participants_decoded = people_decoded / folds;
     e.models.push_back(std::move(m));
   }
-  std::error_code ec;
-  fs::remove(fold_model, ec);
   return e;
 }
 

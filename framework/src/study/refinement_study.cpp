@@ -1,6 +1,7 @@
 // The refinement study of §4.3 (Table 4) on simulated users.
 #include "ilbert/files.hpp"
 #include "ilbert/refinement.hpp"
+#include "ilbert/study.hpp"
 
 namespace ilbert {
 
@@ -18,16 +19,19 @@ void add_table(ChangeTable& sum, const ChangeTable& t) {
   sum.followed_total += t.followed_total;
 }
 
-/// One refined execution by simulated user `user` from start state `seed`.
-StudyRun refined_run(Session& session, const std::filesystem::path& model, const StudyOptions& o,
-                     std::uint64_t user, std::uint64_t seed, ChangeTable& sum) {
+}  // namespace
+
+StudyRun refined_run(Session& session, const std::filesystem::path& model,
+                     const std::string& teacher_name, const std::string& scenario,
+                     std::uint64_t user, std::uint64_t seed, ChangeTable& sum,
+                     RefinementReport* report) {
   ModelStore store = ModelStore::open(model, session.pipeline());
-  auto teacher = session.make_teacher(o.teacher, o.scenario, user);  // one user per seed
+  auto teacher = session.make_teacher(teacher_name, scenario, user);  // one user per seed
   Refiner refiner(session, store, *teacher);
   ExecuteOptions eo;
-  eo.scenario = o.scenario;
+  eo.scenario = scenario;
   eo.seed = seed;
-  const RefinementReport r = refiner.execute(eo);
+  RefinementReport r = refiner.execute(eo);
   add_table(sum, r.table);
   StudyRun run;
   run.seed = seed;
@@ -37,10 +41,9 @@ StudyRun refined_run(Session& session, const std::filesystem::path& model, const
   run.followed = r.table.followed_total;
   run.questions = r.questions;
   run.failure = r.execution.success ? "" : r.execution.failure;
+  if (report) *report = std::move(r);
   return run;
 }
-
-}  // namespace
 
 int StudyResult::successes(const std::vector<StudyRun>& runs) const {
   int n = 0;
@@ -82,9 +85,10 @@ StudyResult run_refinement_study(Session& session, const StudyOptions& o) {
     req.demos_per_participant = session.pipeline().demos_per_participant;
     req.seed = seed;
     save_model(session.learn(session.prepare_all(session.make_demos(req))), dir / "model");
-    result.first.push_back(refined_run(session, dir / "model", o, seed, seed, result.first_table));
-    result.second.push_back(
-        refined_run(session, dir / "model", o, seed, seed + o.second_offset, result.second_table));
+    result.first.push_back(
+        refined_run(session, dir / "model", o.teacher, o.scenario, seed, seed, result.first_table));
+    result.second.push_back(refined_run(session, dir / "model", o.teacher, o.scenario, seed,
+                                        seed + o.second_offset, result.second_table));
   }
   return result;
 }

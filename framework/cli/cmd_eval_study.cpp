@@ -1,0 +1,473 @@
+// ilbert eval study | eval merge: the paper's study (§4.3) in simulation.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "commands.hpp"
+#include "ilbert/files.hpp"
+#include "ilbert/study.hpp"
+#include "segmentation_eval.hpp"
+
+namespace ilbert::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// What `eval study` writes into --out; --force removes these and nothing else.
+const std::vector<std::string> kOutputs = {"results.md", "results.json", "figure7a.svg",
+                                           "table4.svg", "figure10.svg", "work"};
+
+void prepare_study_out(const fs::path& dir, bool force) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return;
+  if (!fs::is_directory(dir, ec))
+    throw InputError(SourceLocation{dir.string()}, "--out must be a folder, this is a file");
+  std::vector<fs::path> entries;
+  for (const auto& e : fs::directory_iterator(dir, ec)) entries.push_back(e.path());
+  if (entries.empty()) return;
+  if (!force)
+    throw InputError(SourceLocation{dir.string()},
+                     "--out is not empty (an earlier `ilbert eval study`?); pass --force to "
+                     "replace what it wrote, or choose a new folder");
+  std::sort(entries.begin(), entries.end());
+  for (const auto& e : entries)
+    if (std::find(kOutputs.begin(), kOutputs.end(), e.filename().string()) == kOutputs.end())
+      throw InputError(SourceLocation{e.string()},
+                       "not written by `ilbert eval study`: --force removes only what it writes; "
+                       "nothing was removed");
+  for (const auto& e : entries) fs::remove_all(e);
+}
+
+/// "K/N" with 1 <= K <= N.
+std::pair<int, int> parse_shard(const std::string& s) {
+  const auto slash = s.find('/');
+  int k = 0, n = 0;
+  try {
+    std::size_t used = 0;
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    k = std::stoi(s.substr(0, slash), &used);
+    if (used != slash) throw std::invalid_argument("trailing");
+    n = std::stoi(s.substr(slash + 1), &used);
+    if (used != s.size() - slash - 1) throw std::invalid_argument("trailing");
+  } catch (const std::exception&) {
+    throw InputError("--shard '" + s + "': expected K/N, e.g. 1/2");
+  }
+  if (n < 1 || k < 1 || k > n)
+    throw InputError("--shard '" + s + "': needs 1 <= K <= N");
+  return {k, n};
+}
+
+/// "p01" -> 0, in the demo source's numbering; order by (length, name) so
+/// p100 follows p99.
+std::vector<std::string> participant_order(const std::vector<LabelledDemo>& demos) {
+  std::set<std::string> ids;
+  for (const auto& d : demos) ids.insert(d.series.participant);
+  std::vector<std::string> out(ids.begin(), ids.end());
+  std::sort(out.begin(), out.end(), [](const std::string& a, const std::string& b) {
+    return a.size() != b.size() ? a.size() < b.size() : a < b;
+  });
+  return out;
+}
+
+Segmentation actions_only(const Segmentation& s, const Pipeline& p) {
+  Segmentation out;
+  for (const auto& seg : s)
+    if (p.action_index(seg.action) >= 0) out.push_back(seg);
+  return out;
+}
+
+std::string first_line(const std::string& s) {
+  const std::string line = s.substr(0, s.find('\n'));
+  return line.size() > 160 ? line.substr(0, 157) + "..." : line;
+}
+
+struct Learned {
+  std::optional<LearnedModel> model;
+  std::string reason;  // why not
+};
+
+/// Alg. 1 + Alg. 2 on `demos`; the tree must hold every demonstrated action.
+Learned learn_checked(Session& session, const std::vector<Demonstration>& demos,
+                      const std::set<std::string>& demonstrated) {
+  Learned out;
+  try {
+    LearnedModel m = session.learn(demos);
+    std::set<std::string> in_tree;
+    for (const auto& n : m.tree.nodes)
+      if (n.kind == NodeKind::Action) in_tree.insert(n.action_name);
+    for (const auto& a : demonstrated)
+      if (!in_tree.count(a)) {
+        out.reason = "the tree has no " + a;
+        return out;
+      }
+    out.model = std::move(m);
+  } catch (const std::exception& e) {  // PlanningError, an InputError of the learner
+    out.reason = first_line(e.what());
+  }
+  return out;
+}
+
+struct StudyJob {
+  const Pipeline* pipeline = nullptr;       // the task's
+  const Pipeline* seg_pipeline = nullptr;   // its segmenter replaced by the study's
+  const PluginRegistry* registry = nullptr;
+  const StudySpec* spec = nullptr;
+  std::uint64_t seed = 1;
+  fs::path work;
+  std::vector<LabelledDemo> base, extended;  // classifier features and labels
+  FoldData base_data, extended_data;
+  std::vector<std::string> ids;              // participant ids of the extended cohort, in order
+  std::vector<fs::path> recordings;          // every recording, by LabelledDemo id
+  bool classifier_decoded = true;            // the segmenter's decoder (Figure 7A's labels)
+  // Training time per model over every fold (stdout only: results.json
+  // holds nothing that differs between two runs of one seed).
+  mutable std::mutex timing_mutex;
+  mutable std::map<std::string, double> train_seconds;
+  void timed(const std::string& model, double seconds) const {
+    std::lock_guard<std::mutex> lock(timing_mutex);
+    train_seconds[model] += seconds;
+  }
+};
+
+SegmentationFold fold_result(const FoldEvaluation& f, const std::string& cohort,
+                             const std::string& model, int participant) {
+  SegmentationFold out;
+  out.cohort = cohort;
+  out.model = model;
+  out.participant = participant;
+  auto scores = [](const Confusion& c) {
+    const FrameScores s = frame_scores(c);
+    return FrameScoreMeans{s.accuracy, s.f1, s.precision, s.recall};
+  };
+  out.train = scores(f.train);
+  out.test = scores(f.test);
+  out.test_decoded = scores(f.decoded);
+  out.demos = f.demos;
+  out.exact_argmax = f.exact_argmax;
+  out.exact_decoded = f.exact_decoded;
+  return out;
+}
+
+/// Figure 7A and the runs of base participant `i`; its folds of every model.
+void study_participant(const StudyJob& job, int i, ParticipantResult& row,
+                       std::vector<SegmentationFold>& folds) {
+  const Pipeline& p = *job.pipeline;
+  const std::string& id = job.ids[static_cast<std::size_t>(i)];
+  const fs::path dir = job.work / id;
+  fs::create_directories(dir);
+  NoProgress quiet;
+  Session session(p, *job.registry, quiet);
+  row.index = i;
+  row.id = id;
+  std::vector<Segmentation> classifier_labels;
+  std::vector<std::size_t> held_out;
+  for (const auto& model : job.spec->models) {
+    const FoldEvaluation f = evaluate_fold(*job.seg_pipeline, *job.registry, job.base,
+                                           job.base_data, model, id, 1, dir / "fold_model.yml");
+    folds.push_back(fold_result(f, "base", model, i));
+    job.timed(model, f.train_seconds);
+    if (model == job.spec->classifier) {
+      classifier_labels = job.classifier_decoded ? f.by_decoder : f.by_argmax;
+      held_out = f.held_out;
+      row.demos = f.demos;
+      row.demos_exact = job.classifier_decoded ? f.exact_decoded : f.exact_argmax;
+    }
+  }
+  // The condition features of the participant's demonstrations, labelled
+  // twice: by the annotation (labels.csv) and by the held-out classifier.
+  std::vector<Demonstration> truth, by_classifier;
+  std::set<std::string> demonstrated;
+  for (std::size_t k = 0; k < held_out.size(); ++k) {
+    const LabelledDemo& d = job.base[held_out[k]];
+    const Recording rec = Recording::load(job.recordings[held_out[k]]);
+    Demonstration demo = session.prepare(rec);
+    demo.segments = actions_only(d.series.labels, p);
+    for (const auto& s : demo.segments) demonstrated.insert(s.action);
+    truth.push_back(demo);
+    demo.segments = actions_only(classifier_labels[k], p);
+    by_classifier.push_back(std::move(demo));
+  }
+  Learned from_truth = learn_checked(session, truth, demonstrated);
+  Learned from_classifier = learn_checked(session, by_classifier, demonstrated);
+  row.bt_true = from_truth.model.has_value();
+  row.bt_true_reason = from_truth.reason;
+  if (!from_classifier.model) {
+    row.bt_classifier_reason = from_classifier.reason;
+  } else if (!row.bt_true) {
+    row.bt_classifier_reason = "no tree from the true labels to compare with";
+  } else if (!from_classifier.model->tree.same_shape(from_truth.model->tree)) {
+    row.bt_classifier_reason = "another tree than from the true labels";
+  } else {
+    row.bt_classifier = true;
+  }
+  // One simulated user per participant and seed (kept below 2^62: seeds are
+  // at most 2^63 - 1 everywhere).
+  const std::uint64_t user =
+      (job.seed * 1000 + static_cast<std::uint64_t>(i) + 1) & ((std::uint64_t{1} << 62) - 1);
+  std::optional<LearnedModel> model;
+  if (row.bt_classifier) {
+    row.model_used = "classifier";
+    model = std::move(from_classifier.model);
+  } else if (row.bt_true) {
+    row.model_used = "true";
+    model = std::move(from_truth.model);
+  } else {
+    // The paper ran a fallback tree for the participants without one
+    // (§4.3.2): here the tree learned from the demo source's default
+    // demonstrator, drawn for this participant.
+    DemoRequest req;
+    req.out_dir = dir / "fallback_demos";
+    fs::remove_all(req.out_dir);
+    req.participants = 1;
+    req.demos_per_participant = job.spec->demos_per_participant;
+    req.seed = user;
+    Learned fallback = learn_checked(session, session.prepare_all(session.make_demos(req)), {});
+    row.model_used = fallback.model ? "fallback" : "none";
+    model = std::move(fallback.model);
+  }
+  if (model) run_participant(session, *job.spec, *model, dir, user, row);
+}
+
+/// Runs `count` tasks on up to `threads` threads; the first exception is
+/// rethrown after every thread has stopped.
+void parallel_for(int count, int threads, Progress& progress, const std::string& what,
+                  const std::function<void(int)>& task) {
+  std::atomic<int> next{0}, done{0};
+  std::exception_ptr failure;
+  std::mutex m;
+  auto worker = [&] {
+    for (int k = next++; k < count; k = next++) {
+      {
+        std::lock_guard<std::mutex> lock(m);
+        if (failure) return;
+      }
+      try {
+        task(k);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(m);
+        if (!failure) failure = std::current_exception();
+        return;
+      }
+      std::lock_guard<std::mutex> lock(m);
+      progress.update(what, ++done, count);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min(threads, count); ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+void write_outputs(const StudyResults& r, const fs::path& out) {
+  fs::create_directories(out);
+  write_file_atomic(out / "results.json", study_results_json(r));
+  write_file_atomic(out / "results.md", study_markdown(r));
+  write_file_atomic(out / "figure7a.svg", figure7a_svg(r));
+  write_file_atomic(out / "table4.svg", table4_svg(r));
+  write_file_atomic(out / "figure10.svg", figure10_svg(r));
+}
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(SourceLocation{file.string()}, "cannot read (no results.json here?)");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
+  auto* cmd = eval_command(app)->add_subcommand(
+      "study",
+      "The paper's study (§4.3) on simulated participants: Figure 7A, Tables 1, 2 and 4, "
+      "Figures 10 and 11 beside the paper's; writes results.md, results.json and SVG plots");
+  struct Args {
+    std::string pipeline, out, shard = "1/1";
+    int participants = 20, extended = -1, threads = 0;
+    std::uint64_t seed = 1;
+    bool force = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file with a study: block")->required();
+  cmd->add_option("--participants", a->participants, "Participants of the base cohort (paper: 20)")
+      ->check(CLI::Range(2, 10000));
+  cmd->add_option("--seed", a->seed, "Cohort seed")->check(seed_range());
+  cmd->add_option("--shard", a->shard, "Run participant range K of N (K/N); merge with eval merge");
+  cmd->add_option("--extended", a->extended,
+                  "Participants added for Table 2 (default: study.extended_participants; 0: none)")
+      ->check(CLI::Range(0, 10000));
+  cmd->add_option("--threads", a->threads, "Worker threads (default: the machine's cores)")
+      ->check(CLI::Range(1, 256));
+  cmd->add_option("--out", a->out, "Output folder (default: out/TASK_study)");
+  cmd->add_flag("--force", a->force, "Replace an earlier eval study's outputs in --out");
+  cmd->callback([&opts, &run, a] {
+    run = [&opts, a]() -> int {
+      const auto started = std::chrono::steady_clock::now();
+      const auto [shard, shards] = parse_shard(a->shard);
+      auto registry = load_registry(opts);
+      TerminalProgress progress(opts);
+      Pipeline pipeline = load_pipeline(a->pipeline, registry.get());
+      const StudySpec spec = study_spec(pipeline, *registry);
+      const int extra = a->extended >= 0 ? a->extended : spec.extended_participants;
+      const fs::path out =
+          a->out.empty() ? fs::path("out") / (pipeline.task + "_study") : fs::path(a->out);
+      prepare_study_out(out, a->force);
+      confine_writes({out});
+      Session session(pipeline, *registry, progress);
+
+      // The whole cohort, in every shard: each fold trains on the others.
+      // A participant's demonstrations depend on the seed and their index
+      // only, so the base cohort is the extended one's first participants.
+      StudyJob job;
+      job.pipeline = &session.pipeline();
+      job.registry = registry.get();
+      job.spec = &spec;
+      job.seed = a->seed;
+      job.work = out / "work";
+      DemoRequest req;
+      req.out_dir = job.work / "cohort";
+      req.participants = a->participants + extra;
+      req.demos_per_participant = spec.demos_per_participant;
+      req.seed = a->seed;
+      req.profile = spec.profile;
+      session.make_demos(req);
+      std::vector<LabelledDemo> all = load_labelled_demos(session, req.out_dir.string(), progress);
+      job.ids = participant_order(all);
+      if (static_cast<int>(job.ids.size()) != req.participants)
+        throw LogicError("eval study: the demo source wrote " + std::to_string(job.ids.size()) +
+                         " participants, asked for " + std::to_string(req.participants));
+      const auto dirs = find_recordings(req.out_dir);
+      std::set<std::string> base_ids(job.ids.begin(), job.ids.begin() + a->participants);
+      std::vector<fs::path> base_dirs;
+      for (std::size_t k = 0; k < all.size(); ++k)
+        if (base_ids.count(all[k].series.participant)) {
+          job.base.push_back(all[k]);
+          base_dirs.push_back(dirs[k]);
+        }
+      job.recordings = base_dirs;
+      if (extra > 0) job.extended = all;
+      Pipeline seg_pipeline = session.pipeline();
+      // Not operator=: a YAML::Node assigned over another writes into the node
+      // it shares with the task's pipeline.
+      seg_pipeline.stages.erase("segmenter");
+      seg_pipeline.stages.emplace("segmenter", spec.segmenter);
+      job.seg_pipeline = &seg_pipeline;
+      job.base_data = fold_data(seg_pipeline, job.base);
+      if (extra > 0) job.extended_data = fold_data(seg_pipeline, job.extended);
+      job.classifier_decoded = !(spec.segmenter.params && spec.segmenter.params["decoder"] &&
+                                 spec.segmenter.params["decoder"].as<std::string>() == "argmax");
+
+      const auto [first, last] = shard_range(a->participants, shard, shards);
+      const auto [ext_first, ext_last] =
+          extra > 0 ? shard_range(a->participants + extra, shard, shards) : std::pair{0, 0};
+      const int threads =
+          a->threads > 0 ? a->threads
+                         : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+      StudyResults results;
+      results.task = pipeline.task;
+      results.seed = a->seed;
+      results.participants = a->participants;
+      results.extended_participants = extra;
+      results.profile = spec.profile;
+      results.classifier = spec.classifier;
+      results.models = spec.models;
+      results.scenario = spec.scenario;
+      results.reactivity_scenario = spec.reactivity_scenario;
+      results.reactivity_trials = spec.reactivity_scenario.empty() ? 0 : spec.reactivity_trials;
+      results.extension_scenario = spec.extension_scenario;
+      results.shard = shard;
+      results.shards = shards;
+      const int base_jobs = last - first, ext_jobs = ext_last - ext_first;
+      std::vector<ParticipantResult> rows(static_cast<std::size_t>(base_jobs));
+      std::vector<std::vector<SegmentationFold>> folds(
+          static_cast<std::size_t>(base_jobs + ext_jobs));
+      parallel_for(base_jobs + ext_jobs, threads, progress, "study participants", [&](int k) {
+        if (k < base_jobs) {
+          study_participant(job, first + k, rows[static_cast<std::size_t>(k)],
+                            folds[static_cast<std::size_t>(k)]);
+          return;
+        }
+        const int i = ext_first + (k - base_jobs);
+        const std::string& id = job.ids[static_cast<std::size_t>(i)];
+        const fs::path scratch = job.work / ("extended_" + id);
+        fs::create_directories(scratch);
+        for (const auto& model : spec.models) {
+          const FoldEvaluation f = evaluate_fold(seg_pipeline, *registry, job.extended,
+                                                 job.extended_data, model, id, 1,
+                                                 scratch / "fold_model.yml");
+          job.timed(model, f.train_seconds);
+          folds[static_cast<std::size_t>(k)].push_back(fold_result(f, "extended", model, i));
+        }
+      });
+      results.rows = std::move(rows);
+      for (auto& f : folds)
+        for (auto& x : f) results.folds.push_back(std::move(x));
+      results.sort();
+      write_outputs(results, out);
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      nlohmann::json j{{"ok", true},
+                       {"out", out.string()},
+                       {"participants", base_jobs},
+                       {"extended_folds", ext_jobs},
+                       {"shard", a->shard},
+                       {"threads", threads},
+                       {"seconds", seconds},
+                       {"train_seconds", job.train_seconds}};
+      std::ostringstream h;
+      h << "eval study: participants " << first + 1 << "-" << last << " of " << a->participants
+        << (extra > 0 ? " (+" + std::to_string(extra) + " for Table 2)" : std::string())
+        << " in " << seconds << " s on " << threads << " thread(s) -> " << (out / "results.md")
+        << "\n";
+      emit(opts, j, h.str());
+      return kOk;
+    };
+  });
+}
+
+void register_merge(CLI::App& app, Options& opts, std::function<int()>& run) {
+  auto* cmd = eval_command(app)->add_subcommand(
+      "merge", "Merge the outputs of `eval study --shard` runs into those of one full run");
+  struct Args {
+    std::vector<std::string> dirs;
+    std::string out;
+    bool force = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("DIR", a->dirs, "Output folders of the shards")->required();
+  cmd->add_option("--out", a->out, "Output folder")->required();
+  cmd->add_flag("--force", a->force, "Replace an earlier merge's outputs in --out");
+  cmd->callback([&opts, &run, a] {
+    run = [&opts, a]() -> int {
+      std::vector<StudyResults> parts;
+      std::vector<std::string> files;
+      for (const auto& d : a->dirs) {
+        const fs::path file = fs::path(d) / "results.json";
+        files.push_back(file.string());
+        parts.push_back(parse_study_results(read_text(file), file.string()));
+      }
+      const StudyResults merged = merge_study_results(std::move(parts), files);
+      prepare_study_out(a->out, a->force);
+      write_outputs(merged, a->out);
+      emit(opts, {{"ok", true}, {"out", a->out}, {"participants", merged.rows.size()}},
+           "eval merge: " + std::to_string(merged.rows.size()) + " participants -> " +
+               (fs::path(a->out) / "results.md").string() + "\n");
+      return kOk;
+    };
+  });
+}
+
+}  // namespace
+
+void register_eval_study(CLI::App& app, Options& opts, std::function<int()>& run) {
+  register_study(app, opts, run);
+  register_merge(app, opts, run);
+}
+
+}  // namespace ilbert::cli

@@ -1,0 +1,134 @@
+// The paper's user study (§4.3) in simulation: `ilbert eval study`.
+//
+// Per simulated participant: demonstrations from the pipeline's demo source
+// with the study's profile; the study's classifier trained leave-one-
+// participant-out on the others (Tables 1-2); a tree learned from the true
+// labels and one from the classifier's (Figure 7A); a first run refined by the
+// teacher and a second run of the refined model (Table 4); reactivity trials
+// (Figure 10) and the lid extension (Figure 11). Results are plain data, so
+// the outputs of shards (participant ranges) merge into those of one run.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "ilbert/pipeline.hpp"
+#include "ilbert/plugin_registry.hpp"
+#include "ilbert/refinement.hpp"
+
+namespace ilbert {
+
+/// The pipeline's `study:` block (schemas/pipeline.schema.json, docs/results.md).
+struct StudySpec {
+  std::string profile;  // demo source profile of the simulated participants
+  std::string teacher;  // teacher plugin; empty = stages.teacher
+  int demos_per_participant = 3;
+  StageSpec segmenter;              // the trainable segmenter of Tables 1-2 and Figure 7A
+  std::vector<std::string> models;  // the classifiers of Tables 1-2 (first = Figure 7A's
+                                    // unless the segmenter names one of them)
+  std::string classifier;           // the segmenter's classifier (Figure 7A)
+  int extended_participants = 0;    // added to the cohort for Table 2; 0 = no Table 2
+  std::string scenario;             // of the first and second runs; empty = none
+  std::string reactivity_scenario;  // Figure 10; empty = none
+  int reactivity_trials = 1;        // per participant
+  std::string extension_scenario;   // Figure 11; empty = none
+};
+
+/// Reads and checks the `study:` block. Throws InputError naming the file and
+/// place if the pipeline has none, a scenario is not one of the pipeline's,
+/// the segmenter plugin is unknown or its params are wrong.
+StudySpec study_spec(const Pipeline& pipeline, const PluginRegistry& registry);
+
+/// The paper's eight classifiers (Table 1), as values of opencv_ml_window's
+/// `classifier` param, in the paper's order.
+const std::vector<std::string>& table1_models();
+
+struct FrameScoreMeans {
+  double accuracy = 0, f1 = 0, precision = 0, recall = 0;
+};
+
+/// One leave-one-participant-out fold of one classifier.
+struct SegmentationFold {
+  std::string cohort;  // "base" (Table 1) or "extended" (Table 2)
+  std::string model;
+  int participant = 0;  // 0-based index in the cohort
+  FrameScoreMeans train, test, test_decoded;
+  int demos = 0, exact_argmax = 0, exact_decoded = 0;  // held-out demonstrations
+};
+
+/// One refined execution (Table 4 counts; asked and followed changes both).
+struct StudyRunResult {
+  bool ran = false;  // false: no model to run
+  bool success = false;
+  std::uint64_t start_seed = 0;
+  int pre = 0, post = 0, followed = 0, questions = 0, grown = 0;
+  ChangeTable table;
+  std::string failure;
+};
+
+struct ParticipantResult {
+  int index = 0;  // 0-based in the cohort
+  std::string id;
+  int demos = 0, demos_exact = 0;  // demonstrations whose classifier sequence is exact
+  bool bt_true = false, bt_classifier = false;
+  std::string bt_true_reason, bt_classifier_reason;  // why not, if not
+  std::string model_used;  // "classifier", "true", "fallback" or "none"
+  StudyRunResult first, second;
+  std::vector<bool> reactivity;  // per trial: the task done without a teacher
+  StudyRunResult extension;
+  bool segmentation_exact() const { return demos > 0 && demos_exact == demos; }
+};
+
+/// What one `eval study` (or a merge of shards) found.
+struct StudyResults {
+  std::string task;
+  std::uint64_t seed = 1;
+  int participants = 0, extended_participants = 0;
+  std::string profile, classifier, scenario, reactivity_scenario, extension_scenario;
+  std::vector<std::string> models;
+  int reactivity_trials = 0;
+  int shard = 1, shards = 1;                 // a merge's result is shard 1 of 1
+  std::vector<ParticipantResult> rows;       // by index
+  std::vector<SegmentationFold> folds;       // by cohort, model, participant
+  void sort();                               // the canonical order above
+};
+
+/// One execution of the model folder `model` from start state `seed` in
+/// `scenario`, refined by teacher `teacher` (empty = stages.teacher) as
+/// simulated user `user`; its changes are added to `sum`, the whole report
+/// copied to `report` if given. The refinement study's and `eval study`'s runs.
+StudyRun refined_run(Session& session, const std::filesystem::path& model,
+                     const std::string& teacher, const std::string& scenario, std::uint64_t user,
+                     std::uint64_t seed, ChangeTable& sum, RefinementReport* report = nullptr);
+
+/// A participant's runs of `model` (learned or fallback) in `dir`: the first
+/// run refined by the teacher, the second run of the refined model from
+/// another start, the reactivity trials without a teacher and the extension
+/// run with one (on a copy of the refined model). `user` is the simulated
+/// user's seed; start states derive from it.
+void run_participant(Session& session, const StudySpec& spec, const LearnedModel& model,
+                     const std::filesystem::path& dir, std::uint64_t user, ParticipantResult& out);
+
+/// Participants [first, last) of range `shard` (1-based) of `shards` of `n`.
+std::pair<int, int> shard_range(int n, int shard, int shards);
+
+/// results.json: everything the merge and the report need, deterministic for
+/// a seed (no timing).
+std::string study_results_json(const StudyResults& results);
+/// Throws InputError naming `file` if `text` is not a results.json.
+StudyResults parse_study_results(const std::string& text, const std::string& file);
+/// Shards of one study into one: throws InputError if they are of different
+/// studies, overlap, or leave participants or folds out.
+StudyResults merge_study_results(std::vector<StudyResults> parts,
+                                 const std::vector<std::string>& files);
+
+/// results.md: every figure beside the paper's and the project's aims.
+std::string study_markdown(const StudyResults& results);
+/// The plots: Figure 7A bars, Table 4 bars, Figure 10 (reactivity) bars.
+std::string figure7a_svg(const StudyResults& results);
+std::string table4_svg(const StudyResults& results);
+std::string figure10_svg(const StudyResults& results);
+
+}  // namespace ilbert

@@ -1,0 +1,92 @@
+// The pipeline's `study:` block (docs/results.md).
+#include <algorithm>
+
+#include "ilbert/schema.hpp"
+#include "ilbert/study.hpp"
+
+namespace ilbert {
+
+const std::vector<std::string>& table1_models() {
+  static const std::vector<std::string> models = {
+      "logistic_regression", "perceptron",    "linear_svm",    "svm_poly3",
+      "knn",                 "decision_tree", "random_forest", "mlp"};
+  return models;
+}
+
+StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
+  const std::string file = p.file.string();
+  const YAML::Node s = p.root ? p.root["study"] : YAML::Node();
+  if (!s)
+    throw InputError(SourceLocation{file},
+                     "the pipeline has no `study:` block: eval study needs one (its profile, "
+                     "segmenter and scenarios; docs/results.md)");
+  StudySpec spec;
+  // Key names and types are the schema's (checked when the pipeline loaded).
+  spec.profile = s["profile"].as<std::string>();
+  if (s["teacher"]) spec.teacher = s["teacher"].as<std::string>();
+  if (s["demos_per_participant"]) spec.demos_per_participant = s["demos_per_participant"].as<int>();
+  if (s["extended_participants"])
+    spec.extended_participants = s["extended_participants"].as<int>();
+  auto scenario = [&](const YAML::Node& n) {
+    const std::string name = n.as<std::string>();
+    if (!p.scenario(name))
+      throw InputError(location_of(n, file),
+                       "study: '" + name + "' is not a scenario of the pipeline");
+    return name;
+  };
+  if (s["scenario"]) spec.scenario = scenario(s["scenario"]);
+  if (const auto r = s["reactivity"]) {
+    spec.reactivity_scenario = scenario(r["scenario"]);
+    if (r["trials"]) spec.reactivity_trials = r["trials"].as<int>();
+  }
+  if (const auto e = s["extension"]) spec.extension_scenario = scenario(e["scenario"]);
+  if (spec.teacher.empty() && !p.stage("teacher"))
+    throw InputError(location_of(s, file),
+                     "study: the pipeline has no stages.teacher and the study names no teacher");
+  if (!spec.teacher.empty() && !registry.find(spec.teacher))
+    throw InputError(location_of(s["teacher"], file),
+                     "study: unknown teacher plugin '" + spec.teacher + "'");
+
+  const YAML::Node seg = s["segmenter"];
+  spec.segmenter.role = "segmenter";
+  spec.segmenter.plugin = seg["plugin"].as<std::string>();
+  if (seg["params"]) spec.segmenter.params = seg["params"];
+  spec.segmenter.where = location_of(seg, file);
+  spec.segmenter.params_where = seg["params"] ? location_of(seg["params"], file) : spec.segmenter.where;
+  const PluginInfo* info = registry.find(spec.segmenter.plugin);
+  if (!info || info->kind != PluginKind::Segmenter)
+    throw InputError(location_of(seg["plugin"], file),
+                     "study.segmenter: '" + spec.segmenter.plugin +
+                         "' is not a segmenter plugin (known: " +
+                         registry.names_of(PluginKind::Segmenter) + ")");
+  const auto problems =
+      registry.check_params(spec.segmenter.plugin, spec.segmenter.params, file,
+                            "study.segmenter.params");
+  if (!problems.empty()) throw problems.front();
+
+  if (const auto m = s["models"])
+    for (const auto& v : m) spec.models.push_back(v.as<std::string>());
+  else
+    spec.models = table1_models();
+  if (spec.segmenter.params && spec.segmenter.params["classifier"])
+    spec.classifier = spec.segmenter.params["classifier"].as<std::string>();
+  else
+    spec.classifier = spec.models.front();
+  if (std::find(spec.models.begin(), spec.models.end(), spec.classifier) == spec.models.end())
+    spec.models.push_back(spec.classifier);  // its folds give Figure 7A's labels
+  if (p.classifier_features().empty())
+    throw InputError(location_of(s, file),
+                     "study: the pipeline declares no classifier features (`use: classifier` or "
+                     "`both`) for the study's segmenter");
+  return spec;
+}
+
+std::pair<int, int> shard_range(int n, int shard, int shards) {
+  // Balanced ranges: the first n % shards ranges hold one participant more.
+  const int base = n / shards, extra = n % shards;
+  const int k = shard - 1;
+  const int first = k * base + std::min(k, extra);
+  return {first, first + base + (k < extra ? 1 : 0)};
+}
+
+}  // namespace ilbert
