@@ -185,7 +185,5 @@ study:
   # Tables 1-2 and Figure 7A: trained leave-one-participant-out on the
   # classifier features above; the paper's best model.
   segmenter: {plugin: opencv_ml_window, params: {classifier: svm_poly3}}
-  # Table 2: the pilot study's 22 participants added to the main study's.
-  extended_participants: 22
   reactivity: {scenario: reactivity_drop, trials: 1}
   extension: {scenario: lid_on_can}

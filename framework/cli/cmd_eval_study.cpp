@@ -288,8 +288,8 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
       "The paper's study (§4.3) on simulated participants: Figure 7A, Tables 1, 2 and 4, "
       "Figures 10 and 11 beside the paper's; writes results.md, results.json and SVG plots");
   struct Args {
-    std::string pipeline, out, shard = "1/1";
-    int participants = 20, extended = -1, threads = 0;
+    std::string pipeline, out, shard = "1/1", models;
+    int participants = 20, threads = 0, extended = 0;
     std::uint64_t seed = 1;
     bool force = false;
   };
@@ -300,8 +300,12 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_option("--seed", a->seed, "Cohort seed")->check(seed_range());
   cmd->add_option("--shard", a->shard, "Run participant range K of N (K/N); merge with eval merge");
   cmd->add_option("--extended", a->extended,
-                  "Participants added for Table 2 (default: study.extended_participants; 0: none)")
+                  "Also Table 2: leave-one-participant-out on the cohort extended by N "
+                  "participants (the paper's Table 2 added its pilot study's 22)")
       ->check(CLI::Range(0, 10000));
+  cmd->add_option("--models", a->models,
+                  "Comma-separated classifiers of Tables 1-2 (default: study.models, else the "
+                  "paper's eight); the study's classifier is always one");
   cmd->add_option("--threads", a->threads, "Worker threads (default: the machine's cores)")
       ->check(CLI::Range(1, 256));
   cmd->add_option("--out", a->out, "Output folder (default: out/TASK_study)");
@@ -313,8 +317,18 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
       auto registry = load_registry(opts);
       TerminalProgress progress(opts);
       Pipeline pipeline = load_pipeline(a->pipeline, registry.get());
-      const StudySpec spec = study_spec(pipeline, *registry);
-      const int extra = a->extended >= 0 ? a->extended : spec.extended_participants;
+      StudySpec spec = study_spec(pipeline, *registry);
+      if (!a->models.empty()) {
+        spec.models.clear();
+        std::stringstream list(a->models);
+        for (std::string m; std::getline(list, m, ',');)
+          if (!m.empty()) spec.models.push_back(m);
+        if (std::find(spec.models.begin(), spec.models.end(), spec.classifier) ==
+            spec.models.end())
+          spec.models.push_back(spec.classifier);
+        check_study_models(spec, *registry, "--models");
+      }
+      const int extra = a->extended;
       const fs::path out =
           a->out.empty() ? fs::path("out") / (pipeline.task + "_study") : fs::path(a->out);
       prepare_study_out(out, a->force);

@@ -29,7 +29,6 @@ struct StudySpec {
   std::vector<std::string> models;  // the classifiers of Tables 1-2 (first = Figure 7A's
                                     // unless the segmenter names one of them)
   std::string classifier;           // the segmenter's classifier (Figure 7A)
-  int extended_participants = 0;    // added to the cohort for Table 2; 0 = no Table 2
   std::string scenario;             // of the first and second runs; empty = none
   std::string reactivity_scenario;  // Figure 10; empty = none
   int reactivity_trials = 1;        // per participant
@@ -40,6 +39,11 @@ struct StudySpec {
 /// place if the pipeline has none, a scenario is not one of the pipeline's,
 /// the segmenter plugin is unknown or its params are wrong.
 StudySpec study_spec(const Pipeline& pipeline, const PluginRegistry& registry);
+
+/// Throws InputError naming `where` if a model is not a value of the
+/// segmenter's `classifier` param.
+void check_study_models(const StudySpec& spec, const PluginRegistry& registry,
+                        const std::string& where);
 
 /// The paper's eight classifiers (Table 1), as values of opencv_ml_window's
 /// `classifier` param, in the paper's order.

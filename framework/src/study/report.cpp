@@ -341,7 +341,7 @@ std::string study_markdown(const StudyResults& r) {
       << " participants)\n\n"
       << segmentation_table(r, "extended", paper::kTable2);
   else
-    s << "\nTable 2 (extended cohort): not run (`--extended 0`).\n";
+    s << "\nTable 2 (extended cohort): not run (`eval study --extended N` runs it).\n";
 
   const Table4 t = table4(r);
   s << "\n## Table 4: condition changes, first and second run\n\n"

@@ -13,6 +13,19 @@ const std::vector<std::string>& table1_models() {
   return models;
 }
 
+void check_study_models(const StudySpec& spec, const PluginRegistry& registry,
+                        const std::string& where) {
+  for (const auto& m : spec.models) {
+    YAML::Node params = spec.segmenter.params ? YAML::Clone(spec.segmenter.params) : YAML::Node();
+    params["classifier"] = m;
+    const auto problems = registry.check_params(spec.segmenter.plugin, params, where, "models");
+    if (!problems.empty())
+      throw InputError(SourceLocation{where}, "model '" + m + "' is not a classifier of " +
+                                                  spec.segmenter.plugin + ": " +
+                                                  problems.front().what());
+  }
+}
+
 StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
   const std::string file = p.file.string();
   const YAML::Node s = p.root ? p.root["study"] : YAML::Node();
@@ -25,8 +38,6 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
   spec.profile = s["profile"].as<std::string>();
   if (s["teacher"]) spec.teacher = s["teacher"].as<std::string>();
   if (s["demos_per_participant"]) spec.demos_per_participant = s["demos_per_participant"].as<int>();
-  if (s["extended_participants"])
-    spec.extended_participants = s["extended_participants"].as<int>();
   auto scenario = [&](const YAML::Node& n) {
     const std::string name = n.as<std::string>();
     if (!p.scenario(name))
@@ -74,6 +85,7 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
     spec.classifier = spec.models.front();
   if (std::find(spec.models.begin(), spec.models.end(), spec.classifier) == spec.models.end())
     spec.models.push_back(spec.classifier);  // its folds give Figure 7A's labels
+  check_study_models(spec, registry, location_of(s["models"] ? s["models"] : seg, file).str());
   if (p.classifier_features().empty())
     throw InputError(location_of(s, file),
                      "study: the pipeline declares no classifier features (`use: classifier` or "
