@@ -21,7 +21,7 @@ SOURCES = $(shell git ls-files '*.cpp' '*.hpp' 2>/dev/null)
 BTCPP_TARBALL ?= ../shared/vendor/BehaviorTree.CPP-4.10.0.tar.gz
 BTCPP_PREFIX  ?= $(or $(XDG_CACHE_HOME),$(HOME)/.cache)/ilbert/behaviortree_cpp-4.10.0
 
-.PHONY: setup btcpp web-setup configure build demo test sanitize fuzz bench install format format-check clean
+.PHONY: setup btcpp web-setup configure build demo test sanitize fuzz bench results install format format-check clean
 
 setup:
 	@missing=$$(for p in $(DEBIAN_PACKAGES); do \
@@ -86,6 +86,13 @@ fuzz:
 
 bench: build
 	$(BUILD)/bin/ilbert_bench --benchmark_counters_tabular=true
+
+# docs/results.md and docs/results/*.svg: the paper's study (§4.3) on 20
+# simulated participants, written by `ilbert eval study` (docs/results.md).
+results: build
+	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --seed 1 --out $(BUILD)/results --force
+	cp $(BUILD)/results/results.md docs/results.md
+	mkdir -p docs/results && cp $(BUILD)/results/*.svg docs/results/
 
 install: build
 	cmake --install $(BUILD) --prefix $(PREFIX)

@@ -58,8 +58,7 @@ std::pair<int, int> parse_shard(const std::string& s) {
   } catch (const std::exception&) {
     throw InputError("--shard '" + s + "': expected K/N, e.g. 1/2");
   }
-  if (n < 1 || k < 1 || k > n)
-    throw InputError("--shard '" + s + "': needs 1 <= K <= N");
+  if (n < 1 || k < 1 || k > n) throw InputError("--shard '" + s + "': needs 1 <= K <= N");
   return {k, n};
 }
 
@@ -114,17 +113,17 @@ Learned learn_checked(Session& session, const std::vector<Demonstration>& demos,
 }
 
 struct StudyJob {
-  const Pipeline* pipeline = nullptr;       // the task's
-  const Pipeline* seg_pipeline = nullptr;   // its segmenter replaced by the study's
+  const Pipeline* pipeline = nullptr;      // the task's
+  const Pipeline* seg_pipeline = nullptr;  // its segmenter replaced by the study's
   const PluginRegistry* registry = nullptr;
   const StudySpec* spec = nullptr;
   std::uint64_t seed = 1;
   fs::path work;
   std::vector<LabelledDemo> base, extended;  // classifier features and labels
   FoldData base_data, extended_data;
-  std::vector<std::string> ids;              // participant ids of the extended cohort, in order
-  std::vector<fs::path> recordings;          // every recording, by LabelledDemo id
-  bool classifier_decoded = true;            // the segmenter's decoder (Figure 7A's labels)
+  std::vector<std::string> ids;      // participant ids of the extended cohort, in order
+  std::vector<fs::path> recordings;  // every recording, by LabelledDemo id
+  bool classifier_decoded = true;    // the segmenter's decoder (Figure 7A's labels)
   // Training time per model over every fold (stdout only: results.json
   // holds nothing that differs between two runs of one seed).
   mutable std::mutex timing_mutex;
@@ -323,8 +322,7 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
         std::stringstream list(a->models);
         for (std::string m; std::getline(list, m, ',');)
           if (!m.empty()) spec.models.push_back(m);
-        if (std::find(spec.models.begin(), spec.models.end(), spec.classifier) ==
-            spec.models.end())
+        if (std::find(spec.models.begin(), spec.models.end(), spec.classifier) == spec.models.end())
           spec.models.push_back(spec.classifier);
         check_study_models(spec, *registry, "--models");
       }
@@ -380,10 +378,11 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
       const auto [first, last] = shard_range(a->participants, shard, shards);
       const auto [ext_first, ext_last] =
           extra > 0 ? shard_range(a->participants + extra, shard, shards) : std::pair{0, 0};
-      const int threads =
-          a->threads > 0 ? a->threads
-                         : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+      const int threads = a->threads > 0
+                              ? a->threads
+                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
       StudyResults results;
+      results.pipeline = a->pipeline;
       results.task = pipeline.task;
       results.seed = a->seed;
       results.participants = a->participants;
@@ -412,9 +411,9 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
         const fs::path scratch = job.work / ("extended_" + id);
         fs::create_directories(scratch);
         for (const auto& model : spec.models) {
-          const FoldEvaluation f = evaluate_fold(seg_pipeline, *registry, job.extended,
-                                                 job.extended_data, model, id, 1,
-                                                 scratch / "fold_model.yml");
+          const FoldEvaluation f =
+              evaluate_fold(seg_pipeline, *registry, job.extended, job.extended_data, model, id, 1,
+                            scratch / "fold_model.yml");
           job.timed(model, f.train_seconds);
           folds[static_cast<std::size_t>(k)].push_back(fold_result(f, "extended", model, i));
         }
@@ -436,9 +435,8 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
                        {"train_seconds", job.train_seconds}};
       std::ostringstream h;
       h << "eval study: participants " << first + 1 << "-" << last << " of " << a->participants
-        << (extra > 0 ? " (+" + std::to_string(extra) + " for Table 2)" : std::string())
-        << " in " << seconds << " s on " << threads << " thread(s) -> " << (out / "results.md")
-        << "\n";
+        << (extra > 0 ? " (+" + std::to_string(extra) + " for Table 2)" : std::string()) << " in "
+        << seconds << " s on " << threads << " thread(s) -> " << (out / "results.md") << "\n";
       emit(opts, j, h.str());
       return kOk;
     };

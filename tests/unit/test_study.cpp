@@ -80,9 +80,10 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
   const std::string md = slurp(out / "results.md");
   for (const char* section :
        {"## The project's aims", "## Figure 7A", "## Table 1", "## Table 2", "## Table 4",
-        "## Figure 10", "## Figure 11", "| BT built from true labels | " })
+        "## Figure 10", "## Figure 11", "| BT built from true labels | "})
     CHECK(md.find(section) != std::string::npos);
-  CHECK(md.find("| BT built from true labels | " + std::to_string(bt_true) + "/3 | >= 3/3 | "
+  CHECK(md.find("| BT built from true labels | " + std::to_string(bt_true) +
+                "/3 | >= 3/3 | "
                 "14/20 |") != std::string::npos);
   CHECK(md.find("| BT built from classifier labels | " + std::to_string(bt_classifier) +
                 "/3 | >= 3/3 | 10/20 |") != std::string::npos);
@@ -97,13 +98,12 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
   }
 }
 
-TEST_CASE("eval study: shards 1/2 and 2/2 merge into the full run, byte for byte",
-          "[study][cli]") {
+TEST_CASE("eval study: shards 1/2 and 2/2 merge into the full run, byte for byte", "[study][cli]") {
   test::TempDir dir("study-shards");
   for (const char* shard : {"1/2", "2/2"}) {
-    const auto r = test::run_cli("--json eval study " + trash_pipeline() + kSmall + " --shard " +
-                                 shard + " --threads 1 --out " +
-                                 (dir / (std::string("shard") + shard[0])).string());
+    const auto r =
+        test::run_cli("--json eval study " + trash_pipeline() + kSmall + " --shard " + shard +
+                      " --threads 1 --out " + (dir / (std::string("shard") + shard[0])).string());
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
   }
@@ -117,8 +117,8 @@ TEST_CASE("eval study: shards 1/2 and 2/2 merge into the full run, byte for byte
                                (dir / "partial").string());
   CHECK(missing.exit_code == 2);
   CHECK(missing.err.find("in no shard") != std::string::npos);
-  auto twice = test::run_cli("eval merge " + shards + " " + (dir / "shard1").string() +
-                             " --out " + (dir / "twice").string());
+  auto twice = test::run_cli("eval merge " + shards + " " + (dir / "shard1").string() + " --out " +
+                             (dir / "twice").string());
   CHECK(twice.exit_code == 2);
   CHECK(twice.err.find("also in another shard") != std::string::npos);
 

@@ -78,7 +78,7 @@ struct ParticipantResult {
   int demos = 0, demos_exact = 0;  // demonstrations whose classifier sequence is exact
   bool bt_true = false, bt_classifier = false;
   std::string bt_true_reason, bt_classifier_reason;  // why not, if not
-  std::string model_used;  // "classifier", "true", "fallback" or "none"
+  std::string model_used;                            // "classifier", "true", "fallback" or "none"
   StudyRunResult first, second;
   std::vector<bool> reactivity;  // per trial: the task done without a teacher
   StudyRunResult extension;
@@ -87,16 +87,17 @@ struct ParticipantResult {
 
 /// What one `eval study` (or a merge of shards) found.
 struct StudyResults {
+  std::string pipeline;  // as given on the command line
   std::string task;
   std::uint64_t seed = 1;
   int participants = 0, extended_participants = 0;
   std::string profile, classifier, scenario, reactivity_scenario, extension_scenario;
   std::vector<std::string> models;
   int reactivity_trials = 0;
-  int shard = 1, shards = 1;                 // a merge's result is shard 1 of 1
-  std::vector<ParticipantResult> rows;       // by index
-  std::vector<SegmentationFold> folds;       // by cohort, model, participant
-  void sort();                               // the canonical order above
+  int shard = 1, shards = 1;            // a merge's result is shard 1 of 1
+  std::vector<ParticipantResult> rows;  // by index
+  std::vector<SegmentationFold> folds;  // by cohort, model, participant
+  void sort();                          // the canonical order above
 };
 
 /// One execution of the model folder `model` from start state `seed` in

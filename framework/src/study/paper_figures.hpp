@@ -14,7 +14,7 @@ inline constexpr int kMainParticipants = 20;  // §4.3
 // §4.3.2, Figure 7A, of 20 participants.
 inline constexpr int kSegmentationExact = 10;  // correct action sequence in all three demos
 inline constexpr int kBtClassifierLabels = 10;
-inline constexpr int kBtTrueLabels = 14;  // manual labels
+inline constexpr int kBtTrueLabels = 14;      // manual labels
 inline constexpr int kTaskDoneWithUser = 20;  // both runs (a fallback tree where needed)
 
 // §4.3.3, Table 4: changes per participant over the 9-10 learned trees.
@@ -23,12 +23,16 @@ inline constexpr double kSecondRunPre = 1.78, kSecondRunPost = 0.11;
 
 // Table 4 totals per action: {first run, second run} (its rows: Move-to-Trash,
 // Grasp-Trash, Move-to-Trashcan, Release-Trash, the goal).
-inline const std::map<std::string, std::pair<int, int>> kTable4Pre = {
-    {"move_to_trash", {8, 6}},  {"grasp_trash", {7, 3}}, {"move_to_trashcan", {14, 2}},
-    {"release_trash", {12, 0}}, {"goal", {5, 5}}};
-inline const std::map<std::string, std::pair<int, int>> kTable4Post = {
-    {"move_to_trash", {5, 0}},  {"grasp_trash", {7, 0}}, {"move_to_trashcan", {2, 1}},
-    {"release_trash", {5, 0}}, {"goal", {0, 0}}};
+inline const std::map<std::string, std::pair<int, int>> kTable4Pre = {{"move_to_trash", {8, 6}},
+                                                                      {"grasp_trash", {7, 3}},
+                                                                      {"move_to_trashcan", {14, 2}},
+                                                                      {"release_trash", {12, 0}},
+                                                                      {"goal", {5, 5}}};
+inline const std::map<std::string, std::pair<int, int>> kTable4Post = {{"move_to_trash", {5, 0}},
+                                                                       {"grasp_trash", {7, 0}},
+                                                                       {"move_to_trashcan", {2, 1}},
+                                                                       {"release_trash", {5, 0}},
+                                                                       {"goal", {0, 0}}};
 
 // Tables 1 (pre-study, 22 folds) and 2 (extended): per model {acc train,
 // acc test, f1 train, f1 test, precision, recall}, keyed by opencv_ml_window's
@@ -54,6 +58,6 @@ inline const std::map<std::string, std::vector<double>> kTable2 = {
 
 // The project's aims (issue 13), beside the paper's.
 inline constexpr int kAimBtTrue = 19, kAimBtClassifier = 18;  // of 20
-inline constexpr double kAimSecondRunChanges = 0.5;         // per participant, pre + post
+inline constexpr double kAimSecondRunChanges = 0.5;           // per participant, pre + post
 
 }  // namespace ilbert::paper

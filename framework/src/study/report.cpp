@@ -275,7 +275,14 @@ std::string study_markdown(const StudyResults& r) {
     << n << " simulated participants (seed " << r.seed << ", profile `" << r.profile
     << "`), classifier `" << r.classifier << "` trained leave-one-participant-out";
   if (!r.scenario.empty()) s << ", runs in scenario `" << r.scenario << "`";
-  s << ". The paper's values are of its 20 participants (§4.3).\n\n";
+  s << ". The paper's values are of its 20 participants (§4.3).\n\n"
+    << "Written by `ilbert eval study " << r.pipeline << " --participants " << r.participants
+    << " --seed " << r.seed;
+  if (r.extended_participants > 0) s << " --extended " << r.extended_participants;
+  s << " --models ";
+  for (std::size_t k = 0; k < r.models.size(); ++k) s << (k ? "," : "") << r.models[k];
+  s << "` (or its shards merged by `ilbert eval merge`); the plots are figure7a.svg, "
+       "table4.svg and figure10.svg beside it.\n\n";
 
   // The project's aims (issue 13).
   const double scale = n / static_cast<double>(paper::kMainParticipants);
@@ -283,16 +290,16 @@ std::string study_markdown(const StudyResults& r) {
   const int aim_classifier = static_cast<int>(std::ceil(paper::kAimBtClassifier * scale));
   const double second = learned_means.second_pre + learned_means.second_post;
   s << "## The project's aims\n\n| aim | measured | aim | paper | met |\n|---|---|---|---|---|\n"
-    << "| BT built from true labels | " << f.bt_true << "/" << n << " | >= " << aim_true << "/"
-    << n << " | " << paper::kBtTrueLabels << "/20 | " << yes(f.bt_true >= aim_true) << " |\n"
-    << "| BT built from classifier labels | " << f.bt_classifier << "/" << n << " | >= "
-    << aim_classifier << "/" << n << " | " << paper::kBtClassifierLabels << "/20 | "
+    << "| BT built from true labels | " << f.bt_true << "/" << n << " | >= " << aim_true << "/" << n
+    << " | " << paper::kBtTrueLabels << "/20 | " << yes(f.bt_true >= aim_true) << " |\n"
+    << "| BT built from classifier labels | " << f.bt_classifier << "/" << n
+    << " | >= " << aim_classifier << "/" << n << " | " << paper::kBtClassifierLabels << "/20 | "
     << yes(f.bt_classifier >= aim_classifier) << " |\n"
     << "| second-run changes per participant (pre + post, learned trees) | "
-    << (learned_means.n ? f2(second) : std::string("n/a")) << " | <= "
-    << f2(paper::kAimSecondRunChanges) << " | "
-    << f2(paper::kSecondRunPre + paper::kSecondRunPost) << " (" << f2(paper::kSecondRunPre)
-    << " + " << f2(paper::kSecondRunPost) << ") | "
+    << (learned_means.n ? f2(second) : std::string("n/a"))
+    << " | <= " << f2(paper::kAimSecondRunChanges) << " | "
+    << f2(paper::kSecondRunPre + paper::kSecondRunPost) << " (" << f2(paper::kSecondRunPre) << " + "
+    << f2(paper::kSecondRunPost) << ") | "
     << yes(learned_means.n && second <= paper::kAimSecondRunChanges) << " |\n\n";
 
   s << "## Figure 7A: the pipeline per participant\n\n"
@@ -310,8 +317,8 @@ std::string study_markdown(const StudyResults& r) {
     << paper::kBtClassifierLabels << "/20 |\n"
     << "| BT built from true labels | " << f.bt_true << "/" << n << " | " << paper::kBtTrueLabels
     << "/20 |\n"
-    << "| task done in the first run | " << f.first << "/" << n << " | "
-    << paper::kTaskDoneWithUser << "/20 |\n"
+    << "| task done in the first run | " << f.first << "/" << n << " | " << paper::kTaskDoneWithUser
+    << "/20 |\n"
     << "| task done after refinement (second run) | " << f.second << "/" << n << " | "
     << paper::kTaskDoneWithUser << "/20 |\n\n";
 
@@ -353,9 +360,8 @@ std::string study_markdown(const StudyResults& r) {
     << "|---|---|---|---|---|\n"
     << "| pre-conditions | " << f2(learned_means.first_pre) << " | " << f2(paper::kFirstRunPre)
     << " | " << f2(learned_means.second_pre) << " | " << f2(paper::kSecondRunPre) << " |\n"
-    << "| post-conditions | " << f2(learned_means.first_post) << " | "
-    << f2(paper::kFirstRunPost) << " | " << f2(learned_means.second_post) << " | "
-    << f2(paper::kSecondRunPost) << " |\n"
+    << "| post-conditions | " << f2(learned_means.first_post) << " | " << f2(paper::kFirstRunPost)
+    << " | " << f2(learned_means.second_post) << " | " << f2(paper::kSecondRunPost) << " |\n"
     << "| all " << all_means.n << " who ran (fallback included): pre + post | "
     << f2(all_means.first_pre + all_means.first_post) << " | | "
     << f2(all_means.second_pre + all_means.second_post) << " | |\n\n";
@@ -373,20 +379,21 @@ std::string study_markdown(const StudyResults& r) {
           return std::to_string(cell(c[k], action, feature)) +
                  (followed ? " (" + std::to_string(followed) + " followed)" : "");
         };
-        s << "| " << (side == 0 ? "pre" : "post") << " | " << action << " | "
-          << feature << " | " << with_followed(0) << " | " << with_followed(1) << " |\n";
+        s << "| " << (side == 0 ? "pre" : "post") << " | " << action << " | " << feature << " | "
+          << with_followed(0) << " | " << with_followed(1) << " |\n";
       }
   }
   s << "\nPer action, beside the paper's totals (first run / second run):\n\n"
-    << "| action | pre measured | pre paper | post measured | post paper |\n|---|---|---|---|---|\n";
+    << "| action | pre measured | pre paper | post measured | post paper "
+       "|\n|---|---|---|---|---|\n";
   for (const auto& action : table4_actions(t)) {
     const std::string& key = action;
     auto pp = paper::kTable4Pre.find(key);
     auto pq = paper::kTable4Post.find(key);
     auto pair = [](auto it, const auto& map) {
-      return it == map.end() ? std::string("-")
-                             : std::to_string(it->second.first) + " / " +
-                                   std::to_string(it->second.second);
+      return it == map.end()
+                 ? std::string("-")
+                 : std::to_string(it->second.first) + " / " + std::to_string(it->second.second);
     };
     s << "| " << key << " | " << action_total(t.pre[0], action) << " / "
       << action_total(t.pre[1], action) << " | " << pair(pp, paper::kTable4Pre) << " | "
@@ -405,8 +412,8 @@ std::string study_markdown(const StudyResults& r) {
         ok += b;
       }
     s << "Scenario `" << r.reactivity_scenario << "`, " << r.reactivity_trials
-      << " trial(s) per participant with the refined tree and no teacher: **" << ok << "/"
-      << trials << "** done. The paper shows one such run (Figure 10), done.\n";
+      << " trial(s) per participant with the refined tree and no teacher: **" << ok << "/" << trials
+      << "** done. The paper shows one such run (Figure 10), done.\n";
   }
 
   s << "\n## Figure 11: the lid extension\n\n";
@@ -436,31 +443,32 @@ std::string figure7a_svg(const StudyResults& r) {
   const double scale = paper::kMainParticipants > 0 && !r.rows.empty()
                            ? r.rows.size() / static_cast<double>(paper::kMainParticipants)
                            : 1.0;
-  return bar_chart(
-      "Figure 7A: participants per pipeline step (paper scaled to " +
-          std::to_string(r.rows.size()) + ")",
-      "participants",
-      {"segmentation exact", "BT (classifier labels)", "BT (true labels)", "done, first run",
-       "done, second run"},
-      {{"measured", kMeasured,
-        {double(f.seg), double(f.bt_classifier), double(f.bt_true), double(f.first),
-         double(f.second)}},
-       {"paper", kPaper,
-        {paper::kSegmentationExact * scale, paper::kBtClassifierLabels * scale,
-         paper::kBtTrueLabels * scale, paper::kTaskDoneWithUser * scale,
-         paper::kTaskDoneWithUser * scale}}},
-      static_cast<double>(r.rows.size()));
+  return bar_chart("Figure 7A: participants per pipeline step (paper scaled to " +
+                       std::to_string(r.rows.size()) + ")",
+                   "participants",
+                   {"segmentation exact", "BT (classifier labels)", "BT (true labels)",
+                    "done, first run", "done, second run"},
+                   {{"measured",
+                     kMeasured,
+                     {double(f.seg), double(f.bt_classifier), double(f.bt_true), double(f.first),
+                      double(f.second)}},
+                    {"paper",
+                     kPaper,
+                     {paper::kSegmentationExact * scale, paper::kBtClassifierLabels * scale,
+                      paper::kBtTrueLabels * scale, paper::kTaskDoneWithUser * scale,
+                      paper::kTaskDoneWithUser * scale}}},
+                   static_cast<double>(r.rows.size()));
 }
 
 std::string table4_svg(const StudyResults& r) {
   const ChangeMeans m = change_means(r, true);
-  return bar_chart("Table 4: condition changes per participant (learned trees)",
-                   "changes per participant",
-                   {"pre, first run", "post, first run", "pre, second run", "post, second run"},
-                   {{"measured", kMeasured, {m.first_pre, m.first_post, m.second_pre, m.second_post}},
-                    {"paper", kPaper,
-                     {paper::kFirstRunPre, paper::kFirstRunPost, paper::kSecondRunPre,
-                      paper::kSecondRunPost}}});
+  return bar_chart(
+      "Table 4: condition changes per participant (learned trees)", "changes per participant",
+      {"pre, first run", "post, first run", "pre, second run", "post, second run"},
+      {{"measured", kMeasured, {m.first_pre, m.first_post, m.second_pre, m.second_post}},
+       {"paper",
+        kPaper,
+        {paper::kFirstRunPre, paper::kFirstRunPost, paper::kSecondRunPre, paper::kSecondRunPost}}});
 }
 
 std::string figure10_svg(const StudyResults& r) {
@@ -476,14 +484,14 @@ std::string figure10_svg(const StudyResults& r) {
     }
   }
   const double nan = std::nan("");
-  return bar_chart("Figure 10 / 11: success rate of the reactivity trials and the lid extension",
-                   "share done",
-                   {"reactivity (" + r.reactivity_scenario + ")",
-                    "extension (" + r.extension_scenario + ")"},
-                   {{"measured", kMeasured,
-                     {trials ? double(ok) / trials : nan, ext ? double(ext_ok) / ext : nan}},
-                    {"paper (one shown run)", kPaper, {1.0, 1.0}}},
-                   1.0);
+  return bar_chart(
+      "Figure 10 / 11: success rate of the reactivity trials and the lid extension", "share done",
+      {"reactivity (" + r.reactivity_scenario + ")", "extension (" + r.extension_scenario + ")"},
+      {{"measured",
+        kMeasured,
+        {trials ? double(ok) / trials : nan, ext ? double(ext_ok) / ext : nan}},
+       {"paper (one shown run)", kPaper, {1.0, 1.0}}},
+      1.0);
 }
 
 }  // namespace ilbert

@@ -29,12 +29,9 @@ ChangeTable::Cells cells_from(const json& j) {
 }
 
 json table_json(const ChangeTable& t) {
-  return {{"pre", cells_json(t.pre)},
-          {"post", cells_json(t.post)},
-          {"followed", cells_json(t.followed)},
-          {"pre_total", t.pre_total},
-          {"post_total", t.post_total},
-          {"followed_total", t.followed_total}};
+  return {{"pre", cells_json(t.pre)},           {"post", cells_json(t.post)},
+          {"followed", cells_json(t.followed)}, {"pre_total", t.pre_total},
+          {"post_total", t.post_total},         {"followed_total", t.followed_total}};
 }
 
 ChangeTable table_from(const json& j) {
@@ -87,7 +84,8 @@ FrameScoreMeans scores_from(const json& j) {
 
 /// Everything but the rows, folds and shard: what shards of one study share.
 json config_json(const StudyResults& r) {
-  return {{"task", r.task},
+  return {{"pipeline", r.pipeline},
+          {"task", r.task},
           {"seed", r.seed},
           {"participants", r.participants},
           {"extended_participants", r.extended_participants},
@@ -107,15 +105,17 @@ int model_rank(const StudyResults& r, const std::string& model) {
 }  // namespace
 
 void StudyResults::sort() {
-  std::sort(rows.begin(), rows.end(),
-            [](const ParticipantResult& a, const ParticipantResult& b) { return a.index < b.index; });
-  std::sort(folds.begin(), folds.end(), [this](const SegmentationFold& a, const SegmentationFold& b) {
-    const int ca = a.cohort == "base" ? 0 : 1, cb = b.cohort == "base" ? 0 : 1;
-    if (ca != cb) return ca < cb;
-    const int ma = model_rank(*this, a.model), mb = model_rank(*this, b.model);
-    if (ma != mb) return ma < mb;
-    return a.participant < b.participant;
+  std::sort(rows.begin(), rows.end(), [](const ParticipantResult& a, const ParticipantResult& b) {
+    return a.index < b.index;
   });
+  std::sort(folds.begin(), folds.end(),
+            [this](const SegmentationFold& a, const SegmentationFold& b) {
+              const int ca = a.cohort == "base" ? 0 : 1, cb = b.cohort == "base" ? 0 : 1;
+              if (ca != cb) return ca < cb;
+              const int ma = model_rank(*this, a.model), mb = model_rank(*this, b.model);
+              if (ma != mb) return ma < mb;
+              return a.participant < b.participant;
+            });
 }
 
 std::string study_results_json(const StudyResults& r) {
@@ -162,11 +162,11 @@ StudyResults parse_study_results(const std::string& text, const std::string& fil
   if (j.is_discarded() || !j.is_object())
     throw InputError(SourceLocation{file}, "not JSON: an `eval study` results.json expected");
   if (!j.contains("ilbert_study_results") || j["ilbert_study_results"] != kResultsVersion)
-    throw InputError(SourceLocation{file},
-                     "not an `eval study` results.json of version " +
-                         std::to_string(kResultsVersion));
+    throw InputError(SourceLocation{file}, "not an `eval study` results.json of version " +
+                                               std::to_string(kResultsVersion));
   try {
     StudyResults r;
+    r.pipeline = j.at("pipeline").get<std::string>();
     r.task = j.at("task").get<std::string>();
     r.seed = j.at("seed").get<std::uint64_t>();
     r.participants = j.at("participants").get<int>();
@@ -241,9 +241,9 @@ StudyResults merge_study_results(std::vector<StudyResults> parts,
     }
     for (auto& f : parts[k].folds) {
       if (!folds.insert({f.cohort, f.model, f.participant}).second)
-        throw InputError(SourceLocation{file}, "fold " + f.cohort + "/" + f.model + "/participant " +
-                                                   std::to_string(f.participant + 1) +
-                                                   " is also in another shard");
+        throw InputError(SourceLocation{file},
+                         "fold " + f.cohort + "/" + f.model + "/participant " +
+                             std::to_string(f.participant + 1) + " is also in another shard");
       out.folds.push_back(std::move(f));
     }
   }
@@ -252,13 +252,14 @@ StudyResults merge_study_results(std::vector<StudyResults> parts,
       throw InputError("eval merge: participant " + std::to_string(i + 1) + " of " +
                        std::to_string(out.participants) + " is in no shard (a shard is missing)");
   const std::size_t want =
-      out.models.size() * static_cast<std::size_t>(out.participants +
-                                                   (out.extended_participants > 0
-                                                        ? out.participants + out.extended_participants
-                                                        : 0));
+      out.models.size() *
+      static_cast<std::size_t>(
+          out.participants +
+          (out.extended_participants > 0 ? out.participants + out.extended_participants : 0));
   if (folds.size() != want)
-    throw InputError("eval merge: " + std::to_string(folds.size()) + " segmentation folds, the study has " +
-                     std::to_string(want) + " (a shard is missing)");
+    throw InputError("eval merge: " + std::to_string(folds.size()) +
+                     " segmentation folds, the study has " + std::to_string(want) +
+                     " (a shard is missing)");
   out.sort();
   return out;
 }

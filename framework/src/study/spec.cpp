@@ -8,8 +8,8 @@ namespace ilbert {
 
 const std::vector<std::string>& table1_models() {
   static const std::vector<std::string> models = {
-      "logistic_regression", "perceptron",    "linear_svm",    "svm_poly3",
-      "knn",                 "decision_tree", "random_forest", "mlp"};
+      "logistic_regression", "perceptron",    "linear_svm", "svm_poly3", "knn",
+      "decision_tree",       "random_forest", "mlp"};
   return models;
 }
 
@@ -63,16 +63,16 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
   spec.segmenter.plugin = seg["plugin"].as<std::string>();
   if (seg["params"]) spec.segmenter.params = seg["params"];
   spec.segmenter.where = location_of(seg, file);
-  spec.segmenter.params_where = seg["params"] ? location_of(seg["params"], file) : spec.segmenter.where;
+  spec.segmenter.params_where =
+      seg["params"] ? location_of(seg["params"], file) : spec.segmenter.where;
   const PluginInfo* info = registry.find(spec.segmenter.plugin);
   if (!info || info->kind != PluginKind::Segmenter)
     throw InputError(location_of(seg["plugin"], file),
                      "study.segmenter: '" + spec.segmenter.plugin +
                          "' is not a segmenter plugin (known: " +
                          registry.names_of(PluginKind::Segmenter) + ")");
-  const auto problems =
-      registry.check_params(spec.segmenter.plugin, spec.segmenter.params, file,
-                            "study.segmenter.params");
+  const auto problems = registry.check_params(spec.segmenter.plugin, spec.segmenter.params, file,
+                                              "study.segmenter.params");
   if (!problems.empty()) throw problems.front();
 
   if (const auto m = s["models"])
