@@ -183,9 +183,9 @@ scenarios:
 
 # The paper's study (§4.3) in simulation: `ilbert eval study` (docs/results.md).
 study:
-  # The simulated participants' profile (docs/simulator.md). `pilot` until
-  # the humanlike demonstrator is merged, then `humanlike`.
-  profile: pilot
+  # The simulated participants' profile (docs/simulator.md): people's hand
+  # motion, not the robot's primitives.
+  profile: humanlike
   demos_per_participant: 3
   # Tables 1-2 and Figure 7A: trained leave-one-participant-out on the
   # classifier features above; the paper's best model.
