@@ -112,7 +112,19 @@ struct Backchainer::Sim {
       }
       case NodeKind::Inverter:
         return eval(n.children[0]) == Status::Success ? Status::Failure : Status::Success;
+      // A hand-edited tree's decorators (issue 19), with instantaneous actions.
+      case NodeKind::ForceSuccess:
+        eval(n.children[0]);
+        return Status::Success;
+      case NodeKind::ForceFailure:
+        eval(n.children[0]);
+        return Status::Failure;
+      case NodeKind::RetryUntilSuccessful:
+      case NodeKind::Repeat:
+      case NodeKind::Timeout:
+        return eval(n.children[0]);
       case NodeKind::Sequence:
+      case NodeKind::SequenceWithMemory:
       case NodeKind::ReactiveSequence:
         for (NodeId c : n.children)
           if (eval(c) == Status::Failure) return Status::Failure;

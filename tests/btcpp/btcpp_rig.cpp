@@ -1,9 +1,12 @@
 #include "btcpp_rig.hpp"
 
-#include <set>
-
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <memory>
+#include <mutex>
+#include <set>
+#include <thread>
 
 #include "ilbert/bt_export.hpp"
 #include "ilbert_btcpp/nodes.hpp"
@@ -72,6 +75,9 @@ int scripted_ticks(int index) { return 2 + (index * 5) % 9; }
 
 namespace {
 
+// BT.CPP's Timeout halts its child from a timer thread.
+std::mutex events_mutex;
+
 std::string status_text(Status s) { return status_name(s); }
 
 /// ilbert's side: the scripted actions as an ActionRunner.
@@ -104,7 +110,8 @@ class ScriptedAction : public BT::StatefulActionNode {
   /// A skill's node (`roles` not empty) reads its binding from its ports:
   /// <reach object="cube"/> runs reach(object=cube) of `model`.
   ScriptedAction(const std::string& name, const BT::NodeConfig& config, std::string action,
-                 int index, Trace* trace, const long* tick, std::vector<std::string> roles = {},
+                 int index, Trace* trace, const std::atomic<long>* tick,
+                 std::vector<std::string> roles = {},
                  const TaskModel* model = nullptr)
       : BT::StatefulActionNode(name, config),
         action_(std::move(action)),
@@ -122,7 +129,10 @@ class ScriptedAction : public BT::StatefulActionNode {
       action_ = bound + ")";
       index_ = model_->action_index(action_);
     }
-    trace_->events.push_back(std::to_string(*tick_) + " start " + action_);
+    {
+      const std::lock_guard<std::mutex> lock(events_mutex);
+      trace_->events.push_back(std::to_string(tick_->load()) + " start " + action_);
+    }
     done_ = 0;
     return BT::NodeStatus::RUNNING;
   }
@@ -130,14 +140,15 @@ class ScriptedAction : public BT::StatefulActionNode {
     return ++done_ >= scripted_ticks(index_) ? BT::NodeStatus::SUCCESS : BT::NodeStatus::RUNNING;
   }
   void onHalted() override {
-    trace_->events.push_back(std::to_string(*tick_) + " halt " + action_);
+    const std::lock_guard<std::mutex> lock(events_mutex);
+    trace_->events.push_back(std::to_string(tick_->load()) + " halt " + action_);
   }
 
  private:
   std::string action_;
   int index_;
   Trace* trace_;
-  const long* tick_;
+  const std::atomic<long>* tick_;
   std::vector<std::string> roles_;
   const TaskModel* model_;
   int done_ = 0;
@@ -170,7 +181,7 @@ std::string bt_status(BT::NodeStatus s) {
 
 /// ilbert_btcpp's nodes reading `*current`, and the model's actions scripted.
 void register_all(BT::BehaviorTreeFactory& factory, const LearnedModel& model, Trace& trace,
-                  const long& tick, const std::vector<double>*& current) {
+                  const std::atomic<long>& tick, const std::vector<double>*& current) {
   btcpp::register_nodes(factory, std::make_shared<SequenceSource>(model.model.features, &current));
   std::set<std::string> skills;
   for (int i = 0; i < static_cast<int>(model.model.actions.size()); ++i) {
@@ -204,7 +215,7 @@ void register_all(BT::BehaviorTreeFactory& factory, const LearnedModel& model, T
 /// after the factory, so the tree goes first).
 struct LoadedInBtcpp {
   Trace trace;
-  long tick = 0;
+  std::atomic<long> tick = 0;
   const std::vector<double>* current = nullptr;
   BT::BehaviorTreeFactory factory;
   BT::Tree tree;
@@ -222,13 +233,14 @@ std::string written_by_btcpp(const LearnedModel& model, const std::string& xml, 
   return BT::WriteTreeToXML(bt.tree, metadata, metadata);
 }
 
-Trace tick_ilbert(const LearnedModel& model, const std::vector<std::vector<double>>& sequence) {
+Trace tick_ilbert(const LearnedModel& model, const std::vector<std::vector<double>>& sequence,
+                  double tick_hz) {
   Trace trace;
   long tick = 0;
   std::vector<std::string> names;
   for (const auto& a : model.model.actions) names.push_back(a.name);
   ScriptedRunner runner(names, trace, tick);
-  TreeExecutor ex(model.tree, static_cast<int>(model.model.features.size()));
+  TreeExecutor ex(model.tree, static_cast<int>(model.model.features.size()), tick_hz);
   for (const auto& f : sequence) {
     ++tick;
     trace.status.push_back(status_text(ex.tick(f.data(), runner)));
@@ -238,15 +250,36 @@ Trace tick_ilbert(const LearnedModel& model, const std::vector<std::vector<doubl
 }
 
 Trace tick_btcpp(const LearnedModel& model, const std::string& xml,
-                 const std::vector<std::vector<double>>& sequence) {
+                 const std::vector<std::vector<double>>& sequence, double tick_hz) {
   LoadedInBtcpp bt(model, xml);
-  for (const auto& f : sequence) {
-    ++bt.tick;
-    bt.current = &f;
-    bt.trace.status.push_back(bt_status(bt.tree.tickExactlyOnce()));
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(tick_hz > 0 ? 1.0 / tick_hz : 0.0));
+  auto next = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < sequence.size(); ++i) {
+    bt.tick = static_cast<long>(i) + 1;
+    bt.current = &sequence[i];
+    const BT::NodeStatus s = bt.tree.tickExactlyOnce();
+    {
+      const std::lock_guard<std::mutex> lock(events_mutex);
+      bt.trace.status.push_back(bt_status(s));
+    }
+    if (tick_hz <= 0) continue;
+    bt.tick = static_cast<long>(i) + 2;  // what the timer halts before the next tick counts there
+    next += period;
+    std::this_thread::sleep_until(next);
   }
+  bt.tick = static_cast<long>(sequence.size());
   bt.tree.haltTree();  // the end: a running action is halted in both runtimes
   return bt.trace;
+}
+
+LearnedModel with_tree(const LearnedModel& model, const std::string& xml) {
+  LearnedModel m = model;
+  std::vector<std::string> actions;
+  for (const auto& a : model.model.actions) actions.push_back(a.name);
+  m.tree = from_btcpp_xml(xml, "edited.xml");
+  bind_names(m.tree, model.model.features, actions, "edited.xml");
+  return m;
 }
 
 }  // namespace ilbert::test

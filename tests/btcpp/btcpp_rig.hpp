@@ -44,8 +44,16 @@ int scripted_ticks(int index);
 /// for Groot2 (_uid, _fullpath and the built-in models).
 std::string written_by_btcpp(const LearnedModel& model, const std::string& xml, bool metadata);
 
-Trace tick_ilbert(const LearnedModel& model, const std::vector<std::vector<double>>& sequence);
+/// `tick_hz` is the rate ilbert's executor counts a Timeout's time in; BT.CPP
+/// ticks at that rate in real time when `tick_hz` > 0 (its Timeout has a
+/// timer thread), else as fast as it can. A halt BT.CPP's timer makes between
+/// two ticks is counted at the next one: where ilbert's runtime makes it.
+Trace tick_ilbert(const LearnedModel& model, const std::vector<std::vector<double>>& sequence,
+                  double tick_hz = 30.0);
 Trace tick_btcpp(const LearnedModel& model, const std::string& xml,
-                 const std::vector<std::vector<double>>& sequence);
+                 const std::vector<std::vector<double>>& sequence, double tick_hz = 0.0);
+
+/// The model with its tree read from `xml` (from_btcpp_xml, names bound).
+LearnedModel with_tree(const LearnedModel& model, const std::string& xml);
 
 }  // namespace ilbert::test

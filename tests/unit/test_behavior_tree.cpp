@@ -270,7 +270,7 @@ TEST_CASE("run_tree ticks at the given rate until the root succeeds", "[bt]") {
   r.world = &world;
   r.scripts[0] = {2, Status::Success, {{0, 0.01}}};
   r.scripts[1] = {2, Status::Success, {{1, 1.0}}};
-  TreeExecutor ex(p.t, 3);
+  TreeExecutor ex(p.t, 3, 10.0);
   double time = 0;
   long reports = 0;
   RunOptions opt;
@@ -289,7 +289,7 @@ TEST_CASE("run_tree ticks at the given rate until the root succeeds", "[bt]") {
   CHECK(time == Approx(0.6));  // the world is stepped after every tick but the last
 
   opt.max_ticks = 2;
-  TreeExecutor ex2(p.t, 3);
+  TreeExecutor ex2(p.t, 3, 10.0);
   world = {0.5, 0.0, 1.0};
   RunResult cut = run_tree(
       ex2, r, 3, [&](double* f) { std::copy(world.begin(), world.end(), f); }, [](double) {}, opt);

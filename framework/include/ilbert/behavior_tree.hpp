@@ -19,10 +19,11 @@
 // RUNNING, which is what BehaviorTree.CPP 4 requires (its issues #573, #586,
 // #755).
 //
-// Semantics of every node type follow BehaviorTree.CPP 4.x exactly (Sequence
+// Semantics of every node type follow BehaviorTree.CPP 4.10 exactly (Sequence
 // and Fallback resume at their running child; the reactive variants re-tick
 // from the first child and halt the others when one is RUNNING; Inverter
-// swaps Success and Failure), so a tree exported with to_btcpp_xml behaves the
+// swaps Success and Failure; the decorators a hand-edited tree may hold are
+// described at NodeKind), so a tree exported with to_btcpp_xml behaves the
 // same there. Export/import: ilbert/bt_export.hpp.
 #pragma once
 
@@ -48,11 +49,24 @@ enum class NodeKind : std::uint8_t {
   RangeCondition,    // Success iff lo <= features[feature] <= hi (NaN fails)
   Action,            // stateful: start, then update while RUNNING, halt
   RequestFeatures,   // Figure 6A's first root step; Success (features are read per tick)
+  // BT.CPP's built-in decorators and SequenceWithMemory, for trees edited by
+  // hand (issue 19); the planner never builds them. One child each.
+  ForceSuccess,          // Running passes; Success or Failure -> Success
+  ForceFailure,          // Running passes; Success or Failure -> Failure
+  RetryUntilSuccessful,  // param = num_attempts (-1: forever); a failure ticks the child again
+  Repeat,                // param = num_cycles (-1: forever); a success ticks the child again
+  Timeout,               // param = msec; the running child is halted once msec have passed
+  SequenceWithMemory,    // a Sequence that resumes at its failed child (never restarts on failure)
 };
 
 /// "Sequence", "Fallback", ... as in BehaviorTree.CPP's XML.
 const char* node_kind_name(NodeKind kind);
-bool is_control(NodeKind kind);  // Sequence, Fallback and their reactive variants
+/// Sequence, Fallback, their reactive variants and SequenceWithMemory: one or more children.
+bool is_control(NodeKind kind);
+/// Inverter and the other decorators: exactly one child.
+bool is_decorator(NodeKind kind);
+/// The decorator's port (BT.CPP's name: num_attempts, num_cycles, msec) or nullptr.
+const char* decorator_port(NodeKind kind);
 
 struct BtNode {
   NodeKind kind = NodeKind::Sequence;
@@ -66,6 +80,12 @@ struct BtNode {
   std::string action_name;
   /// What the node is for, in words (BT.CPP's `_description`, shown by Groot2).
   std::string description;
+  /// RetryUntilSuccessful: num_attempts, Repeat: num_cycles (-1 = forever),
+  /// Timeout: msec. Unused (0) otherwise.
+  long param = 0;
+  /// Where an imported node came from when it is not the main tree: the
+  /// <SubTree> it was inlined from ("SubTree ID at bt.xml:LINE"), for messages.
+  std::string origin;
 
   bool operator==(const BtNode&) const = default;
 };
@@ -95,8 +115,9 @@ struct BehaviorTree {
   /// The same tree with only the reachable nodes, renumbered in pre-order.
   BehaviorTree compacted() const;
   /// Throws LogicError if ids are out of range, a node is reached twice (a
-  /// cycle or a shared child), a leaf has children, an Inverter does not have
-  /// exactly one child or a control node has none.
+  /// cycle or a shared child), a leaf has children, a decorator does not have
+  /// exactly one child, a control node has none, or a decorator's param is
+  /// out of its range (num_attempts/num_cycles >= -1, msec >= 0).
   void validate() const;
 
   /// Structural equality of the reachable trees (ids may differ).
@@ -169,8 +190,12 @@ class TreeExecutor {
  public:
   /// Throws LogicError if the tree is invalid (BehaviorTree::validate), has a
   /// RangeCondition whose feature is outside [0, feature_count) or an Action
-  /// with a negative index.
-  TreeExecutor(const BehaviorTree& tree, int feature_count);
+  /// with a negative index. `tick_hz` is the rate the tree is ticked at: a
+  /// Timeout counts time in ticks, msec having passed at the k-th tick after
+  /// the one that started it when k * 1000 / tick_hz >= msec (BT.CPP's timer
+  /// fires between ticks; the runtime halts the child at the next tick, as
+  /// BT.CPP returns FAILURE then).
+  TreeExecutor(const BehaviorTree& tree, int feature_count, double tick_hz = 30.0);
 
   /// One tick from the root. `features` holds feature_count values. When the
   /// root returns Success or Failure the whole tree is reset to Idle, so the
@@ -188,6 +213,7 @@ class TreeExecutor {
   const BehaviorTree& tree() const { return tree_; }
   const std::vector<ConditionContext>& contexts() const { return contexts_; }
   void set_strict(bool strict) { strict_ = strict; }
+  double tick_hz() const { return tick_hz_; }
 
  private:
   struct Compiled {
@@ -197,6 +223,7 @@ class TreeExecutor {
     std::int32_t feature;
     std::int32_t action;
     double lo, hi;
+    long param;  // decorators: num_attempts, num_cycles; Timeout: its length in ticks
   };
   Status tick_node(std::int32_t n);
   void halt_node(std::int32_t n);
@@ -207,11 +234,14 @@ class TreeExecutor {
   std::vector<Compiled> nodes_;  // by NodeId (unreachable ones never ticked)
   std::vector<std::int32_t> child_ids_;
   std::vector<Status> status_;
-  std::vector<std::int32_t> cursor_;  // Sequence/Fallback: current child; reactive: running child
+  // Sequence/Fallback: current child; reactive: running child; Retry/Repeat:
+  // attempts/cycles so far; Timeout: the tick it started at (-1: not started).
+  std::vector<long> cursor_;
   const double* features_ = nullptr;
   ActionRunner* runner_ = nullptr;
   TickReport report_;
   bool strict_ = true;
+  double tick_hz_;
 };
 
 /// How run_tree ticks.
@@ -228,7 +258,8 @@ struct RunResult {
 
 /// Ticks until the root succeeds (or fails, with stop_on_failure) or
 /// max_ticks: per tick observe(features) fills the feature vector, the tree
-/// is ticked, then step(1 / tick_hz) advances the world. `on_tick` (may be
+/// is ticked (the executor must have been made with options.tick_hz, else
+/// LogicError: a Timeout counts ticks at that rate), then step(1 / tick_hz) advances the world. `on_tick` (may be
 /// empty) sees every report.
 RunResult run_tree(TreeExecutor& executor, ActionRunner& runner, int feature_count,
                    const std::function<void(double* features)>& observe,

@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,9 @@ struct RefinementRecord {
   std::uint64_t seed = 0;
   long tick = 0;
   long undoes = -1;  // undo: the revision it reverts
+  /// "imported": the FNV-1a hash of the bt.xml that came from outside (its
+  /// tree is tree_after_xml, as ilbert writes it).
+  std::string file_hash;
 };
 
 /// A model folder with its history: what `execute --model DIR` resumes from.
@@ -80,18 +84,27 @@ class ModelStore {
 
   /// Applies `record` (its changes are already in model(); this assigns the
   /// next revision), appends it to history.jsonl, flushes, then rewrites the
-  /// model files atomically.
+  /// model files atomically. When bt.xml came from outside (tree_import_hash),
+  /// an "imported" record goes first: the history says where the tree that
+  /// the rewritten bt.xml carries on came from.
   void commit(RefinementRecord record);
+  /// The "imported" record the next commit writes first, or nullptr.
+  const RefinementRecord* pending_import() const {
+    return pending_import_ ? &*pending_import_ : nullptr;
+  }
 
-  /// Reverts the latest change not yet undone, as a new "undo" record.
-  /// Returns false if there is nothing to undo.
+  /// Reverts the latest change not yet undone, as a new "undo" record (an
+  /// "imported" tree is a person's edit, never undone). Returns false if
+  /// there is nothing to undo.
   bool undo_last();
 
  private:
   void write_files();
+  void append(RefinementRecord record);
   std::filesystem::path dir_;
   LearnedModel model_;
   std::vector<RefinementRecord> history_;
+  std::optional<RefinementRecord> pending_import_;
 };
 
 /// Applies a record's effect to a model (range values, added actions, tree).

@@ -52,6 +52,11 @@ void save_model(const LearnedModel& model, const std::filesystem::path& dir);
 LearnedModel load_model(const std::filesystem::path& dir, const Pipeline& pipeline);
 /// The revision recorded in bt.xml (its `ilbert revision` comment), or -1.
 long tree_revision(const std::filesystem::path& dir);
+/// "" if `dir`/bt.xml is the tree save_model wrote (its comment carries the
+/// tree's hash) or older than that comment; else the FNV-1a hash of the file
+/// (16 hex digits): it came from outside (Groot2, a BT.CPP application, an
+/// editor), and ModelStore records that in history.jsonl.
+std::string tree_import_hash(const std::filesystem::path& dir);
 
 struct ExecuteOptions {
   std::string scenario;    // empty = none

@@ -25,17 +25,63 @@ const char* node_kind_name(NodeKind kind) {
       return "Action";
     case NodeKind::RequestFeatures:
       return "RequestFeatures";
+    case NodeKind::ForceSuccess:
+      return "ForceSuccess";
+    case NodeKind::ForceFailure:
+      return "ForceFailure";
+    case NodeKind::RetryUntilSuccessful:
+      return "RetryUntilSuccessful";
+    case NodeKind::Repeat:
+      return "Repeat";
+    case NodeKind::Timeout:
+      return "Timeout";
+    case NodeKind::SequenceWithMemory:
+      return "SequenceWithMemory";
   }
   return "?";
 }
 
 bool is_control(NodeKind kind) {
   return kind == NodeKind::Sequence || kind == NodeKind::Fallback ||
-         kind == NodeKind::ReactiveSequence || kind == NodeKind::ReactiveFallback;
+         kind == NodeKind::ReactiveSequence || kind == NodeKind::ReactiveFallback ||
+         kind == NodeKind::SequenceWithMemory;
+}
+
+bool is_decorator(NodeKind kind) {
+  return kind == NodeKind::Inverter || kind == NodeKind::ForceSuccess ||
+         kind == NodeKind::ForceFailure || kind == NodeKind::RetryUntilSuccessful ||
+         kind == NodeKind::Repeat || kind == NodeKind::Timeout;
+}
+
+const char* decorator_port(NodeKind kind) {
+  switch (kind) {
+    case NodeKind::RetryUntilSuccessful:
+      return "num_attempts";
+    case NodeKind::Repeat:
+      return "num_cycles";
+    case NodeKind::Timeout:
+      return "msec";
+    default:
+      return nullptr;
+  }
 }
 
 static bool is_sequence(NodeKind k) {
-  return k == NodeKind::Sequence || k == NodeKind::ReactiveSequence;
+  return k == NodeKind::Sequence || k == NodeKind::ReactiveSequence ||
+         k == NodeKind::SequenceWithMemory;
+}
+// A decorator a hand edit may put around an action or a subtree that keeps
+// what the planner's shape means (not the Inverter: it turns a condition
+// into its negation, whose range the engine must not adapt).
+static bool is_transparent(NodeKind k) { return is_decorator(k) && k != NodeKind::Inverter; }
+// `id` with such decorators, and sequences of one child, looked through.
+static NodeId through_decorators(const BehaviorTree& t, NodeId id) {
+  for (int depth = 0; depth < 64; ++depth) {
+    const BtNode& n = t.node(id);
+    if (!is_transparent(n.kind) && !(is_sequence(n.kind) && n.children.size() == 1)) break;
+    id = n.children.front();
+  }
+  return id;
 }
 static bool is_fallback(NodeKind k) {
   return k == NodeKind::Fallback || k == NodeKind::ReactiveFallback;
@@ -130,10 +176,15 @@ void BehaviorTree::validate() const {
     const BtNode& n = node(id);
     const std::string what = std::string(node_kind_name(n.kind)) + " node " + std::to_string(id);
     if (is_control(n.kind) && n.children.empty()) throw LogicError(what + " has no children");
-    if (n.kind == NodeKind::Inverter && n.children.size() != 1)
+    if (is_decorator(n.kind) && n.children.size() != 1)
       throw LogicError(what + " must have exactly one child");
-    if (!is_control(n.kind) && n.kind != NodeKind::Inverter && !n.children.empty())
+    if (!is_control(n.kind) && !is_decorator(n.kind) && !n.children.empty())
       throw LogicError(what + " is a leaf but has children");
+    if ((n.kind == NodeKind::RetryUntilSuccessful || n.kind == NodeKind::Repeat) && n.param < -1)
+      throw LogicError(what + ": " + decorator_port(n.kind) + " " + std::to_string(n.param) +
+                       " is below -1 (forever)");
+    if (n.kind == NodeKind::Timeout && n.param < 0)
+      throw LogicError(what + ": msec " + std::to_string(n.param) + " is negative");
     for (NodeId c : n.children) {
       if (c < 0 || c >= size())
         throw LogicError(what + " has child " + std::to_string(c) + " out of range");
@@ -147,7 +198,7 @@ static bool same_subtree(const BehaviorTree& a, NodeId x, const BehaviorTree& b,
   const BtNode& m = b.node(y);
   if (n.kind != m.kind || n.name != m.name || n.condition != m.condition ||
       n.feature != m.feature || n.action != m.action || n.action_name != m.action_name ||
-      n.children.size() != m.children.size())
+      n.param != m.param || n.children.size() != m.children.size())
     return false;
   for (std::size_t i = 0; i < n.children.size(); ++i)
     if (!same_subtree(a, n.children[i], b, m.children[i])) return false;
@@ -164,11 +215,11 @@ bool BehaviorTree::same_shape(const BehaviorTree& other) const {
 static NodeId subtree_action_leaf(const BehaviorTree& t, NodeId fallback) {
   const BtNode& n = t.node(fallback);
   if (!is_fallback(n.kind) || n.children.size() < 2) return -1;
-  NodeId cur = n.children.back();
+  NodeId cur = through_decorators(t, n.children.back());
   for (int depth = 0; depth < 8; ++depth) {
     const BtNode& c = t.node(cur);
     if (!is_sequence(c.kind) || c.children.empty()) return -1;
-    NodeId last = c.children.back();
+    NodeId last = through_decorators(t, c.children.back());
     if (t.node(last).kind == NodeKind::Action) return last;
     cur = last;
   }
@@ -183,15 +234,17 @@ int subtree_action(const BehaviorTree& tree, NodeId fallback) {
 std::vector<ConditionContext> classify_conditions(const BehaviorTree& tree) {
   std::vector<ConditionContext> ctx(tree.nodes.size());
   if (tree.root < 0) return ctx;
-  // Depth-first, carrying the innermost enclosing action subtree and whether
-  // we are inside its post-condition (first) child.
+  // Depth-first, carrying the innermost enclosing action subtree, whether
+  // we are inside its post-condition (first) child and whether below an
+  // Inverter (a hand edit: the condition's range is not the model's there).
   struct Frame {
     NodeId id;
     NodeId subtree;
     int action;
     bool in_post;
+    bool negated;
   };
-  std::vector<Frame> stack{{tree.root, -1, -1, false}};
+  std::vector<Frame> stack{{tree.root, -1, -1, false, false}};
   std::vector<char> seen(tree.nodes.size(), 0);
   while (!stack.empty()) {
     Frame f = stack.back();
@@ -202,7 +255,9 @@ std::vector<ConditionContext> classify_conditions(const BehaviorTree& tree) {
     ConditionContext& c = ctx[static_cast<std::size_t>(f.id)];
     c.subtree = f.subtree;
     if (n.kind == NodeKind::RangeCondition && c.role != ConditionRole::Pre) {
-      if (f.in_post) {
+      if (f.negated) {
+        c.role = ConditionRole::Other;
+      } else if (f.in_post) {
         c.role = ConditionRole::Post;
         c.action = f.action;
       } else {
@@ -210,18 +265,20 @@ std::vector<ConditionContext> classify_conditions(const BehaviorTree& tree) {
       }
     }
     NodeId leaf = is_fallback(n.kind) ? subtree_action_leaf(tree, f.id) : -1;
-    const bool guard = is_sequence(n.kind) && !n.children.empty() &&
-                       tree.node(n.children.back()).kind == NodeKind::Action;
+    const NodeId guarded =
+        is_sequence(n.kind) && !n.children.empty() ? through_decorators(tree, n.children.back()) : -1;
+    const bool guard = guarded >= 0 && tree.node(guarded).kind == NodeKind::Action;
+    const bool negated = f.negated || n.kind == NodeKind::Inverter;
     for (std::size_t i = n.children.size(); i-- > 0;) {
       NodeId child = n.children[i];
       if (leaf >= 0)
-        stack.push_back({child, f.id, tree.node(leaf).action, i == 0});
+        stack.push_back({child, f.id, tree.node(leaf).action, i == 0, negated});
       else
-        stack.push_back({child, f.subtree, f.action, f.in_post});
+        stack.push_back({child, f.subtree, f.action, f.in_post, negated});
       if (guard && tree.node(child).kind == NodeKind::RangeCondition) {
         ConditionContext& cc = ctx[static_cast<std::size_t>(child)];
         cc.role = ConditionRole::Pre;
-        cc.action = tree.node(n.children.back()).action;
+        cc.action = tree.node(guarded).action;
       }
     }
   }

@@ -32,6 +32,18 @@ std::string label_of(const BtNode& n, const std::vector<std::string>& features,
       return n.name.empty() ? "R?" : "R? " + n.name;
     case NodeKind::Inverter:
       return "!";
+    case NodeKind::ForceSuccess:
+      return "ForceSuccess";
+    case NodeKind::ForceFailure:
+      return "ForceFailure";
+    case NodeKind::RetryUntilSuccessful:
+      return "Retry x" + std::to_string(n.param);
+    case NodeKind::Repeat:
+      return "Repeat x" + std::to_string(n.param);
+    case NodeKind::Timeout:
+      return "Timeout " + std::to_string(n.param) + " ms";
+    case NodeKind::SequenceWithMemory:
+      return n.name.empty() ? "->*" : "->* " + n.name;
     case NodeKind::RequestFeatures:
       return "RequestFeatures";
     case NodeKind::RangeCondition: {

@@ -7,6 +7,14 @@
 //   becoming RUNNING while one is recorded as running is the BT.CPP error.
 // - A stateful Action is started when Idle, updated when Running, and a
 //   completed Action that was not reset returns its last status untouched.
+// - The decorators follow src/decorators/*.cpp there, including what a tree
+//   BT.CPP's factory creates does (it has a wake-up signal): Retry and
+//   Repeat tick their child again within the same tick, except after a child
+//   that was Idle and completed at once, where they return RUNNING and go on
+//   at the next tick; SequenceWithMemory returns RUNNING after such a child
+//   succeeds, keeps its place when a child fails and when it is halted.
+// - Timeout counts ticks (the executor's tick_hz), see behavior_tree.hpp.
+#include <cmath>
 #include <string>
 
 #include "ilbert/behavior_tree.hpp"
@@ -14,7 +22,17 @@
 
 namespace ilbert {
 
-TreeExecutor::TreeExecutor(const BehaviorTree& tree, int feature_count) : tree_(tree) {
+namespace {
+bool resets_cursor_to_minus_one(NodeKind k) {
+  return k == NodeKind::ReactiveSequence || k == NodeKind::ReactiveFallback ||
+         k == NodeKind::Timeout;
+}
+}  // namespace
+
+TreeExecutor::TreeExecutor(const BehaviorTree& tree, int feature_count, double tick_hz)
+    : tree_(tree), tick_hz_(tick_hz) {
+  if (!(tick_hz > 0) || !std::isfinite(tick_hz))
+    throw LogicError("TreeExecutor: tick_hz must be positive, not " + std::to_string(tick_hz));
   tree_.validate();
   contexts_ = classify_conditions(tree_);
   nodes_.resize(tree_.nodes.size());
@@ -31,8 +49,16 @@ TreeExecutor::TreeExecutor(const BehaviorTree& tree, int feature_count) : tree_(
     c.action = n.action;
     c.lo = n.condition.range.lo;
     c.hi = n.condition.range.hi;
-    if (n.kind == NodeKind::ReactiveSequence || n.kind == NodeKind::ReactiveFallback)
-      cursor_[static_cast<std::size_t>(id)] = -1;
+    c.param = n.param;
+    // msec have passed at the k-th tick after the start when k / tick_hz >=
+    // msec / 1000 (the epsilon keeps 500 ms at 20 Hz at 10 ticks, not 11);
+    // msec 0 never times out, as in BT.CPP (no timer is started).
+    if (n.kind == NodeKind::Timeout)
+      c.param =
+          n.param > 0 ? std::max(1L, static_cast<long>(std::ceil(
+                                         static_cast<double>(n.param) * tick_hz / 1000.0 - 1e-9)))
+                      : -1;
+    if (resets_cursor_to_minus_one(n.kind)) cursor_[static_cast<std::size_t>(id)] = -1;
   }
   for (NodeId id : tree_.preorder()) {
     const BtNode& n = tree_.node(id);
@@ -93,8 +119,8 @@ void TreeExecutor::halt_node(std::int32_t n) {
       halt_node(child_ids_[static_cast<std::size_t>(c.first_child + k)]);
   }
   status_[i] = Status::Idle;
-  cursor_[i] =
-      (c.kind == NodeKind::ReactiveSequence || c.kind == NodeKind::ReactiveFallback) ? -1 : 0;
+  // BT.CPP's SequenceWithMemory keeps its place when halted (its halt()).
+  if (c.kind != NodeKind::SequenceWithMemory) cursor_[i] = resets_cursor_to_minus_one(c.kind) ? -1 : 0;
 }
 
 void TreeExecutor::halt_children_except(std::int32_t n, std::int32_t keep) {
@@ -148,13 +174,110 @@ Status TreeExecutor::tick_node(std::int32_t n) {
       }
       break;
     }
+    case NodeKind::ForceSuccess:
+    case NodeKind::ForceFailure: {
+      status_[i] = Status::Running;
+      const Status s = tick_node(child[0]);
+      if (s == Status::Running) {
+        result = Status::Running;
+      } else {
+        halt_node(child[0]);
+        result = c.kind == NodeKind::ForceSuccess ? Status::Success : Status::Failure;
+      }
+      break;
+    }
+    case NodeKind::RetryUntilSuccessful:
+    case NodeKind::Repeat: {
+      // Retry goes on after a failure, Repeat after a success; cursor_ counts
+      // the attempts (cycles) so far.
+      const bool retry = c.kind == NodeKind::RetryUntilSuccessful;
+      const Status again = retry ? Status::Failure : Status::Success;
+      status_[i] = Status::Running;
+      long& count = cursor_[i];
+      bool loop = count < c.param || c.param == -1;
+      result = again;
+      while (loop) {
+        const Status prev = status_[static_cast<std::size_t>(child[0])];
+        const Status s = tick_node(child[0]);
+        if (s == Status::Running) {
+          status_[i] = Status::Running;
+          return Status::Running;
+        }
+        if (s != again) {  // Retry: a success; Repeat: a failure
+          count = 0;
+          halt_node(child[0]);
+          status_[i] = s;
+          return s;
+        }
+        ++count;
+        loop = count < c.param || c.param == -1;
+        halt_node(child[0]);
+        if (prev == Status::Idle && loop) {  // BT.CPP yields here (its wake-up signal)
+          status_[i] = Status::Running;
+          return Status::Running;
+        }
+      }
+      count = 0;
+      result = retry ? Status::Failure : Status::Success;
+      break;
+    }
+    case NodeKind::Timeout: {
+      long& started = cursor_[i];
+      if (started < 0) started = report_.tick;
+      status_[i] = Status::Running;
+      const auto ch = static_cast<std::size_t>(child[0]);
+      if (c.param > 0 && report_.tick - started >= c.param && status_[ch] == Status::Running) {
+        // BT.CPP's timer halted the child between the ticks; this is the tick
+        // at which the Timeout returns FAILURE there.
+        halt_node(child[0]);
+        started = -1;
+        result = Status::Failure;
+        break;
+      }
+      const Status s = tick_node(child[0]);
+      if (s == Status::Running) {
+        status_[i] = Status::Running;
+        return Status::Running;
+      }
+      started = -1;
+      halt_node(child[0]);
+      result = s;
+      break;
+    }
+    case NodeKind::SequenceWithMemory: {
+      status_[i] = Status::Running;
+      long& k = cursor_[i];
+      result = Status::Success;
+      while (k < c.child_count) {
+        const Status prev = status_[static_cast<std::size_t>(child[k])];
+        const Status s = tick_node(child[k]);
+        if (s == Status::Running) {
+          status_[i] = Status::Running;
+          return Status::Running;
+        }
+        if (s == Status::Failure) {  // keeps its place: the failed child is ticked next time
+          for (std::int32_t j = static_cast<std::int32_t>(k); j < c.child_count; ++j)
+            halt_node(child[j]);
+          status_[i] = Status::Failure;
+          return Status::Failure;
+        }
+        ++k;
+        if (prev == Status::Idle && k < c.child_count) {  // BT.CPP yields here
+          status_[i] = Status::Running;
+          return Status::Running;
+        }
+      }
+      halt_children_except(n, -1);
+      k = 0;
+      break;
+    }
     case NodeKind::Sequence:
     case NodeKind::Fallback: {
       // Sequence continues on Success and stops on Failure; Fallback the
       // other way round.
       const Status go_on = c.kind == NodeKind::Sequence ? Status::Success : Status::Failure;
       status_[i] = Status::Running;
-      std::int32_t k = cursor_[i];
+      auto k = static_cast<std::int32_t>(cursor_[i]);
       result = go_on;
       while (k < c.child_count) {
         const Status s = tick_node(child[k]);
@@ -213,6 +336,10 @@ RunResult run_tree(TreeExecutor& executor, ActionRunner& runner, int feature_cou
                    const std::function<void(double dt)>& step, const RunOptions& options,
                    const std::function<void(const TickReport&)>& on_tick) {
   if (options.tick_hz <= 0) throw LogicError("run_tree: tick_hz must be positive");
+  if (options.tick_hz != executor.tick_hz())
+    throw LogicError("run_tree: ticks at " + std::to_string(options.tick_hz) +
+                     " Hz an executor made for " + std::to_string(executor.tick_hz()) +
+                     " Hz (its Timeouts count ticks at that rate)");
   std::vector<double> features(static_cast<std::size_t>(feature_count), 0.0);
   const double dt = 1.0 / options.tick_hz;
   RunResult result;

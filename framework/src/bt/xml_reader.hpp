@@ -4,6 +4,7 @@
 // framework/src/bt.
 #pragma once
 
+#include <algorithm>
 #include <cctype>
 #include <cstdlib>
 #include <string>
@@ -14,6 +15,58 @@
 #include "ilbert/error.hpp"
 
 namespace ilbert::bt_detail {
+
+/// Instance-name prefix of the root guards (execution.safety) in bt.xml.
+inline constexpr std::string_view kGuardPrefix = "safety_";
+
+// Every node type BehaviorTree.CPP 4.10 registers itself: Tree::WriteTreeToXML
+// with add_builtin_models declares them in TreeNodesModel; none is a task action.
+inline bool is_btcpp_builtin(const std::string& s) {
+  static const char* names[] = {"AlwaysFailure",
+                                "AlwaysSuccess",
+                                "Script",
+                                "SetBlackboard",
+                                "Sleep",
+                                "UnsetBlackboard",
+                                "WasEntryUpdated",
+                                "ScriptCondition",
+                                "AsyncFallback",
+                                "AsyncSequence",
+                                "Fallback",
+                                "IfThenElse",
+                                "Parallel",
+                                "ParallelAll",
+                                "ReactiveFallback",
+                                "ReactiveSequence",
+                                "Sequence",
+                                "SequenceWithMemory",
+                                "Switch2",
+                                "Switch3",
+                                "Switch4",
+                                "Switch5",
+                                "Switch6",
+                                "TryCatch",
+                                "WhileDoElse",
+                                "Delay",
+                                "ForceFailure",
+                                "ForceSuccess",
+                                "Inverter",
+                                "KeepRunningUntilFailure",
+                                "LoopBool",
+                                "LoopDouble",
+                                "LoopInt",
+                                "LoopString",
+                                "Precondition",
+                                "Repeat",
+                                "RetryUntilSuccessful",
+                                "RunOnce",
+                                "SkipUnlessUpdated",
+                                "Timeout",
+                                "WaitValueUpdate",
+                                "SubTree"};
+  return std::any_of(std::begin(names), std::end(names), [&](const char* n) { return s == n; });
+}
+
 
 struct XmlElement {
   std::string name;

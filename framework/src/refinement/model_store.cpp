@@ -119,6 +119,7 @@ json to_json(const RefinementRecord& r, const std::vector<std::string>& features
     j["tree_after"] = r.tree_after_xml;
   }
   if (r.undoes >= 0) j["undoes"] = r.undoes;
+  if (!r.file_hash.empty()) j["file_hash"] = r.file_hash;
   return j;
 }
 
@@ -153,6 +154,7 @@ RefinementRecord from_json(const json& j, const std::vector<std::string>& featur
   r.tree_before_xml = j.value("tree_before", "");
   r.tree_after_xml = j.value("tree_after", "");
   r.undoes = j.value("undoes", -1L);
+  r.file_hash = j.value("file_hash", "");
   return r;
 }
 
@@ -323,19 +325,39 @@ ModelStore ModelStore::open(const fs::path& dir, const Pipeline& pipeline) {
       s.history_.push_back(std::move(r));
     }
   }
+  // A bt.xml ilbert did not write (issue 19): its tree is what runs and is
+  // refined from here; the first commit records where it came from.
+  if (const std::string hash = tree_import_hash(dir); !hash.empty()) {
+    RefinementRecord r;
+    r.failure = "imported";
+    r.resolution = "imported";
+    r.file_hash = hash;
+    r.tree_after_xml =
+        to_btcpp_xml(s.model_.tree, s.model_.model.features, action_names(s.model_.model));
+    s.pending_import_ = std::move(r);
+  }
   return s;
 }
 
 void ModelStore::write_files() { save_model(model_, dir_); }
 
 void ModelStore::commit(RefinementRecord record) {
+  if (pending_import_) {
+    RefinementRecord imported = std::move(*pending_import_);
+    pending_import_.reset();
+    append(std::move(imported));
+  }
+  append(std::move(record));
+  write_files();
+}
+
+void ModelStore::append(RefinementRecord record) {
   record.revision = model_.revision + 1;
   model_.revision = record.revision;
   // The history line is the confirmation: flushed before anything else.
   append_line_durable(dir_ / "history.jsonl", to_json(record, model_.model.features).dump());
   fault_point("commit");
   history_.push_back(std::move(record));
-  write_files();
 }
 
 bool ModelStore::undo_last() {
@@ -343,7 +365,7 @@ bool ModelStore::undo_last() {
   for (const auto& r : history_)
     if (r.failure == "undo") undone.insert(r.undoes);
   for (auto it = history_.rbegin(); it != history_.rend(); ++it) {
-    if (it->failure == "undo" || undone.count(it->revision)) continue;
+    if (it->failure == "undo" || it->failure == "imported" || undone.count(it->revision)) continue;
     RefinementRecord u;
     u.failure = "undo";
     u.resolution = "undo";

@@ -191,7 +191,8 @@ struct Refiner::Run {
 
   void rebuild_executor() {
     if (executor) executor->halt(*runner);
-    executor = std::make_unique<TreeExecutor>(model.tree, world->features.size());
+    executor = std::make_unique<TreeExecutor>(model.tree, world->features.size(),
+                                              pipeline.execution.tick_hz);
     runner->remap(backend_indices(model.model, pipeline));
   }
 

@@ -75,6 +75,15 @@ std::string content_hash(std::string_view text) {
 
 constexpr std::string_view kStamp = "<!-- ilbert revision ";
 
+/// bt.xml without its revision comment, and that comment ("" if none).
+std::pair<std::string, std::string> split_stamp(const std::string& xml) {
+  const size_t at = xml.find(kStamp);
+  if (at == std::string::npos || at > 256) return {xml, ""};
+  const size_t end = xml.find('\n', at);
+  const size_t cut = end == std::string::npos ? xml.size() : end + 1;
+  return {xml.substr(0, at) + xml.substr(cut), xml.substr(at, cut - at)};
+}
+
 }  // namespace
 
 void save_model(const LearnedModel& m, const fs::path& dir) {
@@ -121,8 +130,10 @@ void save_model(const LearnedModel& m, const fs::path& dir) {
   std::vector<RootGuard> guards;
   for (const auto& g : m.safety) guards.push_back({g.name, g.feature, g.range, g.description});
   std::string xml = to_btcpp_xml(m.tree, features, names, guards);
+  // The tree's own hash tells a bt.xml edited elsewhere (Groot2, a BT.CPP
+  // application, a text editor) from the one written here: tree_import_hash.
   const std::string stamp = std::string(kStamp) + std::to_string(m.revision) + " conditions " +
-                            content_hash(conditions) + " -->\n";
+                            content_hash(conditions) + " tree " + content_hash(xml) + " -->\n";
   const size_t decl = xml.rfind("?>", 64);
   xml.insert(decl == std::string::npos ? 0 : xml.find('\n', decl) + 1, stamp);
   write_file_atomic(dir / "bt.xml", xml);
@@ -197,6 +208,17 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
   bind_names(m.tree, m.model.features, names, xf.string());
   m.safety = pipeline.execution.safety;  // bt.xml's root guards are the pipeline's, re-exported
   return m;
+}
+
+std::string tree_import_hash(const fs::path& dir) {
+  const std::string text = read_file(dir / "bt.xml");
+  const auto [body, stamp] = split_stamp(text);
+  const size_t at = stamp.find(" tree ");
+  if (stamp.empty()) return content_hash(text);  // no comment: not written by save_model
+  if (at == std::string::npos) return "";  // written before trees carried their hash: unknown
+  const std::string written = stamp.substr(at + 6, 16);
+  const std::string now = content_hash(body);
+  return written == now ? "" : content_hash(text);
 }
 
 long tree_revision(const fs::path& dir) {

@@ -177,7 +177,7 @@ ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions
   auto backend = make_backend(options.scenario);
   ExecutionWorld world(pipeline_, this->world(), model.model, *backend);
 
-  TreeExecutor executor(model.tree, world.features.size());
+  TreeExecutor executor(model.tree, world.features.size(), pipeline_.execution.tick_hz);
   BackendRunner runner(*backend, world.to_backend, model.model, pipeline_, report);
   const long max_ticks = options.max_ticks > 0 ? options.max_ticks : pipeline_.execution.max_ticks;
   // A failed root with no action running means the world only changes by

@@ -1,0 +1,18 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<root BTCPP_format="4" main_tree_to_execute="MainTree">
+  <BehaviorTree ID="MainTree">
+    <Sequence>
+      <RequestFeatures/>
+      <SubTree ID="Grasp"/>
+    </Sequence>
+  </BehaviorTree>
+  <BehaviorTree ID="Grasp">
+    <Fallback>
+      <grasp_trash/>
+      <SubTree ID="Grasp"/>
+    </Fallback>
+  </BehaviorTree>
+  <TreeNodesModel>
+    <Action ID="grasp_trash"/>
+  </TreeNodesModel>
+</root>

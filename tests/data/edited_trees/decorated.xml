@@ -1,0 +1,100 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- The trash model's tree (trash/conditions.yaml), edited by hand: a Timeout, a retry, a
+     repeat, a SequenceWithMemory, a ForceSuccess, a _description, the goal's checks and a
+     guard's pre-conditions reordered. -->
+<root BTCPP_format="4" main_tree_to_execute="MainTree">
+  <BehaviorTree ID="MainTree">
+    <ReactiveSequence name="every_tick">
+      <RequestFeatures/>
+      <Sequence name="root">
+        <ReactiveFallback name="release_trash">
+          <Sequence name="release_trash_done">
+            <RangeCondition feature="dis_z_trash_trashcan" lo="-0.058218897799999995" hi="-0.043218897799999996"/>
+            <RangeCondition feature="dis_hand_trash" lo="0.48448325075367044" hi="0.49948325075367045"/>
+            <RangeCondition feature="dis_fingers" lo="0.13741050356461884" hi="0.14241050356461885"/>
+          </Sequence>
+          <Sequence>
+            <ReactiveFallback name="move_to_trashcan">
+              <Sequence name="move_to_trashcan_done">
+                <RangeCondition feature="dis_xy_trash_trashcan" lo="0" hi="0.00523734768420429"/>
+                <RangeCondition feature="dis_z_trash_trashcan" lo="0.330295415" hi="0.345295415"/>
+                <RangeCondition feature="dis_hand_lid" lo="1.1028051894748585" hi="1.1178051894748584"/>
+              </Sequence>
+              <Sequence>
+                <ReactiveFallback name="move_to_trash">
+                  <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.11009444365440368"/>
+                  <ReactiveSequence name="move_to_trash_pre">
+                    <RangeCondition feature="dis_xy_trashcan_lid" lo="0.9424268688708572" hi="0.9574268688708572"/>
+                    <RangeCondition feature="dis_xy_trash_trashcan" lo="0.349070298982214" hi="0.6493938283385013"/>
+                    <RangeCondition feature="dis_z_trash_trashcan" lo="-0.09740980000999999" hi="-0.08240980001"/>
+                    <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.4266373895579922"/>
+                    <RangeCondition feature="dis_fingers" lo="0.13694544003162457" hi="0.14213891495140085"/>
+                    <RangeCondition feature="dis_hand_lid" lo="0.33435423674062525" hi="0.616031117553127"/>
+                    <Timeout msec="60000" _description="a person would stop it after a minute">
+                      <move_to_trash/>
+                    </Timeout>
+                  </ReactiveSequence>
+                </ReactiveFallback>
+                <ReactiveFallback name="grasp_trash">
+                  <RangeCondition feature="dis_fingers" lo="0.05077515934476256" hi="0.05577515934476256"/>
+                  <ReactiveSequence name="grasp_trash_pre">
+                    <RangeCondition feature="dis_xy_trashcan_lid" lo="0.9424145322967367" hi="0.9574268688708572"/>
+                    <RangeCondition feature="dis_xy_trash_trashcan" lo="0.349070298982214" hi="0.6493938283385013"/>
+                    <RangeCondition feature="dis_z_trash_trashcan" lo="-0.09742522446666665" hi="-0.08240980001"/>
+                    <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.11683125642809417"/>
+                    <RangeCondition feature="dis_fingers" lo="0.05077515934476256" hi="0.14213891495140085"/>
+                    <RangeCondition feature="dis_hand_lid" lo="0.3323560771026218" hi="0.6178439152942424"/>
+                    <RetryUntilSuccessful num_attempts="3">
+                      <grasp_trash/>
+                    </RetryUntilSuccessful>
+                  </ReactiveSequence>
+                </ReactiveFallback>
+                <ReactiveSequence name="move_to_trashcan_pre">
+                  <RangeCondition feature="dis_xy_trashcan_lid" lo="0.9424145322967367" hi="0.9576890123673208"/>
+                  <RangeCondition feature="dis_xy_trash_trashcan" lo="0" hi="0.6493938283385013"/>
+                  <RangeCondition feature="dis_z_trash_trashcan" lo="-0.09742522446666665" hi="0.345295415"/>
+                  <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.11683125642809417"/>
+                  <RangeCondition feature="dis_fingers" lo="0.05077515934476256" hi="0.05771821662932862"/>
+                  <RangeCondition feature="dis_hand_lid" lo="0.3323560771026218" hi="1.1178051894748584"/>
+                  <Repeat num_cycles="1">
+                    <SequenceWithMemory>
+                      <move_to_trashcan/>
+                    </SequenceWithMemory>
+                  </Repeat>
+                </ReactiveSequence>
+              </Sequence>
+            </ReactiveFallback>
+            <ReactiveSequence name="release_trash_pre">
+              <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.49948325075367045"/>
+              <RangeCondition feature="dis_fingers" lo="0.05077515934476256" hi="0.14241050356461885"/>
+              <RangeCondition feature="dis_hand_lid" lo="1.0986848877244582" hi="1.1178051894748584"/>
+              <RangeCondition feature="dis_xy_trashcan_lid" lo="0.9424145322967367" hi="0.9576890123673208"/>
+              <RangeCondition feature="dis_xy_trash_trashcan" lo="0" hi="0.015"/>
+              <RangeCondition feature="dis_z_trash_trashcan" lo="-0.058218897799999995" hi="0.345295415"/>
+              <ForceSuccess>
+                <release_trash/>
+              </ForceSuccess>
+            </ReactiveSequence>
+          </Sequence>
+        </ReactiveFallback>
+        <ReactiveSequence name="goal">
+          <RangeCondition feature="dis_fingers" lo="0.13741050356461884" hi="0.14241050356461885"/>
+          <RangeCondition feature="dis_hand_trash" lo="0.48448325075367044" hi="0.49948325075367045"/>
+          <RangeCondition feature="dis_z_trash_trashcan" lo="-0.058218897799999995" hi="-0.043218897799999996"/>
+        </ReactiveSequence>
+      </Sequence>
+    </ReactiveSequence>
+  </BehaviorTree>
+  <TreeNodesModel>
+    <Condition ID="RangeCondition">
+      <input_port name="feature" type="std::string">condition feature name</input_port>
+      <input_port name="lo" type="double">lower bound (inclusive)</input_port>
+      <input_port name="hi" type="double">upper bound (inclusive)</input_port>
+    </Condition>
+    <Action ID="RequestFeatures"/>
+    <Action ID="move_to_trash"/>
+    <Action ID="grasp_trash"/>
+    <Action ID="move_to_trashcan"/>
+    <Action ID="release_trash"/>
+  </TreeNodesModel>
+</root>
