@@ -36,7 +36,7 @@ set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 # the same feature sequences. `make test` builds the vendored BT.CPP release
 # into a local prefix first (cmake/build_btcpp.sh); without it, skipped.
 if(ILBERT_HAVE_BTCPP)
-  add_executable(ilbert_btcpp_tests unit/main.cpp btcpp/btcpp_rig.cpp btcpp/test_equivalence.cpp btcpp/test_roundtrip.cpp
+  add_executable(ilbert_btcpp_tests unit/main.cpp btcpp/btcpp_rig.cpp btcpp/test_equivalence.cpp btcpp/test_roundtrip.cpp btcpp/test_edited.cpp
     support/test_util.cpp)
   target_include_directories(ilbert_btcpp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/btcpp)
   target_link_libraries(ilbert_btcpp_tests PRIVATE ilbert_kernel ilbert_btcpp Catch2::Catch2 spdlog::spdlog)

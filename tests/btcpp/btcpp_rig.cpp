@@ -111,8 +111,7 @@ class ScriptedAction : public BT::StatefulActionNode {
   /// <reach object="cube"/> runs reach(object=cube) of `model`.
   ScriptedAction(const std::string& name, const BT::NodeConfig& config, std::string action,
                  int index, Trace* trace, const std::atomic<long>* tick,
-                 std::vector<std::string> roles = {},
-                 const TaskModel* model = nullptr)
+                 std::vector<std::string> roles = {}, const TaskModel* model = nullptr)
       : BT::StatefulActionNode(name, config),
         action_(std::move(action)),
         index_(index),
@@ -271,6 +270,19 @@ Trace tick_btcpp(const LearnedModel& model, const std::string& xml,
   bt.tick = static_cast<long>(sequence.size());
   bt.tree.haltTree();  // the end: a running action is halted in both runtimes
   return bt.trace;
+}
+
+std::string tree_shape(const BehaviorTree& t, NodeId id) {
+  const BtNode& n = t.node(id);
+  std::string s = std::string(node_kind_name(n.kind)) + ":" + n.name;
+  if (n.param) s += "#" + std::to_string(n.param);
+  if (n.kind == NodeKind::RangeCondition)
+    s += "(" + n.feature + " " + format_double(n.condition.range.lo) + " " +
+         format_double(n.condition.range.hi) + ")";
+  if (n.kind == NodeKind::Action) s += "(" + n.action_name + "#" + std::to_string(n.action) + ")";
+  for (NodeId c : n.children) s += (c == n.children.front() ? "[" : ",") + tree_shape(t, c);
+  if (!n.children.empty()) s += "]";
+  return s;
 }
 
 LearnedModel with_tree(const LearnedModel& model, const std::string& xml) {

@@ -11,31 +11,6 @@
 using namespace ilbert;
 namespace fs = std::filesystem;
 
-namespace {
-
-std::string shape(const BehaviorTree& t, NodeId id) {
-  const BtNode& n = t.node(id);
-  std::string s = std::string(node_kind_name(n.kind)) + ":" + n.name;
-  if (n.kind == NodeKind::RangeCondition)
-    s += "(" + n.feature + " " + format_double(n.condition.range.lo) + " " +
-         format_double(n.condition.range.hi) + ")";
-  if (n.kind == NodeKind::Action) s += "(" + n.action_name + "#" + std::to_string(n.action) + ")";
-  for (NodeId c : n.children) s += (c == n.children.front() ? "[" : ",") + shape(t, c);
-  if (!n.children.empty()) s += "]";
-  return s;
-}
-
-LearnedModel imported(const LearnedModel& model, const std::string& xml) {
-  LearnedModel m = model;
-  std::vector<std::string> actions;
-  for (const auto& a : model.model.actions) actions.push_back(a.name);
-  m.tree = from_btcpp_xml(xml, "written-by-btcpp.xml");
-  bind_names(m.tree, model.model.features, actions, "written-by-btcpp.xml");
-  return m;
-}
-
-}  // namespace
-
 TEST_CASE("a tree BT.CPP wrote back imports as the same tree with the same behaviour",
           "[btcpp][roundtrip]") {
   auto registry = PluginRegistry::discover();
@@ -50,8 +25,9 @@ TEST_CASE("a tree BT.CPP wrote back imports as the same tree with the same behav
     INFO((metadata ? "with metadata" : "plain"));
     const std::string written = test::written_by_btcpp(model, exported, metadata);
     if (metadata) CHECK(written.find("_uid") != std::string::npos);
-    const LearnedModel back = imported(model, written);
-    CHECK(shape(back.tree, back.tree.root) == shape(model.tree, model.tree.root));
+    const LearnedModel back = test::with_tree(model, written);
+    CHECK(test::tree_shape(back.tree, back.tree.root) ==
+          test::tree_shape(model.tree, model.tree.root));
     for (const std::string scenario : {"", "reactivity_drop"}) {
       const auto sequence = test::recorded_features(session, model, scenario, 4);
       const auto a = test::tick_ilbert(model, sequence);

@@ -141,8 +141,8 @@ TEST_CASE("Timeout counts ticks at the executor's rate and halts its running chi
   CHECK(ex.last_tick().halted.size() == 1);
   // The same 100 ms at 50 Hz are five ticks; msec 0 never times out (BT.CPP starts no timer).
   TreeExecutor fast(decorated(NodeKind::Timeout, 100), 1, 50.0);
-  CHECK(ticks(fast, r, 6) == std::vector<S>{S::Running, S::Running, S::Running, S::Running,
-                                            S::Running, S::Failure});
+  CHECK(ticks(fast, r, 6) ==
+        std::vector<S>{S::Running, S::Running, S::Running, S::Running, S::Running, S::Failure});
   TreeExecutor never(decorated(NodeKind::Timeout, 0), 1, 50.0);
   CHECK(ticks(never, r, 11).back() == S::Success);
   // A child done in time: its status, and the clock starts again.
@@ -203,7 +203,8 @@ TEST_CASE("the engine sees an action through the decorators a hand edit wraps it
   inverter.kind = NodeKind::Inverter;
   const NodeId negated = t.add_condition(Condition{1, Range{2, 3}}, "y");
   inverter.children = {negated};
-  const NodeId guard = t.add_control(NodeKind::ReactiveSequence, {pre, t.add(inverter), t.add(retry)});
+  const NodeId guard =
+      t.add_control(NodeKind::ReactiveSequence, {pre, t.add(inverter), t.add(retry)});
   const NodeId fb =
       t.add_control(NodeKind::ReactiveFallback, {post, t.add_control(NodeKind::Sequence, {guard})});
   t.root = fb;
@@ -220,8 +221,8 @@ TEST_CASE("decorators export with BT.CPP's port names and import back", "[bt_xml
   BehaviorTree t;
   std::vector<NodeId> kids;
   const std::vector<std::pair<NodeKind, long>> kinds{
-      {NodeKind::Inverter, 0},  {NodeKind::ForceSuccess, 0},         {NodeKind::ForceFailure, 0},
-      {NodeKind::Repeat, 3},    {NodeKind::RetryUntilSuccessful, -1}, {NodeKind::Timeout, 1500}};
+      {NodeKind::Inverter, 0}, {NodeKind::ForceSuccess, 0},          {NodeKind::ForceFailure, 0},
+      {NodeKind::Repeat, 3},   {NodeKind::RetryUntilSuccessful, -1}, {NodeKind::Timeout, 1500}};
   for (const auto& [kind, param] : kinds) {
     BtNode d;
     d.kind = kind;
@@ -334,8 +335,9 @@ TEST_CASE("what the runtime cannot execute is an error naming it, its line and w
   CHECK_THAT(e.message(), Catch::Contains("port hi=\"{limit}\" reads blackboard entry 'limit'"));
   CHECK_THAT(e.message(), Catch::Contains("supported: a literal"));
   // A BT.CPP node the runtime does not tick, and a script.
-  e = import_error(head + "<BehaviorTree ID=\"M\">\n<Parallel>\n<grasp/>\n</Parallel>\n"
-                          "</BehaviorTree>\n" +
+  e = import_error(head +
+                   "<BehaviorTree ID=\"M\">\n<Parallel>\n<grasp/>\n</Parallel>\n"
+                   "</BehaviorTree>\n" +
                    tail);
   CHECK(e.where().line == 3);
   CHECK_THAT(e.message(), Catch::Contains("<Parallel> is a BehaviorTree.CPP node that ilbert's "
@@ -353,7 +355,8 @@ TEST_CASE("action indices come from the pipeline's list, never TreeNodesModel's 
       "</Sequence></BehaviorTree>";
   const std::string sorted = tree + kModel + "</root>";  // alphabetical, as BT.CPP writes it
   const std::string reversed =
-      tree + "<TreeNodesModel><Action ID=\"release\"/><Action ID=\"grasp\"/></TreeNodesModel></root>";
+      tree +
+      "<TreeNodesModel><Action ID=\"release\"/><Action ID=\"grasp\"/></TreeNodesModel></root>";
   const std::vector<std::string> actions{"release", "grasp"};  // the pipeline's order
   for (const std::string& xml : {sorted, reversed}) {
     BehaviorTree t = from_btcpp_xml(xml, "t.xml");

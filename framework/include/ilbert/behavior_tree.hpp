@@ -259,8 +259,8 @@ struct RunResult {
 /// Ticks until the root succeeds (or fails, with stop_on_failure) or
 /// max_ticks: per tick observe(features) fills the feature vector, the tree
 /// is ticked (the executor must have been made with options.tick_hz, else
-/// LogicError: a Timeout counts ticks at that rate), then step(1 / tick_hz) advances the world. `on_tick` (may be
-/// empty) sees every report.
+/// LogicError: a Timeout counts ticks at that rate), then step(1 / tick_hz) advances the world.
+/// `on_tick` (may be empty) sees every report.
 RunResult run_tree(TreeExecutor& executor, ActionRunner& runner, int feature_count,
                    const std::function<void(double* features)>& observe,
                    const std::function<void(double dt)>& step, const RunOptions& options,

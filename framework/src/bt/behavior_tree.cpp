@@ -265,8 +265,9 @@ std::vector<ConditionContext> classify_conditions(const BehaviorTree& tree) {
       }
     }
     NodeId leaf = is_fallback(n.kind) ? subtree_action_leaf(tree, f.id) : -1;
-    const NodeId guarded =
-        is_sequence(n.kind) && !n.children.empty() ? through_decorators(tree, n.children.back()) : -1;
+    const NodeId guarded = is_sequence(n.kind) && !n.children.empty()
+                               ? through_decorators(tree, n.children.back())
+                               : -1;
     const bool guard = guarded >= 0 && tree.node(guarded).kind == NodeKind::Action;
     const bool negated = f.negated || n.kind == NodeKind::Inverter;
     for (std::size_t i = n.children.size(); i-- > 0;) {

@@ -115,8 +115,7 @@ class Importer {
   const XmlElement& pick_main(const XmlElement& doc);
   void check_attrs(const XmlElement& e, const std::vector<std::string>& allowed) const;
   std::string port(const XmlElement& e, const std::string& key, const Entries& bb) const;
-  long integer_port(const XmlElement& e, const std::string& key, const Entries& bb,
-                    long min) const;
+  long integer_port(const XmlElement& e, const std::string& key, const Entries& bb, long min) const;
   NodeId build(const XmlElement& e, const Entries& bb, const std::string& origin);
   NodeId inline_subtree(const XmlElement& e, const Entries& bb);
 
@@ -171,8 +170,9 @@ const XmlElement& Importer::pick_main(const XmlElement& doc) {
     } else if (c.name == "TreeNodesModel") {
       read_models(c);
     } else if (c.name == "include") {
-      throw InputError(where(c), "<include> of another file is not supported: put every "
-                                 "<BehaviorTree> into this file");
+      throw InputError(where(c),
+                       "<include> of another file is not supported: put every "
+                       "<BehaviorTree> into this file");
     } else {
       throw InputError(where(c), "unexpected <" + c.name + "> under <root>");
     }
@@ -197,8 +197,8 @@ const XmlElement& Importer::pick_main(const XmlElement& doc) {
   for (const XmlElement* t : order) {
     if (std::find(used.begin(), used.end(), *t->attr("ID")) != used.end()) continue;
     if (main)
-      throw InputError(where(*t), "several trees no <SubTree> uses (" + *main->attr("ID") +
-                                      ", " + *t->attr("ID") + ") and no main_tree_to_execute");
+      throw InputError(where(*t), "several trees no <SubTree> uses (" + *main->attr("ID") + ", " +
+                                      *t->attr("ID") + ") and no main_tree_to_execute");
     main = t;
   }
   if (!main)
@@ -263,8 +263,8 @@ NodeId Importer::inline_subtree(const XmlElement& e, const Entries& bb) {
   if (target == trees_.end()) {
     std::string known;
     for (const auto& [k, t] : trees_) known += (known.empty() ? "" : ", ") + k;
-    throw InputError(where(e), "<SubTree ID=\"" + *id + "\"> names no <BehaviorTree> of this file (" +
-                                   known + ")");
+    throw InputError(where(e), "<SubTree ID=\"" + *id +
+                                   "\"> names no <BehaviorTree> of this file (" + known + ")");
   }
   for (const auto& [open, line] : expanding_)
     if (open == *id) {

@@ -36,8 +36,8 @@ bool is_identifier(const std::string& s) {
 
 // A name an action cannot have: BT.CPP's own node types and XML elements, ilbert's nodes.
 bool is_builtin(const std::string& s) {
-  static const char* names[] = {"RangeCondition", "RequestFeatures", "Action",  "Condition",
-                                "Decorator",      "Control",         "root",    "BehaviorTree",
+  static const char* names[] = {"RangeCondition", "RequestFeatures", "Action", "Condition",
+                                "Decorator",      "Control",         "root",   "BehaviorTree",
                                 "TreeNodesModel", "include"};
   return bt_detail::is_btcpp_builtin(s) ||
          std::any_of(std::begin(names), std::end(names), [&](const char* n) { return s == n; });

@@ -54,10 +54,10 @@ TreeExecutor::TreeExecutor(const BehaviorTree& tree, int feature_count, double t
     // msec / 1000 (the epsilon keeps 500 ms at 20 Hz at 10 ticks, not 11);
     // msec 0 never times out, as in BT.CPP (no timer is started).
     if (n.kind == NodeKind::Timeout)
-      c.param =
-          n.param > 0 ? std::max(1L, static_cast<long>(std::ceil(
-                                         static_cast<double>(n.param) * tick_hz / 1000.0 - 1e-9)))
-                      : -1;
+      c.param = n.param > 0
+                    ? std::max(1L, static_cast<long>(std::ceil(
+                                       static_cast<double>(n.param) * tick_hz / 1000.0 - 1e-9)))
+                    : -1;
     if (resets_cursor_to_minus_one(n.kind)) cursor_[static_cast<std::size_t>(id)] = -1;
   }
   for (NodeId id : tree_.preorder()) {
@@ -120,7 +120,8 @@ void TreeExecutor::halt_node(std::int32_t n) {
   }
   status_[i] = Status::Idle;
   // BT.CPP's SequenceWithMemory keeps its place when halted (its halt()).
-  if (c.kind != NodeKind::SequenceWithMemory) cursor_[i] = resets_cursor_to_minus_one(c.kind) ? -1 : 0;
+  if (c.kind != NodeKind::SequenceWithMemory)
+    cursor_[i] = resets_cursor_to_minus_one(c.kind) ? -1 : 0;
 }
 
 void TreeExecutor::halt_children_except(std::int32_t n, std::int32_t keep) {

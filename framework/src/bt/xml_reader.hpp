@@ -67,7 +67,6 @@ inline bool is_btcpp_builtin(const std::string& s) {
   return std::any_of(std::begin(names), std::end(names), [&](const char* n) { return s == n; });
 }
 
-
 struct XmlElement {
   std::string name;
   std::vector<std::pair<std::string, std::string>> attrs;

@@ -215,7 +215,7 @@ std::string tree_import_hash(const fs::path& dir) {
   const auto [body, stamp] = split_stamp(text);
   const size_t at = stamp.find(" tree ");
   if (stamp.empty()) return content_hash(text);  // no comment: not written by save_model
-  if (at == std::string::npos) return "";  // written before trees carried their hash: unknown
+  if (at == std::string::npos) return "";        // written before trees carried their hash: unknown
   const std::string written = stamp.substr(at + 6, 16);
   const std::string now = content_hash(body);
   return written == now ? "" : content_hash(text);
