@@ -140,9 +140,10 @@ TEST_CASE("every decorator and SequenceWithMemory tick the same in BT.CPP and in
   }
 }
 
-TEST_CASE("a Timeout halts the same action at the same tick in BT.CPP (a timer) and in ilbert "
-          "(counted ticks)",
-          "[btcpp][decorators]") {
+TEST_CASE(
+    "a Timeout halts the same action at the same tick in BT.CPP (a timer) and in ilbert "
+    "(counted ticks)",
+    "[btcpp][decorators]") {
   Rig& r = rig();
   LearnedModel m = r.model;
   // 10 Hz in real time for BT.CPP; 450 ms is 4.5 periods, so its timer fires

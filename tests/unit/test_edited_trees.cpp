@@ -102,8 +102,9 @@ TEST_CASE("a hand-edited tree runs, is refined, keeps its edit and is recorded a
     const std::size_t before_undo = history(model).size();
     for (std::size_t i = 1; i < before_undo; ++i)
       if (history(model)[i]["failure"] != "undo")
-        CHECK(test::run_cli("execute " + pipeline + " --undo --model " + model.string())
-                  .exit_code == 0);
+        CHECK(
+            test::run_cli("execute " + pipeline + " --undo --model " + model.string()).exit_code ==
+            0);
     CHECK(test::run_cli("execute " + pipeline + " --undo --model " + model.string()).exit_code ==
           1);  // nothing left: the import is a person's edit, never undone
     const BehaviorTree undone = from_btcpp_xml(read(model / "bt.xml"), "bt.xml");
