@@ -380,7 +380,7 @@ TEST_CASE("what BT.CPP 4 writes back imports; what the runtime cannot tick is na
                       Catch::Contains("e.xml:2:") && Catch::Contains(text));
   };
   fails("<RetryUntilSuccessful num_attempts=\"3\"><AlwaysSuccess/></RetryUntilSuccessful>",
-        "<RetryUntilSuccessful> is a BehaviorTree.CPP node that ilbert's runtime does not execute");
+        "<AlwaysSuccess> is a BehaviorTree.CPP node that ilbert's runtime does not execute");
   fails("<Sequence _skipIf=\"done\"><RequestFeatures/></Sequence>",
         "_skipIf is a BehaviorTree.CPP script");
   fails("<Sequence _frobnicate=\"1\"><RequestFeatures/></Sequence>",

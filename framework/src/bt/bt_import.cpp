@@ -105,7 +105,7 @@ using Entries = std::map<std::string, std::string>;
 
 class Importer {
  public:
-  Importer(const std::string& file) : file_(file) {}
+  explicit Importer(const std::string& file) : file_(file) {}
 
   BehaviorTree run(std::string_view text, bool as_written);
 
