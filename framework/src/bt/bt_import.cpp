@@ -413,8 +413,11 @@ NodeId Importer::build(const XmlElement& e, const Entries& bb, const std::string
     // A skill's binding: its ports name it, pick(object=cube_a); the
     // index comes from bind_names.
     std::string bound = kind + "(";
-    for (std::size_t i = 0; i < p->second.size(); ++i)
+    for (std::size_t i = 0; i < p->second.size(); ++i) {
+      if (!e.attr(p->second[i]))
+        throw InputError(where(e), "<" + e.name + "> needs port " + p->second[i]);
       bound += (i ? "," : "") + p->second[i] + "=" + port(e, p->second[i], bb);
+    }
     n.action_name = bound + ")";
     std::vector<std::string> allowed = p->second;
     allowed.push_back("name");
