@@ -230,6 +230,39 @@ Range widen(Range r, double tau, const std::optional<Range>& avoid, const Range&
   return r;
 }
 
+double measured_noise(const std::vector<Demonstration>& demos, int f, int window) {
+  // The residual from a centred moving average keeps the noise and removes
+  // the motion (a straight move's values are linear in time); the median
+  // keeps the bends at a move's start and end from counting as noise.
+  const int h = window / 2;
+  std::vector<double> residuals;
+  for (const auto& d : demos) {
+    const int n = d.features.frames();
+    for (int r = h; r + h < n; ++r) {
+      const double x = d.features.values(r, f);
+      if (std::isnan(x)) continue;
+      double sum = 0;
+      int used = 0;
+      for (int k = r - h; k <= r + h; ++k)
+        if (const double y = d.features.values(k, f); !std::isnan(y)) {
+          sum += y;
+          ++used;
+        }
+      if (used > h) residuals.push_back(std::abs(x - sum / used));
+    }
+  }
+  if (residuals.size() < static_cast<std::size_t>(window)) return 0.0;
+  return 1.4826 * percentile(std::move(residuals), 50.0);
+}
+
+Range ConditionLearning::with_margin(const Range& r, int f, const TaskModel& model) const {
+  const double m = f >= 0 && static_cast<std::size_t>(f) < noise_.size()
+                       ? params_.noise_margin * noise_[static_cast<std::size_t>(f)]
+                       : 0.0;
+  const Range domain = domain_for(model.features[static_cast<std::size_t>(f)]);
+  return Range{std::max(r.lo - m, domain.lo), std::min(r.hi + m, domain.hi)};
+}
+
 double edge_mean(const FeatureSeries& s, int f, int first, int last, int delta, bool at_end) {
   double sum = 0;
   int n = 0;
@@ -250,6 +283,7 @@ ConditionLearning::ConditionLearning(LearnerParams params, std::vector<FeaturePa
     throw InputError("percentiles must satisfy 0 <= low <= high <= 100");
   if (!(params_.scale_floor > 0)) throw InputError("scale_floor must be positive");
   if (!(params_.pre_spread >= 0)) throw InputError("pre_spread must be >= 0");
+  if (!(params_.noise_margin >= 0)) throw InputError("noise_margin must be >= 0");
 }
 
 Range ConditionLearning::domain_for(const std::string& feature) const {
@@ -318,6 +352,9 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
         }
     value_range[static_cast<std::size_t>(f)] = hi > lo ? hi - lo : 0.0;
   }
+
+  noise_.assign(static_cast<std::size_t>(K), 0.0);
+  for (int f = 0; f < K; ++f) noise_[static_cast<std::size_t>(f)] = measured_noise(demos, f);
 
   report_.clear();
   warnings_.clear();
@@ -425,8 +462,15 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
       // eq. 7's ranges, then non-overlap and tau. The condition admits the
       // start values it was selected for (outlier removal cuts a move's start
       // values: they are its extreme), within tau/2.
+      // The slot's noisiest column sets the margin of the pooled ranges.
+      int noisiest = f0;
+      for (int c : slot.columns)
+        if (noise_[static_cast<std::size_t>(c)] > noise_[static_cast<std::size_t>(noisiest)])
+          noisiest = c;
       const auto finish = [&](std::optional<Range> p, std::optional<Range> q,
                               const std::optional<Range>& cluster) {
+        *p = with_margin(*p, noisiest, model);
+        if (q) q = with_margin(*q, noisiest, model);
         if (cluster) *p = hull(*p, *cluster);
         if (q) fr.separated = separate(*p, *q) && fr.separated;
         const Range p_w = widen(*p, tau, q, domain);

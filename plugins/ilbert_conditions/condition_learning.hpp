@@ -84,6 +84,12 @@ struct LearnerParams {
   GoalOrder goal_order = GoalOrder::Features;
   /// GoalMode::FinalState: keep the hand conditions of Alg. 1's G.
   bool goal_hand = true;
+  /// Eq. 7's ranges (and G's final-state ranges) reach this many measured
+  /// noise deviations of the feature beyond the demonstrated extremes
+  /// (measured_noise): a robot without tracking noise sees the noise-free
+  /// value, which a few noisy samples' min and max do not bracket. 0: eq. 7
+  /// as printed.
+  double noise_margin = 2.0;
   /// Segments of these actions (case-insensitive) are not actions of the task.
   std::vector<std::string> ignore_actions{"nothing"};
 };
@@ -247,7 +253,16 @@ class ConditionLearning {
   void check_goal_at_start(const std::vector<Demonstration>& demos, const TaskModel& model);
   void check_replays(const std::vector<Demonstration>& demos, const TaskModel& model);
   bool is_hand(int feature, const TaskModel& model) const;
+  // eq. 7's range r extended by noise_margin * noise_[f], inside f's domain.
+  Range with_margin(const Range& r, int f, const TaskModel& model) const;
+  std::vector<double> noise_;  // measured_noise per column, set by learn()
 };
+
+/// The tracking noise of column f (feature units): the robust standard
+/// deviation (1.4826 * median absolute deviation) of the values' residuals
+/// from their centred moving average over `window` frames, pooled over all
+/// demonstrations. 0 if fewer than `window` frames are measured.
+double measured_noise(const std::vector<Demonstration>& demos, int f, int window = 15);
 
 /// The mean of the first (or last) `delta` measured values of frames
 /// [first, last] of column f; NaN if none is measured.

@@ -80,8 +80,9 @@ ConditionSet ConditionLearning::final_state_goal(const std::vector<Demonstration
     for (const auto& o : occ)
       heads.emplace_back(o.begin(), o.begin() + std::min<std::size_t>(o.size(), params_.delta));
     const std::optional<Range> start = post_range(heads, params_.delta);
-    Range g = widen(*end, tau_for(model.features[static_cast<std::size_t>(f)]), start,
-                    domain_for(model.features[static_cast<std::size_t>(f)]));
+    Range g =
+        widen(with_margin(*end, f, model), tau_for(model.features[static_cast<std::size_t>(f)]),
+              start, domain_for(model.features[static_cast<std::size_t>(f)]));
     // The action that last changed f in a demonstration left it in its
     // post-condition range, and nothing changed it after: G holds that range
     // too, so the planner finds that action as the achiever of G (its post

@@ -39,6 +39,7 @@ class IlbertConditions : public ConditionLearner {
     num("scale_floor", p.scale_floor);
     num("consistent_min_change", p.consistent_min_change);
     num("pre_spread", p.pre_spread);
+    num("noise_margin", p.noise_margin);
     if (params["delta"]) p.delta = params["delta"].as<int>();
     if (params["tau_exempt"]) p.tau_exempt = params["tau_exempt"].as<std::vector<std::string>>();
     if (params["ignore_actions"])
@@ -135,6 +136,7 @@ ILBERT_REGISTER_PLUGIN(IlbertConditions, "ilbert_conditions", "1.0.0", R"json({
     "goal": {"type": "string", "enum": ["last_action", "final_state"], "default": "final_state", "description": "G: the post-condition of the first demonstration's last action (Alg. 1), or every object feature whose final value is consistent over the demonstrations and differs from the start, with that post-condition's object features (docs/algorithms.md)."},
     "pre_features": {"type": "string", "enum": ["all", "consistent"], "default": "consistent", "description": "F_pre(a): every feature (the paper), or the features whose values at a's start agree over its occurrences."},
     "pre_spread": {"type": "number", "minimum": 0, "default": 0, "description": "pre_features consistent: a feature is a pre-condition of an action when its start values over the action's occurrences agree within this (feature units); 0: within the feature's tau."},
+    "noise_margin": {"type": "number", "minimum": 0, "default": 2, "description": "Eq. 7's ranges (and G's) reach this many measured noise deviations of the feature beyond the demonstrated extremes, so the noise-free value a robot sees lies inside; 0: eq. 7 as printed (docs/algorithms.md)."},
     "goal_hand": {"type": "boolean", "default": true, "description": "goal final_state: keep the hand conditions of the last action's post-condition in G (false: G is the world's only)."},
     "goal_order": {"type": "string", "enum": ["features", "world_first"], "default": "features", "description": "The order of G's conditions, which the planner fixes in turn: the features' order, or object features before hand features."},
     "goal_at_start": {"type": "string", "enum": ["error", "warn"], "default": "error", "description": "A goal that already holds at a demonstration's start: an error naming the demonstration and features, or a warning."},
