@@ -406,8 +406,14 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
                            metric_m2(occ, params_.m2_threshold, params_.m2_range_fraction),
                            metric_m3(occ, sc)};
       fr.paper = paper_relevant(fr.metrics, params_);
-      fr.consistent = consistent_change(occ, params_.delta, sc, params_.consistent_min_change) &&
-                      fr.metrics.m3 < params_.m3_max;
+      // The start/end clusters on the measured values before the percentile
+      // cut: the cut removes a monotone change's extremes, which are its
+      // start and end (a block landing within a few frames of a release
+      // then looks like no change). The delta-frame means are robust.
+      const auto measured = remove_outliers(raw, valid_of(f0), 0.0, 100.0);
+      fr.consistent =
+          consistent_change(measured, params_.delta, sc, params_.consistent_min_change) &&
+          fr.metrics.m3 < params_.m3_max;
       fr.relevant =
           fr.paper || (params_.relevance == Relevance::PaperOrConsistent && fr.consistent);
       std::optional<Range> start_cluster;
