@@ -18,6 +18,24 @@ entities:
     shape: {kind: box, size: [0.24, 0.24, 0.08], hollow: true, wall: 0.005}
     position: [0.45, -0.30, 0.04]
 
+  # Where each object goes in the box (markers, no shape): side by side
+  # along y, 7 cm apart. Dropped onto one point they would stack 17 cm high
+  # in the 8 cm box, and the last one would stand above the rim.
+  - name: block_spot
+    description: The block's place in the box.
+    fixture: true
+    position: [0.45, -0.37, 0.04]
+
+  - name: can_spot
+    description: The can's place in the box.
+    fixture: true
+    position: [0.45, -0.30, 0.04]
+
+  - name: ball_spot
+    description: The ball's place in the box.
+    fixture: true
+    position: [0.45, -0.23, 0.04]
+
   - name: block
     description: A block, 3 cm between the fingers, 6 cm long, 4 cm high.
     shape: {kind: box, size: [0.06, 0.03, 0.04]}

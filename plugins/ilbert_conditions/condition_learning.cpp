@@ -486,23 +486,35 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
       const auto [pre_w, post_w] = finish(pre, post, start_cluster);
       // A feature declared without roles reads the same column for every
       // binding, but its values may be the binding's own (the fingers close
-      // on each object's width): a shown binding keeps its own ranges.
+      // on each object's width): the bindings keep their own ranges when
+      // those are apart (eq. 7's post if f is relevant, else its pre, as
+      // measured). Where they overlap, they are one state seen
+      // through noise (the open hand before each reach), and one pooled
+      // range keeps the start states S(d) inside every binding's guard.
       const bool role_free =
           std::all_of(slot.columns.begin(), slot.columns.end(), [&](int c) { return c == f0; });
+      std::vector<Range> pbs(bound.size(), pre_w);
+      std::vector<std::optional<Range>> qbs(bound.size(), post_w);
+      std::vector<Range> own;  // the shown bindings' eq. 7 ranges, for the test
+      for (std::size_t b = 0; role_free && bound.size() > 1 && b < bound.size(); ++b) {
+        if (raw_of[b].empty()) continue;
+        const auto occ_b = remove_outliers(raw_of[b], valid_of(f0), params_.percentile_low,
+                                           params_.percentile_high);
+        std::optional<Range> p = pre_range(occ_b, params_.delta);
+        std::optional<Range> q = fr.relevant ? post_range(occ_b, params_.delta) : std::nullopt;
+        if (!p) p = post_range(occ_b, params_.delta);
+        if (!p) continue;
+        own.push_back(q ? *q : *p);
+        std::optional<Range> cluster;
+        if (start_cluster && bhi[b] >= blo[b]) cluster = Range{blo[b] - tau / 2, bhi[b] + tau / 2};
+        std::tie(pbs[b], qbs[b]) = finish(p, fr.relevant ? q : std::nullopt, cluster);
+      }
+      bool apart = own.size() > 1;
+      for (std::size_t i = 0; apart && i < own.size(); ++i)
+        for (std::size_t j = i + 1; apart && j < own.size(); ++j) apart = !own[i].overlaps(own[j]);
       for (std::size_t b = 0; b < bound.size(); ++b) {
-        Range pb = pre_w;
-        std::optional<Range> qb = post_w;
-        if (role_free && bound.size() > 1 && !raw_of[b].empty()) {
-          const auto occ_b = remove_outliers(raw_of[b], valid_of(f0), params_.percentile_low,
-                                             params_.percentile_high);
-          std::optional<Range> p = pre_range(occ_b, params_.delta);
-          std::optional<Range> q = fr.relevant ? post_range(occ_b, params_.delta) : std::nullopt;
-          if (!p) p = post_range(occ_b, params_.delta);
-          std::optional<Range> cluster;
-          if (start_cluster && bhi[b] >= blo[b])
-            cluster = Range{blo[b] - tau / 2, bhi[b] + tau / 2};
-          if (p) std::tie(pb, qb) = finish(p, fr.relevant ? q : std::nullopt, cluster);
-        }
+        const Range pb = apart ? pbs[b] : pre_w;
+        const std::optional<Range> qb = apart ? qbs[b] : post_w;
         if (fr.in_pre) bound[b].pre.push_back(Condition{slot.columns[b], pb});
         if (qb) bound[b].post.push_back(Condition{slot.columns[b], *qb});
       }
@@ -549,24 +561,56 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
     }
     if (pass == 0) adapt_adjacent(model);
   }
+  // Alg. 1's G is the last action's post-condition of the first
+  // demonstration. Demonstrations in different orders (an order-free task)
+  // end with different actions: G keeps what all of their last actions
+  // achieve (the features every one has a post-condition on, the ranges'
+  // hull), not one demonstration's arbitrary last object. With one order
+  // this is the paper's G.
   model.goal = model.find_action(model.sequences.front().back())->post;
+  for (const auto& seq : model.sequences) {
+    const ActionModel* last = model.find_action(seq.back());
+    ConditionSet shared;
+    for (const Condition& c : model.goal)
+      if (const Condition* o = find_condition(last->post, c.feature))
+        shared.push_back(Condition{c.feature, hull(c.range, o->range)});
+    model.goal = std::move(shared);
+  }
   if (params_.goal == GoalMode::FinalState) {
-    // Alg. 1's G and what the task leaves changed in the world.
-    // What the task leaves in the world, and Alg. 1's G (without its hand
-    // conditions with goal_hand false: the human's open hand is not the
+    // What the task leaves changed in the world, and Alg. 1's G (without its
+    // hand conditions with goal_hand false: the human's open hand is not the
     // robot's open gripper, whose exact value can sit at the edge).
     ConditionSet world = final_state_goal(demos, model);
     for (const Condition& c : model.goal)
       if ((params_.goal_hand || !is_hand(c.feature, model)) && !find_condition(world, c.feature))
         world.push_back(c);
     if (!world.empty()) model.goal = std::move(world);
-    // GoalOrder::WorldFirst: the world's part of G first (the planner fixes
-    // the goal's conditions in order); else feature order.
-    const bool world_first = params_.goal_order == GoalOrder::WorldFirst;
-    std::sort(model.goal.begin(), model.goal.end(), [&](const Condition& x, const Condition& y) {
-      return std::pair(world_first && is_hand(x.feature, model), x.feature) <
-             std::pair(world_first && is_hand(y.feature, model), y.feature);
-    });
+    // The planner fixes G's conditions in order. GoalOrder::WorldFirst: the
+    // world's part first; Demonstrated: in the order the first
+    // demonstration achieves them (the position of the last action in its
+    // sequence with a post-condition on the feature; the world's part first
+    // at the same action), an order known to be free of conflicts; else
+    // feature order.
+    const auto& first = model.sequences.front();
+    const auto achieved_at = [&](int f) {
+      for (std::size_t i = first.size(); i-- > 0;)
+        if (find_condition(model.find_action(first[i])->post, f)) return static_cast<int>(i);
+      return static_cast<int>(first.size());
+    };
+    const auto key = [&](const Condition& c) {
+      const bool hand = is_hand(c.feature, model);
+      switch (params_.goal_order) {
+        case GoalOrder::WorldFirst:
+          return std::tuple(0, hand, c.feature);
+        case GoalOrder::Demonstrated:
+          return std::tuple(achieved_at(c.feature), hand, c.feature);
+        case GoalOrder::Features:
+          break;
+      }
+      return std::tuple(0, false, c.feature);
+    };
+    std::sort(model.goal.begin(), model.goal.end(),
+              [&](const Condition& x, const Condition& y) { return key(x) < key(y); });
   }
   check_goal_at_start(demos, model);
   check_replays(demos, model);

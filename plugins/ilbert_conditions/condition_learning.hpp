@@ -48,8 +48,9 @@ enum class PreFeatures {
 
 /// The order of G's conditions, which is the order the planner fixes them in.
 enum class GoalOrder {
-  Features,    // the features' order
-  WorldFirst,  // object features first, then hand features
+  Features,      // the features' order
+  WorldFirst,    // object features first, then hand features
+  Demonstrated,  // in the order the first demonstration achieves them
 };
 
 /// What a goal that already holds at a demonstration's start is.

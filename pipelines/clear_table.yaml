@@ -1,29 +1,29 @@
-# yaml-language-server: $schema=../../schemas/pipeline.schema.json
+# yaml-language-server: $schema=../schemas/pipeline.schema.json
 #
 # Clear three objects of different shapes into one box, in any order: the
 # demonstrations show three orders; reach, pick, place and drop are each
 # declared once with an object role and learned as one model each
-# (docs/tasks.md).
-#
-# Experimental (not in pipelines/, so the suite's every-pipeline tests leave
-# it out): learning works, but backchaining does not yet build a tree for it
-# (three drops that each open the fingers conflict; docs/tasks.md).
+# (docs/tasks.md). Each object has its own place in the box (a marker of
+# the world); G is planned in the order the first demonstration achieves it
+# (goal_order: demonstrated), any order of the three reaches it.
 ilbert: 1
 task: clear_table
 description: Put the block, the can and the ball into the box, in any order.
-world: ../worlds/tabletop_clear.yaml
+world: worlds/tabletop_clear.yaml
 
 entities:
-  objects: [block, can, ball, box]
+  objects: [block, can, ball, box, block_spot, can_spot, ball_spot]
   hand: [hand.wrist, hand.thumb, hand.index]
 
 features:
   - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.01}
   - {name: "dis_hand_{object}", kind: distance, of: [hand.wrist, "{object}"],
      roles: {object: [block, can, ball]}}
-  - {name: "dis_xy_{object}_box", kind: distance_xy, of: ["{object}", box],
+  # Each object to its own place in the box: one skill's conditions read the
+  # same over its bindings.
+  - {name: "dis_xy_{object}_spot", kind: distance_xy, of: ["{object}", "{object}_spot"],
      roles: {object: [block, can, ball]}}
-  - {name: "dis_z_{object}_box", kind: distance_z, of: ["{object}", box],
+  - {name: "dis_z_{object}_spot", kind: distance_z, of: ["{object}", "{object}_spot"],
      roles: {object: [block, can, ball]}}
   - {name: block_in_box, kind: containment, of: [block, box], use: check}
   - {name: can_in_box, kind: containment, of: [can, box], use: check}
@@ -43,9 +43,9 @@ actions:
   - name: place
     roles: {object: [block, can, ball]}
     primitive: move_to
-    # 18 cm above the box's centre: the held object clears the 8 cm rim and
-    # what already lies in the box.
-    params: {target: box, offset: [0.0, 0.0, 0.18]}
+    # 18 cm above the object's own place in the box (a marker of the world):
+    # the held object clears the 8 cm rim, and the three lie side by side.
+    params: {target: "{object}_spot", offset: [0.0, 0.0, 0.18]}
     info: Carry the {object} above the box.
   - name: drop
     roles: {object: [block, can, ball]}
@@ -70,7 +70,7 @@ stages:
           actions: ["reach(object=can)", "pick(object=can)", "place(object=can)", "drop(object=can)", "reach(object=ball)", "pick(object=ball)", "place(object=ball)", "drop(object=ball)", "reach(object=block)", "pick(object=block)", "place(object=block)", "drop(object=block)"]
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  learner: {plugin: ilbert_conditions, params: {relevance: paper_or_consistent}}
+  learner: {plugin: ilbert_conditions, params: {relevance: paper_or_consistent, goal_order: demonstrated}}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   teacher:
