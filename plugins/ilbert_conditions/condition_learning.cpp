@@ -562,13 +562,15 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
     if (pass == 0) adapt_adjacent(model);
   }
   // Alg. 1's G is the last action's post-condition of the first
-  // demonstration. Demonstrations in different orders (an order-free task)
-  // end with different actions: G keeps what all of their last actions
-  // achieve (the features every one has a post-condition on, the ranges'
-  // hull), not one demonstration's arbitrary last object. With one order
-  // this is the paper's G.
+  // demonstration. With goal: final_state, demonstrations in different
+  // orders (an order-free task) end with different actions: G keeps what
+  // all of their last actions achieve (the features every one has a
+  // post-condition on, the ranges' hull), not one demonstration's arbitrary
+  // last object. With one order this is the paper's G; goal: last_action
+  // keeps the paper's G (a mis-segmented last action would cut it).
   model.goal = model.find_action(model.sequences.front().back())->post;
   for (const auto& seq : model.sequences) {
+    if (params_.goal != GoalMode::FinalState) break;
     const ActionModel* last = model.find_action(seq.back());
     ConditionSet shared;
     for (const Condition& c : model.goal)

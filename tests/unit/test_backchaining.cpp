@@ -322,3 +322,79 @@ TEST_CASE("extension: the cluster criterion lets trees be built where eq. 6 miss
   CHECK(paper_built >= 10);
   CHECK(extension_built == 20);
 }
+
+namespace {
+// Two objects, each reached, grabbed (a 4-5 cm, b 5.5-6.5 cm between the
+// fingers), put at its place and dropped, shown in both orders (an
+// order-free task). The goal: both placed, the hand open.
+TaskModel two_objects_model() {
+  TaskModel m;
+  m.features = {"fingers", "hand_a", "hand_b", "a_at", "b_at"};
+  const Range open{0.13, 0.15}, near{0.09, 0.11}, far{0.2, 0.3}, placed{0.0, 0.01};
+  const Range closed[2] = {{0.04, 0.05}, {0.055, 0.065}};
+  for (const char* kind : {"reach", "grab", "put", "drop"})
+    for (int o = 0; o < 2; ++o) {
+      const int hand = 1 + o, at = 3 + o;
+      const Range& c = closed[o];
+      ActionModel a;
+      a.name = std::string(kind) + (o == 0 ? "_a" : "_b");
+      if (a.name.rfind("reach", 0) == 0) {
+        a.pre = {{0, open}};
+        a.post = {{hand, near}};
+      } else if (a.name.rfind("grab", 0) == 0) {
+        a.pre = {{0, Range{c.lo, open.hi}}, {hand, near}};
+        a.post = {{0, c}};
+      } else if (a.name.rfind("put", 0) == 0) {
+        a.pre = {{0, c}, {hand, near}};
+        a.post = {{at, placed}};
+      } else {
+        a.pre = {{0, Range{c.lo, open.hi}}, {hand, Range{near.lo, 0.5}}, {at, placed}};
+        a.post = {{0, open}, {hand, far}};
+      }
+      m.actions.push_back(a);
+    }
+  m.starts = {{{0, open}, {1, {0.3, 0.4}}, {2, {0.3, 0.4}}, {3, {0.4, 0.6}}, {4, {0.4, 0.6}}}};
+  m.goal = {{3, placed}, {4, placed}, {0, open}};
+  m.sequences = {{"reach_a", "grab_a", "put_a", "drop_a", "reach_b", "grab_b", "put_b", "drop_b"},
+                 {"reach_b", "grab_b", "put_b", "drop_b", "reach_a", "grab_a", "put_a", "drop_a"}};
+  return m;
+}
+}  // namespace
+
+TEST_CASE("an order-free task: each achiever is the demonstrations' next writer of its feature",
+          "[backchaining][order_free]") {
+  // The goal's open hand: both drops open it, and each ends a demonstration.
+  // The one to plan is the drop of the object the simulation grabbed last.
+  const TaskModel m = two_objects_model();
+  Backchainer planner;
+  const BehaviorTree t = planner.build(m);
+  CHECK(achievers_before(t, "") == std::vector<std::string>{"put_a", "put_b", "drop_b"});
+  CHECK(achievers_before(t, "grab_b") == std::vector<std::string>{"drop_a", "reach_b"});
+  ModelWorld world(m, middle_of(m.starts[0], 5));
+  CHECK(run(t, world) == Status::Success);
+  CHECK(world.started == m.sequences.front());
+}
+
+TEST_CASE("an achiever's post side holds what the action keeps that its guard needs",
+          "[backchaining][order_free]") {
+  // grab_b's post-condition is the fingers on b's width only; put_b's guard
+  // also needs the hand at b, which grab_b keeps from its own guard. Without
+  // it, the fingers opening from a's width would pass b's and count as b
+  // grabbed while a is being dropped.
+  const TaskModel m = two_objects_model();
+  const BehaviorTree t = Backchainer().build(m);
+  bool found = false;
+  for (NodeId id : t.preorder()) {
+    const BtNode& n = t.node(id);
+    if (n.kind != NodeKind::ReactiveFallback || n.name != "grab_b") continue;
+    found = true;
+    std::vector<int> post;
+    const BtNode& left = t.node(n.children.front());
+    for (NodeId k : left.kind == NodeKind::RangeCondition ? std::vector<NodeId>{n.children.front()}
+                                                          : left.children)
+      post.push_back(t.node(k).condition.feature);
+    std::sort(post.begin(), post.end());
+    CHECK(post == std::vector<int>{0, 2});
+  }
+  CHECK(found);
+}

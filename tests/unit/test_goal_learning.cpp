@@ -31,7 +31,7 @@ Demonstration place_demo(int index, double start, double other) {
   std::normal_distribution<double> noise(0.0, 0.0005);
   const int n = 30;
   std::vector<std::array<double, 5>> rows;
-  std::array<double, 5> v{0.102, 0.35, start, 0.35 + other, other};
+  std::array<double, 5> v{0.100, 0.35, start, 0.35 + other, other};  // the hand open as at the end
   auto phase = [&](auto&& set) {
     const std::array<double, 5> from = v;
     for (int k = 0; k < n; ++k) {
