@@ -230,39 +230,6 @@ Range widen(Range r, double tau, const std::optional<Range>& avoid, const Range&
   return r;
 }
 
-double measured_noise(const std::vector<Demonstration>& demos, int f, int window) {
-  // The residual from a centred moving average keeps the noise and removes
-  // the motion (a straight move's values are linear in time); the median
-  // keeps the bends at a move's start and end from counting as noise.
-  const int h = window / 2;
-  std::vector<double> residuals;
-  for (const auto& d : demos) {
-    const int n = d.features.frames();
-    for (int r = h; r + h < n; ++r) {
-      const double x = d.features.values(r, f);
-      if (std::isnan(x)) continue;
-      double sum = 0;
-      int used = 0;
-      for (int k = r - h; k <= r + h; ++k)
-        if (const double y = d.features.values(k, f); !std::isnan(y)) {
-          sum += y;
-          ++used;
-        }
-      if (used > h) residuals.push_back(std::abs(x - sum / used));
-    }
-  }
-  if (residuals.size() < static_cast<std::size_t>(window)) return 0.0;
-  return 1.4826 * percentile(std::move(residuals), 50.0);
-}
-
-Range ConditionLearning::with_margin(const Range& r, int f, const TaskModel& model) const {
-  const double m = f >= 0 && static_cast<std::size_t>(f) < noise_.size()
-                       ? params_.noise_margin * noise_[static_cast<std::size_t>(f)]
-                       : 0.0;
-  const Range domain = domain_for(model.features[static_cast<std::size_t>(f)]);
-  return Range{std::max(r.lo - m, domain.lo), std::min(r.hi + m, domain.hi)};
-}
-
 double edge_mean(const FeatureSeries& s, int f, int first, int last, int delta, bool at_end) {
   double sum = 0;
   int n = 0;
@@ -561,59 +528,7 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
     }
     if (pass == 0) adapt_adjacent(model);
   }
-  // Alg. 1's G is the last action's post-condition of the first
-  // demonstration. With goal: final_state, demonstrations in different
-  // orders (an order-free task) end with different actions: G keeps what
-  // all of their last actions achieve (the features every one has a
-  // post-condition on, the ranges' hull), not one demonstration's arbitrary
-  // last object. With one order this is the paper's G; goal: last_action
-  // keeps the paper's G (a mis-segmented last action would cut it).
-  model.goal = model.find_action(model.sequences.front().back())->post;
-  for (const auto& seq : model.sequences) {
-    if (params_.goal != GoalMode::FinalState) break;
-    const ActionModel* last = model.find_action(seq.back());
-    ConditionSet shared;
-    for (const Condition& c : model.goal)
-      if (const Condition* o = find_condition(last->post, c.feature))
-        shared.push_back(Condition{c.feature, hull(c.range, o->range)});
-    model.goal = std::move(shared);
-  }
-  if (params_.goal == GoalMode::FinalState) {
-    // What the task leaves changed in the world, and Alg. 1's G (without its
-    // hand conditions with goal_hand false: the human's open hand is not the
-    // robot's open gripper, whose exact value can sit at the edge).
-    ConditionSet world = final_state_goal(demos, model);
-    for (const Condition& c : model.goal)
-      if ((params_.goal_hand || !is_hand(c.feature, model)) && !find_condition(world, c.feature))
-        world.push_back(c);
-    if (!world.empty()) model.goal = std::move(world);
-    // The planner fixes G's conditions in order. GoalOrder::WorldFirst: the
-    // world's part first; Demonstrated: in the order the first
-    // demonstration achieves them (the position of the last action in its
-    // sequence with a post-condition on the feature; the world's part first
-    // at the same action), an order known to be free of conflicts; else
-    // feature order.
-    const auto& first = model.sequences.front();
-    const auto achieved_at = [&](int f) {
-      for (std::size_t i = first.size(); i-- > 0;)
-        if (find_condition(model.find_action(first[i])->post, f)) return static_cast<int>(i);
-      return static_cast<int>(first.size());
-    };
-    const auto key = [&](const Condition& c) {
-      const bool hand = is_hand(c.feature, model);
-      switch (params_.goal_order) {
-        case GoalOrder::WorldFirst:
-          return std::tuple(0, hand, c.feature);
-        case GoalOrder::Demonstrated:
-          return std::tuple(achieved_at(c.feature), hand, c.feature);
-        case GoalOrder::Features:
-          break;
-      }
-      return std::tuple(0, false, c.feature);
-    };
-    std::sort(model.goal.begin(), model.goal.end(),
-              [&](const Condition& x, const Condition& y) { return key(x) < key(y); });
-  }
+  learn_goal(demos, model);
   check_goal_at_start(demos, model);
   check_replays(demos, model);
   return model;

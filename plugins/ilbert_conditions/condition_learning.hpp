@@ -249,6 +249,8 @@ class ConditionLearning {
   std::vector<Group> groups(const std::vector<std::string>& shown,
                             const std::vector<std::string>& features) const;
 
+  // G (Alg. 1's, with goal: final_state the world's too) and its order.
+  void learn_goal(const std::vector<Demonstration>& demos, TaskModel& model) const;
   ConditionSet final_state_goal(const std::vector<Demonstration>& demos,
                                 const TaskModel& model) const;
   void check_goal_at_start(const std::vector<Demonstration>& demos, const TaskModel& model);
