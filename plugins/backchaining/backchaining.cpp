@@ -66,7 +66,6 @@ struct Backchainer::Failure {
   NodeId condition = -1;
   NodeId guard = -1;
   std::vector<NodeId> writer;  // per feature: Action node that last set it
-  SymbolicState box;           // the state when the condition failed
 };
 
 // One tick with instantaneous actions over a symbolic state.
@@ -98,7 +97,6 @@ struct Backchainer::Sim {
           failure.condition = id;
           failure.guard = p;
           failure.writer = writer;
-          failure.box = box;
         }
         return ok ? Status::Success : Status::Failure;
       }
@@ -168,7 +166,12 @@ NodeId Backchainer::make_subtree(BehaviorTree& t, const TaskModel& m, int action
     // post side is met in passing by another action (the fingers opening
     // from one object's width pass the next object's: the grasp of the next
     // object would count as done while the first one is being dropped).
+    // Only for a selected F_pre(a): with the paper's F_pre = F a
+    // pre-condition is a snapshot of every feature, not what a relies on,
+    // and the post side would re-run a whenever anything else moved.
+    const bool selected = a.pre.size() < m.features.size();
     for (const auto& c : a.pre) {
+      if (!selected) break;
       if (find_condition(a.post, c.feature)) continue;
       for (NodeId k : t.node(guard).children) {
         const BtNode& g = t.node(k);
@@ -316,25 +319,21 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
   const std::string next = last.kind == NodeKind::Action ? last.action_name : std::string();
   const NodeId writer_node = f.writer[static_cast<std::size_t>(feature)];
   const std::string last_writer = writer_node >= 0 ? t.node(writer_node).action_name : "";
-  std::vector<std::tuple<int, int, int>> ranked;  // (rank, unmet, action)
+  std::vector<std::pair<int, int>> ranked;  // (rank, action)
   for (int a = 0; a < static_cast<int>(m.actions.size()); ++a) {
     const Condition* post = find_condition(m.actions[static_cast<std::size_t>(a)].post, feature);
     if (!post || !inside(post->range, need)) continue;
     if (std::find(enclosing.begin(), enclosing.end(), a) != enclosing.end()) continue;
     if (std::find(excluded_.begin(), excluded_.end(), a) != excluded_.end()) continue;
-    // Prefer the action a demonstration shows setting the feature last
-    // before the guard's action (or, for the goal, last of all): the
-    // demonstration's own achiever of this condition (the drop of the
-    // object held before, not the grasp of another one, whose width also
-    // lies between open and closed). Then what the demonstrations showed
-    // right before the guard's action, then anything shown earlier, then
-    // the rest.
+    // First of all the action a demonstration shows setting the feature
+    // next after the one that set it last in this simulation (the drop of
+    // the object just grasped, not another object's drop, though both open
+    // the hand). Then what the demonstrations showed right before (or, for
+    // the goal, as the last action), then anything shown earlier, then the
+    // rest.
     const std::string& name = m.actions[static_cast<std::size_t>(a)].name;
-    int rank = 4;
+    int rank = 3;
     for (const auto& seq : m.sequences) {
-      // First of all the action the demonstrations show setting the
-      // feature next after the one that set it last in this simulation (the
-      // drop of the object just grasped).
       for (std::size_t i = 0; !last_writer.empty() && i < seq.size(); ++i) {
         if (seq[i] != last_writer) continue;
         for (std::size_t j = i + 1; j < seq.size(); ++j) {
@@ -344,34 +343,17 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
           break;
         }
       }
-      const auto end = next.empty() ? seq.end() : std::find(seq.begin(), seq.end(), next);
-      for (auto w = end; w != seq.begin();) {
-        --w;
-        const ActionModel* writer = m.find_action(*w);
-        if (!writer || !find_condition(writer->post, feature)) continue;
-        if (*w == name) rank = std::min(rank, 1);
-        break;
-      }
       for (std::size_t i = 0; i < seq.size(); ++i) {
         if (seq[i] != name) continue;
         const bool right_before =
             next.empty() ? i + 1 == seq.size() : i + 1 < seq.size() && seq[i + 1] == next;
-        if (right_before) rank = std::min(rank, 2);
+        if (right_before) rank = std::min(rank, 1);
         if (!next.empty() &&
             std::find(seq.begin() + static_cast<long>(i), seq.end(), next) != seq.end())
-          rank = std::min(rank, 3);
+          rank = std::min(rank, 2);
       }
     }
-    // Among equally ranked ones (an order-free task shows each drop last
-    // in some demonstration), the one whose guard holds in the state where
-    // the condition failed: it needs nothing planned in front of it.
-    int unmet = 0;
-    for (const auto& c : m.actions[static_cast<std::size_t>(a)].pre)
-      unmet += inside(f.box[static_cast<std::size_t>(c.feature)],
-                      guard_range(m.actions[static_cast<std::size_t>(a)], c))
-                   ? 0
-                   : 1;
-    ranked.emplace_back(rank, unmet, a);
+    ranked.emplace_back(rank, a);
   }
   if (ranked.empty()) {
     std::string changers;
@@ -384,7 +366,7 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
   }
   std::stable_sort(ranked.begin(), ranked.end());
   const NodeId seq = achievers_of(t, f.guard);
-  const NodeId sub = make_subtree(t, m, std::get<2>(ranked.front()), cn.condition, f.guard);
+  const NodeId sub = make_subtree(t, m, ranked.front().second, cn.condition, f.guard);
   auto& kids = t.node(seq).children;
   kids.insert(kids.end() - 1, sub);
   ++stats_.expansions;
