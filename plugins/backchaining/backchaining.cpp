@@ -173,6 +173,27 @@ NodeId Backchainer::make_subtree(BehaviorTree& t, const TaskModel& m, int action
       }
       if (needed) left.push_back(c);
     }
+    // And what the action keeps that the guard needs: its pre-conditions
+    // on features it does not change hold after it too. Without them a
+    // post side is met in passing by another action (the fingers opening
+    // from one object's width pass the next object's: the grasp of the next
+    // object would count as done while the first one is being dropped).
+    // Only for a selected F_pre(a): with the paper's F_pre = F a
+    // pre-condition is a snapshot of every feature, not what a relies on,
+    // and the post side would re-run a whenever anything else moved.
+    const bool selected = a.pre.size() < m.features.size();
+    for (const auto& c : a.pre) {
+      if (!selected) break;
+      if (find_condition(a.post, c.feature)) continue;
+      for (NodeId k : t.node(guard).children) {
+        const BtNode& g = t.node(k);
+        if (g.kind == NodeKind::RangeCondition && g.condition.feature == c.feature &&
+            inside(c.range, g.condition.range)) {
+          left.push_back(c);
+          break;
+        }
+      }
+    }
   }
   NodeId left_node;
   if (left.size() > 1) {
@@ -287,7 +308,9 @@ bool Backchainer::resolve_conflict(BehaviorTree& t, const Failure& f, int featur
 }
 
 bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
-  const BtNode& cn = t.node(f.condition);
+  // A copy: achievers_of and make_subtree add nodes, which moves the tree's
+  // node storage (a reference here read freed memory).
+  const BtNode cn = t.node(f.condition);
   const int feature = cn.condition.feature;
   const Range need = cn.condition.range;
   const std::string what =
@@ -306,24 +329,40 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
   }
   const BtNode& last = t.node(t.node(f.guard).children.back());
   const std::string next = last.kind == NodeKind::Action ? last.action_name : std::string();
+  const NodeId writer_node = f.writer[static_cast<std::size_t>(feature)];
+  const std::string last_writer = writer_node >= 0 ? t.node(writer_node).action_name : "";
   std::vector<std::pair<int, int>> ranked;  // (rank, action)
   for (int a = 0; a < static_cast<int>(m.actions.size()); ++a) {
     const Condition* post = find_condition(m.actions[static_cast<std::size_t>(a)].post, feature);
     if (!post || !inside(post->range, need)) continue;
     if (std::find(enclosing.begin(), enclosing.end(), a) != enclosing.end()) continue;
     if (std::find(excluded_.begin(), excluded_.end(), a) != excluded_.end()) continue;
-    // Prefer what the demonstrations showed right before (or, for the goal,
-    // as the last action), then anything shown earlier, then the rest.
-    int rank = 2;
+    // First of all the action a demonstration shows setting the feature
+    // next after the one that set it last in this simulation (the drop of
+    // the object just grasped, not another object's drop, though both open
+    // the hand). Then what the demonstrations showed right before (or, for
+    // the goal, as the last action), then anything shown earlier, then the
+    // rest.
+    const std::string& name = m.actions[static_cast<std::size_t>(a)].name;
+    int rank = 3;
     for (const auto& seq : m.sequences) {
+      for (std::size_t i = 0; !last_writer.empty() && i < seq.size(); ++i) {
+        if (seq[i] != last_writer) continue;
+        for (std::size_t j = i + 1; j < seq.size(); ++j) {
+          const ActionModel* w = m.find_action(seq[j]);
+          if (!w || !find_condition(w->post, feature)) continue;
+          if (seq[j] == name) rank = 0;
+          break;
+        }
+      }
       for (std::size_t i = 0; i < seq.size(); ++i) {
-        if (seq[i] != m.actions[static_cast<std::size_t>(a)].name) continue;
+        if (seq[i] != name) continue;
         const bool right_before =
             next.empty() ? i + 1 == seq.size() : i + 1 < seq.size() && seq[i + 1] == next;
-        if (right_before) rank = std::min(rank, 0);
+        if (right_before) rank = std::min(rank, 1);
         if (!next.empty() &&
             std::find(seq.begin() + static_cast<long>(i), seq.end(), next) != seq.end())
-          rank = std::min(rank, 1);
+          rank = std::min(rank, 2);
       }
     }
     ranked.emplace_back(rank, a);

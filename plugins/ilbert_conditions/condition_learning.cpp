@@ -250,6 +250,7 @@ ConditionLearning::ConditionLearning(LearnerParams params, std::vector<FeaturePa
     throw InputError("percentiles must satisfy 0 <= low <= high <= 100");
   if (!(params_.scale_floor > 0)) throw InputError("scale_floor must be positive");
   if (!(params_.pre_spread >= 0)) throw InputError("pre_spread must be >= 0");
+  if (!(params_.noise_margin >= 0)) throw InputError("noise_margin must be >= 0");
 }
 
 Range ConditionLearning::domain_for(const std::string& feature) const {
@@ -319,6 +320,9 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
     value_range[static_cast<std::size_t>(f)] = hi > lo ? hi - lo : 0.0;
   }
 
+  noise_.assign(static_cast<std::size_t>(K), 0.0);
+  for (int f = 0; f < K; ++f) noise_[static_cast<std::size_t>(f)] = measured_noise(demos, f);
+
   report_.clear();
   warnings_.clear();
   for (const Group& group : groups(actions, model.features)) {
@@ -369,8 +373,14 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
                            metric_m2(occ, params_.m2_threshold, params_.m2_range_fraction),
                            metric_m3(occ, sc)};
       fr.paper = paper_relevant(fr.metrics, params_);
-      fr.consistent = consistent_change(occ, params_.delta, sc, params_.consistent_min_change) &&
-                      fr.metrics.m3 < params_.m3_max;
+      // The start/end clusters on the measured values before the percentile
+      // cut: the cut removes a monotone change's extremes, which are its
+      // start and end (a block landing within a few frames of a release
+      // then looks like no change). The delta-frame means are robust.
+      const auto measured = remove_outliers(raw, valid_of(f0), 0.0, 100.0);
+      fr.consistent =
+          consistent_change(measured, params_.delta, sc, params_.consistent_min_change) &&
+          fr.metrics.m3 < params_.m3_max;
       fr.relevant =
           fr.paper || (params_.relevance == Relevance::PaperOrConsistent && fr.consistent);
       std::optional<Range> start_cluster;
@@ -425,8 +435,15 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
       // eq. 7's ranges, then non-overlap and tau. The condition admits the
       // start values it was selected for (outlier removal cuts a move's start
       // values: they are its extreme), within tau/2.
+      // The slot's noisiest column sets the margin of the pooled ranges.
+      int noisiest = f0;
+      for (int c : slot.columns)
+        if (noise_[static_cast<std::size_t>(c)] > noise_[static_cast<std::size_t>(noisiest)])
+          noisiest = c;
       const auto finish = [&](std::optional<Range> p, std::optional<Range> q,
                               const std::optional<Range>& cluster) {
+        *p = with_margin(*p, noisiest, model);
+        if (q) q = with_margin(*q, noisiest, model);
         if (cluster) *p = hull(*p, *cluster);
         if (q) fr.separated = separate(*p, *q) && fr.separated;
         const Range p_w = widen(*p, tau, q, domain);
@@ -436,23 +453,35 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
       const auto [pre_w, post_w] = finish(pre, post, start_cluster);
       // A feature declared without roles reads the same column for every
       // binding, but its values may be the binding's own (the fingers close
-      // on each object's width): a shown binding keeps its own ranges.
+      // on each object's width): the bindings keep their own ranges when
+      // those are apart (eq. 7's post if f is relevant, else its pre, as
+      // measured). Where they overlap, they are one state seen
+      // through noise (the open hand before each reach), and one pooled
+      // range keeps the start states S(d) inside every binding's guard.
       const bool role_free =
           std::all_of(slot.columns.begin(), slot.columns.end(), [&](int c) { return c == f0; });
+      std::vector<Range> pbs(bound.size(), pre_w);
+      std::vector<std::optional<Range>> qbs(bound.size(), post_w);
+      std::vector<Range> own;  // the shown bindings' eq. 7 ranges, for the test
+      for (std::size_t b = 0; role_free && bound.size() > 1 && b < bound.size(); ++b) {
+        if (raw_of[b].empty()) continue;
+        const auto occ_b = remove_outliers(raw_of[b], valid_of(f0), params_.percentile_low,
+                                           params_.percentile_high);
+        std::optional<Range> p = pre_range(occ_b, params_.delta);
+        std::optional<Range> q = fr.relevant ? post_range(occ_b, params_.delta) : std::nullopt;
+        if (!p) p = post_range(occ_b, params_.delta);
+        if (!p) continue;
+        own.push_back(q ? *q : *p);
+        std::optional<Range> cluster;
+        if (start_cluster && bhi[b] >= blo[b]) cluster = Range{blo[b] - tau / 2, bhi[b] + tau / 2};
+        std::tie(pbs[b], qbs[b]) = finish(p, fr.relevant ? q : std::nullopt, cluster);
+      }
+      bool apart = own.size() > 1;
+      for (std::size_t i = 0; apart && i < own.size(); ++i)
+        for (std::size_t j = i + 1; apart && j < own.size(); ++j) apart = !own[i].overlaps(own[j]);
       for (std::size_t b = 0; b < bound.size(); ++b) {
-        Range pb = pre_w;
-        std::optional<Range> qb = post_w;
-        if (role_free && bound.size() > 1 && !raw_of[b].empty()) {
-          const auto occ_b = remove_outliers(raw_of[b], valid_of(f0), params_.percentile_low,
-                                             params_.percentile_high);
-          std::optional<Range> p = pre_range(occ_b, params_.delta);
-          std::optional<Range> q = fr.relevant ? post_range(occ_b, params_.delta) : std::nullopt;
-          if (!p) p = post_range(occ_b, params_.delta);
-          std::optional<Range> cluster;
-          if (start_cluster && bhi[b] >= blo[b])
-            cluster = Range{blo[b] - tau / 2, bhi[b] + tau / 2};
-          if (p) std::tie(pb, qb) = finish(p, fr.relevant ? q : std::nullopt, cluster);
-        }
+        const Range pb = apart ? pbs[b] : pre_w;
+        const std::optional<Range> qb = apart ? qbs[b] : post_w;
         if (fr.in_pre) bound[b].pre.push_back(Condition{slot.columns[b], pb});
         if (qb) bound[b].post.push_back(Condition{slot.columns[b], *qb});
       }
@@ -499,25 +528,7 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
     }
     if (pass == 0) adapt_adjacent(model);
   }
-  model.goal = model.find_action(model.sequences.front().back())->post;
-  if (params_.goal == GoalMode::FinalState) {
-    // Alg. 1's G and what the task leaves changed in the world.
-    // What the task leaves in the world, and Alg. 1's G (without its hand
-    // conditions with goal_hand false: the human's open hand is not the
-    // robot's open gripper, whose exact value can sit at the edge).
-    ConditionSet world = final_state_goal(demos, model);
-    for (const Condition& c : model.goal)
-      if ((params_.goal_hand || !is_hand(c.feature, model)) && !find_condition(world, c.feature))
-        world.push_back(c);
-    if (!world.empty()) model.goal = std::move(world);
-    // GoalOrder::WorldFirst: the world's part of G first (the planner fixes
-    // the goal's conditions in order); else feature order.
-    const bool world_first = params_.goal_order == GoalOrder::WorldFirst;
-    std::sort(model.goal.begin(), model.goal.end(), [&](const Condition& x, const Condition& y) {
-      return std::pair(world_first && is_hand(x.feature, model), x.feature) <
-             std::pair(world_first && is_hand(y.feature, model), y.feature);
-    });
-  }
+  learn_goal(demos, model);
   check_goal_at_start(demos, model);
   check_replays(demos, model);
   return model;
