@@ -57,6 +57,12 @@ json scalar_to_json(const YAML::Node& node) {
   return s;
 }
 
+/// A mapping key that is not a scalar (`{a: 1}: x`, `[a]: x`): YAML allows
+/// it, no schema of ours does; reported where it is.
+struct NonScalarKey {
+  YAML::Mark mark;
+};
+
 json to_json(const YAML::Node& node) {
   switch (node.Type()) {
     case YAML::NodeType::Null:
@@ -71,7 +77,10 @@ json to_json(const YAML::Node& node) {
     }
     case YAML::NodeType::Map: {
       json o = json::object();
-      for (const auto& kv : node) o[kv.first.as<std::string>()] = to_json(kv.second);
+      for (const auto& kv : node) {
+        if (!kv.first.IsScalar()) throw NonScalarKey{kv.first.Mark()};
+        o[kv.first.Scalar()] = to_json(kv.second);
+      }
       return o;
     }
   }
@@ -325,7 +334,13 @@ JsonSchema JsonSchema::parse(std::string_view text, const std::string& name) {
 
 std::vector<InputError> JsonSchema::validate(const YAML::Node& doc, const std::string& file,
                                              const std::string& path_prefix) const {
-  json target = to_json(doc);
+  json target;
+  try {
+    target = to_json(doc);
+  } catch (const NonScalarKey& k) {
+    return {InputError(SourceLocation{file, k.mark.line + 1, k.mark.column + 1},
+                       "a mapping key must be a plain name, not a list or a mapping")};
+  }
   valijson::Validator validator(valijson::Validator::kStrongTypes);
   std::vector<valijson::ValidationResults::Error> errors;
   // valijson names only the first unknown key of a mapping. Each one found

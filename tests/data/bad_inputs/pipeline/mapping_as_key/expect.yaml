@@ -1,0 +1,4 @@
+run: validate pipeline.yaml
+exit: 2
+file: pipeline.yaml
+message: a mapping key must be a plain name

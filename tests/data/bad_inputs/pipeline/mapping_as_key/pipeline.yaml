@@ -1,0 +1,3 @@
+ilbert: 1
+task: keys
+{name: a}: 1
