@@ -1,4 +1,5 @@
 // ilbert learn | execute | run
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -59,7 +60,23 @@ std::string human_execution(const ExecutionReport& r) {
     s << "task NOT done (tree " << status_name(r.status) << ", ground-truth check "
       << (r.check ? "holds" : "failed") << ")";
   s << " after " << r.ticks << " ticks (" << r.seconds << " s simulated); actions:";
-  for (const auto& a : r.actions_started) s << " " << a;
+  // A reactive tree that keeps restarting one action (or two in turn) would
+  // print thousands of names: runs of a repeated pattern are written once
+  // with a count ("grasp_trash move_to_trashcan x412"); --json has them all.
+  const auto& acts = r.actions_started;
+  for (std::size_t i = 0; i < acts.size();) {
+    std::size_t best_len = 1, best_reps = 1;
+    for (std::size_t len = 1; len <= 2 && i + len <= acts.size(); ++len) {
+      std::size_t reps = 1;
+      while (i + (reps + 1) * len <= acts.size() &&
+             std::equal(acts.begin() + i, acts.begin() + i + len, acts.begin() + i + reps * len))
+        ++reps;
+      if (reps > 1 && reps * len > best_reps * best_len) best_len = len, best_reps = reps;
+    }
+    for (std::size_t k = 0; k < best_len; ++k) s << " " << acts[i + k];
+    if (best_reps > 1) s << " x" << best_reps;
+    i += best_len * best_reps;
+  }
   if (!r.failure.empty()) s << "\n  why: " << r.failure;
   return s.str();
 }
