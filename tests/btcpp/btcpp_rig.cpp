@@ -240,9 +240,21 @@ Trace tick_ilbert(const LearnedModel& model, const std::vector<std::vector<doubl
   for (const auto& a : model.model.actions) names.push_back(a.name);
   ScriptedRunner runner(names, trace, tick);
   TreeExecutor ex(model.tree, static_cast<int>(model.model.features.size()), tick_hz);
+  // BT.CPP 4.10 as the rig runs it: ReactiveSequence/ReactiveFallback's
+  // throw_if_multiple_running is off by default, so a second RUNNING child
+  // is ticked on, not rejected (an edited tree can do that).
+  ex.set_strict(false);
   for (const auto& f : sequence) {
     ++tick;
-    trace.status.push_back(status_text(ex.tick(f.data(), runner)));
+    try {
+      trace.status.push_back(status_text(ex.tick(f.data(), runner)));
+    } catch (const LogicError&) {
+      // A tree BT.CPP would throw on at this tick (two RUNNING children of a
+      // reactive control): the same verdict is expected of BT.CPP.
+      trace.status.push_back("REJECTED");
+      trace.rejected = true;
+      return trace;
+    }
   }
   ex.halt(runner);  // the end: a running action is halted in both runtimes
   return trace;
@@ -257,7 +269,15 @@ Trace tick_btcpp(const LearnedModel& model, const std::string& xml,
   for (std::size_t i = 0; i < sequence.size(); ++i) {
     bt.tick = static_cast<long>(i) + 1;
     bt.current = &sequence[i];
-    const BT::NodeStatus s = bt.tree.tickExactlyOnce();
+    BT::NodeStatus s;
+    try {
+      s = bt.tree.tickExactlyOnce();
+    } catch (const BT::LogicError&) {
+      const std::lock_guard<std::mutex> lock(events_mutex);
+      bt.trace.status.push_back("REJECTED");
+      bt.trace.rejected = true;
+      return bt.trace;
+    }
     {
       const std::lock_guard<std::mutex> lock(events_mutex);
       bt.trace.status.push_back(bt_status(s));

@@ -34,6 +34,7 @@ std::vector<std::vector<double>> recorded_features(Session& session, const Learn
 struct Trace {
   std::vector<std::string> status;  // the root's, per tick
   std::vector<std::string> events;  // "TICK start|halt ACTION", in order
+  bool rejected = false;            // the runtime threw at the last tick (an invalid tree)
 };
 
 /// How many ticks action `index` runs before it returns SUCCESS (both runtimes).

@@ -133,7 +133,12 @@ TEST_CASE("every decorator and SequenceWithMemory tick the same in BT.CPP and in
     m.tree = tree;
     const std::string xml = to_btcpp_xml(m.tree, m.model.features, names_of(m));
     REQUIRE(xml.find("<" + what) != std::string::npos);
-    for (const auto& sequence : r.sequences) check_same(m, xml, sequence);
+    int ran_through = 0;  // sequences the edited tree ticks to the end in both runtimes
+    for (const auto& sequence : r.sequences) {
+      check_same(m, xml, sequence);
+      ran_through += !test::tick_ilbert(m, sequence).rejected;
+    }
+    CHECK(ran_through > 0);
     // The node changes what happens (the test would see a node ticked wrongly).
     CHECK(test::tick_ilbert(m, r.sequences[1]).events != plain.events);
     check_round_trip(m, xml, r.sequences[1]);
