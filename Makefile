@@ -90,9 +90,9 @@ bench: build
 
 # docs/results.md and docs/results/*.svg: the paper's study (§4.3) on 20
 # simulated participants, written by `ilbert eval study` (docs/study.md).
-# Tables 1-2's logistic regression, perceptron and MLP take about 80 % of the
-# study's CPU time (docs/performance.md); STUDY_MODELS= (empty) runs all eight.
-STUDY_MODELS ?= svm_poly3,decision_tree,knn,random_forest,linear_svm
+# All eight classifiers of Table 1 by default (about 4.5 min on an idle
+# 2-core machine, docs/performance.md); STUDY_MODELS=a,b picks some.
+STUDY_MODELS ?=
 results: build
 	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --seed 1 $(if $(STUDY_MODELS),--models $(STUDY_MODELS)) --out $(BUILD)/results --force
 	cp $(BUILD)/results/results.md docs/results.md
