@@ -15,12 +15,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// Every Action of the tree wrapped in a decorator of `kind`.
-BehaviorTree wrap_actions(BehaviorTree t, NodeKind kind, long param) {
-  std::vector<std::pair<NodeId, std::size_t>> slots;  // parent, child index
-  for (NodeId id : t.preorder())
-    for (std::size_t i = 0; i < t.node(id).children.size(); ++i)
-      if (t.node(t.node(id).children[i]).kind == NodeKind::Action) slots.emplace_back(id, i);
+/// The children at `slots` (parent, child index) each wrapped in a decorator
+/// of `kind`.
+BehaviorTree wrap_slots(BehaviorTree t, const std::vector<std::pair<NodeId, std::size_t>>& slots,
+                        NodeKind kind, long param) {
   for (const auto& [parent, i] : slots) {
     BtNode d;
     d.kind = kind;
@@ -30,6 +28,15 @@ BehaviorTree wrap_actions(BehaviorTree t, NodeKind kind, long param) {
     t.node(parent).children[i] = wrapped;
   }
   return t.compacted();
+}
+
+/// Every Action of the tree wrapped in a decorator of `kind`.
+BehaviorTree wrap_actions(BehaviorTree t, NodeKind kind, long param) {
+  std::vector<std::pair<NodeId, std::size_t>> slots;  // parent, child index
+  for (NodeId id : t.preorder())
+    for (std::size_t i = 0; i < t.node(id).children.size(); ++i)
+      if (t.node(t.node(id).children[i]).kind == NodeKind::Action) slots.emplace_back(id, i);
+  return wrap_slots(std::move(t), slots, kind, param);
 }
 
 /// Every guard (a sequence ending in an Action) wrapped in a decorator of
@@ -43,15 +50,7 @@ BehaviorTree wrap_guards(BehaviorTree t, NodeKind kind, long param) {
           t.node(c.children.back()).kind == NodeKind::Action)
         slots.emplace_back(id, i);
     }
-  for (const auto& [parent, i] : slots) {
-    BtNode d;
-    d.kind = kind;
-    d.param = param;
-    d.children = {t.node(parent).children[i]};
-    const NodeId wrapped = t.add(std::move(d));
-    t.node(parent).children[i] = wrapped;
-  }
-  return t.compacted();
+  return wrap_slots(std::move(t), slots, kind, param);
 }
 
 /// Every Sequence but the root turned into a SequenceWithMemory.

@@ -416,7 +416,7 @@ std::string study_markdown(const StudyResults& r) {
       << "** done. The paper shows one such run (Figure 10), done.\n";
   }
 
-  s << "\n## Figure 11: the lid extension\n\n";
+  s << "\n## Figure 11: the tree extended to an unseen start state\n\n";
   if (r.extension_scenario.empty()) {
     s << "Not run (the study block names no extension scenario).\n";
   } else {
@@ -485,7 +485,7 @@ std::string figure10_svg(const StudyResults& r) {
   }
   const double nan = std::nan("");
   return bar_chart(
-      "Figure 10 / 11: success rate of the reactivity trials and the lid extension", "share done",
+      "Figure 10 / 11: success rate of the reactivity trials and the extension", "share done",
       {"reactivity (" + r.reactivity_scenario + ")", "extension (" + r.extension_scenario + ")"},
       {{"measured",
         kMeasured,
