@@ -190,5 +190,14 @@ study:
   # Tables 1-2 and Figure 7A: trained leave-one-participant-out on the
   # classifier features above; the paper's best model.
   segmenter: {plugin: opencv_ml_window, params: {classifier: svm_poly3}}
+  # The participants as users who can be wrong (§4.3.3): each draws their
+  # rates from these ranges (the error-prone cohort of docs/refinement.md);
+  # their extra demonstrations are made with the study's profile.
+  teacher_params:
+    confusion_rate: [0, 0.3]
+    wrong_success_rate: [0, 0.3]
+    late_rate: [0, 0.5]
+    info_rate: [0, 0.5]
+    notice_rate: [0, 1]
   reactivity: {scenario: reactivity_drop, trials: 1}
   extension: {scenario: lid_on_can}

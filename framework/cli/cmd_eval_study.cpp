@@ -388,6 +388,13 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
       results.participants = a->participants;
       results.extended_participants = extra;
       results.profile = spec.profile;
+      {
+        YAML::Node flow = YAML::Clone(spec.teacher_params);
+        flow.SetStyle(YAML::EmitterStyle::Flow);
+        YAML::Emitter users;
+        users << flow;
+        results.teacher_params = users.c_str();
+      }
       results.classifier = spec.classifier;
       results.models = spec.models;
       results.scenario = spec.scenario;

@@ -132,6 +132,46 @@ TEST_CASE("eval study: shards 1/2 and 2/2 merge into the full run, byte for byte
   }
 }
 
+TEST_CASE("eval study's users: the study's error model over the teacher's, its profile",
+          "[study]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session session(load_pipeline(trash_pipeline(), registry.get()), *registry, quiet);
+  const StudySpec spec = study_spec(session.pipeline(), *registry);
+  // The participants' extra demonstrations are made like their first ones.
+  CHECK(spec.teacher_params["profile"].as<std::string>() == spec.profile);
+  CHECK(spec.profile == "humanlike");
+  REQUIRE(spec.teacher_params["confusion_rate"].IsSequence());
+
+  // The refined runs' teacher is given the study's params: a user who always
+  // asks what an action does, against the pipeline's careful teacher.
+  test::TempDir dir("study-users");
+  DemoRequest req;
+  req.out_dir = dir / "recordings";
+  req.demos_per_participant = 3;
+  req.seed = 2;
+  save_model(session.learn(session.prepare_all(session.make_demos(req))), dir / "model");
+  YAML::Node asks = YAML::Clone(spec.teacher_params);
+  asks["info_rate"] = 1.0;
+  asks["confusion_rate"] = 0.0;
+  asks["wrong_success_rate"] = 0.0;
+  asks["late_rate"] = 0.0;
+  ChangeTable sum;
+  RefinementReport careful, asking;
+  fs::copy(dir / "model", dir / "model2", fs::copy_options::recursive);
+  refined_run(session, dir / "model", "", "trash_outside_area", 2, 2, sum, &careful);
+  refined_run(session, dir / "model2", "", "trash_outside_area", 2, 2, sum, &asking, asks);
+  REQUIRE(careful.questions > 0);
+  CHECK(careful.info_requests == 0);
+  CHECK(asking.info_requests > 0);
+
+  // The small cohort's report names the error model and counts the slips.
+  const std::string md = slurp(full_run() / "results.md");
+  CHECK(md.find("## The simulated users") != std::string::npos);
+  CHECK(md.find("confusion_rate: [0, 0.3]") != std::string::npos);
+  CHECK(md.find("profile: humanlike") != std::string::npos);
+}
+
 TEST_CASE("eval study: input errors exit 2 with the place", "[study][cli]") {
   test::TempDir dir("study-errors");
   // No study block: the classifier pipeline has none.
@@ -150,22 +190,24 @@ TEST_CASE("eval study: input errors exit 2 with the place", "[study][cli]") {
   CHECK(r.exit_code == 2);
   CHECK(r.err.find("model 'nope'") != std::string::npos);
 
-  // A study block with an unknown key, and one naming a missing scenario.
+  // A study block with an unknown key, a wrong teacher param, and one naming
+  // a missing scenario.
   const std::string text = slurp(trash_pipeline());
-  for (const auto& [change, expected] :
-       {std::pair{std::string("  demos_per_participant: 3\n  colour: red\n"),
-                  std::string("colour")},
-        std::pair{std::string("  demos_per_participant: 3\n"), std::string()}}) {
+  struct Edit {
+    std::string from, to, expected;
+  };
+  const std::vector<Edit> edits = {
+      {"  demos_per_participant: 3\n", "  demos_per_participant: 3\n  colour: red\n", "colour"},
+      {"    notice_rate: [0, 1]\n", "    notice_rate: [0, 1]\n    confusion: 0.1\n",
+       "study.teacher_params"},
+      {"reactivity: {scenario: reactivity_drop", "reactivity: {scenario: no_such_scenario",
+       "'no_such_scenario' is not a scenario"}};
+  for (std::size_t k = 0; k < edits.size(); ++k) {
+    const Edit& e = edits[k];
     std::string edited = text;
-    const std::string from = "  demos_per_participant: 3\n";
-    edited.replace(edited.find(from), from.size(), change);
-    if (expected.empty()) {
-      const std::string scenario = "reactivity: {scenario: reactivity_drop";
-      edited.replace(edited.find(scenario), scenario.size(),
-                     "reactivity: {scenario: no_such_scenario");
-    }
-    const fs::path copy =
-        dir / "pipelines" / ("study_edit_" + std::to_string(expected.size()) + ".yaml");
+    REQUIRE(edited.find(e.from) != std::string::npos);
+    edited.replace(edited.find(e.from), e.from.size(), e.to);
+    const fs::path copy = dir / "pipelines" / ("study_edit_" + std::to_string(k) + ".yaml");
     fs::create_directories(copy.parent_path());
     fs::copy(test::source_dir() / "pipelines" / "worlds", dir / "pipelines" / "worlds",
              fs::copy_options::recursive | fs::copy_options::skip_existing);
@@ -174,7 +216,6 @@ TEST_CASE("eval study: input errors exit 2 with the place", "[study][cli]") {
     INFO(r.err);
     CHECK(r.exit_code == 2);
     CHECK(r.err.find(copy.filename().string() + ":") != std::string::npos);
-    CHECK(r.err.find(expected.empty() ? "'no_such_scenario' is not a scenario" : expected) !=
-          std::string::npos);
+    CHECK(r.err.find(e.expected) != std::string::npos);
   }
 }

@@ -125,9 +125,12 @@ class Session {
   /// The teacher `name` (empty = stages.teacher's plugin) with stages.teacher
   /// params if it is that plugin, merged with the scenario's teacher overrides.
   /// With `seed`, that is the teacher's `seed` param if its schema has one:
-  /// one simulated user per seed (the refinement study).
+  /// one simulated user per seed (the refinement study). `overrides` (a map)
+  /// is merged over stages.teacher's params and under the scenario's: the
+  /// study's simulated users (`study.teacher_params`).
   PluginPtr<Teacher> make_teacher(const std::string& name, const std::string& scenario,
-                                  std::optional<std::uint64_t> seed = std::nullopt);
+                                  std::optional<std::uint64_t> seed = std::nullopt,
+                                  const YAML::Node& overrides = YAML::Node());
 
  private:
   template <class T>

@@ -24,6 +24,11 @@ namespace ilbert {
 struct StudySpec {
   std::string profile;  // demo source profile of the simulated participants
   std::string teacher;  // teacher plugin; empty = stages.teacher
+  /// Merged over the teacher's stage params for the study's refined runs
+  /// (each participant's error model); holds `profile` = the study's profile
+  /// when the teacher has that param and the block names none, so a
+  /// participant's extra demonstrations are made like their first ones.
+  YAML::Node teacher_params;
   int demos_per_participant = 3;
   StageSpec segmenter;              // the trainable segmenter of Tables 1-2 and Figure 7A
   std::vector<std::string> models;  // the classifiers of Tables 1-2 (first = Figure 7A's
@@ -68,6 +73,8 @@ struct StudyRunResult {
   bool success = false;
   std::uint64_t start_seed = 0;
   int pre = 0, post = 0, followed = 0, questions = 0, grown = 0;
+  /// The user's slips and what the engine made of them (RefinementReport).
+  int undone = 0, contradictions = 0, info_requests = 0;
   ChangeTable table;
   std::string failure;
 };
@@ -92,6 +99,7 @@ struct StudyResults {
   std::uint64_t seed = 1;
   int participants = 0, extended_participants = 0;
   std::string profile, classifier, scenario, reactivity_scenario, extension_scenario;
+  std::string teacher_params;  // the study's teacher_params, as one-line YAML
   std::vector<std::string> models;
   int reactivity_trials = 0;
   int shard = 1, shards = 1;            // a merge's result is shard 1 of 1
@@ -104,9 +112,12 @@ struct StudyResults {
 /// `scenario`, refined by teacher `teacher` (empty = stages.teacher) as
 /// simulated user `user`; its changes are added to `sum`, the whole report
 /// copied to `report` if given. The refinement study's and `eval study`'s runs.
+/// `teacher_params` are merged over the teacher's stage params (see
+/// Session::make_teacher).
 StudyRun refined_run(Session& session, const std::filesystem::path& model,
                      const std::string& teacher, const std::string& scenario, std::uint64_t user,
-                     std::uint64_t seed, ChangeTable& sum, RefinementReport* report = nullptr);
+                     std::uint64_t seed, ChangeTable& sum, RefinementReport* report = nullptr,
+                     const YAML::Node& teacher_params = YAML::Node());
 
 /// A participant's runs of `model` (learned or fallback) in `dir`: the first
 /// run refined by the teacher, the second run of the refined model from

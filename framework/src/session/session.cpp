@@ -78,7 +78,8 @@ PluginPtr<Backend> Session::make_backend(const std::string& scenario) {
 }
 
 PluginPtr<Teacher> Session::make_teacher(const std::string& name, const std::string& scenario,
-                                         std::optional<std::uint64_t> seed) {
+                                         std::optional<std::uint64_t> seed,
+                                         const YAML::Node& overrides) {
   const StageSpec* stage = pipeline_.stage("teacher");
   const std::string plugin = name.empty() ? (stage ? stage->plugin : std::string()) : name;
   if (plugin.empty())
@@ -86,6 +87,7 @@ PluginPtr<Teacher> Session::make_teacher(const std::string& name, const std::str
                      "no teacher: declare stages.teacher or pass --teacher NAME");
   YAML::Node params =
       stage && stage->plugin == plugin ? stage->params : YAML::Node(YAML::NodeType::Map);
+  if (overrides && overrides.IsMap()) params = merge_yaml(params, overrides);
   if (!scenario.empty()) {
     const ScenarioSpec* sc = pipeline_.scenario(scenario);
     if (sc && sc->teacher && !sc->teacher.IsNull()) params = merge_yaml(params, sc->teacher);

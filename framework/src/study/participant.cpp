@@ -24,6 +24,9 @@ StudyRunResult run_result(const StudyRun& run, const RefinementReport& report) {
   r.followed = run.followed;
   r.questions = run.questions;
   r.failure = run.failure;
+  r.undone = report.undone;
+  r.contradictions = report.contradictions;
+  r.info_requests = report.info_requests;
   r.table = report.table;
   for (const auto& rec : report.records) r.grown += rec.resolution == "grow";
   return r;
@@ -33,8 +36,8 @@ StudyRunResult refined(Session& session, const StudySpec& spec, const fs::path& 
                        const std::string& scenario, std::uint64_t user, std::uint64_t seed) {
   ChangeTable sum;
   RefinementReport report;
-  const StudyRun run =
-      refined_run(session, model, spec.teacher, scenario, user, seed, sum, &report);
+  const StudyRun run = refined_run(session, model, spec.teacher, scenario, user, seed, sum,
+                                   &report, spec.teacher_params);
   return run_result(run, report);
 }
 

@@ -24,9 +24,10 @@ void add_table(ChangeTable& sum, const ChangeTable& t) {
 StudyRun refined_run(Session& session, const std::filesystem::path& model,
                      const std::string& teacher_name, const std::string& scenario,
                      std::uint64_t user, std::uint64_t seed, ChangeTable& sum,
-                     RefinementReport* report) {
+                     RefinementReport* report, const YAML::Node& teacher_params) {
   ModelStore store = ModelStore::open(model, session.pipeline());
-  auto teacher = session.make_teacher(teacher_name, scenario, user);  // one user per seed
+  // One user per seed.
+  auto teacher = session.make_teacher(teacher_name, scenario, user, teacher_params);
   Refiner refiner(session, store, *teacher);
   ExecuteOptions eo;
   eo.scenario = scenario;

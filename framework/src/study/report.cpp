@@ -401,6 +401,27 @@ std::string study_markdown(const StudyResults& r) {
       << pair(pq, paper::kTable4Post) << " |\n";
   }
 
+  s << "\n## The simulated users\n\n"
+    << "The teacher answers from what a person at the table sees, with each participant's error "
+       "model: `"
+    << (r.teacher_params.empty() ? std::string("{}") : r.teacher_params)
+    << "` over the teacher's stage params (a rate [lo, hi] is drawn per participant). What the "
+       "users' slips cost, summed over the participants' runs:\n\n"
+    << "| run | questions | info requests | contradictions asked about | answers undone |\n"
+    << "|---|---|---|---|---|\n";
+  for (int k = 0; k < 3; ++k) {
+    int q = 0, info = 0, contra = 0, undone = 0;
+    for (const auto& p : r.rows) {
+      const StudyRunResult& run = k == 0 ? p.first : k == 1 ? p.second : p.extension;
+      q += run.questions;
+      info += run.info_requests;
+      contra += run.contradictions;
+      undone += run.undone;
+    }
+    s << "| " << (k == 0 ? "first" : k == 1 ? "second" : "extension") << " | " << q << " | " << info
+      << " | " << contra << " | " << undone << " |\n";
+  }
+
   s << "\n## Figure 10: reactivity\n\n";
   if (r.reactivity_scenario.empty()) {
     s << "Not run (the study block names no reactivity scenario).\n";

@@ -12,7 +12,7 @@ using nlohmann::json;
 
 namespace {
 
-constexpr int kResultsVersion = 1;
+constexpr int kResultsVersion = 2;  // 2: the users' error model and slips
 
 json cells_json(const ChangeTable::Cells& c) {
   json j = json::object();
@@ -54,6 +54,9 @@ json run_json(const StudyRunResult& r) {
           {"followed", r.followed},
           {"questions", r.questions},
           {"grown", r.grown},
+          {"undone", r.undone},
+          {"contradictions", r.contradictions},
+          {"info_requests", r.info_requests},
           {"failure", r.failure},
           {"changes", table_json(r.table)}};
 }
@@ -68,6 +71,9 @@ StudyRunResult run_from(const json& j) {
   r.followed = j.at("followed").get<int>();
   r.questions = j.at("questions").get<int>();
   r.grown = j.at("grown").get<int>();
+  r.undone = j.at("undone").get<int>();
+  r.contradictions = j.at("contradictions").get<int>();
+  r.info_requests = j.at("info_requests").get<int>();
   r.failure = j.at("failure").get<std::string>();
   r.table = table_from(j.at("changes"));
   return r;
@@ -90,6 +96,7 @@ json config_json(const StudyResults& r) {
           {"participants", r.participants},
           {"extended_participants", r.extended_participants},
           {"profile", r.profile},
+          {"teacher_params", r.teacher_params},
           {"classifier", r.classifier},
           {"models", r.models},
           {"scenario", r.scenario},
@@ -172,6 +179,7 @@ StudyResults parse_study_results(const std::string& text, const std::string& fil
     r.participants = j.at("participants").get<int>();
     r.extended_participants = j.at("extended_participants").get<int>();
     r.profile = j.at("profile").get<std::string>();
+    r.teacher_params = j.at("teacher_params").get<std::string>();
     r.classifier = j.at("classifier").get<std::string>();
     r.models = j.at("models").get<std::vector<std::string>>();
     r.scenario = j.at("scenario").get<std::string>();
@@ -230,8 +238,8 @@ StudyResults merge_study_results(std::vector<StudyResults> parts,
     const std::string& file = k < files.size() ? files[k] : "results.json";
     if (config_json(parts[k]) != config)
       throw InputError(SourceLocation{file},
-                       "a shard of another study (task, seed, cohort, profile, models or "
-                       "scenarios differ from " +
+                       "a shard of another study (task, seed, cohort, profile, users, models "
+                       "or scenarios differ from " +
                            (files.empty() ? std::string("the first") : files.front()) + ")");
     for (auto& p : parts[k].rows) {
       if (!rows.insert(p.index).second)

@@ -1,6 +1,8 @@
 // The pipeline's `study:` block (docs/results.md).
 #include <algorithm>
 
+#include <nlohmann/json.hpp>
+
 #include "ilbert/schema.hpp"
 #include "ilbert/study.hpp"
 
@@ -57,6 +59,23 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
   if (!spec.teacher.empty() && !registry.find(spec.teacher))
     throw InputError(location_of(s["teacher"], file),
                      "study: unknown teacher plugin '" + spec.teacher + "'");
+  // The study's users: their error model over the teacher's stage params,
+  // checked here as the teacher will see them (unknown keys, wrong rates).
+  const StageSpec* stage = p.stage("teacher");
+  const std::string teacher = spec.teacher.empty() ? stage->plugin : spec.teacher;
+  spec.teacher_params = s["teacher_params"] ? YAML::Clone(s["teacher_params"])
+                                            : YAML::Node(YAML::NodeType::Map);
+  const PluginInfo* teacher_info = registry.find(teacher);
+  if (teacher_info && !spec.teacher_params["profile"] &&
+      nlohmann::json::parse(teacher_info->params_schema)["properties"].contains("profile"))
+    spec.teacher_params["profile"] = spec.profile;
+  {
+    const YAML::Node own =
+        stage && stage->plugin == teacher ? stage->params : YAML::Node(YAML::NodeType::Map);
+    const auto problems = registry.check_params(teacher, merge_yaml(own, spec.teacher_params),
+                                                file, "study.teacher_params");
+    if (!problems.empty()) throw problems.front();
+  }
 
   const YAML::Node seg = s["segmenter"];
   spec.segmenter.role = "segmenter";
