@@ -36,8 +36,8 @@ StudyRunResult refined(Session& session, const StudySpec& spec, const fs::path& 
                        const std::string& scenario, std::uint64_t user, std::uint64_t seed) {
   ChangeTable sum;
   RefinementReport report;
-  const StudyRun run = refined_run(session, model, spec.teacher, scenario, user, seed, sum,
-                                   &report, spec.teacher_params);
+  const StudyRun run = refined_run(session, model, spec.teacher, scenario, user, seed, sum, &report,
+                                   spec.teacher_params);
   return run_result(run, report);
 }
 

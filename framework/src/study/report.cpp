@@ -418,8 +418,11 @@ std::string study_markdown(const StudyResults& r) {
       contra += run.contradictions;
       undone += run.undone;
     }
-    s << "| " << (k == 0 ? "first" : k == 1 ? "second" : "extension") << " | " << q << " | " << info
-      << " | " << contra << " | " << undone << " |\n";
+    s << "| "
+      << (k == 0   ? "first"
+          : k == 1 ? "second"
+                   : "extension")
+      << " | " << q << " | " << info << " | " << contra << " | " << undone << " |\n";
   }
 
   s << "\n## Figure 10: reactivity\n\n";

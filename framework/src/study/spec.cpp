@@ -63,8 +63,8 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
   // checked here as the teacher will see them (unknown keys, wrong rates).
   const StageSpec* stage = p.stage("teacher");
   const std::string teacher = spec.teacher.empty() ? stage->plugin : spec.teacher;
-  spec.teacher_params = s["teacher_params"] ? YAML::Clone(s["teacher_params"])
-                                            : YAML::Node(YAML::NodeType::Map);
+  spec.teacher_params =
+      s["teacher_params"] ? YAML::Clone(s["teacher_params"]) : YAML::Node(YAML::NodeType::Map);
   const PluginInfo* teacher_info = registry.find(teacher);
   if (teacher_info && !spec.teacher_params["profile"] &&
       nlohmann::json::parse(teacher_info->params_schema)["properties"].contains("profile"))
@@ -72,8 +72,8 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
   {
     const YAML::Node own =
         stage && stage->plugin == teacher ? stage->params : YAML::Node(YAML::NodeType::Map);
-    const auto problems = registry.check_params(teacher, merge_yaml(own, spec.teacher_params),
-                                                file, "study.teacher_params");
+    const auto problems = registry.check_params(teacher, merge_yaml(own, spec.teacher_params), file,
+                                                "study.teacher_params");
     if (!problems.empty()) throw problems.front();
   }
 
