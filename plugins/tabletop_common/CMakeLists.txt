@@ -13,6 +13,7 @@ add_library(tabletop_common STATIC
   sim_backend.cpp
   sim_facts.cpp
   demonstrator.cpp
+  motion_model.cpp
   primitive_motion.cpp
   humanlike_motion.cpp
   humanlike_cohort.cpp

@@ -362,24 +362,8 @@ class HumanlikeMotion : public HandMotion {
     const Eigen::Vector3d base = scene_.model().gripper().finger_axis;
     const Eigen::Vector3d axis(std::cos(yaw_) * base.x() - std::sin(yaw_) * base.y(),
                                std::sin(yaw_) * base.x() + std::cos(yaw_) * base.y(), base.z());
-    std::vector<Eigen::Vector3d> row(recorded_.size());
-    for (std::size_t i = 0; i < recorded_.size(); ++i) {
-      switch (recorded_[i].first) {
-        case Landmark::Object:
-          row[i] = scene_.pose(recorded_[i].second).position;
-          break;
-        case Landmark::Wrist:
-          row[i] = tcp + hand_dir_ * hand_length_;
-          break;
-        case Landmark::Thumb:
-          row[i] = tcp + axis * (aperture_ / 2.0);
-          break;
-        case Landmark::Index:
-          row[i] = tcp - axis * (aperture_ / 2.0);
-          break;
-      }
-    }
-    frames_.push_back(std::move(row));
+    frames_.push_back(
+        recorded_row(scene_, recorded_, tcp, tcp + hand_dir_ * hand_length_, axis, aperture_));
   }
 
   Scene& scene_;

@@ -59,6 +59,13 @@ class HandMotion {
   virtual const std::vector<std::vector<Eigen::Vector3d>>& recorded_frames() const = 0;
 };
 
+/// One recorded frame: per column, the object's position in `scene` or the
+/// hand landmark of a hand whose pinch point is at `tcp`, wrist at `wrist`,
+/// fingers `aperture` apart along `finger_axis`.
+std::vector<Eigen::Vector3d> recorded_row(const Scene& scene, const RecordedColumns& columns,
+                                          const Eigen::Vector3d& tcp, const Eigen::Vector3d& wrist,
+                                          const Eigen::Vector3d& finger_axis, double aperture);
+
 /// The motion model the profile names (`motion`: primitive | humanlike).
 std::unique_ptr<HandMotion> make_motion(Scene& scene, const Profile& profile, Rng& rng, double fps,
                                         const Eigen::Vector3d& wrist_offset, double speed_factor,

@@ -160,25 +160,8 @@ class PrimitiveMotion : public HandMotion {
     scene_.set_tcp(tcp);
     scene_.step(dt_);
     time_ += dt_;
-    const Eigen::Vector3d axis = scene_.model().gripper().finger_axis;
-    std::vector<Eigen::Vector3d> row(recorded_.size());
-    for (std::size_t i = 0; i < recorded_.size(); ++i) {
-      switch (recorded_[i].first) {
-        case Landmark::Object:
-          row[i] = scene_.pose(recorded_[i].second).position;
-          break;
-        case Landmark::Wrist:
-          row[i] = tcp + wrist_offset_;
-          break;
-        case Landmark::Thumb:
-          row[i] = tcp + axis * (aperture_ / 2.0);
-          break;
-        case Landmark::Index:
-          row[i] = tcp - axis * (aperture_ / 2.0);
-          break;
-      }
-    }
-    frames_.push_back(std::move(row));
+    frames_.push_back(recorded_row(scene_, recorded_, tcp, tcp + wrist_offset_,
+                                   scene_.model().gripper().finger_axis, aperture_));
   }
 
   Scene& scene_;
@@ -196,14 +179,6 @@ class PrimitiveMotion : public HandMotion {
 };
 
 }  // namespace
-
-std::unique_ptr<HandMotion> make_motion(Scene& scene, const Profile& profile, Rng& rng, double fps,
-                                        const Eigen::Vector3d& wrist_offset, double speed_factor,
-                                        const RecordedColumns& recorded) {
-  if (profile.motion == "humanlike")
-    return make_humanlike_motion(scene, profile, rng, fps, wrist_offset, speed_factor, recorded);
-  return make_primitive_motion(scene, profile, rng, fps, wrist_offset, speed_factor, recorded);
-}
 
 std::unique_ptr<HandMotion> make_primitive_motion(Scene& scene, const Profile& profile, Rng& rng,
                                                   double fps, const Eigen::Vector3d& wrist_offset,
