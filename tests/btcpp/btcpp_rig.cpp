@@ -292,19 +292,6 @@ Trace tick_btcpp(const LearnedModel& model, const std::string& xml,
   return bt.trace;
 }
 
-std::string tree_shape(const BehaviorTree& t, NodeId id) {
-  const BtNode& n = t.node(id);
-  std::string s = std::string(node_kind_name(n.kind)) + ":" + n.name;
-  if (n.param) s += "#" + std::to_string(n.param);
-  if (n.kind == NodeKind::RangeCondition)
-    s += "(" + n.feature + " " + format_double(n.condition.range.lo) + " " +
-         format_double(n.condition.range.hi) + ")";
-  if (n.kind == NodeKind::Action) s += "(" + n.action_name + "#" + std::to_string(n.action) + ")";
-  for (NodeId c : n.children) s += (c == n.children.front() ? "[" : ",") + tree_shape(t, c);
-  if (!n.children.empty()) s += "]";
-  return s;
-}
-
 LearnedModel with_tree(const LearnedModel& model, const std::string& xml) {
   LearnedModel m = model;
   std::vector<std::string> actions;

@@ -54,9 +54,6 @@ Trace tick_ilbert(const LearnedModel& model, const std::vector<std::vector<doubl
 Trace tick_btcpp(const LearnedModel& model, const std::string& xml,
                  const std::vector<std::vector<double>>& sequence, double tick_hz = 0.0);
 
-/// The tree as text: kinds, names, decorator ports, features, ranges, actions.
-std::string tree_shape(const BehaviorTree& t, NodeId id);
-
 /// The model with its tree read from `xml` (from_btcpp_xml, names bound).
 LearnedModel with_tree(const LearnedModel& model, const std::string& xml);
 

@@ -1,5 +1,7 @@
 #include "support/test_util.hpp"
 
+#include "ilbert/bt_export.hpp"
+
 #include <unistd.h>
 
 #include <array>
@@ -51,5 +53,20 @@ void write_text(const fs::path& path, const std::string& text) {
 }
 
 fs::path source_dir() { return ILBERT_SOURCE_DIR; }
+
+std::string tree_shape(const BehaviorTree& t, NodeId id, bool action_index) {
+  const BtNode& n = t.node(id);
+  std::string s = std::string(node_kind_name(n.kind)) + ":" + n.name;
+  if (n.param) s += "#" + std::to_string(n.param);
+  if (n.kind == NodeKind::RangeCondition)
+    s += "(" + n.feature + " " + format_double(n.condition.range.lo) + " " +
+         format_double(n.condition.range.hi) + ")";
+  if (n.kind == NodeKind::Action)
+    s += "(" + n.action_name + (action_index ? "#" + std::to_string(n.action) : "") + ")";
+  for (NodeId c : n.children)
+    s += (c == n.children.front() ? "[" : ",") + tree_shape(t, c, action_index);
+  if (!n.children.empty()) s += "]";
+  return s;
+}
 
 }  // namespace ilbert::test

@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <string>
 
+#include "ilbert/behavior_tree.hpp"
+
 namespace ilbert::test {
 
 /// A fresh folder under the system temp dir, removed when the object dies.
@@ -35,5 +37,9 @@ void write_text(const std::filesystem::path& path, const std::string& text);
 
 /// The source tree (for shipped pipelines and fixtures).
 std::filesystem::path source_dir();
+
+/// The subtree under `id` as text: kinds, names, decorator ports, features,
+/// ranges, actions (with their bound index if `action_index`).
+std::string tree_shape(const BehaviorTree& t, NodeId id, bool action_index = true);
 
 }  // namespace ilbert::test

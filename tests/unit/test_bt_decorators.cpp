@@ -10,6 +10,7 @@
 #include "ilbert/behavior_tree.hpp"
 #include "ilbert/bt_export.hpp"
 #include "ilbert/error.hpp"
+#include "support/test_util.hpp"
 
 using namespace ilbert;
 
@@ -56,18 +57,7 @@ std::vector<Status> ticks(TreeExecutor& ex, Runner& r, int n) {
 
 using S = Status;
 
-std::string shape(const BehaviorTree& t, NodeId id) {
-  const BtNode& n = t.node(id);
-  std::string s = std::string(node_kind_name(n.kind)) + ":" + n.name;
-  if (n.param) s += "#" + std::to_string(n.param);
-  if (n.kind == NodeKind::RangeCondition)
-    s += "(" + n.feature + " " + format_double(n.condition.range.lo) + " " +
-         format_double(n.condition.range.hi) + ")";
-  if (n.kind == NodeKind::Action) s += "(" + n.action_name + ")";
-  for (NodeId c : n.children) s += (c == n.children.front() ? "[" : ",") + shape(t, c);
-  if (!n.children.empty()) s += "]";
-  return s;
-}
+std::string shape(const BehaviorTree& t, NodeId id) { return test::tree_shape(t, id, false); }
 
 InputError import_error(const std::string& xml) {
   try {
