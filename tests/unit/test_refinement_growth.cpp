@@ -124,6 +124,50 @@ TEST_CASE("one dialogue with extra demonstrations grows every shown action in (F
   }
 }
 
+namespace {
+
+/// The simulated user, except that their extra demonstrations are folders the
+/// learner cannot use (no recording in them).
+class UnusableDemos : public Teacher {
+ public:
+  UnusableDemos(PluginPtr<Teacher> inner, fs::path dir) : inner_(std::move(inner)), dir_(dir) {}
+  Answer ask(const Question& q, const TeacherContext& ctx) override {
+    if (q.kind != Question::Kind::Demonstrate) return inner_->ask(q, ctx);
+    fs::create_directories(dir_);
+    Answer a;
+    a.demos = {dir_};
+    return a;
+  }
+
+ private:
+  PluginPtr<Teacher> inner_;
+  fs::path dir_;
+};
+
+}  // namespace
+
+TEST_CASE("extra demonstrations the learner cannot use leave the failure unresolved, no crash",
+          "[refinement][growth]") {
+  test::TrashSession t;
+  test::TempDir dir("growth-unusable");
+  save_model(t.learn(dir / "recordings", 3), dir / "model");
+  ModelStore store = ModelStore::open(dir / "model", t.session.pipeline());
+  UnusableDemos teacher(t.session.make_teacher("", "lid_on_can"), dir / "empty_demo");
+  Refiner refiner(t.session, store, teacher);
+  ExecuteOptions eo;
+  eo.scenario = "lid_on_can";
+  eo.seed = 3;
+  RefinementReport r;
+  REQUIRE_NOTHROW(r = refiner.execute(eo));
+  CHECK_FALSE(r.execution.success);
+  bool told = false;
+  for (const auto& [q, a] : r.unresolved)
+    told = told || (q == "(the demonstrations could not be learned from)" &&
+                    a.find("empty_demo") != std::string::npos);
+  CHECK(told);
+  for (const auto& rec : r.records) CHECK(rec.resolution != "grow");
+}
+
 TEST_CASE("a run succeeds only when the tree returned SUCCESS and the check holds",
           "[refinement][cli]") {
   test::TrashSession t;

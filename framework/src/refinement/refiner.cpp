@@ -441,8 +441,16 @@ struct Refiner::Run {
     for (const auto& a : pipeline.actions) q.options.push_back(a.name), q.infos.push_back(a.info);
     Answer ans = ask(q, rec);
     if (ans.demos.empty()) return false;
-    std::vector<Demonstration> demos = self.session_.prepare_all(ans.demos);
-    TaskModel learned = self.session_.learner().learn(demos);
+    TaskModel learned;
+    try {
+      learned = self.session_.learner().learn(self.session_.prepare_all(ans.demos));
+    } catch (const InputError& e) {
+      // Demonstrations the learner cannot use (e.g. its checks for a whole
+      // task on a part of one): the failure stays unresolved, the run goes on.
+      spdlog::warn("cannot learn from the extra demonstrations: {}", e.what());
+      note(rec, "(the demonstrations could not be learned from)", e.what());
+      return false;
+    }
     rec.tree_before_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
     // New actions join the model; the ones it knows keep their conditions.
     for (auto& a : learned.actions)
