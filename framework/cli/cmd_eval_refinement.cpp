@@ -22,6 +22,9 @@ nlohmann::json runs_json(const std::vector<StudyRun>& runs) {
                  {"post", r.post},
                  {"followed", r.followed},
                  {"questions", r.questions},
+                 {"info_requests", r.info_requests},
+                 {"contradictions", r.contradictions},
+                 {"undone", r.undone},
                  {"failure", r.failure}});
   return a;
 }
@@ -33,6 +36,22 @@ std::string row(const StudyResult& r) {
     s << " | " << r.successes(*runs) << "/" << runs->size() << " | " << r.mean_pre(*runs) << " | "
       << r.mean_post(*runs) << " | " << r.mean_followed(*runs);
   s << " |\n";
+  return s.str();
+}
+
+/// What the users' slips cost in one scenario, both runs.
+std::string slips(const StudyResult& r) {
+  int questions = 0, info = 0, contradictions = 0, undone = 0;
+  for (const auto* runs : {&r.first, &r.second})
+    for (const auto& run : *runs) {
+      questions += run.questions;
+      info += run.info_requests;
+      contradictions += run.contradictions;
+      undone += run.undone;
+    }
+  std::ostringstream s;
+  s << r.scenario << ": " << questions << " questions, " << info << " info requests, "
+    << contradictions << " contradictions asked about, " << undone << " answers undone\n";
   return s.str();
 }
 
@@ -124,7 +143,7 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
           "| scenario | first: done | pre | post | followed | second: done | pre | post | "
           "followed |\n"
           "|---|---|---|---|---|---|---|---|---|\n";
-      std::string tables;
+      std::string tables, users = "\nThe users, over both runs of every seed:\n";
       bool all_done = true;
       for (std::size_t k = 0; k < scenarios.size(); ++k) {
         progress.update("refinement study", static_cast<long>(k),
@@ -155,11 +174,12 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
                                     {"runs", runs_json(r.second)}}}});
         human += row(r);
         tables += table4(r);
+        users += slips(r);
       }
       progress.update("refinement study", static_cast<long>(scenarios.size()),
                       static_cast<long>(scenarios.size()));
       j["ok"] = all_done;
-      emit(opts, j, human + tables);
+      emit(opts, j, human + users + tables);
       return all_done ? kOk : kTaskFailed;
     };
   });

@@ -384,6 +384,13 @@ TEST_CASE("eval refinement reports first and second runs in Table 4's layout",
         followed +
             s["first"]["changes"]["pre"]["move_to_trash"]["dis_xy_trash_trashcan"].get<int>());
   CHECK(fs::exists(dir / "work" / "trash_outside_area" / "seed_1" / "model" / "history.jsonl"));
+  // The careful users of the shipped pipeline never slip; every run says so.
+  for (const auto& run : s["first"]["runs"]) {
+    CHECK(run["questions"].get<int>() > 0);
+    CHECK(run["info_requests"] == 0);
+    CHECK(run["contradictions"] == 0);
+    CHECK(run["undone"] == 0);
+  }
 
   const auto bad = test::run_cli("eval refinement " + pipeline + " --scenario no_such --seeds 1");
   CHECK(bad.exit_code == 2);

@@ -160,10 +160,12 @@ TEST_CASE("eval study's users: the study's error model over the teacher's, its p
   RefinementReport careful, asking;
   fs::copy(dir / "model", dir / "model2", fs::copy_options::recursive);
   refined_run(session, dir / "model", "", "trash_outside_area", 2, 2, sum, &careful);
-  refined_run(session, dir / "model2", "", "trash_outside_area", 2, 2, sum, &asking, asks);
+  const StudyRun run =
+      refined_run(session, dir / "model2", "", "trash_outside_area", 2, 2, sum, &asking, asks);
   REQUIRE(careful.questions > 0);
   CHECK(careful.info_requests == 0);
   CHECK(asking.info_requests > 0);
+  CHECK(run.info_requests == asking.info_requests);  // what eval refinement reports
 
   // The small cohort's report names the error model and counts the slips.
   const std::string md = slurp(full_run() / "results.md");

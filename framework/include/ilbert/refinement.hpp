@@ -212,6 +212,9 @@ struct StudyRun {
   int pre = 0, post = 0;  // every change, followed ones included
   int followed = 0;       // of pre + post, the changes made along a confirmed motion
   int questions = 0;
+  /// The user's slips (RefinementReport): info asked for, contradictions
+  /// asked about, answers taken back.
+  int info_requests = 0, contradictions = 0, undone = 0;
   std::string failure;
 };
 

@@ -24,9 +24,9 @@ StudyRunResult run_result(const StudyRun& run, const RefinementReport& report) {
   r.followed = run.followed;
   r.questions = run.questions;
   r.failure = run.failure;
-  r.undone = report.undone;
-  r.contradictions = report.contradictions;
-  r.info_requests = report.info_requests;
+  r.undone = run.undone;
+  r.contradictions = run.contradictions;
+  r.info_requests = run.info_requests;
   r.table = report.table;
   for (const auto& rec : report.records) r.grown += rec.resolution == "grow";
   return r;

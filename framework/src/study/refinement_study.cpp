@@ -41,6 +41,9 @@ StudyRun refined_run(Session& session, const std::filesystem::path& model,
   run.post = r.table.post_total;
   run.followed = r.table.followed_total;
   run.questions = r.questions;
+  run.info_requests = r.info_requests;
+  run.contradictions = r.contradictions;
+  run.undone = r.undone;
   run.failure = r.execution.success ? "" : r.execution.failure;
   if (report) *report = std::move(r);
   return run;
