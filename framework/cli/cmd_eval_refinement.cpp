@@ -6,6 +6,8 @@
 #include "commands.hpp"
 #include "ilbert/files.hpp"
 #include "ilbert/refinement.hpp"
+#include "ilbert/schema.hpp"
+#include "ilbert/study.hpp"
 
 namespace ilbert::cli {
 
@@ -107,6 +109,7 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
     std::vector<std::string> scenarios;
     int seeds = 20;
     std::uint64_t first_seed = 1;
+    bool study_users = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file (with a teacher stage)")->required();
@@ -119,6 +122,9 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
   cmd->add_option("--teacher", a->teacher, "Teacher plugin (default: stages.teacher)");
   cmd->add_option("--work", a->work,
                   "Folder for each seed's recordings and model (default: out/TASK_refinement)");
+  cmd->add_flag("--study-users", a->study_users,
+                "Users who can be wrong: the error model of the pipeline's study block "
+                "(study.teacher_params, each seed drawing its rates) over the teacher's params");
   cmd->callback([&opts, &run, a] {
     run = [&opts, a]() -> int {
       auto registry = load_registry(opts);
@@ -138,6 +144,15 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
       const fs::path work =
           a->work.empty() ? fs::path("out") / (p.task + "_refinement") : fs::path(a->work);
       confine_writes({work});
+      YAML::Node error_model;
+      if (a->study_users) {
+        study_spec(p, *registry);  // the block checked, with its place on error
+        error_model = YAML::Clone(p.root["study"]["teacher_params"]);
+        if (!error_model)
+          throw InputError(location_of(p.root["study"], p.file.string()),
+                           "--study-users: the study block has no teacher_params");
+        error_model.remove("profile");  // extra demonstrations as the teacher's own
+      }
       nlohmann::json j{{"ok", true}, {"seeds", a->seeds}, {"scenarios", nlohmann::json::array()}};
       std::string human =
           "| scenario | first: done | pre | post | followed | second: done | pre | post | "
@@ -153,6 +168,7 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
         so.seeds = a->seeds;
         so.first_seed = a->first_seed;
         so.teacher = a->teacher;
+        so.teacher_params = error_model;
         so.work_dir = work / scenarios[k];
         const StudyResult r = run_refinement_study(session, so);
         all_done =

@@ -395,6 +395,21 @@ TEST_CASE("eval refinement reports first and second runs in Table 4's layout",
   const auto bad = test::run_cli("eval refinement " + pipeline + " --scenario no_such --seeds 1");
   CHECK(bad.exit_code == 2);
   CHECK(bad.err.find("'no_such' is not a scenario") != std::string::npos);
+
+  // The study's users can be wrong: their slips are counted per run.
+  const auto users = test::run_cli(
+      "--json eval refinement " + pipeline +
+      " --scenario trash_outside_area --seeds 1 --study-users --work " + (dir / "users").string());
+  INFO(users.err);
+  REQUIRE(users.exit_code <= 1);
+  const auto u = nlohmann::json::parse(users.out)["scenarios"][0];
+  CHECK(u["first"]["runs"][0]["info_requests"].get<int>() > 0);  // seed 1 asks what actions do
+  const auto none =
+      test::run_cli("eval refinement " +
+                    (test::source_dir() / "pipelines/trash_disposal_classifier.yaml").string() +
+                    " --study-users --seeds 1 --work " + (dir / "none").string());
+  CHECK(none.exit_code == 2);
+  CHECK(none.err.find("no `study:` block") != std::string::npos);
 }
 
 TEST_CASE("a confused simulated user mixes up Move-to-Trash and Move-to-Trashcan (§4.3.3)",

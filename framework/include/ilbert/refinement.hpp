@@ -203,6 +203,7 @@ struct StudyOptions {
   std::uint64_t first_seed = 1;
   std::uint64_t second_offset = 100;
   std::string teacher;             // empty = stages.teacher
+  YAML::Node teacher_params;       // merged over the teacher's stage params (the users)
   std::filesystem::path work_dir;  // one folder per seed: recordings, model
 };
 

@@ -89,10 +89,11 @@ StudyResult run_refinement_study(Session& session, const StudyOptions& o) {
     req.demos_per_participant = session.pipeline().demos_per_participant;
     req.seed = seed;
     save_model(session.learn(session.prepare_all(session.make_demos(req))), dir / "model");
-    result.first.push_back(
-        refined_run(session, dir / "model", o.teacher, o.scenario, seed, seed, result.first_table));
+    result.first.push_back(refined_run(session, dir / "model", o.teacher, o.scenario, seed, seed,
+                                       result.first_table, nullptr, o.teacher_params));
     result.second.push_back(refined_run(session, dir / "model", o.teacher, o.scenario, seed,
-                                        seed + o.second_offset, result.second_table));
+                                        seed + o.second_offset, result.second_table, nullptr,
+                                        o.teacher_params));
   }
   return result;
 }
