@@ -8,7 +8,10 @@ FUZZ_SECONDS ?= 20
 JOBS    ?= $(shell nproc)
 PREFIX  ?= /usr/local
 
-DEBIAN_PACKAGES := cmake g++ make pkg-config clang-format \
+# libopenblas0-pthread: OpenCV's ml module multiplies its matrices through the
+# system BLAS; Debian's default (the reference BLAS) makes the study's
+# networks and logistic regression 4-6x slower (docs/performance.md).
+DEBIAN_PACKAGES := cmake g++ make pkg-config clang-format libopenblas0-pthread \
   libeigen3-dev libopencv-dev libopencv-contrib-dev libyaml-cpp-dev libfcl-dev \
   catch2 libvalijson-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev \
   libcpp-httplib-dev libbenchmark-dev libzmq3-dev ccache

@@ -3,7 +3,7 @@
 # segmentation_core (unit-tested and benchmarked directly); plugin.cpp is the
 # thin adapter.
 add_library(segmentation_core STATIC window.cpp classifiers.cpp decoder.cpp window_segmenter.cpp)
-target_link_libraries(segmentation_core PUBLIC ilbert_kernel ${OpenCV_LIBS})
+target_link_libraries(segmentation_core PUBLIC ilbert_kernel ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
 target_include_directories(segmentation_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 ilbert_add_plugin(opencv_ml_window SOURCES plugin.cpp LIBRARIES segmentation_core
                   CONFORMANCE ${PROJECT_SOURCE_DIR}/pipelines/trash_disposal_classifier.yaml)

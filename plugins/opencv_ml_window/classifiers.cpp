@@ -9,8 +9,11 @@
 #include <cfloat>
 #include <climits>
 #include <cmath>
+#include <mutex>
 #include <opencv2/ml.hpp>
 #include <stdexcept>
+
+#include <dlfcn.h>
 
 namespace ilbert::segmentation {
 
@@ -36,6 +39,23 @@ void normalise_rows(Eigen::MatrixXf& s) {
     else
       s.row(r).setConstant(1.0f / static_cast<float>(s.cols()));
   }
+}
+
+// OpenCV's ml module does its matrix products (the networks' layers,
+// logistic regression's gradient) through the system BLAS: OpenBLAS where
+// installed (`make setup` installs it; Debian's default, the reference BLAS,
+// is 4-6x slower on these models). The study and `eval segmentation` already
+// train one fold per core, so OpenBLAS's own threads would only oversubscribe
+// the cores: it runs in the calling thread. Any other BLAS is left alone.
+void single_threaded_blas() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    void* blas = dlopen("libblas.so.3", RTLD_NOW | RTLD_NOLOAD);
+    if (!blas) return;
+    using SetThreads = void (*)(int);
+    if (auto set = reinterpret_cast<SetThreads>(dlsym(blas, "openblas_set_num_threads"))) set(1);
+    dlclose(blas);
+  });
 }
 
 }  // namespace
@@ -71,9 +91,11 @@ std::optional<ModelKind> parse_model_kind(const std::string& name) {
   return static_cast<ModelKind>(it - names.begin());
 }
 
-FrameClassifier::FrameClassifier() : impl_(std::make_unique<Impl>()) {}
+FrameClassifier::FrameClassifier() : impl_(std::make_unique<Impl>()) { single_threaded_blas(); }
 FrameClassifier::FrameClassifier(ModelParams params)
-    : params_(std::move(params)), impl_(std::make_unique<Impl>()) {}
+    : params_(std::move(params)), impl_(std::make_unique<Impl>()) {
+  single_threaded_blas();
+}
 FrameClassifier::~FrameClassifier() = default;
 FrameClassifier::FrameClassifier(FrameClassifier&&) noexcept = default;
 FrameClassifier& FrameClassifier::operator=(FrameClassifier&&) noexcept = default;
