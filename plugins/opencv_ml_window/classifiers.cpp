@@ -15,6 +15,8 @@
 
 #include <dlfcn.h>
 
+#include "opencv_ml_window/knn.hpp"
+
 namespace ilbert::segmentation {
 
 namespace ml = cv::ml;
@@ -71,6 +73,10 @@ struct FrameClassifier::Impl {
   float gamma = 1, coef0 = 0;
   bool poly = false;
   RowMatrixF thetas;  // logistic regression: rows x (1 + dims)
+  // k-NN: OpenCV's brute-force search is one distance loop per query and
+  // training row; the same neighbours come from matrix products (knn.hpp).
+  NearestNeighbours knn;
+  std::vector<int> knn_labels;  // per training row
 };
 
 const std::vector<std::string>& model_kind_names() {
@@ -177,6 +183,8 @@ void FrameClassifier::train(const cv::Mat& samples, const std::vector<int>& labe
       knn->setAlgorithmType(ml::KNearest::BRUTE_FORCE);
       knn->train(samples, ml::ROW_SAMPLE, float_labels);
       impl_->model = knn;
+      impl_->knn = NearestNeighbours(samples);
+      impl_->knn_labels = labels;
       break;
     }
     case ModelKind::DecisionTree: {
@@ -285,12 +293,11 @@ Eigen::MatrixXf FrameClassifier::scores(const cv::Mat& samples) const {
       break;
     }
     case ModelKind::Knn: {
-      cv::Mat result, neighbours;
       const int k = params_.knn_k;
-      m.model.dynamicCast<ml::KNearest>()->findNearest(x, k, result, neighbours);
+      const auto neighbours = m.knn.find(x, std::min(k, m.knn.rows()));
       for (int r = 0; r < n; ++r)
-        for (int j = 0; j < neighbours.cols; ++j)
-          s(r, static_cast<int>(std::lround(neighbours.at<float>(r, j)))) += 1.0f;
+        for (int j = 0; j < neighbours.cols(); ++j)
+          s(r, m.knn_labels[static_cast<std::size_t>(neighbours(r, j))]) += 1.0f;
       s = (s.array() * (1.0f - kOneHotFloor) / k + kOneHotFloor / classes_).matrix();
       break;
     }
@@ -390,6 +397,21 @@ void FrameClassifier::read(const cv::FileNode& node) {
   }
   impl_->model->read(model);
   if (!impl_->model->isTrained()) throw std::runtime_error("the OpenCV model is empty");
+  if (*kind == ModelKind::Knn) {  // KNearest keeps its rows to itself: read them here
+    cv::Mat samples, responses;
+    model["samples"] >> samples;
+    model["responses"] >> responses;
+    if (samples.type() != CV_32F || responses.total() != static_cast<std::size_t>(samples.rows))
+      throw std::runtime_error("k-NN samples and responses disagree");
+    responses.convertTo(responses, CV_32F);
+    impl_->knn = NearestNeighbours(samples);
+    impl_->knn_labels.assign(static_cast<std::size_t>(samples.rows), 0);
+    for (int r = 0; r < samples.rows; ++r) {
+      const int c = static_cast<int>(std::lround(responses.at<float>(r)));
+      if (c < 0 || c >= classes_) throw std::runtime_error("k-NN class label out of range");
+      impl_->knn_labels[static_cast<std::size_t>(r)] = c;
+    }
+  }
   prepare();
 }
 

@@ -343,11 +343,24 @@ std::string study_markdown(const StudyResults& r) {
        "segmenter's Viterbi decoder; exact seq.: held-out demonstrations whose action sequence "
        "is exactly right.\n\n"
     << segmentation_table(r, "base", paper::kTable1);
-  if (r.extended_participants > 0)
-    s << "\n## Table 2: extended cohort (" << r.participants + r.extended_participants
-      << " participants)\n\n"
+  if (r.extended_participants > 0) {
+    // Demonstrations of each cohort, from the study's classifier's folds
+    // (every model holds out the same demonstrations).
+    int base_demos = 0, extended_demos = 0;
+    for (const auto& f : r.folds)
+      if (f.model == r.classifier) (f.cohort == "base" ? base_demos : extended_demos) += f.demos;
+    const int total = r.participants + r.extended_participants;
+    s << "\n## Table 2: extended cohort (" << total << " participants)\n\n"
+      << "The base cohort and " << r.extended_participants
+      << " more participants: " << extended_demos << " demonstrations ("
+      << extended_demos - base_demos << " more than Table 1's " << base_demos
+      << "), leave-one-participant-out over all " << total << " (each fold trains on the other "
+      << total - 1
+      << "). The paper's Table 2 added 42 demonstrations (20 without the lid, 22 with the lid on "
+         "the trashcan at the start) to Table 1's data (§4.3.1); here the added demonstrations "
+         "are drawn as the base cohort's (the study's profile and start states).\n\n"
       << segmentation_table(r, "extended", paper::kTable2);
-  else
+  } else
     s << "\nTable 2 (extended cohort): not run (`eval study --extended N` runs it).\n";
 
   const Table4 t = table4(r);
