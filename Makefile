@@ -93,11 +93,14 @@ bench: build
 
 # docs/results.md and docs/results/*.svg: the paper's study (§4.3) on 20
 # simulated participants, written by `ilbert eval study` (docs/study.md).
-# All eight classifiers of Table 1 by default (about 4.5 min on an idle
-# 2-core machine, docs/performance.md); STUDY_MODELS=a,b picks some.
+# All eight classifiers of Tables 1 and 2 by default; STUDY_MODELS=a,b picks
+# some. Table 2 extends the cohort by STUDY_EXTENDED participants: 14 x 3
+# demonstrations are the 42 the paper's Table 2 added (§4.3.1); 0 skips it.
+# About 5.5 min on an idle 2-core machine (docs/performance.md).
 STUDY_MODELS ?=
+STUDY_EXTENDED ?= 14
 results: build
-	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --seed 1 $(if $(STUDY_MODELS),--models $(STUDY_MODELS)) --out $(BUILD)/results --force
+	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --extended $(STUDY_EXTENDED) --seed 1 $(if $(STUDY_MODELS),--models $(STUDY_MODELS)) --out $(BUILD)/results --force
 	cp $(BUILD)/results/results.md docs/results.md
 	mkdir -p docs/results && cp $(BUILD)/results/*.svg docs/results/
 

@@ -1,6 +1,8 @@
 // `ilbert eval study` on the paper's 20 participants (issue 13): the whole
-// study, as `make results` runs it, in a child process. Target: under 10
-// minutes on a 2-core machine. `child_cpu_s` is the study's CPU time (user +
+// study with all eight classifiers in a child process, without Table 2
+// (/20/0, target: under 10 minutes on a 2-core machine) and as `make results`
+// runs it, with Table 2 on the cohort extended by 14 participants (/20/14,
+// target: under 15 minutes). `child_cpu_s` is the study's CPU time (user +
 // system), which a shared machine inflates less than the wall time.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
@@ -23,7 +25,8 @@ void BM_EvalStudy(benchmark::State& state) {
   const auto out = std::filesystem::temp_directory_path() / "ilbert-bench-study";
   const std::string command = std::string(ILBERT_CLI) + " eval study " + ILBERT_SOURCE_DIR +
                               "/pipelines/trash_disposal.yaml --participants " +
-                              std::to_string(state.range(0)) + " --seed 1 --force --out " +
+                              std::to_string(state.range(0)) + " --extended " +
+                              std::to_string(state.range(1)) + " --seed 1 --force --out " +
                               out.string() + " > /dev/null 2>&1";
   double cpu = 0;
   for (auto _ : state) {
@@ -38,9 +41,15 @@ void BM_EvalStudy(benchmark::State& state) {
   std::filesystem::remove_all(out);
   state.counters["participants"] = static_cast<double>(state.range(0));
   state.counters["child_cpu_s"] = cpu / static_cast<double>(state.iterations());
-  state.counters["target_s"] = 600;
+  state.counters["extended"] = static_cast<double>(state.range(1));
+  state.counters["target_s"] = state.range(1) > 0 ? 900 : 600;
 }
 
 }  // namespace
 
-BENCHMARK(BM_EvalStudy)->Arg(20)->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+BENCHMARK(BM_EvalStudy)
+    ->Args({20, 0})
+    ->Args({20, 14})
+    ->Iterations(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond);

@@ -300,7 +300,7 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_option("--shard", a->shard, "Run participant range K of N (K/N); merge with eval merge");
   cmd->add_option("--extended", a->extended,
                   "Also Table 2: leave-one-participant-out on the cohort extended by N "
-                  "participants (the paper's Table 2 added its pilot study's 22)")
+                  "participants (the paper's Table 2 added 42 demonstrations: 14 x 3)")
       ->check(CLI::Range(0, 10000));
   cmd->add_option("--models", a->models,
                   "Comma-separated classifiers of Tables 1-2 (default: study.models, else the "

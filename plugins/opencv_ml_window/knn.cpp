@@ -82,7 +82,8 @@ Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> NearestNeigh
           candidates.emplace_back(opencv_distance(u, samples_.ptr<float>(j), d), j);
       // By distance, then by row: OpenCV keeps the earlier row on a tie.
       std::partial_sort(candidates.begin(), candidates.begin() + k, candidates.end());
-      for (int c = 0; c < k; ++c) out(start + r, c) = candidates[static_cast<std::size_t>(c)].second;
+      for (int c = 0; c < k; ++c)
+        out(start + r, c) = candidates[static_cast<std::size_t>(c)].second;
     }
   }
   return out;

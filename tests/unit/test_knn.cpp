@@ -97,12 +97,15 @@ TEST_CASE("k-NN scores are OpenCV's neighbour votes, also after a model file rou
     // the classes is the ranking of the votes.
     for (int a = 0; a < 9; ++a)
       for (int b = 0; b < 9; ++b)
-        if (count[a] > count[b]) CHECK(s(q, a) > s(q, b));
-        else if (count[a] == count[b]) CHECK(s(q, a) == s(q, b));
+        if (count[a] > count[b])
+          CHECK(s(q, a) > s(q, b));
+        else if (count[a] == count[b])
+          CHECK(s(q, a) == s(q, b));
   }
 
   cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  out << "classifier" << "{";
+  out << "classifier"
+      << "{";
   model.write(out);
   out << "}";
   cv::FileStorage in(out.releaseAndGetString(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
