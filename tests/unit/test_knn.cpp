@@ -48,9 +48,10 @@ Data clustered(int rows, int dims, int classes, std::uint64_t seed) {
 
 TEST_CASE("matrix-product k-NN finds OpenCV's neighbours, ties and order included",
           "[segmentation][knn]") {
-  // 132 columns: the trash task's 12 features in an 11-frame window.
-  for (const auto& [rows, dims, k] : {std::tuple{600, 132, 5}, std::tuple{300, 7, 5},
-                                      std::tuple{200, 3, 1}, std::tuple{50, 132, 50}}) {
+  // 88 columns: the trash task's 8 features in an 11-frame window.
+  for (const auto& [rows, dims, k] :
+       {std::tuple{600, 88, 5}, std::tuple{400, 132, 5}, std::tuple{300, 7, 5},
+        std::tuple{200, 3, 1}, std::tuple{50, 132, 50}}) {
     const Data d = clustered(rows, dims, 9, 17u + static_cast<unsigned>(dims));
     cv::Mat responses(rows, 1, CV_32F);
     for (int r = 0; r < rows; ++r) responses.at<float>(r) = static_cast<float>(r);  // row index
@@ -71,13 +72,13 @@ TEST_CASE("matrix-product k-NN finds OpenCV's neighbours, ties and order include
         CHECK(found(q, j) == static_cast<int>(opencv_rows.at<float>(q, j)));
         if (j > 0 && opencv_dists.at<float>(q, j) == opencv_dists.at<float>(q, j - 1)) ++ties;
       }
-    if (dims == 132) CHECK(ties > 0);  // the repeated rows did make ties
+    if (dims >= 88) CHECK(ties > 0);  // the repeated rows did make ties
   }
 }
 
 TEST_CASE("k-NN scores are OpenCV's neighbour votes, also after a model file round trip",
           "[segmentation][knn]") {
-  const Data d = clustered(900, 132, 9, 5);
+  const Data d = clustered(900, 88, 9, 5);
   ModelParams p;
   p.kind = ModelKind::Knn;
   FrameClassifier model(p);

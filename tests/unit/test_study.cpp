@@ -87,6 +87,11 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
                 "14/20 |") != std::string::npos);
   CHECK(md.find("| BT built from classifier labels | " + std::to_string(bt_classifier) +
                 "/3 | >= 3/3 | 10/20 |") != std::string::npos);
+  // Table 2 says what its cohort is: the base one and the --extended participants.
+  CHECK(md.find("## Table 2: extended cohort (4 participants)\n\nThe base cohort and 1 more "
+                "participant: 12 demonstrations (3 more than Table 1's 9), "
+                "leave-one-participant-out over all 4") != std::string::npos);
+  CHECK(md.find("Table 2 (extended cohort): not run") == std::string::npos);
   CHECK(md.find("| pre-conditions | ") != std::string::npos);
   CHECK(md.find("| svm_poly3 | ") != std::string::npos);
   CHECK(md.find("0.856 |") != std::string::npos);  // the paper's F1 of svm_poly3 (Table 1)
