@@ -96,7 +96,7 @@ bench: build
 # All eight classifiers of Tables 1 and 2 by default; STUDY_MODELS=a,b picks
 # some. Table 2 extends the cohort by STUDY_EXTENDED participants: 14 x 3
 # demonstrations are the 42 the paper's Table 2 added (§4.3.1); 0 skips it.
-# About 5.5 min on an idle 2-core machine (docs/performance.md).
+# About 4 min on an idle 2-core machine (docs/performance.md).
 STUDY_MODELS ?=
 STUDY_EXTENDED ?= 14
 results: build
