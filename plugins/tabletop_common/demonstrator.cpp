@@ -456,7 +456,9 @@ Recording SyntheticDemos::record(const DemoPlan& plan, std::uint64_t seed) const
             reach.target = steps[k - 1]->target;
             reach.grasp = reach.next_grasp = spec.target;
             human.move(reach);
-            labels.push_back(Segment{steps[k - 1]->action, reach_first, human.frames() - 1});
+            // A hand still where the reach ends moves no frame: no segment.
+            if (human.frames() > reach_first)
+              labels.push_back(Segment{steps[k - 1]->action, reach_first, human.frames() - 1});
           }
           first = human.frames();
           held = grasp();

@@ -201,6 +201,33 @@ TEST_CASE("the pilot mixture and custom profiles", "[demos]") {
                     Catch::Contains("unknown profile 'sloppy'"));
 }
 
+TEST_CASE("a grasp shown again after a reach that moves no frame labels no empty segment",
+          "[demos]") {
+  // The pilot cohort of bench_segmentation (seed 2024): some demonstrations
+  // fail a grasp with the hand still where the reach again would end.
+  const Pipeline p =
+      load_pipeline(test::source_dir() / "pipelines/trash_disposal_classifier.yaml", nullptr);
+  const World world = World::load(p.world);
+  SyntheticDemos demos;  // the plugin's defaults, as the benchmark
+  demos.configure_with(YAML::Load("{}"), SceneModel::from_world(world), p, SourceLocation{});
+  DemoRequest request;
+  request.participants = 22;
+  request.demos_per_participant = 3;
+  request.seed = 2024;
+  request.profile = "pilot";
+  int segments = 0;
+  for (const auto& plan : demos.plan_cohort(request)) {
+    const Recording r = demos.record(plan, SyntheticDemos::demo_seed(request.seed, plan));
+    for (const auto& s : *r.labels) {
+      INFO(r.id() << ": " << s.action << " [" << s.first << ", " << s.last << "]");
+      CHECK(s.first <= s.last);
+      CHECK(s.last < r.poses->frames());
+      ++segments;
+    }
+  }
+  CHECK(segments > 66 * 4);
+}
+
 TEST_CASE("human and robot give the same features when they do the same", "[demos][sim]") {
   // The condition features at the end of each action (the post-condition
   // frames) for a noise-free careful human and for the robot in the same
