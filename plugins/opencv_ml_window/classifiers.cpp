@@ -9,8 +9,13 @@
 #include <cfloat>
 #include <climits>
 #include <cmath>
+#include <mutex>
 #include <opencv2/ml.hpp>
 #include <stdexcept>
+
+#include <dlfcn.h>
+
+#include "opencv_ml_window/knn.hpp"
 
 namespace ilbert::segmentation {
 
@@ -38,6 +43,23 @@ void normalise_rows(Eigen::MatrixXf& s) {
   }
 }
 
+// OpenCV's ml module does its matrix products (the networks' layers,
+// logistic regression's gradient) through the system BLAS: OpenBLAS where
+// installed (`make setup` installs it; Debian's default, the reference BLAS,
+// is 4-6x slower on these models). The study and `eval segmentation` already
+// train one fold per core, so OpenBLAS's own threads would only oversubscribe
+// the cores: it runs in the calling thread. Any other BLAS is left alone.
+void single_threaded_blas() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    void* blas = dlopen("libblas.so.3", RTLD_NOW | RTLD_NOLOAD);
+    if (!blas) return;
+    using SetThreads = void (*)(int);
+    if (auto set = reinterpret_cast<SetThreads>(dlsym(blas, "openblas_set_num_threads"))) set(1);
+    dlclose(blas);
+  });
+}
+
 }  // namespace
 
 struct FrameClassifier::Impl {
@@ -51,6 +73,10 @@ struct FrameClassifier::Impl {
   float gamma = 1, coef0 = 0;
   bool poly = false;
   RowMatrixF thetas;  // logistic regression: rows x (1 + dims)
+  // k-NN: OpenCV's brute-force search is one distance loop per query and
+  // training row; the same neighbours come from matrix products (knn.hpp).
+  NearestNeighbours knn;
+  std::vector<int> knn_labels;  // per training row
 };
 
 const std::vector<std::string>& model_kind_names() {
@@ -71,9 +97,11 @@ std::optional<ModelKind> parse_model_kind(const std::string& name) {
   return static_cast<ModelKind>(it - names.begin());
 }
 
-FrameClassifier::FrameClassifier() : impl_(std::make_unique<Impl>()) {}
+FrameClassifier::FrameClassifier() : impl_(std::make_unique<Impl>()) { single_threaded_blas(); }
 FrameClassifier::FrameClassifier(ModelParams params)
-    : params_(std::move(params)), impl_(std::make_unique<Impl>()) {}
+    : params_(std::move(params)), impl_(std::make_unique<Impl>()) {
+  single_threaded_blas();
+}
 FrameClassifier::~FrameClassifier() = default;
 FrameClassifier::FrameClassifier(FrameClassifier&&) noexcept = default;
 FrameClassifier& FrameClassifier::operator=(FrameClassifier&&) noexcept = default;
@@ -155,6 +183,8 @@ void FrameClassifier::train(const cv::Mat& samples, const std::vector<int>& labe
       knn->setAlgorithmType(ml::KNearest::BRUTE_FORCE);
       knn->train(samples, ml::ROW_SAMPLE, float_labels);
       impl_->model = knn;
+      impl_->knn = NearestNeighbours(samples);
+      impl_->knn_labels = labels;
       break;
     }
     case ModelKind::DecisionTree: {
@@ -263,12 +293,11 @@ Eigen::MatrixXf FrameClassifier::scores(const cv::Mat& samples) const {
       break;
     }
     case ModelKind::Knn: {
-      cv::Mat result, neighbours;
       const int k = params_.knn_k;
-      m.model.dynamicCast<ml::KNearest>()->findNearest(x, k, result, neighbours);
+      const auto neighbours = m.knn.find(x, std::min(k, m.knn.rows()));
       for (int r = 0; r < n; ++r)
-        for (int j = 0; j < neighbours.cols; ++j)
-          s(r, static_cast<int>(std::lround(neighbours.at<float>(r, j)))) += 1.0f;
+        for (int j = 0; j < neighbours.cols(); ++j)
+          s(r, m.knn_labels[static_cast<std::size_t>(neighbours(r, j))]) += 1.0f;
       s = (s.array() * (1.0f - kOneHotFloor) / k + kOneHotFloor / classes_).matrix();
       break;
     }
@@ -368,6 +397,21 @@ void FrameClassifier::read(const cv::FileNode& node) {
   }
   impl_->model->read(model);
   if (!impl_->model->isTrained()) throw std::runtime_error("the OpenCV model is empty");
+  if (*kind == ModelKind::Knn) {  // KNearest keeps its rows to itself: read them here
+    cv::Mat samples, responses;
+    model["samples"] >> samples;
+    model["responses"] >> responses;
+    if (samples.type() != CV_32F || responses.total() != static_cast<std::size_t>(samples.rows))
+      throw std::runtime_error("k-NN samples and responses disagree");
+    responses.convertTo(responses, CV_32F);
+    impl_->knn = NearestNeighbours(samples);
+    impl_->knn_labels.assign(static_cast<std::size_t>(samples.rows), 0);
+    for (int r = 0; r < samples.rows; ++r) {
+      const int c = static_cast<int>(std::lround(responses.at<float>(r)));
+      if (c < 0 || c >= classes_) throw std::runtime_error("k-NN class label out of range");
+      impl_->knn_labels[static_cast<std::size_t>(r)] = c;
+    }
+  }
   prepare();
 }
 
