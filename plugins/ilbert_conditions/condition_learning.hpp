@@ -51,6 +51,10 @@ enum class GoalOrder {
   Features,      // the features' order
   WorldFirst,    // object features first, then hand features
   Demonstrated,  // in the order the first demonstration achieves them
+  /// Alg. 1's G (the post-condition of the first demonstration's last
+  /// action) first, then what the final state adds: the planner chains
+  /// back from the last action as with the paper's G.
+  LastActionFirst,
 };
 
 /// What a goal that already holds at a demonstration's start is.

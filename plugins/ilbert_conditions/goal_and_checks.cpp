@@ -80,6 +80,7 @@ void ConditionLearning::learn_goal(const std::vector<Demonstration>& demos,
   // last object. With one order this is the paper's G; goal: last_action
   // keeps the paper's G (a mis-segmented last action would cut it).
   model.goal = model.find_action(model.sequences.front().back())->post;
+  const ConditionSet last_post = model.goal;
   for (const auto& seq : model.sequences) {
     if (params_.goal != GoalMode::FinalState) break;
     const ActionModel* last = model.find_action(seq.back());
@@ -118,6 +119,13 @@ void ConditionLearning::learn_goal(const std::vector<Demonstration>& demos,
           return std::tuple(0, hand, c.feature);
         case GoalOrder::Demonstrated:
           return std::tuple(achieved_at(c.feature), hand, c.feature);
+        case GoalOrder::LastActionFirst:
+          // The final state's extra conditions first would make the planner
+          // put an achiever of one of them (the carry, for the object's
+          // place) first in the tree, its post side that one condition: it
+          // is halted there, short of the post-conditions the last action's
+          // guard needs (measured on the trash task, docs/algorithms.md).
+          return std::tuple(find_condition(last_post, c.feature) ? 0 : 1, false, c.feature);
         case GoalOrder::Features:
           break;
       }

@@ -77,7 +77,8 @@ class IlbertConditions : public ConditionLearner {
       p.goal_order = parse_choice<GoalOrder>(params["goal_order"],
                                              {{"features", GoalOrder::Features},
                                               {"world_first", GoalOrder::WorldFirst},
-                                              {"demonstrated", GoalOrder::Demonstrated}},
+                                              {"demonstrated", GoalOrder::Demonstrated},
+                                              {"last_action_first", GoalOrder::LastActionFirst}},
                                              context);
     std::vector<FeatureParams> features;
     if (context.pipeline)
@@ -109,6 +110,12 @@ class IlbertConditions : public ConditionLearner {
     TaskModel model = learning_.learn(demos);
     for (const auto& w : learning_.warnings())
       spdlog::warn("learn: {}{}", w.demo.empty() ? "" : w.demo + ": ", w.message);
+    // The relevance decisions, for `ilbert -v learn`.
+    for (const auto& a : learning_.report())
+      for (const auto& f : a.features)
+        spdlog::info("learn: {} {}: m1 {:.3f} m2 {:.3f} m3 {:.3f} eq6 {} consistent {} post {}",
+                     a.action, f.feature, f.metrics.m1, f.metrics.m2, f.metrics.m3, f.paper,
+                     f.consistent, f.relevant);
     return model;
   }
 
@@ -140,7 +147,7 @@ ILBERT_REGISTER_PLUGIN(IlbertConditions, "ilbert_conditions", "1.0.0", R"json({
     "pre_spread": {"type": "number", "minimum": 0, "default": 0, "description": "pre_features consistent: a feature is a pre-condition of an action when its start values over the action's occurrences agree within this (feature units); 0: within the feature's tau."},
     "noise_margin": {"type": "number", "minimum": 0, "default": 2, "description": "Eq. 7's ranges (and G's) reach this many measured noise deviations of the feature beyond the demonstrated extremes, so the noise-free value a robot sees lies inside; 0: eq. 7 as printed (docs/algorithms.md)."},
     "goal_hand": {"type": "boolean", "default": true, "description": "goal final_state: keep the hand conditions of the last action's post-condition in G (false: G is the world's only)."},
-    "goal_order": {"type": "string", "enum": ["features", "world_first", "demonstrated"], "default": "features", "description": "The order of G's conditions, which the planner fixes in turn: the features' order, object features before hand features, or the order the first demonstration achieves them in."},
+    "goal_order": {"type": "string", "enum": ["features", "world_first", "demonstrated", "last_action_first"], "default": "features", "description": "The order of G's conditions, which the planner fixes in turn: the features' order, object features before hand features, the order the first demonstration achieves them in, or Alg. 1's G (the last action's post-condition) before what the final state adds."},
     "goal_at_start": {"type": "string", "enum": ["error", "warn"], "default": "error", "description": "A goal that already holds at a demonstration's start: an error naming the demonstration and features, or a warning."},
     "m2_threshold": {"type": "string", "enum": ["mean_rate", "range_fraction", "literal"], "default": "mean_rate", "description": "Eq. 4's change threshold: R / mean occurrence length, m2_range_fraction * R, or the printed 1 / R (docs/algorithms.md)."},
     "m2_range_fraction": {"type": "number", "minimum": 0, "default": 0.02, "description": "Threshold fraction of the value range for m2_threshold: range_fraction."},
