@@ -92,6 +92,10 @@ struct Learned {
 };
 
 /// Alg. 1 + Alg. 2 on `demos`; the tree must hold every demonstrated action.
+/// That is Figure 7A's "built" (the paper's "meaningful conditions could be
+/// extracted and an executable BT was successfully built"): the learner
+/// rejects a G that holds at a demonstration's start, the planner a tree
+/// whose self-simulation does not reach G from every start.
 Learned learn_checked(Session& session, const std::vector<Demonstration>& demos,
                       const std::set<std::string>& demonstrated) {
   Learned out;
@@ -196,6 +200,7 @@ void study_participant(const StudyJob& job, int i, ParticipantResult& row,
   Learned from_classifier = learn_checked(session, by_classifier, demonstrated);
   row.bt_true = from_truth.model.has_value();
   row.bt_true_reason = from_truth.reason;
+  row.bt_classifier_built = from_classifier.model.has_value();
   if (!from_classifier.model) {
     row.bt_classifier_reason = from_classifier.reason;
   } else if (!row.bt_true) {

@@ -53,7 +53,7 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
   CHECK(r.models == std::vector<std::string>{"decision_tree", "svm_poly3"});
   // Table 1: 2 models x 3 folds; Table 2: 2 models x 4 folds.
   CHECK(r.folds.size() == 2 * 3 + 2 * 4);
-  int bt_true = 0, bt_classifier = 0;
+  int bt_true = 0, bt_classifier = 0, bt_classifier_built = 0;
   for (const auto& p : r.rows) {
     INFO(p.id << " " << p.bt_true_reason << " / " << p.bt_classifier_reason);
     CHECK(p.demos == 3);
@@ -66,8 +66,11 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
     CHECK(p.extension.ran);
     // The lid on the can: an unseen state only extra demonstrations resolve.
     CHECK(p.extension.grown > 0);
-    // Built from the classifier's labels means the true labels' tree.
+    // The true labels' tree from the classifier's labels is a built tree
+    // (the paper's criterion), and needs a tree from the true labels.
     if (p.bt_classifier) CHECK(p.bt_true);
+    if (p.bt_classifier) CHECK(p.bt_classifier_built);
+    bt_classifier_built += p.bt_classifier_built;
     CHECK(p.bt_true == p.bt_true_reason.empty());
     bt_true += p.bt_true;
     bt_classifier += p.bt_classifier;
@@ -85,8 +88,13 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
   CHECK(md.find("| BT built from true labels | " + std::to_string(bt_true) +
                 "/3 | >= 3/3 | "
                 "14/20 |") != std::string::npos);
-  CHECK(md.find("| BT built from classifier labels | " + std::to_string(bt_classifier) +
+  CHECK(md.find("| BT built from classifier labels | " + std::to_string(bt_classifier_built) +
                 "/3 | >= 3/3 | 10/20 |") != std::string::npos);
+  CHECK(md.find("| BT from classifier labels = the tree from the true labels | " +
+                std::to_string(bt_classifier) + "/3 | >= 3/3 | | ") != std::string::npos);
+  // Both criteria are defined where they are reported.
+  CHECK(md.find("the paper's criterion") != std::string::npos);
+  CHECK(md.find("*= the true labels' tree*") != std::string::npos);
   CHECK(md.find("| pre-conditions | ") != std::string::npos);
   CHECK(md.find("| svm_poly3 | ") != std::string::npos);
   CHECK(md.find("0.856 |") != std::string::npos);  // the paper's F1 of svm_poly3 (Table 1)

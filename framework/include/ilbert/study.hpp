@@ -76,7 +76,11 @@ struct ParticipantResult {
   int index = 0;  // 0-based in the cohort
   std::string id;
   int demos = 0, demos_exact = 0;  // demonstrations whose classifier sequence is exact
-  bool bt_true = false, bt_classifier = false;
+  bool bt_true = false;
+  /// From the classifier's labels: built (the paper's criterion, Figure 7A:
+  /// Alg. 1 and 2 return a tree holding every demonstrated action whose
+  /// self-simulation reaches G), and the same tree as from the true labels.
+  bool bt_classifier_built = false, bt_classifier = false;
   std::string bt_true_reason, bt_classifier_reason;  // why not, if not
   std::string model_used;                            // "classifier", "true", "fallback" or "none"
   StudyRunResult first, second;

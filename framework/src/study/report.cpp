@@ -244,11 +244,12 @@ const char* kMeasured = "#3465a4";
 const char* kPaper = "#bbbbbb";
 
 struct Figure7 {
-  int seg, bt_classifier, bt_true, first, second;
+  int seg, bt_classifier_built, bt_classifier, bt_true, first, second;
 };
 
 Figure7 figure7(const StudyResults& r) {
   return {count(r, [](const auto& p) { return p.segmentation_exact(); }),
+          count(r, [](const auto& p) { return p.bt_classifier_built; }),
           count(r, [](const auto& p) { return p.bt_classifier; }),
           count(r, [](const auto& p) { return p.bt_true; }),
           count(r, [](const auto& p) { return p.first.success; }),
@@ -292,8 +293,11 @@ std::string study_markdown(const StudyResults& r) {
   s << "## The project's aims\n\n| aim | measured | aim | paper | met |\n|---|---|---|---|---|\n"
     << "| BT built from true labels | " << f.bt_true << "/" << n << " | >= " << aim_true << "/" << n
     << " | " << paper::kBtTrueLabels << "/20 | " << yes(f.bt_true >= aim_true) << " |\n"
-    << "| BT built from classifier labels | " << f.bt_classifier << "/" << n
+    << "| BT built from classifier labels | " << f.bt_classifier_built << "/" << n
     << " | >= " << aim_classifier << "/" << n << " | " << paper::kBtClassifierLabels << "/20 | "
+    << yes(f.bt_classifier_built >= aim_classifier) << " |\n"
+    << "| BT from classifier labels = the tree from the true labels | " << f.bt_classifier << "/"
+    << n << " | >= " << aim_classifier << "/" << n << " | | "
     << yes(f.bt_classifier >= aim_classifier) << " |\n"
     << "| second-run changes per participant (pre + post, learned trees) | "
     << (learned_means.n ? f2(second) : std::string("n/a"))
@@ -303,18 +307,22 @@ std::string study_markdown(const StudyResults& r) {
     << yes(learned_means.n && second <= paper::kAimSecondRunChanges) << " |\n\n";
 
   s << "## Figure 7A: the pipeline per participant\n\n"
-    << "A tree is *built* from a labelling when Alg. 1 and Alg. 2 return one (the planner's "
-       "self-simulation reaches the goal from every demonstration's start) that holds an action "
-       "node for every action the participant demonstrated; from the classifier's labels it must "
-       "also have the shape (nodes, condition features, actions) of the tree from the true "
-       "labels. *First run*: the tree (classifier's, else true labels', else the fallback) "
-       "executed and refined by the simulated teacher; *after refinement*: the refined tree run "
-       "again from a new start.\n\n"
+    << "A tree is *built* from a labelling when Alg. 1 and Alg. 2 return one (G does not hold at "
+       "any demonstration's start, and the planner's self-simulation reaches G from every "
+       "start) that holds an action node for every action the participant demonstrated: the "
+       "paper's criterion (\"meaningful conditions could be extracted and an executable BT was "
+       "successfully built\", §4.3). Stricter, *= the true labels' tree*: the tree from the "
+       "classifier's labels also has the shape (nodes, condition features, actions) of the tree "
+       "from the true labels. *First run*: the tree (classifier's if it is the true labels' "
+       "tree, else true labels', else the fallback) executed and refined by the simulated "
+       "teacher; *after refinement*: the refined tree run again from a new start.\n\n"
     << "| step | measured | paper |\n|---|---|---|\n"
     << "| segmentation exact (all demonstrations) | " << f.seg << "/" << n << " | "
     << paper::kSegmentationExact << "/20 |\n"
-    << "| BT built from classifier labels | " << f.bt_classifier << "/" << n << " | "
+    << "| BT built from classifier labels | " << f.bt_classifier_built << "/" << n << " | "
     << paper::kBtClassifierLabels << "/20 |\n"
+    << "| BT from classifier labels = the true labels' tree | " << f.bt_classifier << "/" << n
+    << " | |\n"
     << "| BT built from true labels | " << f.bt_true << "/" << n << " | " << paper::kBtTrueLabels
     << "/20 |\n"
     << "| task done in the first run | " << f.first << "/" << n << " | " << paper::kTaskDoneWithUser
@@ -329,9 +337,11 @@ std::string study_markdown(const StudyResults& r) {
     int ok = 0;
     for (bool b : p.reactivity) ok += b;
     s << "| " << p.id << " | " << p.demos_exact << "/" << p.demos << " | "
-      << (p.bt_classifier ? std::string("yes") : "no: " + p.bt_classifier_reason) << " | "
-      << (p.bt_true ? std::string("yes") : "no: " + p.bt_true_reason) << " | " << p.model_used
-      << " | " << run_cell(p.first) << " | " << run_cell(p.second) << " | "
+      << (p.bt_classifier         ? std::string("yes, the true labels' tree")
+          : p.bt_classifier_built ? "built; " + p.bt_classifier_reason
+                                  : "no: " + p.bt_classifier_reason)
+      << " | " << (p.bt_true ? std::string("yes") : "no: " + p.bt_true_reason) << " | "
+      << p.model_used << " | " << run_cell(p.first) << " | " << run_cell(p.second) << " | "
       << (p.reactivity.empty() ? std::string("-")
                                : std::to_string(ok) + "/" + std::to_string(p.reactivity.size()))
       << " | " << run_cell(p.extension) << " |\n";
@@ -446,15 +456,15 @@ std::string figure7a_svg(const StudyResults& r) {
   return bar_chart("Figure 7A: participants per pipeline step (paper scaled to " +
                        std::to_string(r.rows.size()) + ")",
                    "participants",
-                   {"segmentation exact", "BT (classifier labels)", "BT (true labels)",
-                    "done, first run", "done, second run"},
+                   {"segmentation exact", "BT (classifier labels)", "= true labels' BT",
+                    "BT (true labels)", "done, first run", "done, second run"},
                    {{"measured",
                      kMeasured,
-                     {double(f.seg), double(f.bt_classifier), double(f.bt_true), double(f.first),
-                      double(f.second)}},
+                     {double(f.seg), double(f.bt_classifier_built), double(f.bt_classifier),
+                      double(f.bt_true), double(f.first), double(f.second)}},
                     {"paper",
                      kPaper,
-                     {paper::kSegmentationExact * scale, paper::kBtClassifierLabels * scale,
+                     {paper::kSegmentationExact * scale, paper::kBtClassifierLabels * scale, 0.0,
                       paper::kBtTrueLabels * scale, paper::kTaskDoneWithUser * scale,
                       paper::kTaskDoneWithUser * scale}}},
                    static_cast<double>(r.rows.size()));

@@ -133,6 +133,7 @@ std::string study_results_json(const StudyResults& r) {
                     {"demos_exact", p.demos_exact},
                     {"bt_true", p.bt_true},
                     {"bt_true_reason", p.bt_true_reason},
+                    {"bt_classifier_built", p.bt_classifier_built},
                     {"bt_classifier", p.bt_classifier},
                     {"bt_classifier_reason", p.bt_classifier_reason},
                     {"model_used", p.model_used},
@@ -188,6 +189,7 @@ StudyResults parse_study_results(const std::string& text, const std::string& fil
       row.demos_exact = p.at("demos_exact").get<int>();
       row.bt_true = p.at("bt_true").get<bool>();
       row.bt_true_reason = p.at("bt_true_reason").get<std::string>();
+      row.bt_classifier_built = p.at("bt_classifier_built").get<bool>();
       row.bt_classifier = p.at("bt_classifier").get<bool>();
       row.bt_classifier_reason = p.at("bt_classifier_reason").get<std::string>();
       row.model_used = p.at("model_used").get<std::string>();
