@@ -205,7 +205,7 @@ void study_participant(const StudyJob& job, int i, ParticipantResult& row,
     row.bt_classifier_reason = from_classifier.reason;
   } else if (!row.bt_true) {
     row.bt_classifier_reason = "no tree from the true labels to compare with";
-  } else if (!from_classifier.model->tree.same_shape(from_truth.model->tree)) {
+  } else if (!from_classifier.model->tree.same_structure(from_truth.model->tree)) {
     row.bt_classifier_reason = "another tree than from the true labels";
   } else {
     row.bt_classifier = true;

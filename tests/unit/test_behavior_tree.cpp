@@ -335,4 +335,13 @@ TEST_CASE("compacted drops unreachable nodes and keeps the shape", "[bt]") {
       break;
     }
   CHECK_FALSE(c.same_shape(p.t));
+  // Another range on the same feature is the same structure (Figure 7A's
+  // "= the true labels' tree"); another feature is not.
+  CHECK(c.same_structure(p.t));
+  for (auto& n : c.nodes)
+    if (n.kind == NodeKind::RangeCondition) {
+      n.condition.feature += 1;
+      break;
+    }
+  CHECK_FALSE(c.same_structure(p.t));
 }

@@ -122,6 +122,10 @@ struct BehaviorTree {
 
   /// Structural equality of the reachable trees (ids may differ).
   bool same_shape(const BehaviorTree& other) const;
+  /// same_shape, but a RangeCondition compares by its feature only: the same
+  /// tree learned from other values (segment boundaries a few frames apart
+  /// move every range).
+  bool same_structure(const BehaviorTree& other) const;
   bool operator==(const BehaviorTree&) const = default;
 };
 

@@ -193,21 +193,29 @@ void BehaviorTree::validate() const {
   }
 }
 
-static bool same_subtree(const BehaviorTree& a, NodeId x, const BehaviorTree& b, NodeId y) {
+static bool same_subtree(const BehaviorTree& a, NodeId x, const BehaviorTree& b, NodeId y,
+                         bool ranges) {
   const BtNode& n = a.node(x);
   const BtNode& m = b.node(y);
-  if (n.kind != m.kind || n.name != m.name || n.condition != m.condition ||
-      n.feature != m.feature || n.action != m.action || n.action_name != m.action_name ||
-      n.param != m.param || n.children.size() != m.children.size())
+  const bool condition =
+      ranges ? n.condition == m.condition : n.condition.feature == m.condition.feature;
+  if (n.kind != m.kind || n.name != m.name || !condition || n.feature != m.feature ||
+      n.action != m.action || n.action_name != m.action_name || n.param != m.param ||
+      n.children.size() != m.children.size())
     return false;
   for (std::size_t i = 0; i < n.children.size(); ++i)
-    if (!same_subtree(a, n.children[i], b, m.children[i])) return false;
+    if (!same_subtree(a, n.children[i], b, m.children[i], ranges)) return false;
   return true;
 }
 
 bool BehaviorTree::same_shape(const BehaviorTree& other) const {
   if (root < 0 || other.root < 0) return root < 0 && other.root < 0;
-  return same_subtree(*this, root, other, other.root);
+  return same_subtree(*this, root, other, other.root, true);
+}
+
+bool BehaviorTree::same_structure(const BehaviorTree& other) const {
+  if (root < 0 || other.root < 0) return root < 0 && other.root < 0;
+  return same_subtree(*this, root, other, other.root, false);
 }
 
 // The Action leaf of the guard reached from `fallback`'s last child through
