@@ -96,7 +96,7 @@ stages:
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
   # The paper's Alg. 1 as printed: G = C_post(last action), F_pre(a) = F.
-  learner: {plugin: ilbert_conditions, params: {goal: final_state, goal_order: last_action_first, pre_features: all, relevance: paper_or_consistent}}
+  learner: {plugin: ilbert_conditions, params: {goal: final_state, goal_order: last_action_first, pre_features: all, relevance: paper_or_consistent, consistent_min_tau: 1}}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   # The simulated user of the refinement dialogue (Figure 8B) reads the

@@ -251,6 +251,7 @@ ConditionLearning::ConditionLearning(LearnerParams params, std::vector<FeaturePa
   if (!(params_.scale_floor > 0)) throw InputError("scale_floor must be positive");
   if (!(params_.pre_spread >= 0)) throw InputError("pre_spread must be >= 0");
   if (!(params_.noise_margin >= 0)) throw InputError("noise_margin must be >= 0");
+  if (!(params_.consistent_min_tau >= 0)) throw InputError("consistent_min_tau must be >= 0");
 }
 
 Range ConditionLearning::domain_for(const std::string& feature) const {
@@ -379,7 +380,11 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
       // then looks like no change). The delta-frame means are robust.
       const auto measured = remove_outliers(raw, valid_of(f0), 0.0, 100.0);
       fr.consistent =
-          consistent_change(measured, params_.delta, sc, params_.consistent_min_change) &&
+          consistent_change(
+              measured, params_.delta, sc,
+              std::max(params_.consistent_min_change,
+                       params_.consistent_min_tau *
+                           tau_for(model.features[static_cast<std::size_t>(f0)]) / sc)) &&
           fr.metrics.m3 < params_.m3_max;
       fr.relevant =
           fr.paper || (params_.relevance == Relevance::PaperOrConsistent && fr.consistent);

@@ -80,6 +80,13 @@ struct LearnerParams {
   /// Extension: minimum normalised distance between the start and end
   /// cluster means for a consistent change.
   double consistent_min_change = 0.05;
+  /// Extension: and by at least this many tau(f) (feature units). A segment
+  /// boundary that a classifier puts a few frames into the next action's
+  /// motion (the lift after a grasp, the hand's way back after a release)
+  /// shows that motion's beginning as a small consistent change; a change
+  /// below the learner's own resolution tau(f) is no post-condition. 0: off
+  /// (a task whose actions achieve changes below tau, e.g. a 5 mm landing).
+  double consistent_min_tau = 0.0;
   GoalMode goal = GoalMode::FinalState;
   PreFeatures pre_features = PreFeatures::Consistent;
   /// PreFeatures::Consistent: f is in F_pre(a) when its start values over

@@ -38,6 +38,7 @@ class IlbertConditions : public ConditionLearner {
     num("m2_range_fraction", p.m2_range_fraction);
     num("scale_floor", p.scale_floor);
     num("consistent_min_change", p.consistent_min_change);
+    num("consistent_min_tau", p.consistent_min_tau);
     num("pre_spread", p.pre_spread);
     num("noise_margin", p.noise_margin);
     if (params["delta"]) p.delta = params["delta"].as<int>();
@@ -155,6 +156,7 @@ ILBERT_REGISTER_PLUGIN(IlbertConditions, "ilbert_conditions", "1.0.0", R"json({
     "adapt_scope": {"type": "string", "enum": ["all_features", "next_post"], "default": "all_features", "description": "Features of the next action's pre-condition widened by the adjacency step of Alg. 1 (next_post = as printed)."},
     "relevance": {"type": "string", "enum": ["paper", "paper_or_consistent"], "default": "paper", "description": "Post-condition relevance: eq. 6, or eq. 6 or a consistent start/end cluster separation (extension, docs/algorithms.md)."},
     "consistent_min_change": {"type": "number", "minimum": 0, "default": 0.05, "description": "Extension: minimum normalised distance between start and end cluster means."},
+    "consistent_min_tau": {"type": "number", "minimum": 0, "default": 0, "description": "Extension: the start and end cluster means also differ by at least this many tau(f): a classifier's boundary a few frames into the next action's motion is no post-condition; 0: off."},
     "ignore_actions": {"type": "array", "items": {"type": "string"}, "default": ["nothing"], "description": "Segment labels that are not task actions (case-insensitive)."}
   }
 })json")
