@@ -169,3 +169,82 @@ TEST_CASE("the replay check warns where every occurrence's trend leaves its own 
   for (const auto& w : clean.warnings())
     CHECK(w.message.find("leaves its guard") == std::string::npos);
 }
+
+namespace {
+
+// The place demonstrations with the object's feature first: the features'
+// order then fixes G's world condition before release's.
+std::vector<Demonstration> world_first_columns(std::vector<Demonstration> demos) {
+  const std::vector<int> order{2, 0, 1, 3, 4};
+  for (auto& d : demos) {
+    FeatureSeries s = d.features;
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      s.names[k] = d.features.names[static_cast<std::size_t>(order[k])];
+      s.values.col(static_cast<long>(k)) = d.features.values.col(order[k]);
+    }
+    d.features = std::move(s);
+  }
+  return demos;
+}
+
+std::vector<FeatureParams> world_first_features() {
+  auto f = place_features();
+  return {f[2], f[0], f[1], f[3], f[4]};
+}
+
+}  // namespace
+
+TEST_CASE("goal_order: last_action_first fixes Alg. 1's G before what the final state adds",
+          "[conditions][goal]") {
+  const auto demos = world_first_columns(place_demos());
+  LearnerParams p = params(GoalMode::FinalState, PreFeatures::All);
+  ConditionLearning by_features(p, world_first_features());
+  const TaskModel f = by_features.learn(demos);
+  REQUIRE(f.goal.size() >= 2);
+  CHECK(f.goal.front().feature == 0);  // the object's place: carry's, not release's
+  p.goal_order = GoalOrder::LastActionFirst;
+  ConditionLearning last_first(p, world_first_features());
+  const TaskModel m = last_first.learn(demos);
+  REQUIRE(m.goal.size() == f.goal.size());
+  const ActionModel* release = m.find_action("release");
+  REQUIRE(release);
+  // Every condition of release's post-condition comes before the rest.
+  bool rest = false;
+  for (const Condition& c : m.goal) {
+    const bool of_release = find_condition(release->post, c.feature) != nullptr;
+    CHECK_FALSE((of_release && rest));
+    rest = rest || !of_release;
+  }
+  CHECK(find_condition(release->post, m.goal.front().feature));
+  CHECK(m.goal.back().feature == 0);
+}
+
+TEST_CASE("consistent_min_tau: a grasp labelled from a few frames early gets no post-condition "
+          "from the reach's last centimetre",
+          "[conditions][post]") {
+  // A classifier's boundary 5 frames into the reach: the grasp's occurrences
+  // start with the hand about 8 mm from the object and end on it, every one.
+  auto shifted = place_demos();
+  for (auto& d : shifted) {
+    d.segments[0].last -= 5;
+    d.segments[1].first -= 5;
+  }
+  LearnerParams p = params(GoalMode::FinalState, PreFeatures::All);
+  p.relevance = Relevance::PaperOrConsistent;
+  const auto grasp_post = [&](const LearnerParams& q, const std::vector<Demonstration>& demos) {
+    ConditionLearning l(q, place_features());
+    const TaskModel m = l.learn(demos);
+    std::vector<int> out;
+    for (const Condition& c : m.find_action("grasp")->post) out.push_back(c.feature);
+    return out;
+  };
+  // Without the tau floor the reach's end is a consistent change of the grasp.
+  const auto loose = grasp_post(p, shifted);
+  CHECK(std::find(loose.begin(), loose.end(), 1) != loose.end());
+  p.consistent_min_tau = 1.0;
+  const auto truth = grasp_post(p, place_demos());
+  CHECK(truth == std::vector<int>{0});  // the fingers
+  CHECK(grasp_post(p, shifted) == truth);
+  p.consistent_min_tau = -1;
+  CHECK_THROWS_AS(ConditionLearning(p, place_features()), InputError);
+}
