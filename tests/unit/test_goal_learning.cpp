@@ -219,9 +219,10 @@ TEST_CASE("goal_order: last_action_first fixes Alg. 1's G before what the final 
   CHECK(m.goal.back().feature == 0);
 }
 
-TEST_CASE("consistent_min_tau: a grasp labelled from a few frames early gets no post-condition "
-          "from the reach's last centimetre",
-          "[conditions][post]") {
+TEST_CASE(
+    "consistent_min_tau: a grasp labelled from a few frames early gets no post-condition "
+    "from the reach's last centimetre",
+    "[conditions][post]") {
   // A classifier's boundary 5 frames into the reach: the grasp's occurrences
   // start with the hand about 8 mm from the object and end on it, every one.
   auto shifted = place_demos();
