@@ -57,9 +57,10 @@ void shift_labels(const fs::path& recording, int grasp, int release) {
 
 }  // namespace
 
-TEST_CASE("trash on the humanlike cohort: every demonstrated action in the true labels' tree, "
-          "and a goal the late classifier-like labels do not already meet at the start",
-          "[conditions][humanlike]") {
+TEST_CASE(
+    "trash on the humanlike cohort: every demonstrated action in the true labels' tree, "
+    "and a goal the late classifier-like labels do not already meet at the start",
+    "[conditions][humanlike]") {
   test::TempDir dir("humanlike-learning");
   const std::string pipeline = (test::source_dir() / "pipelines" / "trash_disposal.yaml").string();
   const auto demos = test::run_cli("demos " + pipeline + " --out " + (dir / "cohort").string() +
@@ -84,8 +85,8 @@ TEST_CASE("trash on the humanlike cohort: every demonstrated action in the true 
       INFO(r.err);
       REQUIRE(r.exit_code == 0);
       const std::string bt = slurp(own / "model" / "bt.xml");
-      for (const char* action : {"<move_to_trash/>", "<grasp_trash/>", "<move_to_trashcan/>",
-                                 "<release_trash/>"})
+      for (const char* action :
+           {"<move_to_trash/>", "<grasp_trash/>", "<move_to_trashcan/>", "<release_trash/>"})
         CHECK(bt.find(action) != std::string::npos);
     }
   }
