@@ -124,7 +124,7 @@ void ConditionLearning::learn_goal(const std::vector<Demonstration>& demos,
           // put an achiever of one of them (the carry, for the object's
           // place) first in the tree, its post side that one condition: it
           // is halted there, short of the post-conditions the last action's
-          // guard needs (measured on the trash task, docs/algorithms.md).
+          // guard needs (measured, docs/algorithms.md).
           return std::tuple(find_condition(last_post, c.feature) ? 0 : 1, false, c.feature);
         case GoalOrder::Features:
           break;
