@@ -46,7 +46,7 @@ struct RangeChange {
 /// One confirmed change: one line of history.jsonl.
 struct RefinementRecord {
   long revision = 0;
-  std::string failure;  // "pre_condition", "post_condition", "unseen_state", "undo"
+  std::string failure;  // "pre_condition", "post_condition", "livelock", "unseen_state", "undo"
   std::string action;   // the action the failure concerns ("" = the goal)
   std::string failed_feature;
   std::string resolution;  // "widen_pre", "adapt_post", "backtrack_post", "grow", "undo"
@@ -133,6 +133,14 @@ struct RefineOptions {
   /// Wait this many ticks with the root failing before calling it stuck (an
   /// object may still be falling); 0 = one second of ticks.
   long settle_ticks = 0;
+  /// A livelock: the tree stays RUNNING while the tick goes back to the same
+  /// action (one it started before another that was running) at least
+  /// `livelock_returns` times within `livelock_s` seconds of simulated time,
+  /// no action that had not run yet starting in between. The engine then
+  /// asks about the check that sent the tick back, as for a failure.
+  /// livelock_returns = 0 turns the rule off.
+  double livelock_s = 20;
+  int livelock_returns = 3;
 };
 
 /// Table 4 of the paper: changes per action and feature, for pre- and

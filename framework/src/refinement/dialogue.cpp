@@ -48,7 +48,8 @@ void Refiner::Run::take_back_previous(RefinementRecord& rec) {
   if (undo(revision, rec)) throw Restart{};
 }
 
-bool Refiner::Run::new_answer_stands(const refine::Said& e, const refine::Said& s, RefinementRecord& rec) {
+bool Refiner::Run::new_answer_stands(const refine::Said& e, const refine::Said& s,
+                                     RefinementRecord& rec) {
   Question q;
   q.kind = Question::Kind::Contradiction;
   q.action = s.action;
@@ -91,11 +92,10 @@ Answer Refiner::Run::ask(Question q, RefinementRecord& rec) {
       take_back_previous(rec);
       continue;
     }
-    const std::string said = q.kind == Question::Kind::ChooseAction
-                                 ? (a.action.empty() ? "(none of these)" : a.action)
-                             : q.kind == Question::Kind::Demonstrate
-                                 ? std::to_string(a.demos.size()) + " demonstrations"
-                                 : (a.yes ? "yes" : "no");
+    const std::string said =
+        q.kind == Question::Kind::ChooseAction  ? (a.action.empty() ? "(none of these)" : a.action)
+        : q.kind == Question::Kind::Demonstrate ? std::to_string(a.demos.size()) + " demonstrations"
+                                                : (a.yes ? "yes" : "no");
     note(rec, q.text, said);
     if (auto s = refine::statement(q, a, said)) {
       s->dialogue = dialogue;
@@ -130,8 +130,7 @@ bool Refiner::Run::backtrack_to(int wanted, RefinementRecord& rec) {
     if (fallback < 0) return false;
     // `wanted` inside x's branch: the tick passed it, its own check holds.
     if (refine::runs_action(model.tree, fallback, wanted)) return false;
-    if (adapt_failing_check(x, model.tree.node(fallback).children.front(), rec) == 0)
-      return false;
+    if (adapt_failing_check(x, model.tree.node(fallback).children.front(), rec) == 0) return false;
     sync_tree_ranges(model.tree, model.model);
   }
   return refine::dry_target(model.tree, values).first == wanted;
@@ -196,8 +195,7 @@ bool Refiner::Run::grow_here(NodeId failed, RefinementRecord& rec) {
   for (int f = 0; f < static_cast<int>(values.size()); ++f)
     now.push_back(Condition{f, Range{values[f], values[f]}});
   grow_model.starts = {now};
-  const std::string before =
-      to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
+  const std::string before = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
   try {
     self.session_.planner().grow(model.tree, failed, grow_model);
   } catch (const TaskError& e) {
@@ -287,11 +285,7 @@ bool Refiner::Run::resolve_failure(const TickReport& rep, int last_succeeded) {
       commit(rec);
       return true;
     }
-    rec.resolution = "retry";
-    self.store_.commit(rec);
-    report.records.push_back(self.store_.history().back());
-    answers.committed(dialogue, report.records.back().revision);
-    return retry(last_succeeded);
+    return run_again(last_succeeded, rec);
   }
   if (rep.failed_condition < 0) return false;
   const NodeId failed = rep.failed_condition;
@@ -304,18 +298,11 @@ bool Refiner::Run::resolve_failure(const TickReport& rep, int last_succeeded) {
   confirm.kind = Question::Kind::ConfirmNextAction;
   confirm.action = a >= 0 ? aname : "";
   confirm.failed_feature = fname;
-  confirm.text = "I am trying to " + aname + " next, but " + fname + " = " +
+  confirm.text = livelock_note + "I am trying to " + aname + " next, but " + fname + " = " +
                  fmt(values[feature]) + " is outside what I saw in the demonstrations. Is " +
                  aname + " the right next step?";
   const bool right = ask(confirm, rec).yes;
-  const auto finish = [&] {
-    if (!accept_as_goal(rec)) return false;
-    rec.failure = "goal_condition";
-    rec.action.clear();
-    rec.resolution = "adapt_goal";
-    commit(rec);
-    return true;
-  };
+  const auto finish = [&] { return finish_task(rec); };
   if (right && a < 0) return finish();  // the task is done: the goal check is too narrow
   if (right && a >= 0) {
     // Magenta: the right action, a too narrow pre-condition.
@@ -339,34 +326,11 @@ bool Refiner::Run::resolve_failure(const TickReport& rep, int last_succeeded) {
     Answer pick = ask(choose("Which action should I perform instead?", ""), rec);
     if (pick.action == kTaskDone) return finish();
     const int b = model.model.action_index(pick.action);
-    if (b >= 0 && !refine::runs_action(model.tree, model.tree.root, b) &&
-        grow_here(failed, rec)) {
+    if (b >= 0 && !refine::runs_action(model.tree, model.tree.root, b) && grow_here(failed, rec)) {
       commit(rec);
       return true;
     }
-    if (b >= 0) {
-      TaskModel saved = model.model;
-      if (backtrack_to(b, rec)) {
-        // The tick reaches B now; B's own guard may still fail there.
-        const bool routed = !rec.changes.empty();
-        adapt_pre(b, rec);
-        if (!rec.changes.empty()) {
-          rec.resolution = routed ? "backtrack_post" : "widen_pre";
-          commit(rec);
-          return true;
-        }
-      }
-      // The tick cannot be routed there by post-conditions alone: the
-      // right action's own pre-condition is too narrow.
-      model.model = saved;
-      rec.changes.clear();
-      adapt_pre(b, rec);
-      if (!rec.changes.empty()) {
-        rec.resolution = "widen_pre";
-        commit(rec);
-        return true;
-      }
-    }
+    if (b >= 0 && send_tick_to(b, rec)) return true;
   }
   // Green: no shown action makes progress.
   rec.failure = "unseen_state";
@@ -389,6 +353,95 @@ bool Refiner::Run::accept_as_goal(RefinementRecord& rec) {
     if (x >= 0) adapt_failing_check(x, n.children.front(), rec);
   }
   return !rec.changes.empty();
+}
+
+bool Refiner::Run::finish_task(RefinementRecord& rec) {
+  if (!accept_as_goal(rec)) return false;
+  rec.failure = "goal_condition";
+  rec.action.clear();
+  rec.resolution = "adapt_goal";
+  commit(rec);
+  return true;
+}
+
+bool Refiner::Run::run_again(int action, RefinementRecord& rec) {
+  rec.resolution = "retry";
+  self.store_.commit(rec);
+  report.records.push_back(self.store_.history().back());
+  answers.committed(dialogue, report.records.back().revision);
+  executor->halt(*runner);  // a livelock's dialogue may come while an action runs
+  turns.reset();
+  return retry(action);
+}
+
+bool Refiner::Run::send_tick_to(int b, RefinementRecord& rec) {
+  TaskModel saved = model.model;
+  if (backtrack_to(b, rec)) {
+    // The tick reaches B now; B's own guard may still fail there.
+    const bool routed = !rec.changes.empty();
+    adapt_pre(b, rec);
+    if (!rec.changes.empty()) {
+      rec.resolution = routed ? "backtrack_post" : "widen_pre";
+      commit(rec);
+      return true;
+    }
+  }
+  model.model = saved;
+  rec.changes.clear();
+  // The tick skips B because a post-condition check of B holds: by the tree
+  // B is done, by the user it is not, as when they answer "no" to "did B
+  // succeed?". No range can say so (Alg. 3 only widens): B runs again.
+  if (refine::result_holds(model.tree, b, values)) return run_again(b, rec);
+  // The tick cannot be routed there by post-conditions alone: the right
+  // action's own pre-condition is too narrow.
+  adapt_pre(b, rec);
+  if (rec.changes.empty()) return false;
+  rec.resolution = "widen_pre";
+  commit(rec);
+  return true;
+}
+
+bool Refiner::Run::resolve_livelock(const refine::TakingTurns::Return& back, int returns,
+                                    double seconds) {
+  snapshot = model.model;
+  dialogue_so_far.clear();
+  ++dialogue;
+  const int a = back.action;
+  const std::string aname = model.model.actions[a].name;
+  const std::string from = model.model.actions[back.from].name;
+  // The check that sent the tick back, and the feature of it that fails now.
+  int feature = -1;
+  if (back.check >= 0 && model.tree.node(back.check).kind == NodeKind::RangeCondition) {
+    const Condition& c = model.tree.node(back.check).condition;
+    if (!c.range.contains(values[c.feature])) feature = c.feature;
+  }
+  const std::string fname = feature >= 0 ? model.model.features[feature] : "";
+  RefinementRecord rec = record("livelock", a, fname);
+  Question confirm;
+  confirm.kind = Question::Kind::ConfirmNextAction;
+  confirm.action = aname;
+  confirm.failed_feature = fname;
+  confirm.text = "I keep going back to " + aname + " while doing " + from + " (" +
+                 std::to_string(returns) + " times within " + fmt(seconds) + " s)";
+  if (feature >= 0)
+    confirm.text += ": " + fname + " = " + fmt(values[feature]) + " is outside what " + aname +
+                    " left behind in the demonstrations";
+  confirm.text += ". Is " + aname + " the right next step?";
+  const bool right = ask(confirm, rec).yes;
+  // Blue in Figure 8B: the robot tries an action already executed; the user
+  // names the one that should run, and the post-condition check that sent
+  // the tick back is adapted so that the tick reaches it.
+  const Answer pick = ask(choose(right ? "Which action should I perform now?"
+                                       : "Which action should I perform "
+                                         "instead?",
+                                 right ? aname : from),
+                          rec);
+  if (pick.action == kTaskDone) return finish_task(rec);
+  const int b = model.model.action_index(pick.action);
+  // Going back to A is right: no range says otherwise, the run cannot be
+  // helped by a change (reported as unresolved).
+  if (b < 0 || b == a) return false;
+  return send_tick_to(b, rec);
 }
 
 }  // namespace ilbert

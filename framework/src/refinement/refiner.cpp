@@ -122,6 +122,7 @@ void Refiner::Run::commit(RefinementRecord rec) {
 
 void Refiner::Run::rebuild_executor() {
   if (executor) executor->halt(*runner);
+  turns.reset();  // a changed model: what ran before says nothing of it
   executor = std::make_unique<TreeExecutor>(model.tree, world->features.size(),
                                             pipeline.execution.tick_hz);
   runner->remap(backend_indices(model.model, pipeline));
@@ -175,6 +176,8 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
   run.values.assign(run.world->features.size(), 0.0);
   const long max_ticks = options.max_ticks > 0 ? options.max_ticks : p.execution.max_ticks;
   const long settle = options_.settle_ticks > 0 ? options_.settle_ticks : run.world->settle_ticks();
+  const long livelock_window = std::lround(options_.livelock_s / run.world->dt);
+  run.turns = refine::TakingTurns(livelock_window, options_.livelock_returns);
 
   long failing = 0;
   int last_succeeded = -1;
@@ -209,7 +212,17 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
         }
       }
       failing = status == Status::Failure ? failing + 1 : 0;
-      if (failing >= settle) {
+      // Running, but taking turns between two actions without end: asked
+      // about like a failure (docs/refinement.md, the livelock rule).
+      bool livelock = false, breaks = false;
+      if (options_.livelock_returns > 0) {
+        // A livelock whose tree fails on a guard on the way back is asked
+        // about when that guard fails next (breaks); one that never fails,
+        // at the tick that went back (livelock).
+        breaks = run.turns.breaks(last);
+        livelock = run.turns.tick(run.tick, last, was_running) && run.turns.last().broke < 0;
+      }
+      if (failing >= settle || livelock || breaks) {
         run.world->observe(run.values, false);
         if (changes >= options_.max_changes) {
           run.report.gave_up = true;
@@ -218,7 +231,16 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
         const size_t before = run.report.records.size();
         bool fixed = true;
         try {
-          fixed = run.resolve_failure(last, last_succeeded);
+          run.livelock_note.clear();
+          if (breaks) {
+            const auto& back = run.turns.last();
+            run.livelock_note = "I keep going back to " +
+                                run.model.model.actions[back.action].name + " when this fails (" +
+                                std::to_string(run.turns.count()) + " times). ";
+          }
+          fixed = livelock ? run.resolve_livelock(run.turns.last(), run.turns.count(),
+                                                  options_.livelock_s)
+                           : run.resolve_failure(last, last_succeeded);
         } catch (const Run::Restart&) {
           // The user took an answer back: tick the model as it is now. A
           // dialogue started over counts like a change (max_changes).

@@ -12,6 +12,7 @@
 #include "ilbert/refinement.hpp"
 #include "refinement/answer_log.hpp"
 #include "refinement/confirmed_motion.hpp"
+#include "refinement/taking_turns.hpp"
 #include "session/backend_runner.hpp"
 
 namespace ilbert {
@@ -170,6 +171,28 @@ struct Refiner::Run {
   /// The root failed with no action running: find out why and fix it.
   /// Returns false if nothing could be changed.
   bool resolve_failure(const TickReport& rep, int last_succeeded);
+
+  /// The tree took turns between back.from and back.action (TakingTurns):
+  /// ask about the action the tick keeps going back to and the check that
+  /// sends it there. Returns false if nothing could be changed.
+  bool resolve_livelock(const refine::TakingTurns::Return& back, int returns, double seconds);
+
+  /// "The task is already finished": accept_as_goal, committed.
+  bool finish_task(RefinementRecord& rec);
+
+  /// The user named B as the action to run: route the tick to B by the
+  /// post-conditions that sent it elsewhere (backtrack_to), else widen B's
+  /// own pre-condition; committed. Returns false if nothing changed.
+  bool send_tick_to(int b, RefinementRecord& rec);
+
+  /// "B did not succeed": the record (no range changed) is committed and B
+  /// runs once more outside the tree.
+  bool run_again(int action, RefinementRecord& rec);
+
+  refine::TakingTurns turns{0, 0};  // set by execute from RefineOptions
+  /// Said before the failure's first question when the failure is the guard
+  /// a livelock breaks on (TakingTurns::breaks).
+  std::string livelock_note;
 
   /// "The task is finished": the checks at the top of the tree (the goal G
   /// and the post-conditions of the root's Fallbacks, Alg. 3) accept the

@@ -47,6 +47,17 @@ void failing_features(const BehaviorTree& tree, NodeId node, const std::vector<d
   for (NodeId c : n.children) failing_features(tree, c, values, out);
 }
 
+bool result_holds(const BehaviorTree& tree, int action, const std::vector<double>& values) {
+  for (NodeId id : tree.preorder()) {
+    const BtNode& n = tree.node(id);
+    if ((n.kind == NodeKind::ReactiveFallback || n.kind == NodeKind::Fallback) &&
+        !n.children.empty() && subtree_action(tree, id) == action &&
+        checks_hold(tree, n.children.front(), values))
+      return true;
+  }
+  return false;
+}
+
 bool runs_action(const BehaviorTree& tree, NodeId node, int action) {
   if (node < 0) return false;
   const BtNode& n = tree.node(node);

@@ -26,6 +26,10 @@ bool checks_hold(const BehaviorTree& tree, NodeId node, const std::vector<double
 void failing_features(const BehaviorTree& tree, NodeId node, const std::vector<double>& values,
                       std::set<int>& out);
 
+/// Whether a Fallback of `action` in the tree has a post-condition check
+/// that holds for `values` (the tick skips the action there as done).
+bool result_holds(const BehaviorTree& tree, int action, const std::vector<double>& values);
+
 /// Whether the subtree at `node` (the whole tree for the root) runs `action`.
 bool runs_action(const BehaviorTree& tree, NodeId node, int action);
 
