@@ -78,8 +78,9 @@ class TakingTurns {
   const Return& last() const { return returns_seen_.back(); }
   /// How many goings back to last().action the window holds.
   int count() const {
-    return static_cast<int>(std::count_if(returns_seen_.begin(), returns_seen_.end(),
-                                          [&](const Return& r) { return r.action == last().action; }));
+    return static_cast<int>(
+        std::count_if(returns_seen_.begin(), returns_seen_.end(),
+                      [&](const Return& r) { return r.action == last().action; }));
   }
 
   /// After a change of the model (the tree was rebuilt): start afresh.
