@@ -13,6 +13,9 @@
 //   - an unseen state no shown action can resolve: the user demonstrates the
 //     missing actions; their conditions are learned (Alg. 1) and the tree is
 //     grown at the failed condition (§3.3.3); nothing else is rebuilt.
+//   - a livelock (the tree RUNNING while the tick keeps going back to an
+//     earlier action, RefineOptions::livelock_s): the condition that breaks
+//     the cycle is asked about like the failures above.
 // After every change the adjacent actions' conditions are re-adapted (Alg. 1
 // loop) and the robot continues without asking (§4.3.4).
 //
