@@ -499,3 +499,37 @@ TEST_CASE("'the task is done' adapts the goal; a confirmed action's guard follow
   CHECK(done == seeds);  // every release_height run ended by "the task is done"
   CHECK(followed >= 2);  // the hand passing the lid on the way out was followed
 }
+
+TEST_CASE("a check widened where the robot's motion was heading gets no margin on that side",
+          "[refinement]") {
+  // release_height, seed 10: "is Move-to-Trashcan right? no, Release-Trash"
+  // while the trash, carried towards the opening, rises above the shown
+  // height. The horizontal distance was closing in (the user said "release
+  // now" there, not before): widened to the value itself. The height was
+  // moving away from the range: Alg. 3's margin beyond it.
+  Rig rig;
+  test::TempDir dir("approach");
+  rig.learn(dir.path(), 10);
+  const RefinementReport r = rig.refine(dir / "model", "release_height", 10);
+  CHECK(r.execution.success);
+  int approached = 0, away = 0;
+  for (const auto& rec : r.records) {
+    if (rec.resolution != "backtrack_post") continue;
+    for (const auto& c : rec.changes) {
+      if (c.action != "move_to_trashcan" || c.side != "post") continue;
+      const auto at = std::find(rec.feature_names.begin(), rec.feature_names.end(), c.feature);
+      REQUIRE(at != rec.feature_names.end());
+      const double v = rec.feature_values[at - rec.feature_names.begin()];
+      if (c.feature == "dis_xy_trash_trashcan") {
+        CHECK(c.after.hi == Approx(v));
+        ++approached;
+      }
+      if (c.feature == "dis_z_trash_trashcan") {
+        CHECK(c.after.hi == Approx(v * 1.1));
+        ++away;
+      }
+    }
+  }
+  CHECK(approached >= 1);
+  CHECK(away >= 1);
+}

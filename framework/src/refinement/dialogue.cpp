@@ -130,7 +130,8 @@ bool Refiner::Run::backtrack_to(int wanted, RefinementRecord& rec) {
     if (fallback < 0) return false;
     // `wanted` inside x's branch: the tick passed it, its own check holds.
     if (refine::runs_action(model.tree, fallback, wanted)) return false;
-    if (adapt_failing_check(x, model.tree.node(fallback).children.front(), rec) == 0) return false;
+    if (adapt_failing_check(x, model.tree.node(fallback).children.front(), rec, true) == 0)
+      return false;
     sync_tree_ranges(model.tree, model.model);
   }
   return refine::dry_target(model.tree, values).first == wanted;

@@ -60,12 +60,14 @@ void Refiner::Run::adapt_set(ConditionSet& set, const std::string& action, const
   adapt_where(set, action, side, rec, [](const Condition&) { return true; });
 }
 
-int Refiner::Run::adapt_failing_check(int x, NodeId check, RefinementRecord& rec) {
+int Refiner::Run::adapt_failing_check(int x, NodeId check, RefinementRecord& rec,
+                                      bool on_approach) {
   std::set<int> failing;
   refine::failing_features(model.tree, check, values, failing);
   ActionModel& a = model.model.actions[x];
-  return adapt_where(a.post, a.name, "post", rec,
-                     [&](const Condition& c) { return failing.count(c.feature) > 0; });
+  return adapt_where(
+      a.post, a.name, "post", rec, [&](const Condition& c) { return failing.count(c.feature) > 0; },
+      on_approach);
 }
 
 void Refiner::Run::diff_sets(const ConditionSet& was, const ConditionSet& now,
@@ -81,8 +83,16 @@ void Refiner::Run::diff_sets(const ConditionSet& was, const ConditionSet& now,
 
 void Refiner::Run::adapt_pre(int action, RefinementRecord& rec) {
   ActionModel& a = model.model.actions[action];
-  adapt_where(a.pre, a.name, "pre", rec,
-              [&](const Condition& c) { return !guard_range(a, c).contains(values[c.feature]); });
+  adapt_where(
+      a.pre, a.name, "pre", rec,
+      [&](const Condition& c) { return !guard_range(a, c).contains(values[c.feature]); }, true);
+}
+
+double Refiner::Run::margin_for(const Condition& c) const {
+  const double v = values[c.feature];
+  const double m = motion.empty() ? 0.0 : motion[c.feature];
+  const bool approaching = (v > c.range.hi && m < 0) || (v < c.range.lo && m > 0);
+  return approaching ? 0.0 : self.options_.epsilon;
 }
 
 void Refiner::Run::commit(RefinementRecord rec) {
@@ -174,6 +184,7 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
                                                p, run.report.execution);
   run.rebuild_executor();
   run.values.assign(run.world->features.size(), 0.0);
+  run.motion.assign(run.values.size(), 0.0);
   const long max_ticks = options.max_ticks > 0 ? options.max_ticks : p.execution.max_ticks;
   const long settle = options_.settle_ticks > 0 ? options_.settle_ticks : run.world->settle_ticks();
   const long livelock_window = std::lround(options_.livelock_s / run.world->dt);
@@ -196,6 +207,9 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
       last = run.executor->last_tick();
       const int was_running = running;
       running = last.running_action;
+      if (run.tick > 0 && (was_running >= 0 || running >= 0))
+        for (size_t f = 0; f < run.values.size(); ++f)
+          if (run.values[f] != before_tick[f]) run.motion[f] = run.values[f] - before_tick[f];
       if (options.on_step) options.on_step(*run.backend);
       if (options.on_tick) options.on_tick(last, run.values);
       ++run.report.execution.ticks;

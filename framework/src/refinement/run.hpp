@@ -34,6 +34,9 @@ struct Refiner::Run {
   std::unique_ptr<BackendRunner> runner;
   RefinementReport report;
   std::vector<double> values;
+  /// Per feature, its last change from one tick to the next while an action
+  /// ran (or was halted): which way the robot's motion was taking it.
+  std::vector<double> motion;
   long tick = 0;
 
   Run(Refiner& r, const ExecuteOptions& o)
@@ -90,14 +93,17 @@ struct Refiner::Run {
 
   /// Alg. 3 on the conditions of `set` that `chosen` picks and the current
   /// values violate, each change recorded; returns how many changed.
+  /// `on_approach`: a condition the robot's last motion was bringing the
+  /// value towards gets no margin on that side (margin_for).
   template <class Chosen>
   int adapt_where(ConditionSet& set, const std::string& action, const std::string& side,
-                  RefinementRecord& rec, Chosen chosen) {
+                  RefinementRecord& rec, Chosen chosen, bool on_approach = false) {
     int changed = 0;
     for (auto& c : set) {
       if (!chosen(c)) continue;
       Range before = c.range;
-      if (adapt_range(c.range, values[c.feature], self.options_.epsilon,
+      if (adapt_range(c.range, values[c.feature],
+                      on_approach ? margin_for(c) : self.options_.epsilon,
                       domains.at(static_cast<std::size_t>(c.feature)))) {
         rec.changes.push_back(
             RangeChange{action, side, model.model.features[c.feature], before, c.range});
@@ -107,13 +113,21 @@ struct Refiner::Run {
     return changed;
   }
 
+  /// Alg. 3's epsilon for widening `c` to the current value, or 0 when the
+  /// robot's last motion was bringing the value towards the range (the trash
+  /// carried towards the opening when the user says "release now", or says
+  /// the carry is done): the user accepted it at the value, not before, and
+  /// a margin beyond it would let the same motion stop or switch earlier
+  /// next time (the trash let go over the rim).
+  double margin_for(const Condition& c) const;
+
   /// Alg. 3 on every condition of `set` that the current values violate.
   void adapt_set(ConditionSet& set, const std::string& action, const std::string& side,
                  RefinementRecord& rec);
 
   /// Alg. 3 on x's post-conditions on the features whose RangeConditions
   /// under `check` (x's post-condition check in the tree) fail now.
-  int adapt_failing_check(int x, NodeId check, RefinementRecord& rec);
+  int adapt_failing_check(int x, NodeId check, RefinementRecord& rec, bool on_approach = false);
 
   /// The model as it was when the current dialogue began: a record's
   /// changes are the whole difference to it, so replaying the history
