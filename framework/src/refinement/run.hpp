@@ -114,11 +114,11 @@ struct Refiner::Run {
   }
 
   /// Alg. 3's epsilon for widening `c` to the current value, or 0 when the
-  /// robot's last motion was bringing the value towards the range (the trash
-  /// carried towards the opening when the user says "release now", or says
+  /// robot's last motion was bringing the value towards the range (an object
+  /// carried towards a container when the user says "release now", or says
   /// the carry is done): the user accepted it at the value, not before, and
   /// a margin beyond it would let the same motion stop or switch earlier
-  /// next time (the trash let go over the rim).
+  /// next time (the object let go over the rim).
   double margin_for(const Condition& c) const;
 
   /// Alg. 3 on every condition of `set` that the current values violate.
