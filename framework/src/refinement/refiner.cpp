@@ -281,6 +281,8 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
   if (status == Status::Failure)
     run.report.execution.failure =
         describe_failure(*run.executor, last, run.values, run.model.model);
+  else if (status == Status::Running && !run.report.unresolved.empty())
+    run.report.execution.failure = "stopped in a livelock that no answer resolved";
   else if (status == Status::Running)
     run.report.execution.failure = "out of ticks (" + std::to_string(max_ticks) + ")";
   else if (!run.report.execution.success)
