@@ -365,10 +365,10 @@ std::string study_markdown(const StudyResults& r) {
       << (r.extended_participants == 1 ? " more participant: " : " more participants: ")
       << extended_demos << " demonstrations (" << extended_demos - base_demos
       << " more than Table 1's " << base_demos << "), leave-one-participant-out over all " << total
-      << " (each fold trains on the other " << total - 1
-      << "). The paper's Table 2 added 42 demonstrations (20 without the lid, 22 with the lid on "
-         "the trashcan at the start) to Table 1's data (§4.3.1); here the added demonstrations "
-         "are drawn as the base cohort's (the study's profile and start states).\n\n"
+      << " (each fold trains on the other " << total - 1 << "). The paper's Table 2 added "
+      << paper::kTable2Cohort
+      << " to Table 1's data (§4.3.1); here the added demonstrations are drawn as the base "
+         "cohort's (the study's profile and start states).\n\n"
       << segmentation_table(r, "extended", paper::kTable2);
   } else
     s << "\nTable 2 (extended cohort): not run (`eval study --extended N` runs it).\n";
