@@ -368,10 +368,21 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
     ranked.emplace_back(rank, a);
   }
   if (ranked.empty()) {
+    // Each changer with why it does not count where its range would.
     std::string changers;
-    for (const auto& a : m.actions)
-      if (const Condition* c = find_condition(a.post, feature))
-        changers += (changers.empty() ? "" : ", ") + a.name + " -> " + range_text(c->range);
+    for (int a = 0; a < static_cast<int>(m.actions.size()); ++a) {
+      const ActionModel& act = m.actions[static_cast<std::size_t>(a)];
+      const Condition* c = find_condition(act.post, feature);
+      if (!c) continue;
+      std::string why;
+      if (inside(c->range, need)) {
+        if (std::find(enclosing.begin(), enclosing.end(), a) != enclosing.end())
+          why = " (its subtree encloses this condition)";
+        else if (std::find(excluded_.begin(), excluded_.end(), a) != excluded_.end())
+          why = " (it runs after the grown part on this path)";
+      }
+      changers += (changers.empty() ? "" : ", ") + act.name + " -> " + range_text(c->range) + why;
+    }
     throw PlanningError("no action achieves " + what +
                         (changers.empty() ? std::string(": no action changes '") + cn.feature + "'"
                                           : "; post-conditions on it: " + changers));

@@ -209,6 +209,20 @@ TEST_CASE("an unresolvable conflict and an unreachable condition are reported", 
   m = conflict_model(false);
   m.goal.clear();
   CHECK_THROWS_AS(planner.build(m), PlanningError);
+
+  // An action that needs what only it achieves: the message says why the
+  // achiever of the range does not count.
+  TaskModel self;
+  self.features = {"A"};
+  const Range one{0.9, 1.1}, zero{-0.1, 0.1};
+  self.actions = {ActionModel{"set_a", {{0, one}}, {{0, one}}}};
+  self.starts = {{{0, zero}}};
+  self.goal = {{0, one}};
+  self.sequences = {{"set_a"}};
+  CHECK_THROWS_WITH(
+      planner.build(self),
+      Catch::Contains("no action achieves 'A'") &&
+          Catch::Contains("set_a -> [0.9, 1.1] (its subtree encloses this condition)"));
 }
 
 TEST_CASE("a conflict whose breaker sits two levels deep moves up two levels, then left",
