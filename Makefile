@@ -72,13 +72,16 @@ test: btcpp build format-check web-setup
 # The unit suite built with ASan and UBSan at -O1 in its own folder; any
 # finding fails it (docs/reliability.md). Part of `test`. The hidden RGB-D
 # end-to-end run (rendering and tracking some 1200 frames, no parser the rest
-# of the suite does not reach) stays in the plain build.
+# of the suite does not reach) stays in the plain build. OpenBLAS (OpenCV's
+# LAPACK) starts no thread pool: its threads shutting down at exit raced
+# LeakSanitizer's exit-time scan once (the tracer crashed, exit 86, no leak).
+# Only BLAS threading differs; the classifiers run one BLAS thread anyway.
 SAN_TESTS ?= ~[rgbd_run]
 sanitize: setup
 	cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
 	  -DILBERT_SANITIZE=ON -DILBERT_BUILD_BENCH=OFF $(LAUNCHER)
 	cmake --build $(SAN_BUILD) -j$(JOBS)
-	cd $(SAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:exitcode=86 \
+	cd $(SAN_BUILD) && OPENBLAS_NUM_THREADS=1 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:exitcode=86 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 bin/ilbert_unit_tests "$(SAN_TESTS)" --order rand --rng-seed 1
 
 fuzz:
