@@ -73,9 +73,9 @@ test: btcpp build format-check web-setup
 # finding fails it (docs/reliability.md). Part of `test`. The hidden RGB-D
 # end-to-end run (rendering and tracking some 1200 frames, no parser the rest
 # of the suite does not reach) stays in the plain build. OpenBLAS (OpenCV's
-# LAPACK) starts no thread pool: its threads shutting down at exit raced
-# LeakSanitizer's exit-time scan once (the tracer crashed, exit 86, no leak).
-# Only BLAS threading differs; the classifiers run one BLAS thread anyway.
+# LAPACK) starts no thread pool: likely what once crashed LeakSanitizer's
+# exit-time scan (exit 86, no leak; docs/reliability.md). Only BLAS
+# threading differs; the classifiers run one BLAS thread anyway.
 SAN_TESTS ?= ~[rgbd_run]
 sanitize: setup
 	cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
