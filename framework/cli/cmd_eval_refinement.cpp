@@ -147,10 +147,11 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
       YAML::Node error_model;
       if (a->study_users) {
         study_spec(p, *registry);  // the block checked, with its place on error
-        error_model = YAML::Clone(p.root["study"]["teacher_params"]);
-        if (!error_model)
-          throw InputError(location_of(p.root["study"], p.file.string()),
+        const YAML::Node study = p.root["study"];
+        if (!study["teacher_params"])
+          throw InputError(location_of(study, p.file.string()),
                            "--study-users: the study block has no teacher_params");
+        error_model = YAML::Clone(study["teacher_params"]);
         error_model.remove("profile");  // extra demonstrations as the teacher's own
       }
       nlohmann::json j{{"ok", true}, {"seeds", a->seeds}, {"scenarios", nlohmann::json::array()}};

@@ -410,6 +410,23 @@ TEST_CASE("eval refinement reports first and second runs in Table 4's layout",
                     " --study-users --seeds 1 --work " + (dir / "none").string());
   CHECK(none.exit_code == 2);
   CHECK(none.err.find("no `study:` block") != std::string::npos);
+  // A study block without an error model: refused, not careful users.
+  std::ifstream in(pipeline);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  const std::string from = "  teacher_params:\n";
+  REQUIRE(yaml.find(from) != std::string::npos);
+  yaml.erase(yaml.find(from), yaml.find("  reactivity:", yaml.find(from)) - yaml.find(from));
+  const fs::path copy = test::source_dir() / "pipelines" / "worlds";
+  test::write_text(dir / "pipelines" / "no_users.yaml", yaml);
+  fs::copy(copy, dir / "pipelines" / "worlds", fs::copy_options::recursive);
+  const auto no_users =
+      test::run_cli("eval refinement " + (dir / "pipelines" / "no_users.yaml").string() +
+                    " --study-users --seeds 1 --work " + (dir / "nu").string());
+  CHECK(no_users.exit_code == 2);
+  CHECK(no_users.err.find("no_users.yaml:") != std::string::npos);
+  CHECK(no_users.err.find("the study block has no teacher_params") != std::string::npos);
 }
 
 TEST_CASE("a confused simulated user mixes up Move-to-Trash and Move-to-Trashcan (§4.3.3)",
