@@ -48,7 +48,8 @@ inline const std::map<std::string, std::vector<double>> kTable1 = {
     {"mlp", {0.951, 0.797, 0.937, 0.853, 0.845, 0.883}}};
 /// What the paper's Table 2 cohort added to Table 1's data (§4.3.1).
 inline constexpr const char* kTable2Cohort =
-    "42 demonstrations (20 without the lid, 22 with the lid on the trashcan at the start)";
+    "42 demonstrations (20 of the task as Table 1 shows it, 22 from a start state Table 1 "
+    "never shows)";
 inline const std::map<std::string, std::vector<double>> kTable2 = {
     {"logistic_regression", {0.837, 0.813, 0.820, 0.808, 0.785, 0.882}},
     {"perceptron", {0.781, 0.752, 0.792, 0.772, 0.752, 0.870}},
