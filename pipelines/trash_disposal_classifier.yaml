@@ -130,6 +130,9 @@ demonstrations:
 execution:
   tick_hz: 30
   max_ticks: 6000
+  # Paper fidelity: the conditions as learned from the demonstrations alone,
+  # no rehearsal of the robot's primitives (docs/algorithms.md).
+  rehearse: false
   success:  # ground truth after execution: the trash is inside the can (FCL)
     - {feature: trash_in_trashcan, range: [0.5, 1.5]}
 

@@ -17,9 +17,24 @@ namespace {
 nlohmann::json model_summary(const LearnedModel& m) {
   nlohmann::json actions = nlohmann::json::array();
   for (const auto& a : m.model.actions) actions.push_back(a.name);
+  nlohmann::json adapted = nlohmann::json::array();
+  for (const auto& c : m.rehearsal.changes)
+    adapted.push_back({{"action", c.action},
+                       {"side", c.side},
+                       {"feature", c.feature},
+                       {"before", {c.before.lo, c.before.hi}},
+                       {"after", {c.after.lo, c.after.hi}},
+                       {"robot_value",
+                        std::isfinite(c.value) ? nlohmann::json(c.value) : nlohmann::json(nullptr)},
+                       {"demonstration", c.demo}});
   return {{"actions", actions},
           {"tree_nodes", m.tree.compacted().size()},
-          {"demonstrations", m.model.starts.size()}};
+          {"demonstrations", m.model.starts.size()},
+          {"rehearsal",
+           {{"supported", m.rehearsal.supported},
+            {"rehearsed", m.rehearsal.rehearsed},
+            {"stopped", m.rehearsal.stopped},
+            {"adapted", adapted}}}};
 }
 
 std::string human_model(const std::string& task, size_t recordings, const LearnedModel& m) {
@@ -29,6 +44,9 @@ std::string human_model(const std::string& task, size_t recordings, const Learne
   for (size_t i = 0; i < m.model.actions.size(); ++i)
     h << (i ? ", " : "") << m.model.actions[i].name;
   h << "), tree of " << m.tree.compacted().size() << " nodes\n";
+  if (!m.rehearsal.changes.empty())
+    h << "adapted to the robot (rehearsal of " << m.rehearsal.rehearsed
+      << " demonstrations): " << m.rehearsal.changes.size() << " ranges (-v lists them)\n";
   return h.str();
 }
 

@@ -75,7 +75,8 @@ struct Backchainer::Sim {
   const std::vector<NodeId>& parent;
   SymbolicState box;
   std::vector<NodeId> writer;
-  std::vector<char>* entered = nullptr;  // Fallbacks whose second child was ticked
+  std::vector<char>* entered = nullptr;       // Fallbacks whose second child was ticked
+  const std::vector<NodeId>* gaps = nullptr;  // conditions taken as met
   Failure failure;
 
   Sim(const BehaviorTree& tree, const TaskModel& model, const std::vector<NodeId>& parents,
@@ -90,8 +91,9 @@ struct Backchainer::Sim {
     const BtNode& n = t.node(id);
     switch (n.kind) {
       case NodeKind::RangeCondition: {
+        const bool gap = gaps && std::find(gaps->begin(), gaps->end(), id) != gaps->end();
         const bool ok =
-            inside(box[static_cast<std::size_t>(n.condition.feature)], n.condition.range);
+            gap || inside(box[static_cast<std::size_t>(n.condition.feature)], n.condition.range);
         const NodeId p = parent[static_cast<std::size_t>(id)];
         if (!ok && failure.condition < 0 && p >= 0 && is_guard(t, p)) {
           failure.condition = id;
@@ -383,9 +385,15 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
       }
       changers += (changers.empty() ? "" : ", ") + act.name + " -> " + range_text(c->range) + why;
     }
-    throw PlanningError("no action achieves " + what +
-                        (changers.empty() ? std::string(": no action changes '") + cn.feature + "'"
-                                          : "; post-conditions on it: " + changers));
+    const std::string why =
+        "no action achieves " + what +
+        (changers.empty() ? std::string(": no action changes '") + cn.feature + "'"
+                          : "; post-conditions on it: " + changers);
+    if (!params_.gaps || growing_) throw PlanningError(why);
+    // A step the demonstrations do not show: the run asks for it.
+    gaps_.push_back(f.condition);
+    stats_.gaps.push_back(why);
+    return true;
   }
   std::stable_sort(ranked.begin(), ranked.end());
   const NodeId seq = achievers_of(t, f.guard);
@@ -405,6 +413,7 @@ void Backchainer::solve(BehaviorTree& t, NodeId top, const TaskModel& m,
     for (const auto& start : starts) {
       const auto parents = t.parents();
       Sim sim(t, m, parents, start);
+      sim.gaps = &gaps_;
       ++stats_.simulations;
       if (sim.eval(t.root) == Status::Success) continue;
       if (sim.failure.condition < 0)
@@ -425,6 +434,7 @@ void Backchainer::prune(BehaviorTree& t, NodeId top, const TaskModel& m,
   for (const auto& start : starts) {
     Sim sim(t, m, parents, start);
     sim.entered = &entered;
+    sim.gaps = &gaps_;
     sim.eval(t.root);
   }
   // Achievers (action subtrees in an achievers sequence) that never ran.
@@ -466,6 +476,8 @@ void Backchainer::prune(BehaviorTree& t, NodeId top, const TaskModel& m,
 BehaviorTree Backchainer::build(const TaskModel& model) {
   stats_ = {};
   moves_.clear();
+  gaps_.clear();
+  growing_ = false;
   if (model.goal.empty()) throw PlanningError("the goal G is empty: nothing to plan for");
   BehaviorTree t;
   std::vector<NodeId> goal;
@@ -482,16 +494,22 @@ BehaviorTree Backchainer::build(const TaskModel& model) {
   t.root = t.add_control(NodeKind::Sequence, root_children, "root");
   solve(t, t.root, model, model.starts);
   if (params_.prune) prune(t, t.root, model, model.starts);
-  BehaviorTree out = t.compacted();
-  for (const auto& start : model.starts)
-    if (simulate(out, model, start) != Status::Success)
+  for (const auto& start : model.starts) {
+    const auto parents = t.parents();
+    Sim sim(t, model, parents, start);
+    sim.gaps = &gaps_;
+    if (sim.eval(t.root) != Status::Success)
       throw LogicError("backchaining produced a tree that fails in self-simulation");
-  return out;
+  }
+  gaps_.clear();
+  return t.compacted();
 }
 
 void Backchainer::grow(BehaviorTree& tree, NodeId failed, const TaskModel& model) {
   stats_ = {};
   moves_.clear();
+  gaps_.clear();
+  growing_ = true;
   if (failed < 0 || failed >= tree.size() || tree.node(failed).kind != NodeKind::RangeCondition)
     throw LogicError("grow: node " + std::to_string(failed) + " is not a RangeCondition");
   const auto parents = tree.parents();

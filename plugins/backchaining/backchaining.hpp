@@ -21,6 +21,11 @@ struct PlannerParams {
   bool post_conditions_left = true;
   bool prune = true;         // drop achievers that never run in any self-simulation
   int max_iterations = 500;  // expansions + conflict moves before giving up
+  /// A condition no demonstrated action achieves (a step a person did not
+  /// show: the hand already at the object) stays in the tree as a gap: the
+  /// self-simulation takes it as met, the run fails there and asks for the
+  /// missing step (Alg. 3's demonstration). false: an error at learn time.
+  bool gaps = true;
 };
 
 struct PlanStats {
@@ -28,6 +33,8 @@ struct PlanStats {
   int expansions = 0;
   int conflicts_resolved = 0;
   int pruned = 0;
+  /// The gaps left (PlannerParams::gaps): one line per condition, saying why.
+  std::vector<std::string> gaps;
 };
 
 /// Symbolic state of self-simulation: one range per feature (a box). A
@@ -81,6 +88,8 @@ class Backchainer {
   PlannerParams params_;
   PlanStats stats_;
   std::vector<std::pair<NodeId, NodeId>> moves_;  // (moved, moved before) pairs tried
+  std::vector<NodeId> gaps_;  // conditions the self-simulation takes as met (build only)
+  bool growing_ = false;
   std::vector<int> excluded_;  // grow: actions enclosing the grown guard, never expanded again
 };
 

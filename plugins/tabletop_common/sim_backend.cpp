@@ -209,7 +209,33 @@ void SimTabletop::reset(std::uint64_t seed) {
   std::fill(fired_.begin(), fired_.end(), 0);
   std::fill(last_status_.begin(), last_status_.end(), Status::Idle);
   std::fill(started_at_.begin(), started_at_.end(), std::nan(""));
+  rehearsing_ = false;
   fire_due_disturbances();  // after_s 0 without `during`: part of the start state
+}
+
+bool SimTabletop::reset_to(const PoseFrame& objects) {
+  if (!scene_) throw LogicError("sim_tabletop: reset_to before configure");
+  std::vector<StartOverride> at;
+  for (std::size_t i = 0; i < objects.entities.size() && i < objects.poses.size(); ++i) {
+    const int o = model_->index(objects.entities[i]);
+    if (o < 0 || model_->objects()[o].fixture || !objects.poses[i].valid()) continue;
+    StartOverride s;
+    s.object = o;
+    s.position = objects.poses[i].position + Eigen::Vector3d(0, 0, kRestLift);
+    at.push_back(s);
+  }
+  Rng rng(0);
+  scene_->reset(rng, false, at);
+  noise_ = Rng(0);
+  active_.reset();
+  active_index_ = -1;
+  time_ = 0.0;
+  // A rehearsal replays the person's start: no scripted disturbance.
+  std::fill(fired_.begin(), fired_.end(), 1);
+  std::fill(last_status_.begin(), last_status_.end(), Status::Idle);
+  std::fill(started_at_.begin(), started_at_.end(), std::nan(""));
+  rehearsing_ = true;
+  return true;
 }
 
 PoseFrame SimTabletop::observe(const std::vector<std::string>& entities) const {
@@ -230,7 +256,7 @@ PoseFrame SimTabletop::observe(const std::vector<std::string>& entities) const {
     } else {
       continue;  // not in this world: reported missing (NaN), never zero
     }
-    if (observation_noise_ > 0) p.position += noise_.normal3(observation_noise_);
+    if (observation_noise_ > 0 && !rehearsing_) p.position += noise_.normal3(observation_noise_);
   }
   return frame;
 }

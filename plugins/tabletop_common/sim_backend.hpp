@@ -46,6 +46,12 @@ class SimTabletop : public Backend {
 
   void bind_actions(const std::vector<ActionSpec>& actions) override;
   void reset(std::uint64_t seed) override;
+  /// The objects at the given positions (lifted by kRestLift, then settled
+  /// onto what is below them), orientations as the world's; no disturbance
+  /// fires at the start and observations carry no noise (a planning copy).
+  bool reset_to(const PoseFrame& objects) override;
+  /// A tracked rest position can lie a few millimetres inside its support.
+  static constexpr double kRestLift = 0.01;
   PoseFrame observe(const std::vector<std::string>& entities) const override;
   Status start(int action) override;
   Status update(int action) override;
@@ -75,6 +81,7 @@ class SimTabletop : public Backend {
   bool randomize_start_ = true;
   std::vector<StartOverride> start_;
   double observation_noise_ = 0.0;
+  bool rehearsing_ = false;  // reset_to: a planning copy, exact observations
   std::vector<Disturbance> disturbances_;
   std::vector<char> fired_;
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "ilbert/feature_series.hpp"
+#include "ilbert/pose_track.hpp"
 #include "ilbert/range.hpp"
 #include "ilbert/segment.hpp"
 
@@ -48,6 +49,16 @@ struct Demonstration {
   std::string id;  // e.g. "p03_d2"
   FeatureSeries features;
   Segmentation segments;
+  /// Where the entities rested before the first action (per entity the
+  /// median of its first valid positions; rest_poses): the rehearsal
+  /// replays the demonstration from there. Empty if unknown.
+  PoseFrame start;
 };
+
+/// The entities' rest poses at the start of `track`: per entity, the median
+/// position (per axis) of its valid poses among the first `frames` frames
+/// and the orientation of the first of them; an entity never seen there
+/// keeps a NaN position.
+PoseFrame rest_poses(const PoseTrack& track, int frames = 15);
 
 }  // namespace ilbert

@@ -27,6 +27,17 @@ class Backend : public Plugin {
   /// Starts a new episode: draws the start state from `seed`.
   virtual void reset(std::uint64_t seed) = 0;
 
+  /// Starts a new episode in a given state: the movable objects of `objects`
+  /// (entities with a valid pose) where it says, everything else as reset()
+  /// puts it, the robot at its home. For the rehearsal before planning
+  /// (rehearsal.hpp): a simulator, or a robot's planning copy, replays a
+  /// demonstration from where the person started it. Returns false if this
+  /// backend cannot set up a state (a real robot): nothing is rehearsed.
+  virtual bool reset_to(const PoseFrame& objects) {
+    (void)objects;
+    return false;
+  }
+
   /// Current poses of `entities` (the pipeline's order).
   virtual PoseFrame observe(const std::vector<std::string>& entities) const = 0;
 

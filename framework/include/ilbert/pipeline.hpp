@@ -115,6 +115,9 @@ struct ExecutionSpec {
   ConditionSet success;                       // ground-truth check of task success (feature ranges)
   std::vector<std::string> success_features;  // names, parallel to success
   std::vector<SafetyGuard> safety;            // checked before every tick
+  /// Learning replays the demonstrations with the backend's primitives and
+  /// widens the conditions to the robot's values (rehearsal.hpp).
+  bool rehearse = true;
 };
 
 struct Pipeline {

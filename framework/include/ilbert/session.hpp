@@ -22,6 +22,7 @@
 #include "ilbert/plugin_registry.hpp"
 #include "ilbert/progress.hpp"
 #include "ilbert/recording.hpp"
+#include "ilbert/rehearsal.hpp"
 #include "ilbert/segmenter.hpp"
 #include "ilbert/teacher.hpp"
 #include "ilbert/world.hpp"
@@ -38,6 +39,8 @@ struct LearnedModel {
   /// The pipeline's execution.safety (learn and load_model copy them): bt.xml
   /// carries them at its root. The runtime checks the pipeline's own.
   std::vector<SafetyGuard> safety;
+  /// What learn's rehearsal widened (not saved: the ranges are).
+  RehearsalReport rehearsal;
 };
 
 /// Model folder format version (conditions.yaml `ilbert_model:`).

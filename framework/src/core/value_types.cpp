@@ -110,4 +110,27 @@ const char* status_name(Status s) {
   return "?";
 }
 
+PoseFrame rest_poses(const PoseTrack& track, int frames) {
+  PoseFrame out;
+  out.entities = track.entities;
+  out.poses.resize(track.entities.size());
+  const int n = std::min(frames, track.frames());
+  for (int e = 0; e < static_cast<int>(track.entities.size()); ++e) {
+    std::vector<double> axis[3];
+    for (int f = 0; f < n; ++f) {
+      const Pose p = track.pose(f, e);
+      if (!p.valid()) continue;
+      if (axis[0].empty()) out.poses[e].orientation = p.orientation;
+      for (int k = 0; k < 3; ++k) axis[k].push_back(p.position[k]);
+    }
+    if (axis[0].empty()) continue;
+    for (int k = 0; k < 3; ++k) {
+      auto mid = axis[k].begin() + static_cast<long>(axis[k].size() / 2);
+      std::nth_element(axis[k].begin(), mid, axis[k].end());
+      out.poses[e].position[k] = *mid;
+    }
+  }
+  return out;
+}
+
 }  // namespace ilbert

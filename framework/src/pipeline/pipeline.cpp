@@ -316,6 +316,7 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
   if (const auto& e = root["execution"]) {
     if (e["tick_hz"]) p.execution.tick_hz = e["tick_hz"].as<double>();
     if (e["max_ticks"]) p.execution.max_ticks = e["max_ticks"].as<int>();
+    if (e["rehearse"]) p.execution.rehearse = e["rehearse"].as<bool>();
     for (const auto& s : e["success"]) {
       std::string f = s["feature"].as<std::string>();
       int idx = p.feature_index(f);

@@ -22,6 +22,24 @@ std::string fmt(double v) {
 
 }  // namespace
 
+std::string Refiner::Run::exchange_key(const RefinementRecord& rec) const {
+  std::string key = rec.failure + "|" + rec.action + "|" + rec.failed_feature;
+  for (const auto& qa : dialogue_so_far) key += "|" + qa.second;
+  return key;
+}
+
+bool Refiner::Run::repeated(const RefinementRecord& rec) const {
+  const auto it = repeats.find(exchange_key(rec));
+  return it != repeats.end() && it->second >= 2;
+}
+
+void Refiner::Run::count_exchange(const RefinementRecord& rec) {
+  if (!rec.changes.empty() || !rec.added_actions.empty())
+    repeats.clear();
+  else
+    ++repeats[exchange_key(rec)];
+}
+
 void Refiner::Run::note(RefinementRecord& rec, const std::string& q, const std::string& said) {
   rec.dialogue.emplace_back(q, said);
   dialogue_so_far.emplace_back(q, said);
@@ -294,7 +312,19 @@ bool Refiner::Run::resolve_failure(const TickReport& rep, int last_succeeded) {
       commit(rec);
       return true;
     }
-    return run_again(last_succeeded, rec);
+    if (!repeated(rec)) return run_again(last_succeeded, rec);
+    // Running it again twice changed nothing: what should run instead?
+    Answer pick = ask(choose("I ran " + name +
+                                 " again twice and the result stays the same. "
+                                 "Which action should I perform now?",
+                             ""),
+                      rec);
+    if (pick.action == kTaskDone) return finish_task(rec);
+    const int b = model.model.action_index(pick.action);
+    if (b >= 0 && b != last_succeeded && !repeated(rec) && send_tick_to(b, rec)) return true;
+    stopped = "stopped: running " + name +
+              " again changed nothing, and no other action could be reached from here";
+    return false;
   }
   if (rep.failed_condition < 0) return false;
   const NodeId failed = rep.failed_condition;
@@ -335,6 +365,17 @@ bool Refiner::Run::resolve_failure(const TickReport& rep, int last_succeeded) {
     Answer pick = ask(choose("Which action should I perform instead?", ""), rec);
     if (pick.action == kTaskDone) return finish();
     const int b = model.model.action_index(pick.action);
+    // The same answer twice already changed nothing: a demonstration instead.
+    if (repeated(rec)) {
+      rec.failure = "unseen_state";
+      if (extend(failed, a, rec)) {
+        commit(rec);
+        return true;
+      }
+      stopped = "stopped: the answer '" + pick.action + "' to the same question changed nothing " +
+                "twice, and no demonstration could be learned from here";
+      return false;
+    }
     if (b >= 0 && !refine::runs_action(model.tree, model.tree.root, b) && grow_here(failed, rec)) {
       commit(rec);
       return true;
@@ -375,6 +416,7 @@ bool Refiner::Run::finish_task(RefinementRecord& rec) {
 
 bool Refiner::Run::run_again(int action, RefinementRecord& rec) {
   rec.resolution = "retry";
+  count_exchange(rec);
   self.store_.commit(rec);
   report.records.push_back(self.store_.history().back());
   answers.committed(dialogue, report.records.back().revision);
@@ -450,6 +492,11 @@ bool Refiner::Run::resolve_livelock(const refine::TakingTurns::Return& back, int
   // Going back to A is right: no range says otherwise, the run cannot be
   // helped by a change (reported as unresolved).
   if (b < 0 || b == a) return false;
+  if (repeated(rec)) {
+    stopped = "stopped in a livelock: the answer '" + pick.action +
+              "' to the same question changed nothing twice";
+    return false;
+  }
   return send_tick_to(b, rec);
 }
 

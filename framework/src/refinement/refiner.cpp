@@ -124,6 +124,7 @@ void Refiner::Run::commit(RefinementRecord rec) {
     if (const ActionModel* now = model.model.find_action(a.name)) a = *now;
   if (!rec.tree_after_xml.empty())
     rec.tree_after_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
+  count_exchange(rec);
   self.store_.commit(rec);
   report.records.push_back(self.store_.history().back());
   answers.committed(dialogue, report.records.back().revision);
@@ -278,7 +279,9 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
     stop_on_fault(*run.executor, *run.runner, *run.world, fault, run.values, run.report.execution);
     return std::move(run.report);
   }
-  if (status == Status::Failure)
+  if (!run.stopped.empty())
+    run.report.execution.failure = run.stopped;
+  else if (status == Status::Failure)
     run.report.execution.failure =
         describe_failure(*run.executor, last, run.values, run.model.model);
   else if (status == Status::Running && !run.report.unresolved.empty())

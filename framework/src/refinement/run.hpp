@@ -3,6 +3,7 @@
 // Kernel-private.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -215,6 +216,20 @@ struct Refiner::Run {
 
   /// "No, it did not succeed": run the action again outside the tree.
   bool retry(int action);
+
+  /// Exchanges that changed no range (a retry, a grow with known actions):
+  /// how often each (failure, action, feature, answers) was given since the
+  /// model's ranges last changed. The third time the dialogue escalates
+  /// instead (a demonstration, then stopping with a message) so that one
+  /// question never repeats without end (docs/refinement.md).
+  std::map<std::string, int> repeats;
+  std::string exchange_key(const RefinementRecord& rec) const;
+  /// True if this exchange already changed nothing twice.
+  bool repeated(const RefinementRecord& rec) const;
+  /// A committed record: counts it if it changed no range, else clears.
+  void count_exchange(const RefinementRecord& rec);
+  /// Why the run stopped when escalation could not help (the report's failure).
+  std::string stopped;
 };
 
 }  // namespace ilbert

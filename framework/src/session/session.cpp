@@ -6,7 +6,9 @@
 #include <cmath>
 #include <sstream>
 
+#include "ilbert/bt_export.hpp"
 #include "ilbert/features.hpp"
+#include "ilbert/rehearsal.hpp"
 #include "ilbert/session.hpp"
 #include "session/backend_runner.hpp"
 
@@ -149,6 +151,7 @@ Demonstration Session::prepare(const Recording& recording) {
   d.id = recording.id();
   d.features = conditions.compute(track);
   d.segments = segmenter().segment(classifier.compute(track), recording);
+  d.start = rest_poses(track);
   if (d.segments.empty())
     throw InputError(SourceLocation{recording.dir.string()},
                      "the segmenter found no action in this recording");
@@ -169,6 +172,24 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
   LearnedModel m;
   m.task = pipeline_.task;
   m.model = learner().learn(demos);
+  if (pipeline_.execution.rehearse && pipeline_.stage("backend")) {
+    auto backend = make_backend("");
+    m.rehearsal = rehearse(m.model, demos, pipeline_, world(), *backend);
+    if (!m.rehearsal.supported)
+      spdlog::info(
+          "rehearsal: backend '{}' cannot set up a demonstration's start; the conditions "
+          "keep the demonstrations' values",
+          pipeline_.stage("backend")->plugin);
+    for (const auto& s : m.rehearsal.stopped) spdlog::warn("rehearsal stopped: {}", s);
+    for (const auto& c : m.rehearsal.changes)
+      spdlog::info("rehearsal: {} {} {} [{}, {}] -> [{}, {}] (the robot's value {} in {})",
+                   c.action.empty() ? "goal" : c.action, c.side, c.feature,
+                   format_double(c.before.lo), format_double(c.before.hi),
+                   format_double(c.after.lo), format_double(c.after.hi), format_double(c.value),
+                   c.demo);
+    // Alg. 1's adjacency step again, as after every change of the ranges.
+    if (!m.rehearsal.changes.empty()) learner().adapt_adjacent(m.model);
+  }
   m.tree = planner().build(m.model);
   m.safety = pipeline_.execution.safety;
   return m;

@@ -1,0 +1,284 @@
+// The rehearsal (rehearsal.hpp, docs/algorithms.md "The rehearsal").
+#include "ilbert/rehearsal.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <tuple>
+
+#include "ilbert/bt_export.hpp"
+#include "ilbert/features.hpp"
+#include "ilbert/session.hpp"
+#include "session/backend_runner.hpp"
+
+namespace ilbert {
+
+namespace {
+
+// What the robot's replay of one demonstration showed for one action.
+struct Sample {
+  std::size_t demo = 0;
+  std::vector<std::vector<double>> during;  // from its start to the primitive's end
+  std::vector<double> end;                  // after the world settled
+};
+
+struct Replay {
+  std::vector<std::vector<Sample>> per_action;                      // model action -> samples
+  std::vector<std::pair<std::size_t, std::vector<double>>> finals;  // completed replays
+};
+
+bool below(const Range& a, const Range& b) { return a.hi < b.lo; }
+
+// Widens `r` to hold `v` with Alg. 3's margin epsilon |v| beyond it, or
+// `margin` of the new width where that is more (a value near 0), inside
+// `domain`.
+Range widened(const Range& r, double v, double epsilon, double margin, const Range& domain) {
+  Range out{std::min(r.lo, v), std::max(r.hi, v)};
+  const double beyond = std::max(epsilon * std::abs(v), margin * out.width());
+  if (v < r.lo) out.lo = std::max(v - beyond, std::min(domain.lo, v));
+  if (v > r.hi) out.hi = std::min(v + beyond, std::max(domain.hi, v));
+  return out;
+}
+
+// Cuts `other` back so it no longer overlaps `kept` (it keeps its part on
+// its own side); false if nothing of it would be left.
+bool give_way(Range& other, const Range& kept, bool other_below) {
+  if (!other.overlaps(kept)) return true;
+  Range cut = other;
+  if (other_below)
+    cut.hi = std::nextafter(kept.lo, -INFINITY);
+  else
+    cut.lo = std::nextafter(kept.hi, INFINITY);
+  if (cut.lo > cut.hi) return false;
+  other = cut;
+  return true;
+}
+
+}  // namespace
+
+std::vector<std::string> intended_sequence(const std::vector<std::string>& shown) {
+  std::vector<std::string> out;
+  for (const auto& a : shown) {
+    const auto again = std::find(out.begin(), out.end(), a);
+    if (again != out.end())
+      out.erase(again + 1, out.end());
+    else
+      out.push_back(a);
+  }
+  return out;
+}
+
+namespace {
+
+class Rehearsal {
+ public:
+  Rehearsal(TaskModel& model, const std::vector<Demonstration>& demos, const Pipeline& pipeline,
+            const World* world, Backend& backend, const RehearsalOptions& options)
+      : model_(model),
+        demos_(demos),
+        pipeline_(pipeline),
+        world_(world),
+        backend_(backend),
+        options_(options) {
+    for (const auto& name : model_.features) {
+      const int i = pipeline_.feature_index(name);
+      domains_.push_back(i >= 0 ? feature_domain(pipeline_.features[static_cast<std::size_t>(i)])
+                                : Range{});
+    }
+  }
+
+  RehearsalReport run() {
+    Replay replay = replay_all();
+    if (!report_.supported) return report_;
+    const TaskModel before = model_;
+    adapt_posts(replay);
+    adapt_pres(replay);
+    adapt_goal(replay);
+    keep_chains(before);
+    return report_;
+  }
+
+ private:
+  Replay replay_all() {
+    Replay out;
+    out.per_action.resize(model_.actions.size());
+    for (std::size_t d = 0; d < demos_.size(); ++d) {
+      const Demonstration& demo = demos_[d];
+      if (demo.start.entities.empty()) continue;
+      if (!backend_.reset_to(demo.start)) return out;  // report_.supported stays false
+      report_.supported = true;
+      replay_one(d, out);
+    }
+    return out;
+  }
+
+  void replay_one(std::size_t d, Replay& out) {
+    const Demonstration& demo = demos_[d];
+    std::vector<std::string> shown;
+    for (const auto& s : demo.segments)
+      if (model_.action_index(s.action) >= 0 && (shown.empty() || shown.back() != s.action))
+        shown.push_back(s.action);
+    ExecutionWorld world(pipeline_, world_, model_, backend_);
+    std::vector<double> values(world.features.size());
+    world.observe(values, true);
+    for (const auto& name : intended_sequence(shown)) {
+      const int a = model_.action_index(name);
+      const int b = world.to_backend[static_cast<std::size_t>(a)];
+      const ActionSpec& spec = pipeline_.actions[static_cast<std::size_t>(b)];
+      const double limit = spec.timeout.value_or(options_.max_action_s);
+      Sample sample;
+      sample.demo = d;
+      sample.during.push_back(values);
+      const double t0 = backend_.time();
+      Status status = backend_.start(b);
+      while (status == Status::Running && backend_.time() - t0 <= limit) {
+        backend_.step(world.dt);
+        world.observe(values, true);
+        sample.during.push_back(values);
+        status = backend_.update(b);
+      }
+      if (status != Status::Success) {
+        if (status == Status::Running) backend_.halt(b);
+        report_.stopped.push_back(demo.id + ": " + name +
+                                  (status == Status::Running ? " ran past " : " failed after ") +
+                                  format_double(backend_.time() - t0) + " s");
+        return;
+      }
+      // The tree reads a post-condition until the root has failed for
+      // settle_ticks (an object still falling): the value after that.
+      for (long t = 0; t < world.settle_ticks(); ++t) {
+        backend_.step(world.dt);
+        world.observe(values, true);
+      }
+      sample.end = values;
+      out.per_action[static_cast<std::size_t>(a)].push_back(std::move(sample));
+    }
+    ++report_.rehearsed;
+    out.finals.emplace_back(d, values);
+  }
+
+  // Widens `c` (of action `a`, side `side`) to hold `v`; `other` (the same
+  // action's range on the other side, may be null) gives way.
+  void widen(Condition& c, Range* other, double v, const std::string& action,
+             const std::string& side, std::size_t demo) {
+    if (std::isnan(v) || c.range.contains(v)) return;
+    const Range was = c.range;
+    const Range next = widened(c.range, v, options_.epsilon, options_.margin, domains_[c.feature]);
+    if (other) {
+      Range o = *other;
+      if (!give_way(o, next, below(o, was))) return;  // it would swallow the other side
+      *other = o;
+    }
+    c.range = next;
+    record(action, side, c.feature, was, next, v, demos_[demo].id);
+  }
+
+  void record(const std::string& action, const std::string& side, int feature, const Range& was,
+              const Range& now, double v, const std::string& demo) {
+    const std::string& name = model_.features[static_cast<std::size_t>(feature)];
+    for (auto& ch : report_.changes)
+      if (ch.action == action && ch.side == side && ch.feature == name) {
+        ch.after = now;
+        ch.value = v;
+        return;
+      }
+    report_.changes.push_back(RehearsalChange{action, side, name, was, now, v, demo});
+  }
+
+  void adapt_posts(const Replay& r) {
+    for (std::size_t a = 0; a < model_.actions.size(); ++a) {
+      ActionModel& act = model_.actions[a];
+      for (auto& c : act.post) {
+        Condition* pre = find_condition(act.pre, c.feature);
+        for (const auto& s : r.per_action[a])
+          widen(c, pre ? &pre->range : nullptr, s.end[static_cast<std::size_t>(c.feature)],
+                act.name, "post", s.demo);
+      }
+    }
+  }
+
+  // While an action runs its guard is checked (guard_range): the robot's
+  // values along its own motion must pass it. A value beyond the post range
+  // (the far side from the pre range) belongs to the post range.
+  void adapt_pres(const Replay& r) {
+    for (std::size_t a = 0; a < model_.actions.size(); ++a) {
+      ActionModel& act = model_.actions[a];
+      for (auto& c : act.pre) {
+        for (const auto& s : r.per_action[a])
+          for (const auto& frame : s.during) {
+            const double v = frame[static_cast<std::size_t>(c.feature)];
+            if (std::isnan(v) || guard_range(act, c).contains(v)) continue;
+            Condition* post = find_condition(act.post, c.feature);
+            const bool past_post =
+                post && (below(c.range, post->range) ? v > post->range.hi : v < post->range.lo);
+            if (past_post)
+              widen(*post, &c.range, v, act.name, "post", s.demo);
+            else
+              widen(c, post ? &post->range : nullptr, v, act.name, "pre", s.demo);
+          }
+      }
+    }
+  }
+
+  void adapt_goal(const Replay& r) {
+    for (auto& g : model_.goal)
+      for (const auto& [d, values] : r.finals)
+        widen(g, nullptr, values[static_cast<std::size_t>(g.feature)], "", "goal", d);
+  }
+
+  // A condition that held an action's old post range (G, another action's
+  // pre-condition: the planner's achiever, Alg. 2) holds its new one.
+  void keep_chains(const TaskModel& before) {
+    for (std::size_t a = 0; a < model_.actions.size(); ++a) {
+      for (const auto& c : model_.actions[a].post) {
+        const Condition* old = find_condition(before.actions[a].post, c.feature);
+        if (!old || old->range == c.range) continue;
+        auto hull = [&](Condition& x, const Condition* x_before, const std::string& action,
+                        const std::string& side) {
+          if (!x_before || x.feature != c.feature) return;
+          if (!(old->range.lo >= x_before->range.lo && old->range.hi <= x_before->range.hi)) return;
+          const Range was = x.range;
+          x.range = Range{std::min(x.range.lo, c.range.lo), std::max(x.range.hi, c.range.hi)};
+          if (!(x.range == was))
+            record(action, side, x.feature, was, x.range, NAN,
+                   "(holds " + model_.actions[a].name + "'s post)");
+        };
+        for (std::size_t g = 0; g < model_.goal.size(); ++g)
+          hull(model_.goal[g], find_condition(before.goal, model_.goal[g].feature), "", "goal");
+        for (std::size_t b = 0; b < model_.actions.size(); ++b) {
+          if (b == a) continue;
+          ActionModel& next = model_.actions[b];
+          for (auto& p : next.pre) {
+            const Condition* p_before = find_condition(before.actions[b].pre, p.feature);
+            const Range was = p.range;
+            hull(p, p_before, next.name, "pre");
+            // The pre range grew towards next's own post range: that gives way.
+            if (Condition* post = find_condition(next.post, p.feature); post && !(p.range == was))
+              give_way(post->range, p.range, below(post->range, was));
+          }
+        }
+      }
+    }
+  }
+
+  TaskModel& model_;
+  const std::vector<Demonstration>& demos_;
+  const Pipeline& pipeline_;
+  const World* world_;
+  Backend& backend_;
+  RehearsalOptions options_;
+  std::vector<Range> domains_;
+  RehearsalReport report_;
+};
+
+}  // namespace
+
+RehearsalReport rehearse(TaskModel& model, const std::vector<Demonstration>& demos,
+                         const Pipeline& pipeline, const World* world, Backend& backend,
+                         const RehearsalOptions& options) {
+  return Rehearsal(model, demos, pipeline, world, backend, options).run();
+}
+
+}  // namespace ilbert
