@@ -195,7 +195,9 @@ TEST_CASE("a conflict is resolved by moving the conflicting subtree left", "[bac
 }
 
 TEST_CASE("an unresolvable conflict and an unreachable condition are reported", "[backchaining]") {
-  Backchainer planner;
+  PlannerParams strict;
+  strict.gaps = false;  // an unreachable condition is an error, not a gap
+  Backchainer planner(strict);
   CHECK_THROWS_AS(planner.build(conflict_model(true)), PlanningError);
   CHECK_THROWS_WITH(planner.build(conflict_model(true)), Catch::Contains("conflict"));
 
@@ -223,6 +225,41 @@ TEST_CASE("an unresolvable conflict and an unreachable condition are reported", 
       planner.build(self),
       Catch::Contains("no action achieves 'A'") &&
           Catch::Contains("set_a -> [0.9, 1.1] (its subtree encloses this condition)"));
+}
+
+TEST_CASE("a step no demonstration shows stays in the tree as a gap the run asks about",
+          "[backchaining]") {
+  // B needs C in [5, 6], which no action achieves (a person who started
+  // with it done): by default the tree keeps the check and the
+  // self-simulation takes it as met, so the rest is still planned.
+  TaskModel m = conflict_model(false);
+  m.features.push_back("C");
+  m.actions[1].pre.push_back({2, Range{5, 6}});
+  m.starts[0].push_back({2, Range{0, 0}});
+  Backchainer planner;
+  const BehaviorTree tree = planner.build(m);
+  REQUIRE(planner.stats().gaps.size() == 1);
+  CHECK_THAT(planner.stats().gaps[0], Catch::Contains("no action achieves 'C' in [5, 6]"));
+  bool checks_c = false;
+  for (const auto& n : tree.nodes)
+    checks_c = checks_c || (n.kind == NodeKind::RangeCondition && n.feature == "C");
+  CHECK(checks_c);
+  // Every action is planned: the gap did not cut the chain.
+  for (std::size_t a = 0; a < m.actions.size(); ++a) {
+    bool found = false;
+    for (const auto& n : tree.nodes)
+      found = found || (n.kind == NodeKind::Action && n.action == static_cast<int>(a));
+    CHECK(found);
+  }
+  // Ticked where C is not met, the tree fails at that check (and a run
+  // asks); where a person left it met, it runs to the goal.
+  ModelWorld unmet(m, {0.0, 0.0, 0.0});
+  CHECK(run(tree, unmet) != Status::Success);
+  ModelWorld met(m, {0.0, 0.0, 5.5});
+  CHECK(run(tree, met) == Status::Success);
+  PlannerParams strict;
+  strict.gaps = false;
+  CHECK_THROWS_WITH(Backchainer(strict).build(m), Catch::Contains("no action achieves 'C'"));
 }
 
 TEST_CASE("a conflict whose breaker sits two levels deep moves up two levels, then left",

@@ -1,0 +1,139 @@
+// The rehearsal before planning (rehearsal.hpp, issue 24): the robot replays
+// people's demonstrations with its own primitives and the conditions widen to
+// its values; and the dialogue never repeats an exchange that changed nothing
+// more than twice.
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "ilbert/rehearsal.hpp"
+#include "support/test_util.hpp"
+
+using namespace ilbert;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string slurp(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// tower.yaml with `rehearse: false` beside the shipped world.
+fs::path tower_without_rehearsal(const test::TempDir& dir) {
+  const fs::path src = test::source_dir() / "pipelines";
+  fs::create_directories(dir / "worlds");
+  fs::copy_file(src / "worlds" / "tabletop_tower.yaml", dir / "worlds" / "tabletop_tower.yaml");
+  std::string text = slurp(src / "tower.yaml");
+  const std::string at = "execution:\n";
+  const auto pos = text.find(at);
+  REQUIRE(pos != std::string::npos);
+  text.insert(pos + at.size(), "  rehearse: false\n");
+  test::write_text(dir / "tower.yaml", text);
+  return dir / "tower.yaml";
+}
+
+}  // namespace
+
+TEST_CASE("an action shown again cuts the intended sequence back to its first showing",
+          "[rehearsal]") {
+  using V = std::vector<std::string>;
+  CHECK(intended_sequence(V{"reach", "grasp", "carry"}) == V{"reach", "grasp", "carry"});
+  // A missed grasp, shown anew: reach, grasp, reach, grasp, carry.
+  CHECK(intended_sequence(V{"reach", "grasp", "reach", "grasp", "carry"}) ==
+        V{"reach", "grasp", "carry"});
+  CHECK(intended_sequence(V{"a", "b", "c", "b", "d"}) == V{"a", "b", "d"});
+  CHECK(intended_sequence(V{}).empty());
+}
+
+TEST_CASE("learning from people's demonstrations adapts the ranges to the robot's primitives",
+          "[rehearsal]") {
+  test::TempDir dir("rehearsal");
+  const fs::path tower = test::source_dir() / "pipelines" / "tower.yaml";
+  const auto demos =
+      test::run_cli("demos '" + tower.string() + "' --profile humanlike --seed 3 --out '" +
+                    (dir / "demos").string() + "'");
+  REQUIRE(demos.exit_code == 0);
+
+  const auto with =
+      test::run_cli("learn '" + tower.string() + "' --json --demos '" + (dir / "demos").string() +
+                    "' --out '" + (dir / "with").string() + "'");
+  INFO(with.out << with.err);
+  REQUIRE(with.exit_code == 0);
+  const auto j = nlohmann::json::parse(with.out);
+  const auto& r = j["rehearsal"];
+  CHECK(r["supported"] == true);
+  CHECK(r["rehearsed"] == 3);
+  REQUIRE(!r["adapted"].empty());
+  bool open_gripper = false;
+  for (const auto& c : r["adapted"]) {
+    INFO(c.dump());
+    const double blo = c["before"][0], bhi = c["before"][1];
+    const double alo = c["after"][0], ahi = c["after"][1];
+    CHECK(alo <= blo);  // only ever widened
+    CHECK(ahi >= bhi);
+    CHECK((alo < blo || ahi > bhi));
+    if (!c["robot_value"].is_null()) {
+      const double v = c["robot_value"];
+      CHECK(v >= alo);
+      CHECK(v <= ahi);
+      CHECK((v < blo || v > bhi));  // the robot's value was outside before
+      // The robot's open gripper reads 0.14, wider than this person's hand.
+      if (c["feature"] == "dis_fingers" && std::abs(v - 0.14) < 1e-6) open_gripper = true;
+    }
+  }
+  CHECK(open_gripper);
+
+  // Without the rehearsal the same demonstrations leave the ranges at the
+  // person's values.
+  const fs::path plain = tower_without_rehearsal(dir);
+  const auto without =
+      test::run_cli("learn '" + plain.string() + "' --json --demos '" + (dir / "demos").string() +
+                    "' --out '" + (dir / "without").string() + "'");
+  INFO(without.out << without.err);
+  REQUIRE(without.exit_code == 0);
+  const auto k = nlohmann::json::parse(without.out);
+  CHECK(k["rehearsal"]["adapted"].empty());
+  CHECK(slurp(dir / "with" / "conditions.yaml") != slurp(dir / "without" / "conditions.yaml"));
+}
+
+TEST_CASE("the dialogue never repeats an exchange that changed nothing more than twice",
+          "[rehearsal][refinement]") {
+  // Humanlike runs with the simulated teacher that answered one question the
+  // same way 40 times before (a retry that changes nothing, a grow that adds
+  // nothing): each exchange without a change of the ranges may come at most
+  // twice before the engine escalates.
+  const std::vector<std::pair<std::string, std::string>> runs{
+      {"sort", "2"}, {"sort", "6"}, {"tower", "2"}, {"clear_table", "3"}};
+  for (const auto& [task, seed] : runs) {
+    test::TempDir dir("repeats");
+    const fs::path file = test::source_dir() / "pipelines" / (task + ".yaml");
+    const auto r = test::run_cli("run '" + file.string() + "' --profile humanlike --json --seed " +
+                                 seed + " --out '" + dir.path().string() + "'");
+    INFO(task << " seed " << seed << ": " << r.out.substr(0, 400) << r.err.substr(0, 400));
+    REQUIRE((r.exit_code == 0 || r.exit_code == 1));
+    const fs::path history = dir / "model" / "history.jsonl";
+    if (!fs::exists(history)) continue;
+    std::map<std::string, int> repeats;
+    std::istringstream lines(slurp(history));
+    for (std::string line; std::getline(lines, line);) {
+      const auto rec = nlohmann::json::parse(line);
+      if (rec["resolution"] == "undo") continue;
+      const bool changed = !rec["changes"].empty() ||
+                           (rec.contains("added_actions") && !rec["added_actions"].empty());
+      if (changed) {
+        repeats.clear();
+        continue;
+      }
+      std::string key = rec["failure"].get<std::string>() + "|" + rec["action"].get<std::string>() +
+                        "|" + rec["failed_feature"].get<std::string>();
+      for (const auto& qa : rec["dialogue"]) key += "|" + qa["answer"].get<std::string>();
+      INFO(key);
+      CHECK(++repeats[key] <= 2);
+    }
+  }
+}
