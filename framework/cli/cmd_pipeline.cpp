@@ -26,7 +26,8 @@ nlohmann::json model_summary(const LearnedModel& m) {
                        {"after", {c.after.lo, c.after.hi}},
                        {"robot_value",
                         std::isfinite(c.value) ? nlohmann::json(c.value) : nlohmann::json(nullptr)},
-                       {"demonstration", c.demo}});
+                       {"demonstration", c.demo},
+                       {"why", c.why}});
   return {{"actions", actions},
           {"tree_nodes", m.tree.compacted().size()},
           {"demonstrations", m.model.starts.size()},

@@ -74,10 +74,22 @@ TEST_CASE("learning from people's demonstrations adapts the ranges to the robot'
     INFO(c.dump());
     const double blo = c["before"][0], bhi = c["before"][1];
     const double alo = c["after"][0], ahi = c["after"][1];
-    CHECK(alo <= blo);  // only ever widened
+    const std::string why = c["why"];
+    CHECK((alo != blo || ahi != bhi));
+    if (why.find("ends where the robot's primitive ends") != std::string::npos) {
+      // The only narrowing: a post-condition cut back to just past where the
+      // robot's primitive ends, which it still holds.
+      CHECK(c["side"] == "post");
+      if (why == "ends where the robot's primitive ends") CHECK((alo >= blo && ahi <= bhi));
+      const double v = c["robot_value"];
+      CHECK(v >= alo);
+      CHECK(v <= ahi);
+      continue;
+    }
+    CHECK(alo <= blo);  // else only ever widened
     CHECK(ahi >= bhi);
-    CHECK((alo < blo || ahi > bhi));
-    if (!c["robot_value"].is_null()) {
+    if (why == "the robot's value") {
+      REQUIRE(!c["robot_value"].is_null());
       const double v = c["robot_value"];
       CHECK(v >= alo);
       CHECK(v <= ahi);

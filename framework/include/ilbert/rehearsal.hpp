@@ -26,8 +26,13 @@ struct RehearsalChange {
   std::string side;    // "pre", "post" or "goal"
   std::string feature;
   Range before, after;
-  double value = 0;  // the robot's value that was outside
+  double value = 0;  // the robot's value that was outside (NaN: a consequence)
   std::string demo;  // the demonstration whose replay showed it
+  /// "the robot's value" (widened to it); "ends where the robot's primitive
+  /// ends" (the side the robot's motion comes from cut back, so a reactive
+  /// tree does not halt the action before its primitive is done); "holds
+  /// A's post" (widened with the post-condition of A it held).
+  std::string why;
 };
 
 struct RehearsalReport {
@@ -61,7 +66,10 @@ std::vector<std::string> intended_sequence(const std::vector<std::string>& shown
 /// action). Every condition that held a widened post-condition before holds
 /// it after (G, the next actions' pre-conditions), so the planner still
 /// chains the same achievers; a widening never makes an action's pre- and
-/// post-condition overlap (the other range gives way). `backend` must have
+/// post-condition overlap (the other range gives way). A post-condition
+/// that holds along the robot's motion before its primitive ends is cut back
+/// on the side the motion comes from, just past where the primitive ends
+/// (the only narrowing). `backend` must have
 /// its actions bound. Without start poses or a backend that cannot set up a
 /// state, nothing changes (supported = false).
 RehearsalReport rehearse(TaskModel& model, const std::vector<Demonstration>& demos,

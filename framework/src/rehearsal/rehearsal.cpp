@@ -94,6 +94,7 @@ class Rehearsal {
     if (!report_.supported) return report_;
     const TaskModel before = model_;
     adapt_posts(replay);
+    end_where_the_robot_ends(replay);
     adapt_pres(replay);
     adapt_goal(replay);
     keep_chains(before);
@@ -172,19 +173,20 @@ class Rehearsal {
       *other = o;
     }
     c.range = next;
-    record(action, side, c.feature, was, next, v, demos_[demo].id);
+    record(action, side, c.feature, was, next, v, demos_[demo].id, "the robot's value");
   }
 
   void record(const std::string& action, const std::string& side, int feature, const Range& was,
-              const Range& now, double v, const std::string& demo) {
+              const Range& now, double v, const std::string& demo, const std::string& why) {
     const std::string& name = model_.features[static_cast<std::size_t>(feature)];
     for (auto& ch : report_.changes)
       if (ch.action == action && ch.side == side && ch.feature == name) {
         ch.after = now;
         ch.value = v;
+        if (ch.why.find(why) == std::string::npos) ch.why += "; " + why;
         return;
       }
-    report_.changes.push_back(RehearsalChange{action, side, name, was, now, v, demo});
+    report_.changes.push_back(RehearsalChange{action, side, name, was, now, v, demo, why});
   }
 
   void adapt_posts(const Replay& r) {
@@ -195,6 +197,47 @@ class Rehearsal {
         for (const auto& s : r.per_action[a])
           widen(c, pre ? &pre->range : nullptr, s.end[static_cast<std::size_t>(c.feature)],
                 act.name, "post", s.demo);
+      }
+    }
+  }
+
+  // A reactive tree halts an action as soon as its post-condition holds. A
+  // person's range can hold along the robot's motion before its primitive
+  // is done (the closing fingers pass the person's closed hand before they
+  // touch the object: the grasp would be halted holding nothing). The side
+  // of such a range that the robot's motion comes from ends just past where
+  // the robot's primitive ends.
+  void end_where_the_robot_ends(const Replay& r) {
+    for (std::size_t a = 0; a < model_.actions.size(); ++a) {
+      ActionModel& act = model_.actions[a];
+      if (act.post.empty()) continue;
+      for (const auto& s : r.per_action[a]) {
+        for (int round = 0; round < 8; ++round) {
+          std::size_t early = s.during.size();
+          for (std::size_t k = 0; k + 1 < s.during.size(); ++k)
+            if (holds(act.post, s.during[k].data())) {
+              early = k;
+              break;
+            }
+          if (early == s.during.size()) break;
+          bool cut = false;
+          for (auto& c : act.post) {
+            const std::size_t f = static_cast<std::size_t>(c.feature);
+            const double x = s.during[early][f], e = s.end[f];
+            if (std::isnan(x) || std::isnan(e) || std::abs(x - e) <= 1e-9 * (1 + std::abs(e)))
+              continue;
+            const double bound = e + 0.1 * (x - e);
+            const Range was = c.range;
+            if (x > e && c.range.hi > bound && bound >= c.range.lo) c.range.hi = bound;
+            if (x < e && c.range.lo < bound && bound <= c.range.hi) c.range.lo = bound;
+            if (!(c.range == was)) {
+              cut = true;
+              record(act.name, "post", c.feature, was, c.range, e, demos_[s.demo].id,
+                     "ends where the robot's primitive ends");
+            }
+          }
+          if (!cut) break;
+        }
       }
     }
   }
@@ -242,8 +285,8 @@ class Rehearsal {
           const Range was = x.range;
           x.range = Range{std::min(x.range.lo, c.range.lo), std::max(x.range.hi, c.range.hi)};
           if (!(x.range == was))
-            record(action, side, x.feature, was, x.range, NAN,
-                   "(holds " + model_.actions[a].name + "'s post)");
+            record(action, side, x.feature, was, x.range, std::nan(""), demos_.front().id,
+                   "holds " + model_.actions[a].name + "'s post");
         };
         for (std::size_t g = 0; g < model_.goal.size(); ++g)
           hull(model_.goal[g], find_condition(before.goal, model_.goal[g].feature), "", "goal");
