@@ -95,7 +95,7 @@ stages:
   segmenter:
     plugin: opencv_ml_window
     params: {classifier: svm_poly3, model_file: models/trash_disposal_svm_poly3.yml}
-  learner: {plugin: ilbert_conditions, params: {goal: last_action, pre_features: all}}
+  learner: {plugin: ilbert_conditions, params: {goal: last_action, pre_features: all, relevance: paper}}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   # The simulated user of the refinement dialogue (Figure 8B) reads the

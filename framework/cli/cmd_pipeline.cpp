@@ -35,7 +35,25 @@ nlohmann::json model_summary(const LearnedModel& m) {
            {{"supported", m.rehearsal.supported},
             {"rehearsed", m.rehearsal.rehearsed},
             {"stopped", m.rehearsal.stopped},
-            {"adapted", adapted}}}};
+            {"adapted", adapted}}},
+          {"goal_order", m.rehearsal.goal_order},
+          {"dry_run",
+           {{"starts", m.rehearsal.dry_run.starts},
+            {"reached", m.rehearsal.dry_run.reached},
+            {"failures", m.rehearsal.dry_run.failures}}}};
+}
+
+// A learn whose conditions no tree can be planned from still writes them
+// (conditions.yaml, no bt.xml) for inspection; the error says where.
+LearnedModel learn_or_keep_conditions(Session& session, const std::vector<Demonstration>& demos,
+                                      const fs::path& dir) {
+  try {
+    return session.learn(demos);
+  } catch (const UnplannedError& e) {
+    save_conditions(e.model(), dir);
+    throw PlanningError(std::string(e.what()) + "; the learned conditions are in " +
+                        (dir / "conditions.yaml").string());
+  }
 }
 
 std::string human_model(const std::string& task, size_t recordings, const LearnedModel& m) {
@@ -182,7 +200,7 @@ void register_learn(CLI::App& app, Options& opts, std::function<int()>& run) {
                              " demonstrations; the pipeline asks for at least " +
                              std::to_string(session.pipeline().demos_per_participant) +
                              " (demonstrations.per_participant)");
-      LearnedModel m = session.learn(session.prepare_all(recordings));
+      LearnedModel m = learn_or_keep_conditions(session, session.prepare_all(recordings), a->out);
       save_model(m, a->out);
       nlohmann::json j = model_summary(m);
       j["ok"] = true;
@@ -295,7 +313,8 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
       req.seed = a->seed;
       req.profile = a->profile;
       auto recordings = session.make_demos(req);
-      LearnedModel m = session.learn(session.prepare_all(recordings));
+      LearnedModel m =
+          learn_or_keep_conditions(session, session.prepare_all(recordings), out / "model");
       FolderLock lock(out / "model", a->wait);
       save_model(m, out / "model");
       ExecuteOptions eo;

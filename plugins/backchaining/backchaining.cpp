@@ -410,15 +410,21 @@ void Backchainer::solve(BehaviorTree& t, NodeId top, const TaskModel& m,
   if (starts.empty()) throw PlanningError("no start states S(d) to simulate from");
   for (int iter = 0; iter <= params_.max_iterations; ++iter) {
     bool changed = false;
-    for (const auto& start : starts) {
+    for (std::size_t k = 0; k < starts.size(); ++k) {
       const auto parents = t.parents();
-      Sim sim(t, m, parents, start);
+      Sim sim(t, m, parents, starts[k]);
       sim.gaps = &gaps_;
       ++stats_.simulations;
       if (sim.eval(t.root) == Status::Success) continue;
+      const std::string from = "self-simulating from start state " + std::to_string(k + 1) +
+                               " of " + std::to_string(starts.size());
       if (sim.failure.condition < 0)
-        throw PlanningError("self-simulation failed without a failing condition");
-      changed = step(t, m, sim.failure);
+        throw PlanningError("self-simulation failed without a failing condition (" + from + ")");
+      try {
+        changed = step(t, m, sim.failure);
+      } catch (const PlanningError& e) {
+        throw PlanningError(std::string(e.what()) + " (" + from + ")");
+      }
       break;
     }
     if (!changed) return;

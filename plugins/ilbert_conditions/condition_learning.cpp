@@ -390,7 +390,8 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
           fr.paper || (params_.relevance == Relevance::PaperOrConsistent && fr.consistent);
       std::optional<Range> start_cluster;
       std::vector<double> blo(group.actions.size(), kInf), bhi(group.actions.size(), -kInf);
-      if (params_.pre_features == PreFeatures::Consistent) {
+      if (params_.pre_features == PreFeatures::Consistent ||
+          (params_.pre_features == PreFeatures::HandAndConsistent && !is_hand_only(f0, model))) {
         // f is a pre-condition of a when a's occurrences start with f in
         // agreement: a feature of an object the action does not touch, or
         // one the action brings to its post-condition from wherever the
@@ -622,6 +623,12 @@ bool ConditionLearning::is_hand(int feature, const TaskModel& model) const {
   return false;
 }
 
+bool ConditionLearning::is_hand_only(int feature, const TaskModel& model) const {
+  for (const auto& fp : features_)
+    if (fp.name == model.features[static_cast<std::size_t>(feature)]) return fp.hand_only;
+  return false;
+}
+
 void ConditionLearning::adapt_adjacent(TaskModel& model) const {
   const int K = static_cast<int>(model.features.size());
   for (const auto& seq : model.sequences) {
@@ -651,7 +658,8 @@ void ConditionLearning::adapt_adjacent(TaskModel& model) const {
         if (Condition* target = find_condition(next->pre, f))
           target->range = hull(target->range, *after);
         else if (params_.adapt_scope == AdaptScope::AllFeatures &&
-                 params_.pre_features == PreFeatures::All)
+                 (params_.pre_features == PreFeatures::All ||
+                  (params_.pre_features == PreFeatures::HandAndConsistent && is_hand_only(f, model))))
           next->pre.push_back(Condition{f, *after});
       }
       std::sort(next->pre.begin(), next->pre.end(),

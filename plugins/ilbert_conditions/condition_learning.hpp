@@ -30,8 +30,8 @@ enum class AdaptScope {
 
 /// Which features become post-conditions.
 enum class Relevance {
-  Paper,              // eq. 6 only (default)
-  PaperOrConsistent,  // eq. 6, or a consistent start/end cluster separation (extension)
+  Paper,              // eq. 6 only, as in the paper
+  PaperOrConsistent,  // eq. 6, or a consistent start/end cluster separation (default)
 };
 
 /// What G is (Alg. 1 and its extension, docs/algorithms.md).
@@ -44,6 +44,12 @@ enum class GoalMode {
 enum class PreFeatures {
   All,         // F_pre(a) = F, as in the paper
   Consistent,  // the features whose values at a's start agree over its occurrences
+  /// The hand's own state (a feature of hand landmarks only, the finger
+  /// distance: what the hand must be like for the action), as in the paper,
+  /// and of the other features those whose start values agree: where the
+  /// objects were put is no condition unless every demonstration agrees on
+  /// it (default).
+  HandAndConsistent,
 };
 
 /// The order of G's conditions, which is the order the planner fixes them in.
@@ -76,7 +82,7 @@ struct LearnerParams {
   /// the action's occurrences, but by at least this much (feature units).
   double scale_floor = 0.05;
   AdaptScope adapt_scope = AdaptScope::AllFeatures;
-  Relevance relevance = Relevance::Paper;
+  Relevance relevance = Relevance::PaperOrConsistent;
   /// Extension: minimum normalised distance between the start and end
   /// cluster means for a consistent change.
   double consistent_min_change = 0.05;
@@ -88,7 +94,7 @@ struct LearnerParams {
   /// (a task whose actions achieve changes below tau, e.g. a 5 mm landing).
   double consistent_min_tau = 0.0;
   GoalMode goal = GoalMode::FinalState;
-  PreFeatures pre_features = PreFeatures::Consistent;
+  PreFeatures pre_features = PreFeatures::HandAndConsistent;
   /// PreFeatures::Consistent: f is in F_pre(a) when its start values over
   /// a's occurrences agree within this (feature units); 0: within tau(f).
   double pre_spread = 0.0;
@@ -115,6 +121,7 @@ struct FeatureParams {
   std::optional<Range> valid;
   Range domain;
   bool hand = false;  // an operand is a hand landmark: never a final-state goal feature
+  bool hand_only = false;  // every operand is a hand landmark: the hand's own state (aperture)
 };
 
 /// One feature's values over one action occurrence, in frame order.
@@ -267,6 +274,7 @@ class ConditionLearning {
   void check_goal_at_start(const std::vector<Demonstration>& demos, const TaskModel& model);
   void check_replays(const std::vector<Demonstration>& demos, const TaskModel& model);
   bool is_hand(int feature, const TaskModel& model) const;
+  bool is_hand_only(int feature, const TaskModel& model) const;
   // eq. 7's range r extended by noise_margin * noise_[f], inside f's domain.
   Range with_margin(const Range& r, int f, const TaskModel& model) const;
   std::vector<double> noise_;  // measured_noise per column, set by learn()

@@ -68,7 +68,10 @@ class IlbertConditions : public ConditionLearner {
     if (params["pre_features"])
       p.pre_features = parse_choice<PreFeatures>(
           params["pre_features"],
-          {{"all", PreFeatures::All}, {"consistent", PreFeatures::Consistent}}, context);
+          {{"all", PreFeatures::All},
+           {"consistent", PreFeatures::Consistent},
+           {"hand_and_consistent", PreFeatures::HandAndConsistent}},
+          context);
     if (params["goal_at_start"])
       p.goal_at_start = parse_choice<GoalAtStart>(
           params["goal_at_start"], {{"error", GoalAtStart::Error}, {"warn", GoalAtStart::Warn}},
@@ -85,10 +88,14 @@ class IlbertConditions : public ConditionLearner {
     if (context.pipeline)
       for (const auto& f : context.pipeline->features) {
         if (!f.for_conditions()) continue;
-        bool hand = false;
-        for (int o : f.operands)
-          hand = hand || (o >= 0 && context.pipeline->entities[static_cast<std::size_t>(o)].hand);
-        features.push_back(FeatureParams{f.name, f.tau, f.valid, feature_domain(f), hand});
+        bool hand = false, hand_only = !f.operands.empty();
+        for (int o : f.operands) {
+          const bool h = o >= 0 && context.pipeline->entities[static_cast<std::size_t>(o)].hand;
+          hand = hand || h;
+          hand_only = hand_only && h;
+        }
+        features.push_back(
+            FeatureParams{f.name, f.tau, f.valid, feature_domain(f), hand, hand_only});
       }
     std::vector<SkillBinding> skills;
     std::vector<FeatureMember> members;
@@ -144,7 +151,7 @@ ILBERT_REGISTER_PLUGIN(IlbertConditions, "ilbert_conditions", "1.0.0", R"json({
     "tau": {"type": "number", "minimum": 0, "default": 0.015, "description": "tau(f): minimum width of an initial range (feature units, m); a feature's own tau in the pipeline overrides it."},
     "tau_exempt": {"type": "array", "items": {"type": "string"}, "default": [], "description": "Features whose ranges are never widened (the paper exempts the finger distance; a feature's tau: 0 in the pipeline does the same)."},
     "goal": {"type": "string", "enum": ["last_action", "final_state"], "default": "final_state", "description": "G: the post-condition of the first demonstration's last action (Alg. 1), or every object feature whose final value is consistent over the demonstrations and differs from the start, with that post-condition's object features (docs/algorithms.md)."},
-    "pre_features": {"type": "string", "enum": ["all", "consistent"], "default": "consistent", "description": "F_pre(a): every feature (the paper), or the features whose values at a's start agree over its occurrences."},
+    "pre_features": {"type": "string", "enum": ["all", "consistent", "hand_and_consistent"], "default": "hand_and_consistent", "description": "F_pre(a): every feature (all: the paper); the features whose values at a's start agree over its occurrences (consistent); or the hand's own state (features of hand landmarks only, the finger distance) as in the paper and of the others those whose start values agree (hand_and_consistent: where the objects were put is no condition unless every demonstration agrees)."},
     "pre_spread": {"type": "number", "minimum": 0, "default": 0, "description": "pre_features consistent: a feature is a pre-condition of an action when its start values over the action's occurrences agree within this (feature units); 0: within the feature's tau."},
     "noise_margin": {"type": "number", "minimum": 0, "default": 2, "description": "Eq. 7's ranges (and G's) reach this many measured noise deviations of the feature beyond the demonstrated extremes, so the noise-free value a robot sees lies inside; 0: eq. 7 as printed (docs/algorithms.md)."},
     "goal_hand": {"type": "boolean", "default": true, "description": "goal final_state: keep the hand conditions of the last action's post-condition in G (false: G is the world's only)."},
@@ -154,7 +161,7 @@ ILBERT_REGISTER_PLUGIN(IlbertConditions, "ilbert_conditions", "1.0.0", R"json({
     "m2_range_fraction": {"type": "number", "minimum": 0, "default": 0.02, "description": "Threshold fraction of the value range for m2_threshold: range_fraction."},
     "scale_floor": {"type": "number", "exclusiveMinimum": 0, "default": 0.05, "description": "m1 and m3 use values divided by the feature's range over the action's occurrences, but at least this (feature units)."},
     "adapt_scope": {"type": "string", "enum": ["all_features", "next_post"], "default": "all_features", "description": "Features of the next action's pre-condition widened by the adjacency step of Alg. 1 (next_post = as printed)."},
-    "relevance": {"type": "string", "enum": ["paper", "paper_or_consistent"], "default": "paper", "description": "Post-condition relevance: eq. 6, or eq. 6 or a consistent start/end cluster separation (extension, docs/algorithms.md)."},
+    "relevance": {"type": "string", "enum": ["paper", "paper_or_consistent"], "default": "paper_or_consistent", "description": "Post-condition relevance: eq. 6 (paper), or eq. 6 or a consistent start/end cluster separation (paper_or_consistent: also a change within a few frames of a long segment, a block landing after the release; docs/algorithms.md)."},
     "consistent_min_change": {"type": "number", "minimum": 0, "default": 0.05, "description": "Extension: minimum normalised distance between start and end cluster means."},
     "consistent_min_tau": {"type": "number", "minimum": 0, "default": 0, "description": "Extension: the start and end cluster means also differ by at least this many tau(f): a classifier's boundary a few frames into the next action's motion is no post-condition; 0: off."},
     "ignore_actions": {"type": "array", "items": {"type": "string"}, "default": ["nothing"], "description": "Segment labels that are not task actions (case-insensitive)."}

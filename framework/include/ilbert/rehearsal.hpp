@@ -35,12 +35,23 @@ struct RehearsalChange {
   std::string why;
 };
 
+/// The learned tree ticked without a teacher from the demonstrations'
+/// starts (dry_run.hpp).
+struct DryRunReport {
+  int starts = 0;                     // demonstrations with a start the backend could set up
+  int reached = 0;                    // of them, runs whose tree returned SUCCESS
+  std::vector<std::string> failures;  // "p01_d2: goal dis_xy_cube_box in [...] failed: ..."
+};
+
 struct RehearsalReport {
   bool supported = false;  // the backend could set up the demonstrations' starts
   int rehearsed = 0;       // demonstrations replayed to their end
   /// Demonstrations whose replay stopped: "p01_d2: grasp_cube failed after 3.1 s".
   std::vector<std::string> stopped;
   std::vector<RehearsalChange> changes;
+  /// The order of G the kept tree was planned with (dry_run.hpp) and its dry run.
+  std::string goal_order = "as learned";
+  DryRunReport dry_run;
 };
 
 struct RehearsalOptions {

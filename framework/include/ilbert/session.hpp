@@ -49,6 +49,21 @@ inline constexpr int kModelVersion = 1;
 /// Writes conditions.yaml, bt.xml, bt.dot and bt.svg into `dir`, each
 /// atomically (history.jsonl is the refinement engine's, append-only).
 void save_model(const LearnedModel& model, const std::filesystem::path& dir);
+/// Writes only conditions.yaml (atomically): what learn found when no tree
+/// could be planned from it (UnplannedError), for inspection.
+void save_conditions(const LearnedModel& model, const std::filesystem::path& dir);
+
+/// learn() learned the conditions but could not plan a tree from them.
+class UnplannedError : public PlanningError {
+ public:
+  UnplannedError(const std::string& what, LearnedModel model);
+  ~UnplannedError() override;
+  const LearnedModel& model() const { return *model_; }
+
+ private:
+  std::shared_ptr<const LearnedModel> model_;  // exceptions are copied
+};
+
 /// Reads a model folder written by save_model (without replaying
 /// history.jsonl: ModelStore does that). Throws InputError naming the file and
 /// line if it is missing, corrupt, or learned on other features.
@@ -138,6 +153,10 @@ class Session {
  private:
   template <class T>
   PluginPtr<T> make(const std::string& role, const YAML::Node* overrides = nullptr);
+  /// stages.planner on the learned model; with `backend` (one that can set up
+  /// a state), the order of G whose tree does best in the dry runs
+  /// (dry_run.hpp). Throws UnplannedError if no order can be planned.
+  void plan(LearnedModel& m, const std::vector<Demonstration>& demos, Backend* backend);
 
   Pipeline pipeline_;
   const PluginRegistry& registry_;

@@ -185,4 +185,50 @@ std::string describe_failure(const TreeExecutor& ex, const TickReport& r,
   return s.str();
 }
 
+ExecutionReport tick_tree(const Pipeline& pipeline, const World* world_file,
+                          const LearnedModel& model, Backend& backend,
+                          const std::function<void()>& start, long max_ticks,
+                          const ExecuteOptions* hooks) {
+  ExecutionReport report;
+  ExecutionWorld world(pipeline, world_file, model.model, backend);
+  TreeExecutor executor(model.tree, world.features.size(), pipeline.execution.tick_hz);
+  BackendRunner runner(backend, world.to_backend, model.model, pipeline, report);
+  // A failed root with no action running means the world only changes by
+  // itself (an object still falling): wait this long before calling it stuck.
+  const long settle_ticks = world.settle_ticks();
+  std::vector<double> values(world.features.size());
+  long failing = 0;
+  Status status = Status::Running;
+  TickReport last;
+  try {
+    start();
+    for (long t = 0; t < max_ticks; ++t) {
+      world.observe(values, true);
+      world.check_safety();  // before the tree: a guard halts whatever the tree would do
+      status = executor.tick(values.data(), runner);
+      last = executor.last_tick();
+      if (hooks && hooks->on_step) hooks->on_step(backend);
+      if (hooks && hooks->on_tick) hooks->on_tick(last, values);
+      ++report.ticks;
+      if (status == Status::Success) break;
+      failing = status == Status::Failure ? failing + 1 : 0;
+      if (failing >= settle_ticks) break;
+      backend.step(world.dt);
+    }
+    executor.halt(runner);
+    world.finish(report, status, values);
+  } catch (const ExecutionFault& fault) {
+    stop_on_fault(executor, runner, world, fault, values, report);
+    return report;
+  }
+  if (status == Status::Failure)
+    report.failure = describe_failure(executor, last, values, model.model);
+  else if (status == Status::Running)
+    report.failure =
+        "out of ticks (" + std::to_string(max_ticks) + ") with an action still running";
+  else if (!report.success)
+    report.failure = "the tree reached its goal but the success check failed";
+  return report;
+}
+
 }  // namespace ilbert

@@ -2,6 +2,7 @@
 // refinement engine (internal to the kernel).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,14 @@ void stop_on_fault(TreeExecutor& executor, ActionRunner& runner, ExecutionWorld&
                    ExecutionReport& report);
 
 std::vector<int> backend_indices(const TaskModel& model, const Pipeline& pipeline);
+
+/// Ticks `model`'s tree on `backend` until it succeeds, stays failed for a
+/// second or `max_ticks` pass, without a teacher: Session::execute, and the
+/// dry runs of learning. `start` sets up the episode (inside the fault
+/// handling); `hooks` (may be null) gives on_tick and on_step.
+ExecutionReport tick_tree(const Pipeline& pipeline, const World* world, const LearnedModel& model,
+                          Backend& backend, const std::function<void()>& start, long max_ticks,
+                          const ExecuteOptions* hooks);
 
 /// "pre-condition of move_to_trash dis_hand_trash in [lo, hi] failed: value v".
 std::string describe_failure(const TreeExecutor& ex, const TickReport& r,

@@ -86,13 +86,9 @@ std::pair<std::string, std::string> split_stamp(const std::string& xml) {
 
 }  // namespace
 
-void save_model(const LearnedModel& m, const fs::path& dir) {
-  check_write_target(dir);
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec)
-    throw InputError(SourceLocation{dir.string()},
-                     "cannot create the model folder: " + ec.message());
+namespace {
+
+std::string conditions_text(const LearnedModel& m) {
   const auto& features = m.model.features;
   YAML::Emitter y;
   y << YAML::BeginMap;
@@ -119,9 +115,31 @@ void save_model(const LearnedModel& m, const fs::path& dir) {
   for (const auto& s : m.model.sequences) y << YAML::Flow << s;
   y << YAML::EndSeq;
   y << YAML::EndMap;
+  return std::string(y.c_str()) + "\n";
+}
+
+void create_model_dir(const fs::path& dir) {
+  check_write_target(dir);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw InputError(SourceLocation{dir.string()},
+                     "cannot create the model folder: " + ec.message());
+}
+
+}  // namespace
+
+void save_conditions(const LearnedModel& m, const fs::path& dir) {
+  create_model_dir(dir);
+  write_file_atomic(dir / "conditions.yaml", conditions_text(m));
+}
+
+void save_model(const LearnedModel& m, const fs::path& dir) {
+  create_model_dir(dir);
+  const auto& features = m.model.features;
   const auto names = action_names(m.model);
   // bt.xml last: a folder whose bt.xml is new holds conditions of the same change.
-  const std::string conditions = std::string(y.c_str()) + "\n";
+  const std::string conditions = conditions_text(m);
   write_file_atomic(dir / "conditions.yaml", conditions);
   write_file_atomic(dir / "bt.dot", to_dot(m.tree, features, names));
   write_file_atomic(dir / "bt.svg", to_svg(m.tree, features, names));

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "ilbert/bt_export.hpp"
+#include "ilbert/dry_run.hpp"
 #include "ilbert/features.hpp"
 #include "ilbert/rehearsal.hpp"
 #include "ilbert/session.hpp"
@@ -172,14 +173,18 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
   LearnedModel m;
   m.task = pipeline_.task;
   m.model = learner().learn(demos);
+  m.safety = pipeline_.execution.safety;
+  PluginPtr<Backend> backend;
   if (pipeline_.execution.rehearse && pipeline_.stage("backend")) {
-    auto backend = make_backend("");
+    backend = make_backend("");
     m.rehearsal = rehearse(m.model, demos, pipeline_, world(), *backend);
-    if (!m.rehearsal.supported)
+    if (!m.rehearsal.supported) {
       spdlog::info(
           "rehearsal: backend '{}' cannot set up a demonstration's start; the conditions "
           "keep the demonstrations' values",
           pipeline_.stage("backend")->plugin);
+      backend.reset();
+    }
     for (const auto& s : m.rehearsal.stopped) spdlog::warn("rehearsal stopped: {}", s);
     for (const auto& c : m.rehearsal.changes)
       spdlog::info("rehearsal: {} {} {} [{}, {}] -> [{}, {}] ({}; the robot's value {} in {})",
@@ -190,56 +195,76 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
     // Alg. 1's adjacency step again, as after every change of the ranges.
     if (!m.rehearsal.changes.empty()) learner().adapt_adjacent(m.model);
   }
-  m.tree = planner().build(m.model);
-  m.safety = pipeline_.execution.safety;
+  plan(m, demos, backend.get());
   return m;
 }
 
-ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions& options) {
-  ExecutionReport report;
-  auto backend = make_backend(options.scenario);
-  ExecutionWorld world(pipeline_, this->world(), model.model, *backend);
-
-  TreeExecutor executor(model.tree, world.features.size(), pipeline_.execution.tick_hz);
-  BackendRunner runner(*backend, world.to_backend, model.model, pipeline_, report);
-  const long max_ticks = options.max_ticks > 0 ? options.max_ticks : pipeline_.execution.max_ticks;
-  // A failed root with no action running means the world only changes by
-  // itself (an object still falling): wait this long before calling it stuck.
-  const long settle_ticks = world.settle_ticks();
-
-  std::vector<double> values(world.features.size());
-  long failing = 0;
-  Status status = Status::Running;
-  TickReport last;
-  try {
-    backend->reset(options.seed);  // a robot that does not answer is a fault from here on
-    for (long t = 0; t < max_ticks; ++t) {
-      world.observe(values, true);
-      world.check_safety();  // before the tree: a guard halts whatever the tree would do
-      status = executor.tick(values.data(), runner);
-      last = executor.last_tick();
-      if (options.on_step) options.on_step(*backend);
-      if (options.on_tick) options.on_tick(last, values);
-      ++report.ticks;
-      if (status == Status::Success) break;
-      failing = status == Status::Failure ? failing + 1 : 0;
-      if (failing >= settle_ticks) break;
-      backend->step(world.dt);
+void Session::plan(LearnedModel& m, const std::vector<Demonstration>& demos, Backend* backend) {
+  // Without a backend that can dry-run, the learned order of G alone.
+  const std::vector<GoalOrder> orders = backend
+                                            ? goal_orders(m.model, demos, pipeline_)
+                                            : std::vector<GoalOrder>{{"as learned", m.model.goal}};
+  std::optional<std::string> first_error;
+  bool planned = false;
+  DryRunReport best;
+  for (const auto& order : orders) {
+    TaskModel model = m.model;
+    model.goal = order.goal;
+    BehaviorTree tree;
+    try {
+      tree = planner().build(model);
+    } catch (const PlanningError& e) {
+      if (!first_error) first_error = e.what();
+      continue;
     }
-    executor.halt(runner);
-    world.finish(report, status, values);
-  } catch (const ExecutionFault& fault) {
-    stop_on_fault(executor, runner, world, fault, values, report);
-    return report;
+    DryRunReport run;
+    if (backend) {
+      LearnedModel trial = m;
+      trial.model = model;
+      trial.tree = tree;
+      run = dry_run(trial, demos, pipeline_, world(), *backend, pipeline_.execution.max_ticks);
+    }
+    if (!planned || run.reached > best.reached) {
+      planned = true;
+      best = run;
+      m.model.goal = model.goal;
+      m.tree = std::move(tree);
+      m.rehearsal.goal_order = order.name;
+    }
+    if (best.reached == best.starts) break;  // every dry run reaches the goal (or none to run)
   }
-  if (status == Status::Failure)
-    report.failure = describe_failure(executor, last, values, model.model);
-  else if (status == Status::Running)
-    report.failure =
-        "out of ticks (" + std::to_string(max_ticks) + ") with an action still running";
-  else if (!report.success)
-    report.failure = "the tree reached its goal but the success check failed";
-  return report;
+  if (!planned) {
+    std::string ids;
+    for (const auto& d : demos) ids += (ids.empty() ? "" : ", ") + d.id;
+    throw UnplannedError(*first_error + " (start states S(d) in the order of " + ids + ")", m);
+  }
+  m.rehearsal.dry_run = best;
+  if (best.starts > 0) {
+    if (best.reached < best.starts)
+      spdlog::warn(
+          "dry run: the tree reaches its goal from {} of the {} demonstrations' starts "
+          "(G in the order {}); the run will ask where it gets stuck",
+          best.reached, best.starts, m.rehearsal.goal_order);
+    else if (m.rehearsal.goal_order != "as learned")
+      spdlog::info(
+          "dry run: G in the order {}: only with it the tree reaches its goal from every "
+          "demonstration's start",
+          m.rehearsal.goal_order);
+    for (const auto& f : best.failures) spdlog::info("dry run: {}", f);
+  }
+}
+
+UnplannedError::UnplannedError(const std::string& what, LearnedModel model)
+    : PlanningError(what), model_(std::make_shared<const LearnedModel>(std::move(model))) {}
+UnplannedError::~UnplannedError() = default;
+
+ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions& options) {
+  auto backend = make_backend(options.scenario);
+  const long max_ticks = options.max_ticks > 0 ? options.max_ticks : pipeline_.execution.max_ticks;
+  // A robot that does not answer is a fault from the reset on.
+  return tick_tree(
+      pipeline_, world(), model, *backend, [&] { backend->reset(options.seed); }, max_ticks,
+      &options);
 }
 
 void validate_with_plugins(const Pipeline& pipeline, const PluginRegistry& registry) {
