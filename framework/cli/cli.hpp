@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "ilbert/folder_lock.hpp"
 #include "ilbert/plugin_registry.hpp"
 #include "ilbert/progress.hpp"
 
@@ -42,20 +43,8 @@ class TerminalProgress final : public Progress {
 inline constexpr const char* kSeedRange = "0 to 9223372036854775807";
 const CLI::Validator& seed_range();
 
-/// An exclusive lock on a model folder (flock on DIR/.lock), held until the
-/// object dies: two commands changing one model would interleave their
-/// history. Without `wait` a held lock is an EnvironmentError (exit 3) at
-/// once, naming the holder's pid; with it, blocks until the holder is done.
-class FolderLock {
- public:
-  FolderLock(const std::filesystem::path& dir, bool wait);
-  ~FolderLock();
-  FolderLock(const FolderLock&) = delete;
-  FolderLock& operator=(const FolderLock&) = delete;
-
- private:
-  int fd_ = -1;
-};
+/// The model folder's lock (flock on DIR/.lock): ilbert/folder_lock.hpp.
+using ilbert::FolderLock;
 
 /// Loads plugins and reports load errors on stderr (one line each).
 std::unique_ptr<PluginRegistry> load_registry(const Options& o, bool report_errors = true);

@@ -1,10 +1,6 @@
-#include <fcntl.h>
-#include <sys/file.h>
 #include <unistd.h>
 
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <iostream>
 
 #include "cli.hpp"
@@ -46,36 +42,6 @@ const CLI::Validator& seed_range() {
       },
       std::string("SEED in ") + kSeedRange);
   return v;
-}
-
-FolderLock::FolderLock(const std::filesystem::path& dir, bool wait) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  const std::filesystem::path file = dir / ".lock";
-  fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0)
-    throw EnvironmentError(
-        SourceLocation{file.string()},
-        std::string("cannot open the model folder's lock: ") + std::strerror(errno));
-  if (::flock(fd_, LOCK_EX | (wait ? 0 : LOCK_NB)) != 0) {
-    char holder[32] = {};
-    const ssize_t n = ::pread(fd_, holder, sizeof holder - 1, 0);
-    ::close(fd_);
-    fd_ = -1;
-    throw EnvironmentError(SourceLocation{dir.string()},
-                           "another ilbert (pid " + std::string(n > 0 ? holder : "?") +
-                               ") is changing this model folder; try again when it is done, "
-                               "or pass --wait");
-  }
-  const std::string pid = std::to_string(::getpid());  // for a second writer's message
-  if (::ftruncate(fd_, 0) == 0) {
-    const ssize_t written = ::pwrite(fd_, pid.data(), pid.size(), 0);
-    (void)written;
-  }
-}
-
-FolderLock::~FolderLock() {
-  if (fd_ >= 0) ::close(fd_);  // releases the lock
 }
 
 std::unique_ptr<PluginRegistry> load_registry(const Options& o, bool report_errors) {
