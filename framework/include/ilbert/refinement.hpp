@@ -76,8 +76,10 @@ class ModelStore {
  public:
   /// Loads `dir` (save_model's files) and replays every history.jsonl entry
   /// newer than the folder's files. Throws InputError like load_model, or for
-  /// a corrupt history line (a truncated last line, never confirmed, is
-  /// ignored with a warning).
+  /// a corrupt history line. A torn last line (no newline, or not JSON:
+  /// never confirmed) is cut off the file with a warning, its bytes kept in
+  /// history.jsonl.torn, when this process holds the folder's FolderLock or
+  /// can take it; when another process holds it, it is only skipped.
   static ModelStore open(const std::filesystem::path& dir, const Pipeline& pipeline);
 
   const std::filesystem::path& dir() const { return dir_; }

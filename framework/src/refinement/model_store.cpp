@@ -1,16 +1,20 @@
 // The model folder with its append-only history (history.jsonl).
+#include <fcntl.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 
 #include "core/fault.hpp"
 #include "ilbert/bt_export.hpp"
 #include "ilbert/files.hpp"
+#include "ilbert/folder_lock.hpp"
 #include "ilbert/refinement.hpp"
 
 namespace ilbert {
@@ -197,6 +201,57 @@ std::vector<std::string> action_names(const TaskModel& m) {
   return n;
 }
 
+/// The lines of history.jsonl (`text`). A torn last record (no newline at
+/// its end, or not JSON: a crash before its fsync returned, so never
+/// confirmed) is cut off the file, its bytes kept in history.jsonl.torn, when
+/// this process holds the folder's lock or can take it now; then the next
+/// append starts on a clean line. Held by another process: left as it is and
+/// not returned if it has no newline.
+std::vector<std::string> history_lines(const fs::path& dir, const std::string& text) {
+  std::vector<std::string> lines;
+  std::size_t at = 0, last_start = 0;
+  while (at < text.size()) {
+    std::size_t end = text.find('\n', at);
+    if (end == std::string::npos) end = text.size();
+    lines.push_back(text.substr(at, end - at));
+    if (end > at) last_start = at;
+    at = end + 1;
+  }
+  while (!lines.empty() && lines.back().empty()) lines.pop_back();
+  if (lines.empty()) return lines;
+  const bool no_newline = text.back() != '\n';
+  const std::string last = lines.back();
+  // A line nested too deep is refused by the reader, not cut off.
+  const bool not_json = json_depth(last) <= 32 && !json::accept(last);
+  if (!no_newline && !not_json) return lines;
+  const fs::path hist = dir / "history.jsonl";
+  const std::size_t keep = last_start;
+  std::optional<FolderLock> lock;
+  if (!FolderLock::held_here(dir)) {
+    try {
+      lock.emplace(dir, false);
+    } catch (const InputError&) {  // another process has the folder: read only
+      if (no_newline) lines.pop_back();
+      return lines;
+    }
+  }
+  append_line_durable(dir / "history.jsonl.torn", last);
+  std::error_code ec;
+  fs::resize_file(hist, keep, ec);
+  if (ec)
+    throw EnvironmentError(SourceLocation{hist.string()},
+                           "cannot cut off the torn last record: " + ec.message());
+  if (const int fd = ::open(hist.c_str(), O_WRONLY | O_CLOEXEC); fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+  spdlog::warn(
+      "{}:{}: cut off a torn last record (never confirmed); its bytes are in history.jsonl.torn",
+      hist.string(), lines.size());
+  lines.pop_back();
+  return lines;
+}
+
 }  // namespace
 
 bool adapt_range(Range& r, double v, double epsilon, const Range& domain) {
@@ -293,11 +348,8 @@ ModelStore ModelStore::open(const fs::path& dir, const Pipeline& pipeline) {
   std::error_code ec;
   if (fs::exists(hist, ec) || fs::is_symlink(hist, ec)) {
     require_regular_file(hist);
-    std::ifstream in(hist);
-    std::string line;
+    std::vector<std::string> lines = history_lines(dir, read_file(hist));
     int lineno = 0;
-    std::vector<std::string> lines;
-    while (std::getline(in, line)) lines.push_back(line);
     for (size_t i = 0; i < lines.size(); ++i) {
       ++lineno;
       if (lines[i].empty()) continue;
@@ -308,8 +360,7 @@ ModelStore ModelStore::open(const fs::path& dir, const Pipeline& pipeline) {
       try {
         j = json::parse(lines[i]);
       } catch (const json::parse_error&) {
-        if (i + 1 ==
-            lines.size()) {  // a line cut by a crash before its fsync returned: never confirmed
+        if (i + 1 == lines.size()) {  // torn, and another process holds the folder
           spdlog::warn("{}:{}: ignoring a truncated last history line", hist.string(), lineno);
           break;
         }

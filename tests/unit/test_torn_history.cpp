@@ -1,0 +1,112 @@
+// A torn last record of history.jsonl (a kill inside append_line_durable,
+// before its fsync returned: never confirmed) is cut off when the folder is
+// opened by its writer, its bytes kept in history.jsonl.torn, so the next
+// change is appended onto a clean line (docs/reliability.md).
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <sstream>
+
+#include "ilbert/folder_lock.hpp"
+#include "ilbert/refinement.hpp"
+#include "ilbert/session.hpp"
+#include "support/test_util.hpp"
+#include "support/trash_session.hpp"
+
+namespace fs = std::filesystem;
+using namespace ilbert;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// A confirmed change: the first action's first pre-condition widened by `by`.
+void widen(ModelStore& store, double by) {
+  ActionModel& a = store.model().model.actions.at(0);
+  Condition& c = a.pre.at(0);
+  RefinementRecord r;
+  r.failure = "pre_condition";
+  r.resolution = "widen_pre";
+  r.action = a.name;
+  const Range before = c.range;
+  c.range.hi += by;
+  r.changes.push_back(
+      RangeChange{a.name, "pre", store.model().model.features.at(c.feature), before, c.range});
+  sync_tree_ranges(store.model().tree, store.model().model);
+  store.commit(r);
+}
+
+}  // namespace
+
+TEST_CASE("a torn last history record is cut off on open, kept aside, and appends go on",
+          "[refinement][history]") {
+  test::TrashSession trash;
+  test::TempDir dir("torn");
+  const Pipeline& p = trash.session.pipeline();
+  save_model(trash.learn(dir / "demos", 3), dir / "model");
+  const fs::path hist = dir / "model" / "history.jsonl";
+  {
+    ModelStore store = ModelStore::open(dir / "model", p);
+    widen(store, 0.01);
+    widen(store, 0.02);
+  }
+  const std::string whole = slurp(hist);
+  fs::copy(dir / "model", dir / "two_changes", fs::copy_options::recursive);
+  for (const std::string torn : {std::string("{\"revision\": 3, \"failure\": \"pre_con"),
+                                 std::string("{\"revision\": 3}"), std::string("not json\n")}) {
+    INFO(torn);
+    fs::remove_all(dir / "model");
+    fs::copy(dir / "two_changes", dir / "model", fs::copy_options::recursive);
+    std::ofstream(hist, std::ios::binary | std::ios::trunc) << whole << torn;
+    {
+      FolderLock lock(dir / "model", false);  // as execute and serve hold it
+      ModelStore store = ModelStore::open(dir / "model", p);
+      CHECK(store.history().size() == 2);
+      CHECK(slurp(hist) == whole);
+      std::string kept = torn;
+      if (kept.back() != '\n') kept += '\n';
+      CHECK(slurp(dir / "model" / "history.jsonl.torn") == kept);
+      widen(store, 0.03);  // onto a clean line
+    }
+    ModelStore again = ModelStore::open(dir / "model", p);
+    CHECK(again.history().size() == 3);
+    CHECK(again.model().revision == 3);
+    CHECK(again.undo_last());
+    CHECK(ModelStore::open(dir / "model", p).history().size() == 4);
+  }
+}
+
+TEST_CASE("a torn history record of a folder another process holds is read around, not cut",
+          "[refinement][history]") {
+  test::TrashSession trash;
+  test::TempDir dir("torn-held");
+  const Pipeline& p = trash.session.pipeline();
+  save_model(trash.learn(dir / "demos", 3), dir / "model");
+  {
+    ModelStore store = ModelStore::open(dir / "model", p);
+    widen(store, 0.01);
+  }
+  const fs::path hist = dir / "model" / "history.jsonl";
+  std::ofstream(hist, std::ios::app | std::ios::binary) << "{\"revision\": 2, \"fai";
+  const std::string torn = slurp(hist);
+  // Another writer holds the folder (its own open file description).
+  const int fd = ::open((dir / "model" / ".lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  REQUIRE(fd >= 0);
+  REQUIRE(::flock(fd, LOCK_EX) == 0);
+  const ModelStore store = ModelStore::open(dir / "model", p);
+  CHECK(store.history().size() == 1);
+  CHECK(slurp(hist) == torn);
+  CHECK(!fs::exists(dir / "model" / "history.jsonl.torn"));
+  ::close(fd);
+  // Once it is done, the next opener repairs.
+  CHECK(ModelStore::open(dir / "model", p).history().size() == 1);
+  CHECK(fs::exists(dir / "model" / "history.jsonl.torn"));
+}
