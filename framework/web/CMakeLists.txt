@@ -4,8 +4,11 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
-add_library(ilbert_web STATIC event_hub.cpp json_body.cpp web_server.cpp web_session.cpp)
+add_library(ilbert_web STATIC event_hub.cpp json_body.cpp request_guard.cpp web_demos.cpp
+  web_server.cpp web_session.cpp)
 target_include_directories(ilbert_web PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# core/fault.hpp: the kill points of the crash tests
+target_include_directories(ilbert_web PRIVATE ${PROJECT_SOURCE_DIR}/framework/src)
 target_link_libraries(ilbert_web
   PUBLIC ilbert_kernel nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::HTTPLIB spdlog::spdlog fmt::fmt Threads::Threads)

@@ -3,16 +3,20 @@
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
-#include <cstdlib>
+#include <atomic>
+#include <condition_variable>
 #include <fstream>
 #include <mutex>
-#include <random>
 #include <sstream>
+#include <thread>
 
 #include "event_hub.hpp"
 #include "http_error.hpp"
 #include "ilbert/error.hpp"
+#include "ilbert/folder_lock.hpp"
 #include "json_body.hpp"
+#include "request_guard.hpp"
+#include "task_pool.hpp"
 #include "web_session.hpp"
 
 namespace ilbert::web {
@@ -23,36 +27,6 @@ namespace {
 
 std::mutex g_stop_mu;
 std::function<void()> g_stop;  // of the server that is listening
-
-std::string make_token() {
-  std::random_device rd;  // the kernel's entropy
-  static const char* hex = "0123456789abcdef";
-  std::string t;
-  for (int i = 0; i < 32; ++i) t += hex[rd() % 16];
-  return t;
-}
-
-/// Compares without an early exit, so timing tells nothing about the token.
-bool same_secret(const std::string& a, const std::string& b) {
-  if (a.size() != b.size()) return false;
-  unsigned char d = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) d |= static_cast<unsigned char>(a[i] ^ b[i]);
-  return d == 0;
-}
-
-std::string cookie_value(const httplib::Request& req, const std::string& name) {
-  const std::string cookies = req.get_header_value("Cookie");
-  std::size_t at = 0;
-  while (at < cookies.size()) {
-    std::size_t end = cookies.find(';', at);
-    if (end == std::string::npos) end = cookies.size();
-    std::string part = cookies.substr(at, end - at);
-    while (!part.empty() && part.front() == ' ') part.erase(0, 1);
-    if (part.rfind(name + "=", 0) == 0) return part.substr(name.size() + 1);
-    at = end + 1;
-  }
-  return {};
-}
 
 const char* mime_type(const fs::path& p) {
   const std::string e = p.extension().string();
@@ -79,11 +53,45 @@ httplib::Server::Handler api(F fn) {
       send_json(res, fn(req));
     } catch (const HttpError& e) {
       send_json(res, {{"error", e.what()}}, e.status());
+    } catch (const EnvironmentError& e) {  // disk full, permission denied: the machine's
+      send_json(res, {{"error", e.what()}}, 500);
     } catch (const InputError& e) {
       send_json(res, {{"error", e.what()}}, 400);
     } catch (const TaskError& e) {
       send_json(res, {{"error", e.what()}}, 409);
     }
+  };
+}
+
+/// A route that changes something: its JSON body read as it arrives, never
+/// beyond `max_body` bytes (a chunked body too), then `fn(body)`.
+template <class F>
+httplib::Server::HandlerWithContentReader api_post(std::size_t max_body, F fn) {
+  auto handler = api(fn);
+  return [handler, max_body](const httplib::Request& req, httplib::Response& res,
+                             const httplib::ContentReader& read) {
+    std::string body;
+    bool too_big = false;
+    const bool whole = read([&](const char* data, std::size_t n) {
+      if (body.size() + n > max_body) {
+        too_big = true;
+        return false;
+      }
+      body.append(data, n);
+      return true;
+    });
+    if (too_big || !whole) {
+      res.set_header("Connection", "close");
+      send_json(
+          res,
+          {{"error", too_big ? "the request body is over " + std::to_string(max_body) + " bytes"
+                             : std::string("the request body could not be read")}},
+          too_big ? 413 : 400);
+      return;
+    }
+    httplib::Request with_body = req;
+    with_body.body = std::move(body);
+    handler(with_body, res);
   };
 }
 
@@ -145,13 +153,16 @@ void serve(Session& session, ServeOptions o) {
   if (ec)
     throw InputError(SourceLocation{o.model_dir.string()},
                      "serve: cannot create the model folder: " + ec.message());
-  if (o.token.empty() && !is_loopback(o.host)) o.token = make_token();
+  // One writer: `execute`, `learn` or another `serve` on this folder is
+  // refused (exit 3) while the pages may change it.
+  FolderLock lock(o.model_dir, false, "stop that one first");
+  if (o.token.empty()) o.token = make_token();
 
   EventHub hub;
-  WebSession web(session, o.model_dir, hub);
+  WebSession web(session, o.model_dir, hub, std::move(lock));
   httplib::Server svr;
-  // One thread per open page's event stream, plus the requests.
-  svr.new_task_queue = [] { return new httplib::ThreadPool(24); };
+  const std::size_t max_threads = std::max(o.max_threads, o.max_streams + 16);
+  svr.new_task_queue = [max_threads] { return new TaskPool(max_threads); };
   svr.set_payload_max_length(o.max_body);
   // SO_REUSEADDR only: the library's default SO_REUSEPORT would let a second
   // server share the port and take half of the pages' requests.
@@ -159,13 +170,19 @@ void serve(Session& session, ServeOptions o) {
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, reinterpret_cast<void*>(&yes), sizeof(yes));
   });
-  svr.set_read_timeout(10, 0);
+  svr.set_read_timeout(o.read_timeout_s, 0);
   svr.set_write_timeout(10, 0);
+  // One request per connection: a connection answered before its body was
+  // read (a refusal, a body over the limit) is closed, never read on as the
+  // next request; and no idle connection holds a thread.
+  svr.set_keep_alive_max_count(1);
 
-  const std::string token = o.token;
-  const std::size_t max_body = o.max_body;
-  svr.set_pre_routing_handler([token, max_body](const httplib::Request& req,
-                                                httplib::Response& res) {
+  GuardConfig guard;
+  guard.token = o.token;
+  guard.token_for_reads = !is_loopback(o.host);
+  guard.bound_host = o.host;
+  guard.max_body = o.max_body;
+  svr.set_pre_routing_handler([&guard](const httplib::Request& req, httplib::Response& res) {
     res.set_header("X-Content-Type-Options", "nosniff");
     res.set_header("X-Frame-Options", "DENY");
     res.set_header("Referrer-Policy", "no-referrer");
@@ -173,85 +190,70 @@ void serve(Session& session, ServeOptions o) {
     res.set_header("Content-Security-Policy",
                    "default-src 'self'; img-src 'self' data:; style-src 'self'; "
                    "script-src 'self'; connect-src 'self'; frame-ancestors 'none'");
-    // Refused before the body is read (a chunked body over the limit is
-    // refused by the library as it arrives).
-    const std::string length = req.get_header_value("Content-Length");
-    if (!length.empty() && std::strtoull(length.c_str(), nullptr, 10) > max_body) {
+    bool set_cookie = false;
+    if (auto refused = check_request(guard, req, set_cookie)) {
+      // Refused before the body is read; the connection is not reused.
       res.set_header("Connection", "close");
-      send_json(res, {{"error", "the request body is over " + std::to_string(max_body) + " bytes"}},
-                413);
-      return httplib::Server::HandlerResponse::Handled;
-    }
-    if (token.empty()) return httplib::Server::HandlerResponse::Unhandled;
-    std::string given;
-    const std::string auth = req.get_header_value("Authorization");
-    if (auth.rfind("Bearer ", 0) == 0) given = auth.substr(7);
-    bool from_query = false;
-    if (given.empty() && req.has_param("token")) {
-      given = req.get_param_value("token");
-      from_query = true;
-    }
-    if (given.empty()) given = cookie_value(req, "ilbert_token");
-    if (!same_secret(given, token)) {
-      send_json(res, {{"error", "a valid token is required (the one `ilbert serve` printed)"}},
-                401);
+      send_json(res, {{"error", refused->error}}, refused->status);
       return httplib::Server::HandlerResponse::Handled;
     }
     // The token once in the address bar; the cookie carries it for the
-    // page's own requests (EventSource cannot set headers).
-    if (from_query)
-      res.set_header("Set-Cookie", "ilbert_token=" + token + "; Path=/; HttpOnly; SameSite=Strict");
+    // page's own reads and event stream (EventSource cannot set headers).
+    if (set_cookie)
+      res.set_header("Set-Cookie",
+                     "ilbert_token=" + guard.token + "; Path=/; HttpOnly; SameSite=Strict");
     return httplib::Server::HandlerResponse::Unhandled;
   });
 
+  const std::size_t max_body = o.max_body;
   svr.Get("/api/state", api([&](const httplib::Request&) { return web.state(); }));
   svr.Get("/api/model", api([&](const httplib::Request&) { return web.model(); }));
   svr.Get("/api/demos", api([&](const httplib::Request&) { return web.demos(); }));
   svr.Get("/api/recordings",
           api([&](const httplib::Request&) { return web.available_recordings(); }));
-  svr.Post("/api/demos/add", api([&](const httplib::Request& req) {
+  svr.Get("/api/history", api([&](const httplib::Request&) { return web.history(); }));
+  svr.Post("/api/demos/add", api_post(max_body, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"recording"});
              b.require("recording");
              return web.add_recording(*b.text("recording", 1000));
            }));
-  svr.Get("/api/history", api([&](const httplib::Request&) { return web.history(); }));
-  svr.Post("/api/demos/start", api([&](const httplib::Request& req) {
+  svr.Post("/api/demos/start", api_post(max_body, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"profile"});
              return web.start_demo(b.text("profile").value_or(""));
            }));
-  svr.Post("/api/demos/stop", api([&](const httplib::Request& req) {
+  svr.Post("/api/demos/stop", api_post(max_body, [&](const httplib::Request& req) {
              JsonBody b(req.body, {});
              return web.stop_demo();
            }));
-  svr.Post("/api/demos/remove", api([&](const httplib::Request& req) {
+  svr.Post("/api/demos/remove", api_post(max_body, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"id"});
              b.require("id");
              return web.remove_demo(*b.text("id"));
            }));
-  svr.Post("/api/learn", api([&](const httplib::Request& req) {
+  svr.Post("/api/learn", api_post(max_body, [&](const httplib::Request& req) {
              JsonBody b(req.body, {});
              return web.learn();
            }));
-  svr.Post("/api/run", api([&](const httplib::Request& req) {
+  svr.Post("/api/run", api_post(max_body, [&](const httplib::Request& req) {
              return web.run(run_request(JsonBody(req.body, {"scenario", "seed", "speed"})));
            }));
-  svr.Post("/api/reset", api([&](const httplib::Request& req) {
+  svr.Post("/api/reset", api_post(max_body, [&](const httplib::Request& req) {
              return web.reset(run_request(JsonBody(req.body, {"scenario", "seed", "speed"})));
            }));
-  svr.Post("/api/pause", api([&](const httplib::Request& req) {
+  svr.Post("/api/pause", api_post(max_body, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"paused"});
              b.require("paused");
              return web.pause(*b.boolean("paused"));
            }));
-  svr.Post("/api/stop", api([&](const httplib::Request& req) {
+  svr.Post("/api/stop", api_post(max_body, [&](const httplib::Request& req) {
              JsonBody b(req.body, {});
              return web.stop();
            }));
-  svr.Post("/api/undo", api([&](const httplib::Request& req) {
+  svr.Post("/api/undo", api_post(max_body, [&](const httplib::Request& req) {
              JsonBody b(req.body, {});
              return web.undo();
            }));
-  svr.Post("/api/answer", api([&](const httplib::Request& req) {
+  svr.Post("/api/answer", api_post(max_body, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"id", "yes", "action", "show", "keep", "profile"});
              b.require("id");
              DialogueReply r;
@@ -262,20 +264,45 @@ void serve(Session& session, ServeOptions o) {
              r.profile = b.text("profile").value_or("");
              return web.answer(*b.integer("id", 1, 1L << 50), r);
            }));
+  // Anything else that carries a body is refused without reading it.
+  const auto no_route = [](const httplib::Request&, httplib::Response& res,
+                           const httplib::ContentReader&) {
+    res.set_header("Connection", "close");
+    send_json(res, {{"error", "no such API"}}, 404);
+  };
+  svr.Post("/.*", no_route);
+  svr.Put("/.*", no_route);
+  svr.Patch("/.*", no_route);
+  svr.Delete("/.*", no_route);
+  // Each open stream holds a thread: at most max_streams of them.
+  std::atomic<std::size_t> streams{0};
+  const std::size_t max_streams = o.max_streams;
   svr.Get("/api/events", [&](const httplib::Request&, httplib::Response& res) {
+    if (streams.fetch_add(1) >= max_streams) {
+      streams.fetch_sub(1);
+      res.set_header("Retry-After", "5");
+      send_json(res,
+                {{"error", "too many open event streams (" + std::to_string(max_streams) +
+                               "); close a page"}},
+                503);
+      return;
+    }
     res.set_header("Cache-Control", "no-store");
     auto cursor = std::make_shared<EventHub::Cursor>();
     res.set_chunked_content_provider(
-        "text/event-stream", [&hub, cursor](std::size_t, httplib::DataSink& sink) {
+        "text/event-stream",
+        [&hub, cursor](std::size_t, httplib::DataSink& sink) {
           const std::string chunk = hub.next(*cursor, std::chrono::milliseconds(1000));
           if (chunk.empty() || !sink.is_writable()) return false;
           return sink.write(chunk.data(), chunk.size());
-        });
+        },
+        [&streams](bool) { streams.fetch_sub(1); });
   });
   svr.Get("/api/.*", [](const httplib::Request&, httplib::Response& res) {
     send_json(res, {{"error", "no such API"}}, 404);
   });
-  svr.Get("/.*", [assets](const httplib::Request& req, httplib::Response& res) {
+  const std::string token = o.token;
+  svr.Get("/.*", [assets, token](const httplib::Request& req, httplib::Response& res) {
     const auto file = asset_file(assets, req.path);
     if (!file) {
       res.status = 404;
@@ -285,20 +312,30 @@ void serve(Session& session, ServeOptions o) {
     std::ifstream in(*file, std::ios::binary);
     std::ostringstream data;
     data << in.rdbuf();
-    res.set_header("Cache-Control", "no-cache");
-    res.set_content(data.str(), mime_type(*file));
+    std::string body = data.str();
+    // The page's proof that it is the page: the token, read by its script
+    // (a page of another site cannot read this answer).
+    const std::string slot = "<meta name=\"ilbert-token\" content=\"\">";
+    const auto at = file->filename() == "index.html" ? body.find(slot) : std::string::npos;
+    if (at != std::string::npos) {
+      body.replace(at, slot.size(), "<meta name=\"ilbert-token\" content=\"" + token + "\">");
+      res.set_header("Cache-Control", "no-store");
+    } else {
+      res.set_header("Cache-Control", "no-cache");
+    }
+    res.set_content(body, mime_type(*file));
   });
   svr.set_exception_handler(
       [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
-        std::string what = "internal error";
+        std::string what = "unknown exception";
         try {
           if (ep) std::rethrow_exception(ep);
         } catch (const std::exception& e) {
           what = e.what();
         } catch (...) {
         }
-        spdlog::error("serve: {}", what);
-        send_json(res, {{"error", what}}, 500);
+        spdlog::error("serve: {}", what);  // the details in the log, not to the client
+        send_json(res, {{"error", "internal error"}}, 500);
       });
 
   int port = o.port;
@@ -309,24 +346,47 @@ void serve(Session& session, ServeOptions o) {
     throw InputError("serve: cannot listen on " + o.host + ":" + std::to_string(port) +
                      " (in use, or not an address of this machine)");
   }
+  guard.port = port;
   const std::string host =
       o.host.find(':') != std::string::npos && o.host.front() != '[' ? "[" + o.host + "]" : o.host;
   std::string url = "http://" + host + ":" + std::to_string(port) + "/";
-  if (!token.empty()) url += "?token=" + token;
+  if (guard.token_for_reads) url += "?token=" + o.token;
+  // A stop may come before the server runs (the library ignores stop()
+  // until then): asked for until listening has ended.
+  std::mutex stop_mu;
+  std::condition_variable stop_cv;
+  bool stop_asked = false, listen_done = false;
+  std::thread stopper([&] {
+    std::unique_lock lock(stop_mu);
+    stop_cv.wait(lock, [&] { return stop_asked || listen_done; });
+    while (!listen_done) {
+      lock.unlock();
+      hub.shutdown();  // the event streams end first: the server waits for its threads
+      svr.stop();
+      lock.lock();
+      stop_cv.wait_for(lock, std::chrono::milliseconds(20), [&] { return listen_done; });
+    }
+  });
   {
     std::lock_guard lock(g_stop_mu);
-    // The event streams end first: the server waits for its threads.
     g_stop = [&] {
-      hub.shutdown();
-      svr.stop();
+      std::lock_guard l(stop_mu);
+      stop_asked = true;
+      stop_cv.notify_all();
     };
   }
-  if (o.on_listening) o.on_listening(url, token);
+  if (o.on_listening) o.on_listening(url, o.token);
   svr.listen_after_bind();
   {
     std::lock_guard lock(g_stop_mu);
     g_stop = nullptr;
   }
+  {
+    std::lock_guard lock(stop_mu);
+    listen_done = true;
+    stop_cv.notify_all();
+  }
+  stopper.join();
   hub.shutdown();
   web.stop();
 }

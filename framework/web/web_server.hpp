@@ -1,7 +1,7 @@
 // `ilbert serve`: the HTTP server of the web interface (docs/web.md). A JSON
 // API over a WebSession, live updates as Server-Sent Events and the static
-// pages from an asset folder. Loopback by default; on any other address
-// every request needs the token printed at start-up.
+// pages from an asset folder. Loopback by default; who may send what is
+// request_guard.hpp (the same rules on any address).
 #pragma once
 
 #include <cstddef>
@@ -18,10 +18,14 @@ struct ServeOptions {
   int port = 8080;  // 0: any free port
   std::filesystem::path model_dir;
   std::filesystem::path assets;  // the pages; empty = default_asset_dir()
-  /// Required from every request when not empty; serve() makes one for a
-  /// host that is not loopback if none is given.
+  /// The server's secret: every change carries it (X-Ilbert-Token; the page
+  /// gets it from index.html), and beyond loopback every request. serve()
+  /// makes one if empty.
   std::string token;
   std::size_t max_body = 64 * 1024;  // bytes; larger requests get 413
+  std::size_t max_streams = 32;      // open event streams; more get 503
+  std::size_t max_threads = 128;     // connections served at once
+  int read_timeout_s = 5;            // a client that sends nothing for this long is dropped
   /// Called once listening, with the address to open (token included).
   std::function<void(const std::string& url, const std::string& token)> on_listening;
 };
@@ -33,7 +37,9 @@ std::filesystem::path default_asset_dir();
 bool is_loopback(const std::string& host);
 
 /// Serves until stop_serving() (or SIGINT/SIGTERM, which the caller routes
-/// there). Throws InputError if it cannot listen or the folders are wrong.
+/// there), holding the model folder's lock all along. Throws InputError if
+/// it cannot listen or the folders are wrong, EnvironmentError if another
+/// ilbert holds the folder.
 void serve(Session& session, ServeOptions options);
 void stop_serving();
 

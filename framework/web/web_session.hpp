@@ -17,6 +17,7 @@
 
 #include "event_hub.hpp"
 #include "ilbert/dialogue.hpp"
+#include "ilbert/folder_lock.hpp"
 #include "ilbert/refinement.hpp"
 #include "ilbert/session.hpp"
 
@@ -32,8 +33,9 @@ struct RunRequest {
 
 class WebSession {
  public:
-  /// Opens `model_dir` if it holds a model (replaying its history).
-  WebSession(Session& session, std::filesystem::path model_dir, EventHub& hub);
+  /// Opens `model_dir` if it holds a model (replaying its history); `lock`
+  /// is the folder's, held for the session's life.
+  WebSession(Session& session, std::filesystem::path model_dir, EventHub& hub, FolderLock lock);
   ~WebSession();
   WebSession(const WebSession&) = delete;
   WebSession& operator=(const WebSession&) = delete;
@@ -81,17 +83,28 @@ class WebSession {
   json run_state_locked() const;
   std::filesystem::path demos_dir() const { return model_dir_ / "recordings"; }
   std::filesystem::path next_demo_dir() const;
+  /// A demonstration between Start and Stop (marked kPendingMark).
+  static bool pending(const std::filesystem::path& demo_dir);
+  void drop_pending_demo();
+  /// Learn: the new model into staging_dir(), then the folders swapped.
+  void replace_model(const LearnedModel& m);
+  std::filesystem::path staging_dir() const;
+  void sweep_staging() const;
+  static constexpr const char* kPendingMark = ".recording";
   std::vector<std::string> recordings_on_disk() const;
 
   Session& session_;
   const std::filesystem::path model_dir_;
   EventHub& hub_;
   std::vector<std::string> entities_;
+  FolderLock lock_;
 
   std::mutex mu_;  // everything below but the run's atomics
   std::optional<ModelStore> store_;
   std::map<std::string, json> demo_cache_;        // id -> its JSON (segmentation)
   std::optional<std::string> recording_profile_;  // Start pressed, Stop not yet
+  std::filesystem::path pending_demo_;            // its folder (empty: none made)
+  std::uint64_t pending_seed_ = 0;
   std::thread runner_;
   bool running_ = false;
   RunRequest current_;

@@ -1,8 +1,12 @@
-// The server's rules (issue 14): two browsers answering the same question
-// (the second gets 409, the answer is applied once), a token when exposed
-// beyond loopback (a wrong one gets 401), no file outside the asset folder
-// (404), strict JSON (400) and a request size limit (413).
+// The server's rules (issues 14 and 26): two browsers answering the same
+// question (the second gets 409, the answer is applied once), a page of
+// another origin that cannot change anything (403 / blocked by the
+// browser), a token when exposed beyond loopback (a wrong one gets 401), no
+// file outside the asset folder (404), strict JSON (400) and a request size
+// limit (413).
 import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import http from 'node:http';
 import path from 'node:path';
 import { test } from 'node:test';
 
@@ -11,7 +15,9 @@ import { spawnSync } from 'node:child_process';
 import { CLI, PIPELINE, SOURCE, launchBrowser, post, rawRequest, screenshot, startServer, tempDir } from './support.mjs';
 
 async function learnedServer(name, extra = []) {
-  const server = await startServer(path.join(tempDir(name), 'model'), extra);
+  const modelDir = path.join(tempDir(name), 'model');
+  const server = await startServer(modelDir, extra);
+  server.modelDir = modelDir;
   const auth = server.token ? { Authorization: `Bearer ${server.token}` } : {};
   for (let i = 0; i < 3; ++i) {
     assert.equal((await post(server.base, '/api/demos/start', { profile: 'careful' }, auth)).status, 200);
@@ -76,7 +82,7 @@ test('exposed beyond loopback: every request needs the printed token', { timeout
     assert.equal((await fetch(`${server.base}/api/state?token=0000`)).status, 401, 'a wrong token');
     assert.equal((await fetch(`${server.base}/api/state`, { headers: { Authorization: 'Bearer wrong' } })).status, 401);
     assert.equal((await fetch(`${server.base}/index.html?token=${'f'.repeat(32)}`)).status, 401, 'pages too');
-    assert.equal((await post(server.base, '/api/learn', {})).status, 401);
+    assert.equal((await post(server.base, '/api/learn', {}, { 'X-Ilbert-Token': null })).status, 401);
     assert.equal((await fetch(`${server.base}/api/state`, { headers: { Authorization: `Bearer ${server.token}` } })).status, 200);
     const wrong = await browser.page.goto(`${server.base}/?token=nope`);
     assert.equal(wrong.status(), 401);
@@ -95,9 +101,9 @@ test('exposed beyond loopback: every request needs the printed token', { timeout
 test('only the asset folder is served; requests are checked strictly', { timeout: 60000 }, async () => {
   const server = await startServer(path.join(tempDir('strict'), 'model'));
   try {
-    // By default: loopback only, and so no token.
+    // By default: loopback only, no token in the address (the page gets it).
     assert.match(server.url, /^http:\/\/127\.0\.0\.1:\d+\/$/);
-    assert.equal(server.token, '');
+    assert.match(server.token, /^[0-9a-f]{32}$/);
     for (const p of ['/../../../../etc/passwd', '/%2e%2e/%2e%2e/%2e%2e/etc/passwd', '/..%2f..%2f..%2fetc%2fpasswd',
       '/app.js/../../CMakeLists.txt', '/.%2e/.%2e/CMakeLists.txt', '//etc/passwd', '/%2fetc%2fpasswd', '/.hidden', '/nothing.html']) {
       const r = await rawRequest(server.port, 'GET', p);
@@ -111,7 +117,7 @@ test('only the asset folder is served; requests are checked strictly', { timeout
     assert.doesNotMatch(index.body, /https?:\/\//, 'no external fonts, scripts or CDNs');
 
     const bad = async (body, want, route = '/api/run') => {
-      const r = await rawRequest(server.port, 'POST', route, { headers: { 'Content-Type': 'application/json' }, body });
+      const r = await rawRequest(server.port, 'POST', route, { headers: { 'Content-Type': 'application/json', 'X-Ilbert-Token': server.token }, body });
       assert.equal(r.status, want, `${route} ${body.slice(0, 40)} -> ${r.status} ${r.body}`);
       return JSON.parse(r.body).error;
     };
@@ -125,7 +131,7 @@ test('only the asset folder is served; requests are checked strictly', { timeout
     assert.match(await bad('{"id": 5, "yes": true}', 409, '/api/answer'), /not open/);
     assert.match(await bad('{}', 409), /learn a model first/);
     const big = await rawRequest(server.port, 'POST', '/api/run', {
-      headers: { 'Content-Type': 'application/json' }, body: JSON.stringify({ scenario: 'x'.repeat(100000) }),
+      headers: { 'Content-Type': 'application/json', 'X-Ilbert-Token': server.token }, body: JSON.stringify({ scenario: 'x'.repeat(100000) }),
     });
     assert.equal(big.status, 413, 'a body over the limit');
 
@@ -189,6 +195,82 @@ test('run controls: stop and reset', { timeout: 120000 }, async () => {
     assert.equal(await page.locator('#question').isVisible(), false, 'the stopped run withdrew its question');
   } finally {
     await browser.close();
+    await server.stop();
+  }
+});
+
+// The page another site would serve: it tries every way a browser lets a
+// page reach another origin without its consent, and reports what it saw.
+const ATTACKER_PAGE = (target) => `<!doctype html><html><body>
+<form id="form" method="POST" action="${target}/api/learn" enctype="text/plain" target="sink">
+<input name='{"a":"' value='"}'></form><iframe name="sink"></iframe>
+<script>
+window.results = {};
+async function attempt(name, route, init) {
+  try {
+    const r = await fetch('${target}' + route, { method: 'POST', ...init });
+    window.results[name] = 'answered ' + r.status;
+  } catch (e) {
+    window.results[name] = 'blocked';
+  }
+}
+window.attack = async () => {
+  const plain = { headers: { 'Content-Type': 'text/plain' }, body: '{}' };
+  await attempt('learn', '/api/learn', plain);
+  await attempt('run', '/api/run', { headers: { 'Content-Type': 'text/plain' }, body: '{"scenario":"lid_on_can","seed":1}' });
+  await attempt('undo', '/api/undo', plain);
+  await attempt('remove', '/api/demos/remove', { headers: { 'Content-Type': 'text/plain' }, body: '{"id":"demo_1"}' });
+  await attempt('learn-no-cors', '/api/learn', { mode: 'no-cors', ...plain });
+  await attempt('remove-no-cors', '/api/demos/remove', { mode: 'no-cors', headers: { 'Content-Type': 'text/plain' }, body: '{"id":"demo_2"}' });
+  // A guessed token in the header: the browser asks first (preflight), and
+  // the server never allows it.
+  await attempt('guessed-token', '/api/learn', { headers: { 'Content-Type': 'application/json', 'X-Ilbert-Token': '0'.repeat(32) }, body: '{}' });
+  await attempt('json', '/api/learn', { headers: { 'Content-Type': 'application/json' }, body: '{}' });
+  document.getElementById('form').submit();
+  return window.results;
+};
+</script></body></html>`;
+
+test('a page of another origin cannot change anything; the real page still can', { timeout: 180000 }, async () => {
+  const server = await learnedServer('cross');
+  const modelFile = path.join(server.modelDir, 'conditions.yaml');
+  const before = fs.statSync(modelFile).ino;
+  // The other site: another port on the same loopback address.
+  const other = http.createServer((req, res) => {
+    res.writeHead(200, { 'Content-Type': 'text/html' });
+    res.end(ATTACKER_PAGE(server.base));
+  });
+  await new Promise((r) => other.listen(0, '127.0.0.1', r));
+  const browser = await launchBrowser();
+  try {
+    const page = browser.page;
+    await page.goto(`http://127.0.0.1:${other.address().port}/`);
+    const results = await page.evaluate(() => window.attack());
+    // Every one is either refused by the server or never sent.
+    for (const name of ['learn', 'run', 'undo', 'remove', 'guessed-token', 'json'])
+      assert.equal(results[name], 'blocked', `${name}: ${results[name]}`);
+    await page.waitForTimeout(1000);  // the form post lands in the frame
+    const state = await (await fetch(`${server.base}/api/state`)).json();
+    assert.equal(state.run.running, false, 'no run was started');
+    assert.equal(state.run.last, null);
+    assert.deepEqual(state.demos.map((d) => d.id), ['demo_1', 'demo_2', 'demo_3'], 'no demonstration removed');
+    assert.equal(fs.statSync(modelFile).ino, before, 'the model was not learned anew');
+    assert.equal(state.model.revision, 0);
+
+    // The server's page in the same browser works: Start and Stop add a demonstration.
+    await page.goto(server.url);
+    await page.waitForFunction(() => document.getElementById('connection').textContent === 'live');
+    await page.click('#demo-start');
+    await page.waitForFunction(() => !document.getElementById('demo-stop').disabled);
+    await page.click('#demo-stop');
+    await page.waitForFunction(() => document.querySelectorAll('#demo-list li[data-demo]').length === 4);
+    await page.click('#learn');
+    const until = Date.now() + 60000;
+    while (fs.statSync(modelFile).ino === before && Date.now() < until) await page.waitForTimeout(200);
+    assert.notEqual(fs.statSync(modelFile).ino, before, 'learned from the page');
+  } finally {
+    await browser.close();
+    await new Promise((r) => other.close(r));
     await server.stop();
   }
 });

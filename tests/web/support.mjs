@@ -17,6 +17,10 @@ export const CHROMIUM = '/usr/bin/chromium';
 
 if (!CLI || !SOURCE) throw new Error('set ILBERT_CLI and ILBERT_SOURCE_DIR (ctest does)');
 
+// The token each server printed, by its base address: post() sends it as
+// the page does (X-Ilbert-Token).
+const TOKENS = new Map();
+
 export function tempDir(name) {
   return fs.mkdtempSync(path.join(os.tmpdir(), `ilbert-web-${name}-`));
 }
@@ -35,6 +39,7 @@ export function startServer(modelDir, extra = [], pipeline = PIPELINE) {
       clearTimeout(timer);
       const info = JSON.parse(line);
       const url = new URL(info.url);
+      TOKENS.set(`http://127.0.0.1:${url.port}`, info.token);
       resolve({
         proc, token: info.token, url: info.url,
         base: `http://127.0.0.1:${url.port}`, port: Number(url.port),
@@ -81,10 +86,12 @@ export function rawRequest(port, method, rawPath, { headers = {}, body } = {}) {
   });
 }
 
+/// A change as the page sends it: JSON with the server's token (a header
+/// given as null is left out).
 export async function post(base, route, body, headers = {}) {
-  const res = await fetch(base + route, {
-    method: 'POST', headers: { 'Content-Type': 'application/json', ...headers }, body: JSON.stringify(body),
-  });
+  const all = { 'Content-Type': 'application/json', 'X-Ilbert-Token': TOKENS.get(base), ...headers };
+  for (const [k, v] of Object.entries(all)) if (v === null || v === undefined) delete all[k];
+  const res = await fetch(base + route, { method: 'POST', headers: all, body: JSON.stringify(body) });
   return { status: res.status, json: await res.json().catch(() => null) };
 }
 

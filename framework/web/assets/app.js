@@ -31,9 +31,15 @@ function showMessage(text) {
   m.hidden = !text;
 }
 
+// The server's token, in the page it served: every change carries it in a
+// header, which a page of another site cannot send (docs/web.md, Security).
+const TOKEN = (document.querySelector('meta[name="ilbert-token"]') || {}).content || '';
+
 async function api(path, body) {
   const opts = body === undefined ? {} : {
-    method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body),
+    method: 'POST',
+    headers: { 'Content-Type': 'application/json', 'X-Ilbert-Token': TOKEN },
+    body: JSON.stringify(body),
   };
   const res = await fetch(path, opts);
   let data = null;

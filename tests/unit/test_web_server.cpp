@@ -1,0 +1,246 @@
+// The rules of `ilbert serve` that need no browser (docs/web.md, Security):
+// who may send a change, which Host names are answered, body limits, event
+// stream and thread bounds, and the model folder's lock. The same from a
+// page of another origin in a real browser: tests/web/security.test.mjs.
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "ilbert/session.hpp"
+#include "support/test_util.hpp"
+#include "support/web_rig.hpp"
+
+namespace fs = std::filesystem;
+using namespace ilbert;
+using test::http;
+
+namespace {
+
+std::string error_of(const test::Answer& a) {
+  const auto j = nlohmann::json::parse(a.body, nullptr, false);
+  return j.is_object() && j.contains("error") ? j["error"].get<std::string>() : a.body;
+}
+
+}  // namespace
+
+TEST_CASE("serve: a change needs the page's token, its Origin and JSON, on loopback too", "[web]") {
+  test::TempDir dir("web-csrf");
+  test::WebServer server(dir / "model");
+  REQUIRE(server.port() > 0);
+  const int port = server.port();
+  REQUIRE(server.token().size() == 32);
+  const std::string own = "http://127.0.0.1:" + std::to_string(port);
+
+  // What a page of another site can send without a preflight: text/plain,
+  // no custom header. Refused before the route runs (undo would say 409).
+  for (const char* route : {"/api/learn", "/api/run", "/api/undo", "/api/demos/start"}) {
+    INFO(route);
+    auto a = http(port, "POST", route,
+                  {{"Content-Type", "text/plain"}, {"Origin", "http://127.0.0.1:9"}}, "{}");
+    CHECK(a.status == 403);
+    a = http(port, "POST", route, {{"Content-Type", "text/plain"}}, "{}");
+    CHECK(a.status == 403);
+    CHECK_THAT(error_of(a), Catch::Contains("X-Ilbert-Token"));
+    // A form post.
+    a = http(port, "POST", route, {{"Content-Type", "application/x-www-form-urlencoded"}}, "a=1");
+    CHECK(a.status == 403);
+  }
+  auto headers = server.page_headers();
+  // Each proof alone is not enough.
+  headers["Origin"] = "http://127.0.0.1:9";
+  CHECK(http(port, "POST", "/api/undo", headers, "{}").status == 403);
+  headers["Origin"] = "null";
+  auto a = http(port, "POST", "/api/undo", headers, "{}");
+  CHECK(a.status == 403);
+  CHECK(error_of(a) == "refused: Origin null");
+  headers = server.page_headers();
+  headers["X-Ilbert-Token"] = std::string(32, '0');
+  CHECK(http(port, "POST", "/api/undo", headers, "{}").status == 403);
+  headers = server.page_headers();
+  headers["Content-Type"] = "text/plain";
+  a = http(port, "POST", "/api/undo", headers, "{}");
+  CHECK(a.status == 403);
+  CHECK(error_of(a) == "refused: Content-Type must be application/json");
+  // The page's own request reaches the route (nothing to undo yet), with or
+  // without Origin (a same-origin fetch may leave it out).
+  a = http(port, "POST", "/api/undo", server.page_headers(), "{}");
+  CHECK(a.status == 409);
+  CHECK(error_of(a) == "undo: there is no model");
+  headers = server.page_headers();
+  headers.erase("Origin");
+  headers.erase("X-Ilbert-Token");
+  headers["Authorization"] = "Bearer " + server.token();
+  CHECK(http(port, "POST", "/api/undo", headers, "{}").status == 409);
+
+  // The page gets the token from the server (a page elsewhere cannot read it).
+  a = http(port, "GET", "/");
+  CHECK(a.status == 200);
+  CHECK_THAT(a.body,
+             Catch::Contains("<meta name=\"ilbert-token\" content=\"" + server.token() + "\">"));
+}
+
+TEST_CASE("serve: a Host that is not this server is refused, reads and streams included", "[web]") {
+  test::TempDir dir("web-host");
+  test::WebServer server(dir / "model");
+  const int port = server.port();
+  const std::string p = ":" + std::to_string(port);
+  for (const std::string path : {"/api/state", "/api/history", "/api/events", "/", "/app.js"}) {
+    INFO(path);
+    for (const std::string host :
+         {"attacker.example" + p, std::string("attacker.example"), std::string("127.0.0.1:1"),
+          "localhost.attacker.example" + p, "127.0.0.1" + p + "x"}) {
+      INFO(host);
+      auto a = http(port, "GET", path, {{"Host", host}});
+      CHECK(a.status == 403);
+      CHECK_THAT(error_of(a), Catch::StartsWith("refused: Host '"));
+    }
+  }
+  auto none = http(port, "GET", "/api/state", {}, "", false);
+  CHECK(none.status == 403);
+  for (const std::string host : {"127.0.0.1" + p, "localhost" + p, "LOCALHOST" + p, "[::1]" + p})
+    CHECK(http(port, "GET", "/api/state", {{"Host", host}}).status == 200);
+}
+
+TEST_CASE("serve: bodies are bounded and read strictly", "[web]") {
+  test::TempDir dir("web-body");
+  test::WebServer server(dir / "model");
+  const int port = server.port();
+  auto headers = server.page_headers();
+
+  // A length that is not a number is not taken as 0.
+  headers["Content-Length"] = "abc";
+  auto a = http(port, "POST", "/api/pause", headers, "{\"paused\": true}");
+  CHECK(a.status == 400);
+  CHECK(error_of(a) == "Content-Length is not a number");
+  headers["Content-Length"] = "-1";
+  CHECK(http(port, "POST", "/api/pause", headers, "{}").status == 400);
+  headers = server.page_headers();
+
+  // A number beyond a double: our own message, not the parser's.
+  a = http(port, "POST", "/api/run", headers, "{\"speed\": 1e400}");
+  CHECK(a.status == 400);
+  CHECK(error_of(a) == "the body holds a number beyond the range of a double");
+  a = http(port, "POST", "/api/run", headers, std::string(5000, '[') + std::string(5000, ']'));
+  CHECK(a.status == 400);
+  CHECK(error_of(a) == "the body is nested deeper than 8 levels");
+
+  // A small chunked body is read like any other...
+  {
+    test::Socket s(port);
+    std::string req = "POST /api/pause HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
+                      "\r\nX-Ilbert-Token: " + server.token() +
+                      "\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n";
+    req += "10\r\n{\"paused\": true}\r\n0\r\n\r\n";
+    REQUIRE(s.send(req));
+    a = test::parse_answer(s.receive(5000));
+    CHECK(a.status == 409);
+    CHECK(error_of(a) == "pause: no run is going on");
+  }
+  // ...and one over 64 KiB is refused after 64 KiB, not read to its end.
+  {
+    test::Socket s(port);
+    REQUIRE(s.send("POST /api/pause HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
+                   "\r\nX-Ilbert-Token: " + server.token() +
+                   "\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"));
+    const std::string chunk = "10000\r\n" + std::string(0x10000, ' ') + "\r\n";
+    std::size_t sent = 0;
+    while (sent < (100u << 20) && s.send(chunk)) sent += chunk.size();
+    a = test::parse_answer(s.receive(5000));
+    CHECK(sent < (32u << 20));  // what the socket buffers took before the server hung up
+    CHECK(a.status == 413);
+    CHECK(error_of(a) == "the request body is over 65536 bytes");
+  }
+  headers["Content-Length"] = std::to_string(1 << 20);
+  CHECK(http(port, "POST", "/api/pause", headers, "", false).status == 403);  // no Host
+  headers.emplace("Host", "127.0.0.1:" + std::to_string(port));
+  CHECK(http(port, "POST", "/api/pause", headers, "", false).status == 413);
+}
+
+TEST_CASE("serve: event streams are capped and the API answers beside them and slow clients",
+          "[web]") {
+  test::TempDir dir("web-streams");
+  test::WebServer server(dir / "model", [](web::ServeOptions& o) { o.read_timeout_s = 2; });
+  const int port = server.port();
+  const std::string get_events =
+      "GET /api/events HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\n\r\n";
+  std::vector<std::unique_ptr<test::Socket>> streams;
+  int open = 0, refused = 0;
+  for (int i = 0; i < 40; ++i) {
+    streams.push_back(std::make_unique<test::Socket>(port));
+    REQUIRE(streams.back()->send(get_events));
+    const auto a = test::parse_answer(streams.back()->receive(3000, 12));
+    open += a.status == 200;
+    refused += a.status == 503;
+  }
+  CHECK(open == 32);  // ServeOptions::max_streams
+  CHECK(refused == 8);
+  // 30 clients that send one byte and then nothing.
+  std::vector<std::unique_ptr<test::Socket>> slow;
+  for (int i = 0; i < 30; ++i) {
+    slow.push_back(std::make_unique<test::Socket>(port));
+    REQUIRE(slow.back()->send("G"));
+  }
+  for (int i = 0; i < 5; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto a = http(port, "GET", "/api/state");
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    CHECK(a.status == 200);
+    CHECK(ms < 1000);
+  }
+  // A client that sends nothing more is dropped after the read timeout.
+  const auto t0 = std::chrono::steady_clock::now();
+  slow.front()->receive(6000);
+  CHECK(slow.front()->closed());
+  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(4500));
+  // A closed stream frees its place.
+  streams.front().reset();
+  bool reopened = false;
+  for (int i = 0; i < 30 && !reopened; ++i) {
+    test::Socket s(port);
+    REQUIRE(s.send(get_events));
+    reopened = test::parse_answer(s.receive(3000, 12)).status == 200;
+    if (!reopened) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  CHECK(reopened);
+}
+
+TEST_CASE("serve: an unknown demonstration profile is refused at Start", "[web]") {
+  test::TempDir dir("web-profile");
+  test::WebServer server(dir / "model");
+  const int port = server.port();
+  auto a = http(port, "POST", "/api/demos/start", server.page_headers(),
+                "{\"profile\": \"no_such_profile\"}");
+  CHECK(a.status == 400);
+  CHECK_THAT(error_of(a), Catch::Contains("unknown profile 'no_such_profile'"));
+  a = http(port, "POST", "/api/demos/stop", server.page_headers(), "{}");
+  CHECK(a.status == 409);
+  CHECK_THAT(error_of(a), Catch::Contains("press Start"));
+  // A known one: Start makes it, Stop adds it.
+  CHECK(http(port, "POST", "/api/demos/start", server.page_headers(), "{\"profile\": \"careful\"}")
+            .status == 200);
+  CHECK(nlohmann::json::parse(http(port, "GET", "/api/demos").body).empty());
+  a = http(port, "POST", "/api/demos/stop", server.page_headers(), "{}");
+  CHECK(a.status == 200);
+  CHECK(nlohmann::json::parse(a.body)["id"] == "demo_1");
+  CHECK(nlohmann::json::parse(http(port, "GET", "/api/demos").body).size() == 1);
+}
+
+TEST_CASE("serve holds the model folder: execute and a second serve on it exit 3", "[web][cli]") {
+  test::TempDir dir("web-lock");
+  const std::string pipeline = (test::source_dir() / "pipelines/trash_disposal.yaml").string();
+  REQUIRE(
+      test::run_cli("run " + pipeline + " --no-teacher --out " + dir.path().string()).exit_code ==
+      0);
+  test::WebServer server(dir / "model");
+  REQUIRE(server.port() > 0);
+  auto r =
+      test::run_cli("execute " + pipeline + " --no-teacher --model " + (dir / "model").string());
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.err, Catch::Contains("is changing this model folder"));
+  r = test::run_cli("serve " + pipeline + " --port 0 --model " + (dir / "model").string());
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.err, Catch::Contains("is changing this model folder; stop that one first"));
+}
