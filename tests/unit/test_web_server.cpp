@@ -167,7 +167,7 @@ TEST_CASE("serve: event streams are capped and the API answers beside them and s
       "GET /api/events HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\n\r\n";
   std::vector<std::unique_ptr<test::Socket>> streams;
   int open = 0, refused = 0;
-  for (int i = 0; i < 40; ++i) {
+  for (int i = 0; i < 200; ++i) {
     streams.push_back(std::make_unique<test::Socket>(port));
     REQUIRE(streams.back()->send(get_events));
     const auto a = test::parse_answer(streams.back()->receive(3000, 12));
@@ -175,7 +175,7 @@ TEST_CASE("serve: event streams are capped and the API answers beside them and s
     refused += a.status == 503;
   }
   CHECK(open == 32);  // ServeOptions::max_streams
-  CHECK(refused == 8);
+  CHECK(refused == 168);
   // 30 clients that send one byte and then nothing.
   std::vector<std::unique_ptr<test::Socket>> slow;
   for (int i = 0; i < 30; ++i) {

@@ -221,8 +221,8 @@ std::vector<std::string> history_lines(const fs::path& dir, const std::string& t
   if (lines.empty()) return lines;
   const bool no_newline = text.back() != '\n';
   const std::string last = lines.back();
-  // A line nested too deep is refused by the reader, not cut off.
-  const bool not_json = json_depth(last) <= 32 && !json::accept(last);
+  if (json_depth(last) > 32) return lines;  // refused by the reader, not cut off
+  const bool not_json = !json::accept(last);
   if (!no_newline && !not_json) return lines;
   const fs::path hist = dir / "history.jsonl";
   const std::size_t keep = last_start;
