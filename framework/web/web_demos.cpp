@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <optional>
 #include <set>
 
 #include "core/fault.hpp"
@@ -278,24 +279,44 @@ void WebSession::replace_model(const LearnedModel& m) {
   const fs::path staging = staging_dir();
   std::error_code ec;
   fs::remove_all(staging, ec);
-  FolderLock staged(staging, false);
-  save_model(m, staging);
-  static const std::set<std::string> kOldModel = {
-      "conditions.yaml",    "bt.xml", "bt.dot",     "bt.svg", "history.jsonl",
-      "history.jsonl.torn", ".lock",  "extra_demos"};
-  for (const auto& e : fs::directory_iterator(model_dir_)) {
-    const std::string name = e.path().filename().string();
-    if (kOldModel.count(name) || name.find(".tmp-") != std::string::npos) continue;
-    fs::copy(e.path(), staging / name,
-             fs::copy_options::recursive | fs::copy_options::create_hard_links |
-                 fs::copy_options::copy_symlinks);
+  std::optional<FolderLock> staged;
+  try {
+    staged.emplace(staging, false);
+    save_model(m, staging);
+    static const std::set<std::string> kOldModel = {
+        "conditions.yaml",    "bt.xml", "bt.dot",     "bt.svg", "history.jsonl",
+        "history.jsonl.torn", ".lock",  "extra_demos"};
+    for (const auto& e : fs::directory_iterator(model_dir_)) {
+      const std::string name = e.path().filename().string();
+      if (kOldModel.count(name) || name.find(".tmp-") != std::string::npos) continue;
+      fs::copy(e.path(), staging / name,
+               fs::copy_options::recursive | fs::copy_options::create_hard_links |
+                   fs::copy_options::copy_symlinks);
+    }
+  } catch (const fs::filesystem_error& e) {
+    staged.reset();
+    fs::remove_all(staging, ec);
+    throw EnvironmentError(SourceLocation{staging.string()},
+                           std::string("learn: cannot prepare the new model folder: ") +
+                               e.code().message() + "; nothing was changed");
+  } catch (...) {
+    staged.reset();
+    fs::remove_all(staging, ec);
+    throw;
   }
   fault_point("learn-staged");
+  try {
+    exchange_folders(staging, fs::canonical(model_dir_));
+  } catch (...) {  // the old model stays as it was
+    staged.reset();
+    fs::remove_all(staging, ec);
+    throw;
+  }
   store_.reset();
-  exchange_folders(staging, fs::canonical(model_dir_));
-  staged.moved_to(model_dir_);
+  staged->moved_to(model_dir_);
   lock_.moved_to(staging);
-  std::swap(lock_, staged);  // ours is the new folder's lock; the old one goes
+  std::swap(lock_, *staged);  // ours is the new folder's lock; the old one goes
+  staged.reset();
   fault_point("learn-swapped");
   fs::remove_all(staging, ec);
   demo_cache_.clear();

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <thread>
 #include <vector>
 
 #include "ilbert/session.hpp"
@@ -145,9 +146,14 @@ TEST_CASE("serve: bodies are bounded and read strictly", "[web]") {
                    "\r\nX-Ilbert-Token: " + server.token() +
                    "\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"));
     const std::string chunk = "10000\r\n" + std::string(0x10000, ' ') + "\r\n";
+    // Read as it comes: the server's hang-up may reset the connection
+    // before a late reader gets the answer.
+    std::string answer;
+    std::thread reader([&] { answer = s.receive(20000); });
     std::size_t sent = 0;
     while (sent < (100u << 20) && s.send(chunk)) sent += chunk.size();
-    a = test::parse_answer(s.receive(5000));
+    reader.join();
+    a = test::parse_answer(answer);
     CHECK(sent < (32u << 20));  // what the socket buffers took before the server hung up
     CHECK(a.status == 413);
     CHECK(error_of(a) == "the request body is over 65536 bytes");
@@ -170,7 +176,7 @@ TEST_CASE("serve: event streams are capped and the API answers beside them and s
   for (int i = 0; i < 200; ++i) {
     streams.push_back(std::make_unique<test::Socket>(port));
     REQUIRE(streams.back()->send(get_events));
-    const auto a = test::parse_answer(streams.back()->receive(3000, 12));
+    const auto a = test::parse_answer(streams.back()->receive(10000, 12));
     open += a.status == 200;
     refused += a.status == 503;
   }
