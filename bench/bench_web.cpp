@@ -27,8 +27,8 @@ void BM_WebStateUnderLoad(benchmark::State& state) {
   NoProgress quiet;
   Session session(load_pipeline(source / "pipelines/trash_disposal.yaml", registry.get()),
                   *registry, quiet);
-  char tmpl[] = "/tmp/ilbert-bench-web-XXXXXX";
-  const std::filesystem::path dir = ::mkdtemp(tmpl);
+  std::string tmpl = (std::filesystem::temp_directory_path() / "ilbert-bench-web-XXXXXX").string();
+  const std::filesystem::path dir = ::mkdtemp(tmpl.data());
   web::ServeOptions o;
   o.port = 0;
   o.model_dir = dir / "model";
