@@ -659,7 +659,8 @@ void ConditionLearning::adapt_adjacent(TaskModel& model) const {
           target->range = hull(target->range, *after);
         else if (params_.adapt_scope == AdaptScope::AllFeatures &&
                  (params_.pre_features == PreFeatures::All ||
-                  (params_.pre_features == PreFeatures::HandAndConsistent && is_hand_only(f, model))))
+                  (params_.pre_features == PreFeatures::HandAndConsistent &&
+                   is_hand_only(f, model))))
           next->pre.push_back(Condition{f, *after});
       }
       std::sort(next->pre.begin(), next->pre.end(),

@@ -120,7 +120,7 @@ struct FeatureParams {
   std::optional<double> tau;
   std::optional<Range> valid;
   Range domain;
-  bool hand = false;  // an operand is a hand landmark: never a final-state goal feature
+  bool hand = false;       // an operand is a hand landmark: never a final-state goal feature
   bool hand_only = false;  // every operand is a hand landmark: the hand's own state (aperture)
 };
 

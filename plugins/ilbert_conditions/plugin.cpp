@@ -66,12 +66,12 @@ class IlbertConditions : public ConditionLearner {
           params["goal"],
           {{"last_action", GoalMode::LastAction}, {"final_state", GoalMode::FinalState}}, context);
     if (params["pre_features"])
-      p.pre_features = parse_choice<PreFeatures>(
-          params["pre_features"],
-          {{"all", PreFeatures::All},
-           {"consistent", PreFeatures::Consistent},
-           {"hand_and_consistent", PreFeatures::HandAndConsistent}},
-          context);
+      p.pre_features =
+          parse_choice<PreFeatures>(params["pre_features"],
+                                    {{"all", PreFeatures::All},
+                                     {"consistent", PreFeatures::Consistent},
+                                     {"hand_and_consistent", PreFeatures::HandAndConsistent}},
+                                    context);
     if (params["goal_at_start"])
       p.goal_at_start = parse_choice<GoalAtStart>(
           params["goal_at_start"], {{"error", GoalAtStart::Error}, {"warn", GoalAtStart::Warn}},

@@ -82,3 +82,31 @@ TEST_CASE("every pipeline in pipelines/ validates and runs end to end", "[pipeli
       }
   }
 }
+
+TEST_CASE("every labelled pipeline learns from people's demonstrations and runs with its teacher",
+          "[pipelines][humanlike]") {
+  // Issue 24: the humanlike cohort on seeds 1 and 2 with the simulated
+  // teacher. Every labelled pipeline must learn a tree (no stop at learn
+  // time) and end its run without giving up. Success is required where the
+  // 20-seed figure of docs/tasks.md meets the aim (18 / 20): trash_disposal
+  // and pick_place; the others are run and reported.
+  const std::vector<std::string> meets_aim{"trash_disposal.yaml", "pick_place.yaml"};
+  for (const auto& file : shipped_pipelines()) {
+    if (rendered(file) || !labelled(file)) continue;
+    const bool must_succeed =
+        std::find(meets_aim.begin(), meets_aim.end(), file.filename().string()) != meets_aim.end();
+    for (const std::string seed : {"1", "2"}) {
+      test::TempDir dir("humanlike");
+      const auto r = test::run_cli("run '" + file.string() + "' --profile humanlike --seed " +
+                                   seed + " --json --out '" + dir.path().string() + "'");
+      INFO(file.filename() << " seed " << seed << ": " << r.out.substr(0, 600)
+                           << r.err.substr(0, 600));
+      REQUIRE((r.exit_code == 0 || r.exit_code == 1));
+      const auto j = nlohmann::json::parse(r.out);
+      REQUIRE(j.contains("execution"));  // a tree was learned
+      CHECK(j["gave_up"] == false);
+      CHECK(j["rehearsal"]["supported"] == true);
+      if (must_succeed) CHECK(r.exit_code == 0);
+    }
+  }
+}
