@@ -27,6 +27,7 @@ void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& 
   struct Args {
     std::string pipeline, bind;
     int watchdog_ms = 1000;
+    int owner_timeout_ms = 60000;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file (its stages.backend is served)")
@@ -35,12 +36,20 @@ void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& 
       ->required();
   cmd->add_option("--watchdog-ms", a->watchdog_ms,
                   "Halt a running action when the client is silent this long");
+  cmd->add_option("--owner-timeout-ms", a->owner_timeout_ms,
+                  "Another client may take the session once its owner is silent this long");
   cmd->callback([&opts, &run, a] {
     run = [&opts, a]() -> int {
 #ifndef ILBERT_WITH_NET_BACKEND
       (void)opts;
       throw InputError("serve-backend: this ilbert was built without the net_backend plugin");
 #else
+      // Before anything loads: ZeroMQ would bind tcp://127.0.0.1:99999 as
+      // port 34463.
+      if (const std::string problem = net::address_problem(a->bind, true); !problem.empty())
+        throw InputError(SourceLocation{"--bind"}, problem);
+      if (a->owner_timeout_ms < 1)
+        throw InputError(SourceLocation{"--owner-timeout-ms"}, "must be at least 1");
       auto registry = load_registry(opts);
       const Pipeline pipeline = load_pipeline(a->pipeline, registry.get());
       const StageSpec* stage = pipeline.stage("backend");
@@ -72,6 +81,7 @@ void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& 
       net::RobotServerOptions o;
       o.bind = a->bind;
       o.watchdog_ms = a->watchdog_ms;
+      o.owner_timeout_ms = a->owner_timeout_ms;
       o.name = "ilbert serve-backend " + stage->plugin;
       net::RobotServer server(factory, o);
       const std::string endpoint = server.bind();

@@ -4,8 +4,11 @@
 #include <zmq.h>
 
 #include <cmath>
+#include <optional>
 
+#include "ilbert/bt_export.hpp"
 #include "ilbert/pipeline.hpp"
+#include "ilbert/world.hpp"
 
 namespace ilbert::net {
 
@@ -30,9 +33,11 @@ const char* const kNetBackendSchema = R"json({
 
 NetBackend::NetBackend() = default;
 NetBackend::~NetBackend() {
-  if (socket_ && session_ && !faulted_) {
-    try {  // a courtesy: the robot side may free the session at once
-      call("bye", json::object(), "reply_time", halt_timeout_ms_);
+  // The robot side frees the session at once (another client may take it),
+  // also after a fault, as far as the peer still listens.
+  if (socket_ && session_) {
+    try {
+      request_quietly("bye", json::object(), halt_timeout_ms_);
     } catch (const std::exception&) {
     }
   }
@@ -40,6 +45,10 @@ NetBackend::~NetBackend() {
 
 void NetBackend::configure(const YAML::Node& params, const PluginContext& context) {
   address_ = params["address"].as<std::string>();
+  // Checked without connecting, so `ilbert validate` refuses it (ZeroMQ would
+  // take tcp://host:99999 as port 34463, or fail only at the first request).
+  if (const std::string problem = address_problem(address_, false); !problem.empty())
+    throw InputError(context.where, "net_backend address: " + problem);
   request_timeout_ms_ = params["request_timeout_ms"].as<int>();
   hello_timeout_ms_ = params["hello_timeout_ms"].as<int>();
   halt_timeout_ms_ = params["halt_timeout_ms"].as<int>();
@@ -49,6 +58,12 @@ void NetBackend::configure(const YAML::Node& params, const PluginContext& contex
   if (context.pipeline) {
     task_ = context.pipeline->task;
     entities_ = context.pipeline->entity_names();
+    // Every pose must lie in the world's workspace: a robot reporting one
+    // 25 m away is faulty, and its value must not reach the conditions.
+    if (!context.pipeline->world.empty()) {
+      const World world = World::load(context.pipeline->world);
+      workspace_ = world.workspace;
+    }
   }
 }
 
@@ -60,18 +75,38 @@ const std::string& NetBackend::action_name(int action) const {
   return actions_[action].name;
 }
 
+std::optional<json> NetBackend::request_quietly(const std::string& op, json payload,
+                                                int timeout_ms) const {
+  payload["ilbert_robot"] = kProtocolVersion;
+  payload["id"] = next_id_++;
+  payload["op"] = op;
+  std::string reply;
+  if (!socket_->send(payload.dump(), timeout_ms) || !socket_->receive(reply, timeout_ms))
+    return std::nullopt;
+  try {
+    return parse_json(reply);
+  } catch (const ProtocolError& e) {
+    return json{{"error", std::string("garbage: ") + e.what()}};
+  }
+}
+
 void NetBackend::fault(const std::string& what) const {
   faulted_ = true;
   std::string halted;
   if (active_ >= 0 && socket_) {
     const std::string name = actions_[active_].name;
-    json req = {
-        {"ilbert_robot", kProtocolVersion}, {"id", next_id_++}, {"op", "halt"}, {"action", name}};
-    std::string reply;
-    const bool ok =
-        socket_->send(req.dump(), halt_timeout_ms_) && socket_->receive(reply, halt_timeout_ms_);
-    halted = ok ? "; " + name + " halted" : "; halt of " + name + " not confirmed (no reply)";
     active_ = -1;
+    std::optional<json> reply;
+    try {
+      reply = request_quietly("halt", {{"action", name}}, halt_timeout_ms_);
+    } catch (const std::exception&) {
+    }
+    if (!reply)
+      halted = "; halt of " + name + " not confirmed (no reply)";
+    else if (reply->contains("error"))
+      halted = "; halt of " + name + " failed: " + reply->value("error", std::string("?"));
+    else
+      halted = "; " + name + " halted";
   }
   throw ExecutionFault(ExecutionFault::Kind::Backend,
                        "net_backend " + address_ + ": " + what + halted);
@@ -81,8 +116,15 @@ json NetBackend::call(const std::string& op, json payload, const std::string& re
                       int timeout_ms) const {
   if (faulted_) fault("the robot side failed earlier in this run");
   if (!socket_) {
-    socket_ = std::make_unique<Socket>(ZMQ_REQ);
-    socket_->connect(address_);
+    auto socket = std::make_unique<Socket>(ZMQ_REQ);
+    try {
+      socket->connect(address_);
+    } catch (const EnvironmentError& e) {  // an address this machine cannot use now
+      throw EnvironmentError(where_, "net_backend: " + e.message());
+    } catch (const InputError& e) {
+      throw InputError(where_, "net_backend: " + e.message());
+    }
+    socket_ = std::move(socket);
   }
   const long id = next_id_++;
   payload["ilbert_robot"] = kProtocolVersion;
@@ -96,8 +138,8 @@ json NetBackend::call(const std::string& op, json payload, const std::string& re
           std::to_string(timeout_ms) + " ms");
   json msg;
   try {
-    msg = parse_json(text);
-    check_message(msg, msg.contains("error") ? "reply_error" : reply_def);
+    msg = parse_json(text);  // bounded nesting, before anything recurses
+    check_text(text, {msg.contains("error") ? "reply_error" : reply_def});
   } catch (const ProtocolError& e) {
     fault("garbage in reply to '" + op + "': " + e.what());
   }
@@ -110,6 +152,8 @@ json NetBackend::call(const std::string& op, json payload, const std::string& re
       SourceLocation w = msg.contains("where") ? where_from_json(msg["where"]) : where_;
       throw InputError(w, "robot side at " + address_ + ": " + error);
     }
+    if (op == "halt")
+      fault("halt of " + payload["action"].get<std::string>() + " failed: " + error);
     fault("the robot side failed '" + op + "': " + error);
   }
   const double t = msg.value("time", time_);
@@ -163,6 +207,15 @@ PoseFrame NetBackend::observe(const std::vector<std::string>& entities) const {
       const double n = p.orientation.norm();
       if (std::abs(n - 1.0) > 1e-3)
         fault("pose of " + entities[i] + " has a quaternion of norm " + std::to_string(n));
+      if (workspace_ && !workspace_->contains(p.position)) {
+        const auto v = [](const Eigen::Vector3d& x) {
+          return "(" + format_double(x.x()) + ", " + format_double(x.y()) + ", " +
+                 format_double(x.z()) + ")";
+        };
+        fault("pose of " + entities[i] + " at " + v(p.position) +
+              " is outside the world's workspace " + v(workspace_->min()) + " to " +
+              v(workspace_->max()));
+      }
       const double age = time_ - stamps[i].get<double>();
       if (age > max_pose_age_)
         fault("stale pose of " + entities[i] + ": measured " + std::to_string(age) +
@@ -179,6 +232,7 @@ Status NetBackend::start(int action) {
   active_ = action;
   const json reply = call("start", {{"action", name}}, "reply_status", request_timeout_ms_);
   const Status s = parse_status(reply["status"].get<std::string>());
+  if (s == Status::Idle) fault("the robot side answered 'idle' to the start of " + name);
   if (s != Status::Running) active_ = -1;
   return s;
 }
@@ -187,6 +241,12 @@ Status NetBackend::update(int action) {
   const std::string& name = action_name(action);
   const json reply = call("status", {{"action", name}}, "reply_status", request_timeout_ms_);
   const Status s = parse_status(reply["status"].get<std::string>());
+  // The action was started: `idle` means the robot side lost it (restarted,
+  // or another session replaced ours). The robot may still move: halt.
+  if (s == Status::Idle) {
+    active_ = action;
+    fault("the robot side reports " + name + " idle (never started) while it runs");
+  }
   if (s != Status::Running && active_ == action) active_ = -1;
   return s;
 }

@@ -6,8 +6,11 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "ilbert/backend.hpp"
 #include "net_backend/protocol.hpp"
@@ -39,6 +42,10 @@ class NetBackend : public Backend {
                       int timeout_ms) const;
   /// Connects and says hello (binding the actions) on first use.
   void ensure_session() const;
+  /// A request outside call() (the halt after a fault, the bye): its parsed
+  /// reply ({"error": ...} for garbage), or nullopt without one in time.
+  std::optional<nlohmann::json> request_quietly(const std::string& op, nlohmann::json payload,
+                                                int timeout_ms) const;
   /// Halts the running action if the peer still answers, then throws.
   [[noreturn]] void fault(const std::string& what) const;
   const std::string& action_name(int action) const;
@@ -53,6 +60,7 @@ class NetBackend : public Backend {
   std::string task_;
   std::vector<std::string> entities_;
   std::vector<ActionSpec> actions_;
+  std::optional<Eigen::AlignedBox3d> workspace_;  // the world's, if the pipeline has one
 
   mutable std::unique_ptr<Socket> socket_;
   mutable bool session_ = false;

@@ -3,6 +3,7 @@
 #include <zmq.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -36,40 +37,109 @@ const JsonSchema& schema_for(const std::string& def) {
       .first->second;
 }
 
-void validate_text(const std::string& text, const std::string& def) {
-  YAML::Node doc;
-  try {
-    doc = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw ProtocolError(std::string("not a message: ") + e.what());
-  }
-  auto errors = schema_for(def).validate(doc, "message");
-  if (errors.empty()) return;
-  std::string what = def + " breaks the protocol schema:";
-  for (size_t i = 0; i < errors.size() && i < 3; ++i) what += " " + errors[i].message() + ";";
-  throw ProtocolError(what);
+std::string shown_start(std::string_view text) {
+  std::string shown(text.substr(0, 40));
+  for (char& c : shown)
+    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
+  return "'" + shown + (text.size() > 40 ? "...'" : "'");
 }
 
 }  // namespace
 
-json parse_message(std::string_view text, const std::string& def) {
-  json msg = parse_json(text);
-  validate_text(std::string(text), def);
-  return msg;
+int json_depth(std::string_view text, int limit) {
+  int depth = 0, deepest = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;  // the escaped character cannot end the string
+      else if (c == '"')
+        in_string = false;
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+      if (deepest > limit) return deepest;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
 }
 
 json parse_json(std::string_view text) {
+  // Counted before parsing: a reply of 100,000 brackets must not reach any
+  // recursive reader (nlohmann's destructor and writer, YAML, the schema).
+  if (json_depth(text, kMaxMessageDepth) > kMaxMessageDepth)
+    throw ProtocolError("nests deeper than " + std::to_string(kMaxMessageDepth) +
+                        " levels of arrays and objects: " + shown_start(text));
   json msg = json::parse(text.begin(), text.end(), nullptr, false);
-  if (msg.is_discarded() || !msg.is_object()) {
-    std::string shown(text.substr(0, 40));
-    for (char& c : shown)
-      if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
-    throw ProtocolError("not a JSON object: '" + shown + (text.size() > 40 ? "...'" : "'"));
-  }
+  if (msg.is_discarded() || !msg.is_object())
+    throw ProtocolError("not a JSON object: " + shown_start(text));
   return msg;
 }
 
-void check_message(const json& msg, const std::string& def) { validate_text(msg.dump(), def); }
+json parse_message(std::string_view text, const std::string& def) {
+  json msg = parse_json(text);
+  check_text(text, {def});
+  return msg;
+}
+
+void check_text(std::string_view text, const std::vector<std::string>& defs) {
+  YAML::Node doc;
+  try {
+    doc = YAML::Load(std::string(text));
+  } catch (const YAML::Exception& e) {
+    throw ProtocolError(std::string("not a message: ") + e.what());
+  }
+  for (const auto& def : defs) {
+    auto errors = schema_for(def).validate(doc, "message");
+    if (errors.empty()) continue;
+    std::string what = def + " breaks the protocol schema:";
+    for (size_t i = 0; i < errors.size() && i < 3; ++i) what += " " + errors[i].message() + ";";
+    throw ProtocolError(what);
+  }
+}
+
+std::string request_definition(const std::string& op) {
+  if (op == "hello") return "request_hello";
+  if (op == "reset") return "request_reset";
+  if (op == "observe") return "request_observe";
+  if (op == "start" || op == "status" || op == "halt") return "request_action";
+  if (op == "step") return "request_step";
+  return "";
+}
+
+std::string address_problem(const std::string& address, bool bind) {
+  const auto sep = address.find("://");
+  if (sep == std::string::npos)
+    return "'" + address + "' is not a ZeroMQ endpoint (tcp://HOST:PORT or ipc://PATH)";
+  const std::string transport = address.substr(0, sep), rest = address.substr(sep + 3);
+  if (transport == "ipc") {
+    if (rest.empty()) return "'" + address + "' names no socket file (ipc://PATH)";
+    if (rest.size() > 107)
+      return "the ipc path of '" + address + "' is longer than 107 bytes (a Unix socket's limit)";
+    return "";
+  }
+  if (transport == "inproc") return rest.empty() ? "'" + address + "' names nothing" : "";
+  if (transport != "tcp")
+    return "unknown transport '" + transport + "' in '" + address +
+           "' (tcp://HOST:PORT or ipc://PATH)";
+  const auto colon = rest.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == rest.size())
+    return "'" + address + "' needs a host and a port (tcp://HOST:PORT)";
+  const std::string host = rest.substr(0, colon), port = rest.substr(colon + 1);
+  if (!bind && (host == "*" || port == "*"))
+    return "'" + address + "': `*` can only be bound, not connected to";
+  if (port == "*") return "";
+  if (port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+      std::stol(port) < 1 || std::stol(port) > 65535)
+    return "the port of '" + address + "' is not a number from 1 to 65535";
+  return "";
+}
 
 const char* status_text(Status s) {
   switch (s) {
@@ -180,13 +250,25 @@ Socket::~Socket() {
 }
 
 void Socket::connect(const std::string& address) {
+  if (const std::string problem = address_problem(address, false); !problem.empty())
+    throw InputError(problem);
   if (zmq_connect(socket_, address.c_str()) != 0)
-    throw std::runtime_error("cannot connect to '" + address + "': " + zmq_strerror(zmq_errno()));
+    throw EnvironmentError("cannot connect to '" + address + "': " + zmq_strerror(zmq_errno()));
 }
 
 std::string Socket::bind(const std::string& address) {
-  if (zmq_bind(socket_, address.c_str()) != 0)
-    throw std::runtime_error("cannot bind '" + address + "': " + zmq_strerror(zmq_errno()));
+  if (const std::string problem = address_problem(address, true); !problem.empty())
+    throw InputError(problem);
+  if (zmq_bind(socket_, address.c_str()) != 0) {
+    const int e = zmq_errno();
+    const std::string what = "cannot bind '" + address + "': " + zmq_strerror(e);
+    // Not this machine's address, or one ZeroMQ cannot parse: the input.
+    // In use, denied, out of descriptors: the environment, now.
+    if (e == EINVAL || e == EPROTONOSUPPORT || e == ENOCOMPATPROTO || e == ENODEV ||
+        e == EADDRNOTAVAIL || e == ENAMETOOLONG)
+      throw InputError(what);
+    throw EnvironmentError(what);
+  }
   char endpoint[512];
   size_t size = sizeof endpoint;
   if (zmq_getsockopt(socket_, ZMQ_LAST_ENDPOINT, endpoint, &size) != 0) return address;
@@ -219,6 +301,46 @@ bool Socket::receive(std::string& out, int timeout_ms) {
   out.assign(static_cast<const char*>(zmq_msg_data(&msg)), zmq_msg_size(&msg));
   zmq_msg_close(&msg);
   return true;
+}
+
+bool Socket::receive_from(std::vector<std::string>& envelope, std::string& out, int timeout_ms) {
+  // A REQ peer's request reaches a ROUTER as [routing id] ([request id] with
+  // ZMQ_REQ_CORRELATE) [empty] [body]; the reply goes back with the same
+  // envelope.
+  std::vector<std::string> parts;
+  if (!receive(out, timeout_ms)) return false;
+  parts.push_back(out);
+  for (;;) {
+    int more = 0;
+    size_t size = sizeof more;
+    zmq_getsockopt(socket_, ZMQ_RCVMORE, &more, &size);
+    if (!more) break;
+    zmq_msg_t msg;
+    zmq_msg_init(&msg);
+    if (zmq_msg_recv(&msg, socket_, 0) < 0) {
+      zmq_msg_close(&msg);
+      return false;
+    }
+    parts.emplace_back(static_cast<const char*>(zmq_msg_data(&msg)), zmq_msg_size(&msg));
+    zmq_msg_close(&msg);
+  }
+  if (parts.size() < 3 || !parts[parts.size() - 2].empty()) return false;  // not a REQ peer's
+  out = std::move(parts.back());
+  parts.pop_back();
+  envelope = std::move(parts);
+  return true;
+}
+
+bool Socket::send_to(const std::vector<std::string>& envelope, const std::string& text,
+                     int timeout_ms) {
+  zmq_setsockopt(socket_, ZMQ_SNDTIMEO, &timeout_ms, sizeof timeout_ms);
+  for (const auto& part : envelope)
+    if (zmq_send(socket_, part.data(), part.size(), ZMQ_SNDMORE) < 0) return false;
+  return zmq_send(socket_, text.data(), text.size(), 0) >= 0;
+}
+
+void Socket::set_max_message(std::int64_t bytes) {
+  zmq_setsockopt(socket_, ZMQ_MAXMSGSIZE, &bytes, sizeof bytes);
 }
 
 }  // namespace ilbert::net

@@ -4,6 +4,7 @@
 #include <zmq.h>
 
 #include <chrono>
+#include <vector>
 
 namespace ilbert::net {
 
@@ -25,7 +26,9 @@ RobotServer::RobotServer(BackendFactory factory, RobotServerOptions options)
 RobotServer::~RobotServer() = default;
 
 std::string RobotServer::bind() {
-  socket_ = std::make_unique<Socket>(ZMQ_REP);
+  socket_ = std::make_unique<Socket>(ZMQ_ROUTER);
+  // Far beyond the bound a reply names: not even read, the sender dropped.
+  socket_->set_max_message(static_cast<std::int64_t>(options_.max_request_bytes) * 16);
   return socket_->bind(options_.bind);
 }
 
@@ -33,16 +36,18 @@ void RobotServer::serve(const std::atomic<bool>& stop) {
   if (!socket_) bind();
   last_request_ms_ = now_ms();
   while (!stop.load()) {
+    std::vector<std::string> envelope;
     std::string request;
-    if (!socket_->receive(request, 100)) {
+    if (!socket_->receive_from(envelope, request, 100)) {
       watchdog();
       continue;
     }
-    last_request_ms_ = now_ms();
-    const std::string reply = handle(request);
-    // REP must answer before it can receive again; a client gone meanwhile
-    // costs nothing (linger 0).
-    socket_->send(reply, 1000);
+    const std::string reply = handle(request, envelope.front());
+    // A reply to a client gone meanwhile is dropped (linger 0).
+    socket_->send_to(envelope, reply, 1000);
+    // Requests of other clients (refused) must not keep the owner's
+    // watchdog from firing.
+    watchdog();
   }
   if (backend_ && running_ >= 0) backend_->halt(running_);
 }
@@ -59,25 +64,57 @@ void RobotServer::watchdog() {
   running_ = -1;
 }
 
-std::string RobotServer::handle(const std::string& text) {
+std::string RobotServer::handle(const std::string& text, const std::string& peer) {
   ++requests_;
   json id = nullptr;
   try {
-    json req = parse_message(text, "request");
-    id = req["id"];
+    // Bounded before anything reads it: a 50 MB hello costs a comparison.
+    if (text.size() > options_.max_request_bytes)
+      throw std::runtime_error("request of " + std::to_string(text.size()) +
+                               " bytes refused: a request is at most " +
+                               std::to_string(options_.max_request_bytes) + " bytes");
+    json req = parse_json(text);
+    // The id, if it is one, before the schema: an error reply names the
+    // request it answers.
+    if (req.contains("id") && req["id"].is_number_unsigned()) id = req["id"];
+    const std::string op =
+        req.contains("op") && req["op"].is_string() ? req["op"].get<std::string>() : "";
+    std::vector<std::string> defs = {"request"};
+    if (const std::string def = request_definition(op); !def.empty()) defs.push_back(def);
+    check_text(text, defs);
+    const std::int64_t now = now_ms();
+    if (owned_ && peer != owner_) {
+      const std::int64_t silent = now - last_request_ms_;
+      if (silent < options_.owner_timeout_ms)
+        throw std::runtime_error("busy: another client owns this robot session (silent for " +
+                                 std::to_string(silent) + " ms; it is free after its bye or " +
+                                 std::to_string(options_.owner_timeout_ms) + " ms of silence)");
+      if (op != "hello")
+        throw std::runtime_error("'" + op + "' without a session of this client: say hello first");
+      spdlog::warn("the owner of the session was silent for {} ms: a new client takes it", silent);
+    }
+    if (!owned_ && op != "hello" && op != "bye")
+      throw std::runtime_error("'" + op + "' before hello");
     json reply = dispatch(req);
+    if (op == "hello") {
+      owned_ = true;
+      owner_ = peer;
+    } else if (op == "bye") {
+      owned_ = false;
+    }
+    last_request_ms_ = now_ms();
     reply["ilbert_robot"] = kProtocolVersion;
     reply["id"] = id;
     return reply.dump();
   } catch (const InputError& e) {
     json reply = {{"ilbert_robot", kProtocolVersion},
-                  {"id", id.is_number_integer() ? id : json(0)},
+                  {"id", id.is_null() ? json(0) : id},
                   {"error", e.message()}};
     if (!e.where().file.empty()) reply["where"] = where_to_json(e.where());
     return reply.dump();
   } catch (const std::exception& e) {
     return json({{"ilbert_robot", kProtocolVersion},
-                 {"id", id.is_number_integer() ? id : json(0)},
+                 {"id", id.is_null() ? json(0) : id},
                  {"error", e.what()}})
         .dump();
   }
@@ -92,7 +129,6 @@ int RobotServer::action_index(const std::string& name) const {
 json RobotServer::dispatch(const json& req) {
   const std::string op = req["op"].get<std::string>();
   if (op == "hello") {
-    check_message(req, "request_hello");
     std::vector<ActionSpec> actions;
     for (const auto& a : req["actions"]) {
       ActionSpec spec;
@@ -115,17 +151,15 @@ json RobotServer::dispatch(const json& req) {
   if (op == "bye") {
     if (backend_ && running_ >= 0) backend_->halt(running_);
     running_ = -1;
-    return {{"time", backend_ ? backend_->time() : 0.0}};
+    return {{"time", backend_ && owned_ ? backend_->time() : 0.0}};
   }
   if (!backend_) throw std::runtime_error("'" + op + "' before hello");
   if (op == "reset") {
-    check_message(req, "request_reset");
     running_ = -1;
     backend_->reset(req["seed"].get<std::uint64_t>());
     return {{"time", backend_->time()}};
   }
   if (op == "observe") {
-    check_message(req, "request_observe");
     const PoseFrame frame = backend_->observe(req["entities"].get<std::vector<std::string>>());
     json poses = json::array(), stamps = json::array();
     for (const auto& p : frame.poses) {
@@ -135,7 +169,6 @@ json RobotServer::dispatch(const json& req) {
     return {{"time", backend_->time()}, {"poses", poses}, {"stamps", stamps}};
   }
   if (op == "start" || op == "status" || op == "halt") {
-    check_message(req, "request_action");
     const int a = action_index(req["action"].get<std::string>());
     if (op == "halt") {
       backend_->halt(a);
@@ -147,7 +180,6 @@ json RobotServer::dispatch(const json& req) {
     return {{"status", status_text(s)}, {"time", backend_->time()}};
   }
   if (op == "step") {
-    check_message(req, "request_step");
     backend_->step(req["dt"].get<double>());
     return {{"time", backend_->time()}};
   }

@@ -1,11 +1,15 @@
 // The robot side of the robot protocol: serves any Backend to one net_backend
-// client at a time over a ZeroMQ REP socket (docs/robot-protocol.md). The
+// client at a time over a ZeroMQ ROUTER socket (REQ clients see a REP; the
+// ROUTER tells the clients apart, so a session has one owner and another
+// client is refused until the owner says bye or falls silent;
+// docs/robot-protocol.md). The
 // backend is made per hello by a factory (serve-backend's: the pipeline's
 // stages.backend with the client's `robot` params merged in, bound to the
 // client's actions).
 #pragma once
 
 #include <atomic>
+#include <cstddef>
 #include <functional>
 #include <memory>
 #include <string>
@@ -28,6 +32,14 @@ struct RobotServerOptions {
   /// halted: a client that died must not leave the robot moving.
   int watchdog_ms = 1000;
   std::string name = "ilbert serve-backend";  // reported in the hello reply
+  /// A request longer than this is refused (an error reply naming the
+  /// bound) before it is parsed; one longer than 16 times this drops the
+  /// connection that sent it without reading it.
+  std::size_t max_request_bytes = 1 << 20;
+  /// The owner of the session (the client whose hello made it) keeps it
+  /// until its bye or until it has been silent this long; meanwhile every
+  /// other client is refused "busy".
+  int owner_timeout_ms = 60000;
 };
 
 class RobotServer {
@@ -40,7 +52,8 @@ class RobotServer {
   /// Answers requests until `stop` becomes true (checked every 100 ms).
   void serve(const std::atomic<bool>& stop);
   /// One request's reply (no socket): the protocol without the transport.
-  std::string handle(const std::string& request);
+  /// `peer` tells the clients apart (the ROUTER's routing id).
+  std::string handle(const std::string& request, const std::string& peer = "");
   long requests() const { return requests_; }
 
  private:
@@ -55,7 +68,9 @@ class RobotServer {
   std::vector<std::string> actions_;
   int running_ = -1;
   long requests_ = 0;
-  std::int64_t last_request_ms_ = 0;
+  std::int64_t last_request_ms_ = 0;  // the owner's last request, for the watchdog
+  bool owned_ = false;                // a client said hello and not yet bye
+  std::string owner_;                 // its routing id
 };
 
 }  // namespace ilbert::net
