@@ -41,11 +41,15 @@ class TerminalProgress final : public Progress {
 /// more digits is an error, not a wrap-around to the same seed).
 inline constexpr const char* kSeedRange = "0 to 9223372036854775807";
 const CLI::Validator& seed_range();
+/// Counts (--participants, --seeds): a decimal integer from 1 to 2^31 - 1.
+const CLI::Validator& positive_count();
 
 /// An exclusive lock on a model folder (flock on DIR/.lock), held until the
 /// object dies: two commands changing one model would interleave their
 /// history. Without `wait` a held lock is an EnvironmentError (exit 3) at
 /// once, naming the holder's pid; with it, blocks until the holder is done.
+/// A file at `dir` is an InputError. DIR/.lock exists only while held; a
+/// folder the lock created is removed again if nothing was written into it.
 class FolderLock {
  public:
   FolderLock(const std::filesystem::path& dir, bool wait);
@@ -54,6 +58,8 @@ class FolderLock {
   FolderLock& operator=(const FolderLock&) = delete;
 
  private:
+  std::filesystem::path dir_;
+  bool created_ = false;
   int fd_ = -1;
 };
 

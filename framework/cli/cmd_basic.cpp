@@ -103,7 +103,7 @@ void register_demos(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_option("--out", a->out, "Output folder (new or empty)")->required();
   cmd->add_flag("--force", a->force, "Replace the recordings of an earlier demos in --out");
   cmd->add_option("--participants", a->participants, "Participants in the cohort")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_count());
   cmd->add_option("--seed", a->seed, "Cohort seed (same seed, same bytes)")->check(seed_range());
   cmd->add_option("--profile", a->profile, "Participant profile of the demo source");
   cmd->callback([&opts, &run, a] {

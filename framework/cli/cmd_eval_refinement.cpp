@@ -116,7 +116,7 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
   cmd->add_option("--scenario", a->scenarios,
                   "Scenario to study (repeatable; default: every scenario of the pipeline)");
   cmd->add_option("--seeds", a->seeds, "Seeds (simulated users) per scenario")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_count());
   cmd->add_option("--first-seed", a->first_seed, "First seed; the second run uses seed + 100")
       ->check(seed_range());
   cmd->add_option("--teacher", a->teacher, "Teacher plugin (default: stages.teacher)");

@@ -18,7 +18,7 @@ void register_record(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file")->required();
   cmd->add_option("--out", a->out, "Output folder (new or empty)")->required();
   cmd->add_option("--takes", a->takes, "Demonstrations to record, one after the other")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_count());
   cmd->add_flag("--force", a->force, "Replace the recordings of an earlier record in --out");
   cmd->callback([&opts, &run, a] {
     run = [&opts, a] {

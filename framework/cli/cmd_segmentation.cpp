@@ -106,7 +106,7 @@ void register_eval_segmentation(CLI::App& app, Options& opts, std::function<int(
                 "Confusion matrix of the decoder's frames instead of the per-frame argmax");
   cmd->add_option("--train-demos", a->train_demos,
                   "Demonstrations per training participant scored for the train columns")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_count());
   cmd->callback([&opts, &run, a] {
     run = [&opts, a] {
       auto registry = load_registry(opts);

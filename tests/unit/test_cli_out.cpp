@@ -88,3 +88,34 @@ TEST_CASE("run refuses a non-empty --out unless --force", "[cli][out]") {
   CHECK(nlohmann::json::parse(r.out)["revision"] == 0);
   CHECK_FALSE(fs::exists(out / "model" / "history.jsonl"));
 }
+
+TEST_CASE("a refused learn leaves no .lock behind; --out naming a file is bad input",
+          "[cli][out]") {
+  test::TempDir dir("cli-out-lock");
+  const fs::path empty = dir / "no_demos", model = dir / "out" / "model";
+  fs::create_directories(empty);
+  // Refused (no demonstrations): neither the lock nor the folder it made stay.
+  auto r = test::run_cli("learn " + pipeline() + " --demos " + empty.string() + " --out " +
+                         model.string());
+  CHECK(r.exit_code == 2);
+  CHECK_FALSE(fs::exists(model / ".lock"));
+  CHECK_FALSE(fs::exists(model));
+  // Refused (not empty, no --force): the folder and its file stay, no .lock.
+  fs::create_directories(model);
+  test::write_text(model / "notes.txt", "mine\n");
+  r = test::run_cli("learn " + pipeline() + " --demos " + empty.string() + " --out " +
+                    model.string());
+  CHECK(r.exit_code == 2);
+  CHECK_FALSE(fs::exists(model / ".lock"));
+  CHECK(fs::exists(model / "notes.txt"));
+  // --out is a file, or below one: exit 2 naming it, not 3 "Not a directory".
+  test::write_text(dir / "file", "x\n");
+  for (const fs::path out : {dir / "file", dir / "file" / "model"}) {
+    r = test::run_cli("learn " + pipeline() + " --demos " + empty.string() + " --out " +
+                      out.string());
+    INFO(r.err);
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find("a file is in the way") != std::string::npos);
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  }
+}
