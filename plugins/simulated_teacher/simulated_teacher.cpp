@@ -15,6 +15,7 @@
 #include "error_model.hpp"
 #include "ilbert/demo_source.hpp"
 #include "ilbert/teacher.hpp"
+#include "rule_check.hpp"
 
 namespace {
 
@@ -29,6 +30,11 @@ struct Rule {
 class SimulatedTeacher : public Teacher {
  public:
   void configure(const YAML::Node& params, const PluginContext& context) override {
+    simteacher::RuleCheck check(params, context);
+    if (!check.errors().empty()) {
+      if (check.errors().size() == 1) throw check.errors().front();
+      throw InputErrors(std::move(check.errors()));
+    }
     for (const auto& r : params["expert"]) {
       Rule rule;
       rule.next = r["next"].as<std::string>();
@@ -37,9 +43,6 @@ class SimulatedTeacher : public Teacher {
         const bool negated = !fact.empty() && fact[0] == '!';
         rule.when.emplace_back(negated ? fact.substr(1) : fact, !negated);
       }
-      if (rule.next != "done" && context.pipeline && context.pipeline->action_index(rule.next) < 0)
-        throw InputError(context.where,
-                         "simulated_teacher: expert rule names unknown action '" + rule.next + "'");
       rules_.push_back(std::move(rule));
     }
     if (rules_.empty())

@@ -166,6 +166,7 @@ void SimTabletop::configure_with(const YAML::Node& params, std::shared_ptr<const
                        "sim_tabletop: disturbance `to` needs [x, y, z]");
     }
     d.during = item["during"].as<std::string>();
+    d.during_where = located(item["during"], located(item, where_));
     d.after_s = item["after_s"].as<double>();
     d.drop_height = item["drop_height"].as<double>();
     disturbances_.push_back(d);
@@ -188,8 +189,8 @@ void SimTabletop::bind_actions(const std::vector<ActionSpec>& actions) {
     bool known = d.during.empty();
     for (const auto& a : actions) known = known || a.name == d.during;
     if (!known)
-      throw InputError(where_, "sim_tabletop: disturbance during '" + d.during +
-                                   "', not an action of the pipeline");
+      throw InputError(d.during_where, "sim_tabletop: disturbance during '" + d.during +
+                                           "', not an action of the pipeline");
   }
   primitives_.clear();
   for (const auto& a : actions)

@@ -26,6 +26,7 @@ struct Disturbance {
   int support = -1;                   // place_on
   std::optional<Eigen::Vector3d> to;  // move, take_grasped (absent: its start position)
   std::string during;                 // action name; empty = by episode time
+  SourceLocation during_where;        // where `during` was written
   double after_s = 0.0;               // after `during` started, or after reset
   double drop_height = 0.02;          // place_on: released this far above the top
 };

@@ -46,4 +46,10 @@ class JsonSchema {
 /// The YAML mark of `node` as a location in `file` (1-based line/column).
 SourceLocation location_of(const YAML::Node& node, const std::string& file);
 
+/// A deep copy of `node` whose nodes (keys too) keep the marks of the
+/// originals: YAML::Clone drops them, and every error about a copied param
+/// (a plugin's params with defaults filled in, a scenario's overrides
+/// merged over them) would otherwise be reported at line 1, column 1.
+YAML::Node clone_with_marks(const YAML::Node& node);
+
 }  // namespace ilbert

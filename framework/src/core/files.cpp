@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <yaml-cpp/depthguard.h>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -231,8 +232,8 @@ void check_document(const YAML::Node& node, const fs::path& path, int depth, lon
     throw InputError(mark_of(node, path), "more than " + std::to_string(kMaxYamlNodes) +
                                               " nodes with aliases expanded (an alias bomb?)");
   if (depth > kMaxYamlDepth)
-    throw InputError(mark_of(node, path),
-                     "nested deeper than " + std::to_string(kMaxYamlDepth) + " levels");
+    throw InputError(mark_of(node, path), "nested deeper than " + std::to_string(kMaxYamlDepth) +
+                                              " levels (the nesting limit of a YAML document)");
   if (node.IsMap()) {
     std::set<std::string> seen;
     for (const auto& kv : node) {
@@ -252,6 +253,10 @@ YAML::Node load_yaml_file(const fs::path& path) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {  // yaml-cpp's own guard says only "bad file"
+    throw InputError(SourceLocation{path.string(), e.mark.line + 1, e.mark.column + 1},
+                     "nested deeper than " + std::to_string(kMaxYamlDepth) +
+                         " levels (the nesting limit of a YAML document)");
   } catch (const YAML::Exception& e) {
     throw InputError(SourceLocation{path.string(), e.mark.line + 1, e.mark.column + 1},
                      "YAML syntax error: " + e.msg);

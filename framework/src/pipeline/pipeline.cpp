@@ -72,7 +72,7 @@ std::string substitute(std::string text, const RoleBinding& binding) {
 YAML::Node substitute(const YAML::Node& node, const RoleBinding& binding) {
   if (binding.empty()) return node;
   if (node.IsScalar()) {
-    YAML::Node out = YAML::Clone(node);
+    YAML::Node out = clone_with_marks(node);
     const std::string text = node.Scalar();
     if (text.find('{') != std::string::npos) out = substitute(text, binding);
     return out;
@@ -448,13 +448,13 @@ fs::path Pipeline::resolve(const std::string& relative) const {
 }
 
 YAML::Node merge_yaml(const YAML::Node& base, const YAML::Node& overrides) {
-  if (!overrides || overrides.IsNull()) return YAML::Clone(base);
-  if (!base || !base.IsMap() || !overrides.IsMap()) return YAML::Clone(overrides);
-  YAML::Node out = YAML::Clone(base);
+  if (!overrides || overrides.IsNull()) return clone_with_marks(base);
+  if (!base || !base.IsMap() || !overrides.IsMap()) return clone_with_marks(overrides);
+  YAML::Node out = clone_with_marks(base);
   for (const auto& kv : overrides) {
     const std::string key = kv.first.as<std::string>();
     const YAML::Node& view = out;
-    out[key] = view[key] ? merge_yaml(view[key], kv.second) : YAML::Clone(kv.second);
+    out[key] = view[key] ? merge_yaml(view[key], kv.second) : clone_with_marks(kv.second);
   }
   return out;
 }

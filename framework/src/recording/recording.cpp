@@ -107,7 +107,10 @@ Recording Recording::load(const fs::path& dir) {
   r.meta.participant = get<std::string>(meta, "participant", mf);
   r.meta.demo = get<int>(meta, "demo", mf);
   r.meta.fps = get<double>(meta, "fps", mf);
-  if (!(r.meta.fps > 0)) throw InputError(location_of(meta["fps"], mf), "fps must be positive");
+  // 1e-300 fps would make a frame 1e300 s long (every velocity zero).
+  if (!(r.meta.fps >= 0.1 && r.meta.fps <= 10000))
+    throw InputError(location_of(meta["fps"], mf),
+                     "fps " + meta["fps"].Scalar() + " is not from 0.1 to 10000 frames a second");
   r.meta.frames = get<int>(meta, "frames", mf);
   if (r.meta.frames < 0)
     throw InputError(location_of(meta["frames"], mf), "frames must not be negative");
@@ -198,6 +201,12 @@ Recording Recording::load(const fs::path& dir) {
       Eigen::Quaterniond q(parse_number(cells[8], where, "qw"), parse_number(cells[5], where, "qx"),
                            parse_number(cells[6], where, "qy"),
                            parse_number(cells[7], where, "qz"));
+      // A seen entity (finite position) with qx qy qz qw all 0 has no
+      // orientation at all: a writer's bug, not "unrotated".
+      if (pose.position.allFinite() && q.coeffs().allFinite() && !(q.norm() > 1e-9))
+        throw InputError(where,
+                         "the quaternion qx qy qz qw is all zero (not a rotation; an unseen "
+                         "entity's row is nan)");
       pose.orientation = q.coeffs().allFinite() && q.norm() > 1e-9 ? q.normalized()
                                                                    : Eigen::Quaterniond::Identity();
       track.set_pose(frame, e, pose);

@@ -21,6 +21,21 @@
 
 #include "ilbert/schema.hpp"
 
+// yaml-cpp offers no way to set a node's mark, but befriends every
+// specialisation of as_if: this one reaches the node to set it.
+namespace ilbert {
+struct ilbert_yaml_marks {};
+}  // namespace ilbert
+using ilbert::ilbert_yaml_marks;
+namespace YAML {
+template <>
+struct as_if<ilbert_yaml_marks, void> {
+  static void set_mark(const Node& node, const Mark& mark) {
+    if (node.m_pNode) node.m_pNode->set_mark(mark);
+  }
+};
+}  // namespace YAML
+
 namespace ilbert {
 
 namespace {
@@ -199,7 +214,7 @@ std::string humane(const std::string& description) {
 }
 
 YAML::Node fill_defaults(const YAML::Node& doc, const json& schema) {
-  YAML::Node out = YAML::Clone(doc);
+  YAML::Node out = clone_with_marks(doc);
   if (!schema.is_object()) return out;
   if (schema.contains("properties") && (out.IsMap() || out.IsNull() || !out.IsDefined())) {
     if (!out.IsMap()) out = YAML::Node(YAML::NodeType::Map);
@@ -399,6 +414,32 @@ YAML::Node JsonSchema::with_defaults(const YAML::Node& doc) const {
 }
 
 const std::string& JsonSchema::text() const { return impl_->text; }
+
+namespace {
+
+// `to` has the structure of `from` (a fresh YAML::Clone of it): copy every
+// mark across, keys included.
+void copy_marks(const YAML::Node& from, const YAML::Node& to) {
+  YAML::as_if<ilbert_yaml_marks, void>::set_mark(to, from.Mark());
+  if (from.IsMap() && to.IsMap()) {
+    auto a = from.begin();
+    auto b = to.begin();
+    for (; a != from.end() && b != to.end(); ++a, ++b) {
+      copy_marks(a->first, b->first);
+      copy_marks(a->second, b->second);
+    }
+  } else if (from.IsSequence() && to.IsSequence()) {
+    for (std::size_t i = 0; i < from.size() && i < to.size(); ++i) copy_marks(from[i], to[i]);
+  }
+}
+
+}  // namespace
+
+YAML::Node clone_with_marks(const YAML::Node& node) {
+  YAML::Node out = YAML::Clone(node);
+  if (node.IsDefined()) copy_marks(node, out);
+  return out;
+}
 
 SourceLocation location_of(const YAML::Node& node, const std::string& file) {
   if (!node.IsDefined()) return SourceLocation{file, 0, 0};

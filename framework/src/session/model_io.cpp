@@ -181,6 +181,10 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
     m.model.goal = parse_set(root["goal"], m.model.features, file);
     for (const auto& s : root["sequences"])
       m.model.sequences.push_back(s.as<std::vector<std::string>>());
+  } catch (const YAML::BadConversion& e) {  // yaml-cpp says only "bad conversion"
+    throw InputError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1},
+                     "malformed model: a value of the wrong type here (a number, a name or a "
+                     "list of them was expected)");
   } catch (const YAML::Exception& e) {
     throw InputError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1},
                      "malformed model: " + e.msg);

@@ -244,13 +244,20 @@ ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions
 
 void validate_with_plugins(const Pipeline& pipeline, const PluginRegistry& registry) {
   std::vector<InputError> errors;
+  // The base params are configured once per scenario too: a problem in them
+  // would be reported once for each; report each problem once.
+  auto add = [&](const InputError& e) {
+    for (const auto& seen : errors)
+      if (std::string(seen.what()) == e.what()) return;
+    errors.push_back(e);
+  };
   auto collect = [&](auto&& fn) {
     try {
       fn();
     } catch (const InputErrors& e) {
-      errors.insert(errors.end(), e.errors().begin(), e.errors().end());
+      for (const auto& one : e.errors()) add(one);
     } catch (const InputError& e) {
-      errors.push_back(e);
+      add(e);
     }
   };
   NoProgress quiet;

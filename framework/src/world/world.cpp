@@ -18,6 +18,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Shapes larger than this are a typo (1e308), not an object on a table; the
+// same bound as every recorded coordinate (recording.cpp).
+constexpr double kMaxExtent = 1000.0;
+
 Eigen::Vector3d vector3(const YAML::Node& node) {
   return {node[0].as<double>(), node[1].as<double>(), node[2].as<double>()};
 }
@@ -65,6 +69,9 @@ std::optional<Shape> read_shape(const YAML::Node& raw, const YAML::Node& full, c
     if (!(v > 0.0))
       problems.add(raw[key],
                    what + "shape has a non-positive " + key + " (" + raw[key].Scalar() + ")");
+    else if (!(v <= kMaxExtent))
+      problems.add(raw[key], what + "shape's " + key + " " + raw[key].Scalar() +
+                                 " is beyond 1000 m (a tabletop's objects are metres at most)");
     return v;
   };
   s.offset = vector3(full["offset"]);
@@ -80,6 +87,10 @@ std::optional<Shape> read_shape(const YAML::Node& raw, const YAML::Node& full, c
         if (!(s.size[i] > 0.0))
           problems.add(raw["size"][i],
                        what + "shape has a non-positive size (" + raw["size"][i].Scalar() + ")");
+        else if (!(s.size[i] <= kMaxExtent))
+          problems.add(raw["size"][i], what + "shape's size " + raw["size"][i].Scalar() +
+                                           " is beyond 1000 m (a tabletop's objects are metres "
+                                           "at most)");
     }
   } else if (kind == "cylinder") {
     s.kind = Shape::Kind::Cylinder;
