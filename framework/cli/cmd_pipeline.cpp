@@ -75,10 +75,13 @@ std::string human_execution(const ExecutionReport& r) {
   std::ostringstream s;
   if (r.success)
     s << "task done";
+  else if (!r.fault.empty())  // stopped by the fault, not by the tree: no verdict, no check
+    s << "task NOT done: stopped by a " << r.fault << " fault"
+      << (r.safety_guard.empty() ? "" : " (safety guard '" + r.safety_guard + "')");
   else  // say which half of the success rule failed: the tree's verdict, the check, or both
     s << "task NOT done (tree " << status_name(r.status) << ", ground-truth check "
       << (r.check ? "holds" : "failed") << ")";
-  s << " after " << r.ticks << " ticks (" << r.seconds << " s simulated); actions:";
+  s << " after " << r.ticks << " ticks (" << r.seconds << " s of robot time); actions:";
   // A reactive tree that keeps restarting one action (or two in turn) would
   // print thousands of names: runs of a repeated pattern are written once
   // with a count ("grasp_trash move_to_trashcan x412"); --json has them all.
@@ -274,7 +277,7 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
       ->check(seed_range());
   cmd->add_option("--profile", a->profile, "Participant profile of the demo source");
   cmd->add_option("--participants", a->participants, "Participants to learn from")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_count());
   cmd->add_option("--teacher", a->teacher,
                   "Teacher plugin answering the refinement dialogue (default: stages.teacher)");
   cmd->add_flag("--no-teacher", a->no_teacher, "Execute without help");

@@ -284,3 +284,58 @@ TEST_CASE("an action past its YAML timeout is halted and reported", "[net][fault
     CHECK(r.halted.back() == "move_to_trashcan");
   }
 }
+
+TEST_CASE("a run's length is robot time since its start, not the robot's clock", "[net]") {
+  test::TrashSession local;
+  test::TempDir dir("net_clock");
+  const LearnedModel model = local.learn(dir / "recordings", 1);
+  test::RobotProcess robot(trash_pipeline(), ipc(dir, "robot"));
+  // A robot whose clock reads 100000 s at the start of the episode.
+  Proxy proxy(ipc(dir, "proxy"), robot.endpoint(), [](const json&, const std::string& reply) {
+    json r = json::parse(reply);
+    if (r.contains("time")) r["time"] = r["time"].get<double>() + 100000.0;
+    if (r.contains("stamps"))
+      for (auto& s : r["stamps"]) s = s.get<double>() + 100000.0;
+    return r.dump();
+  });
+  NetSession net(local, ipc(dir, "proxy"));
+  const ExecutionReport here = local.session.execute(model, ExecuteOptions{});
+  const ExecutionReport there = net.session.execute(model, ExecuteOptions{});
+  INFO(there.failure);
+  CHECK(there.success == here.success);
+  CHECK(there.seconds == Approx(here.seconds).margin(1e-6));
+  CHECK(there.seconds < 1000.0);
+}
+
+TEST_CASE("without a teacher an action that keeps failing stops at its default timeout",
+          "[net][fault]") {
+  test::TrashSession local;
+  test::TempDir dir("net_default_timeout");
+  const LearnedModel model = local.learn(dir / "recordings", 1);
+  const int first = action_index(model, "move_to_trash");
+  REQUIRE(first >= 0);
+  const double demonstrated = model.model.actions[first].demonstrated_s;
+  CHECK(demonstrated > 0.5);         // learned from the demonstrations' segments
+  CHECK(3.0 * demonstrated < 10.0);  // so the default is the 10 s floor
+  // The robot's move_to_trash crawls and gives up after 0.5 s, every time:
+  // the tree restarts it (its pre-condition holds, its post-condition not).
+  Pipeline p = local.session.pipeline();
+  StageSpec& backend = p.stages.at("backend");
+  backend.params.reset(YAML::Clone(backend.params));  // not the session's own node
+  YAML::Node slow;
+  slow["speed"] = 0.001;
+  slow["timeout_s"] = 0.5;
+  backend.params["action_overrides"]["move_to_trash"] = slow;
+  test::RobotProcess robot(trash_pipeline(), ipc(dir, "robot"));
+  for (const bool remote : {false, true}) {
+    Session s(remote ? test::over_network(p, robot.endpoint()) : p, *local.registry, local.quiet);
+    const ExecutionReport r = s.execute(model, ExecuteOptions{});
+    INFO((remote ? "net: " : "local: ") << r.failure);
+    CHECK(r.fault == "timeout");
+    CHECK(r.failure.find("action move_to_trash ran") != std::string::npos);
+    CHECK(r.failure.find("default timeout is 10 s") != std::string::npos);
+    CHECK(r.ticks < p.execution.max_ticks / 2);  // not restarted until max_ticks
+    REQUIRE_FALSE(r.halted.empty());
+    CHECK(r.halted.back() == "move_to_trash");
+  }
+}

@@ -18,6 +18,10 @@ struct ActionModel {
   std::string name;
   ConditionSet pre;
   ConditionSet post;
+  /// The longest a demonstration of it took (seconds); 0 if unknown (an
+  /// action added by refinement, a model of an older ilbert). The default
+  /// timeout of a run without a teacher derives from it (default_timeout).
+  double demonstrated_s = 0.0;
   bool operator==(const ActionModel&) const = default;
 };
 
@@ -28,6 +32,12 @@ struct ActionModel {
 /// separated ranges of Alg. 1 alone the first feature to arrive would make
 /// the guard fail and halt the action short of its end (docs/algorithms.md).
 Range guard_range(const ActionModel& action, const Condition& pre);
+
+/// How long an action of a run without a teacher may run in total since it
+/// last succeeded (across restarts) when its pipeline action has no
+/// `timeout`: 3 times its longest demonstration, at least 10 s; 0 (no limit)
+/// if its demonstrations are unknown.
+double default_timeout(const ActionModel& action);
 
 /// Everything learned about a task. Feature indices in every Condition refer
 /// to `features`.

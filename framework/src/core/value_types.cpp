@@ -74,6 +74,11 @@ std::vector<std::string> action_sequence(const Segmentation& segments) {
   return seq;
 }
 
+double default_timeout(const ActionModel& action) {
+  if (!(action.demonstrated_s > 0)) return 0.0;
+  return std::max(10.0, 3.0 * action.demonstrated_s);
+}
+
 Range guard_range(const ActionModel& action, const Condition& pre) {
   const Condition* post = find_condition(action.post, pre.feature);
   if (!post) return pre.range;

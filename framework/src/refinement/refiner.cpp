@@ -200,6 +200,7 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
   std::vector<double> before_tick;  // the features at the previous tick
   try {
     run.backend->reset(options.seed);  // a robot that does not answer is a fault from here on
+    run.world->started();
     for (; run.tick < max_ticks; ++run.tick) {
       before_tick = run.values;
       run.world->observe(run.values, true);

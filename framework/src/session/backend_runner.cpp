@@ -22,7 +22,22 @@ Status BackendRunner::start(int action) {
   spdlog::info("start {}", model_.actions.at(action).name);
   if (started_.size() <= static_cast<size_t>(action)) started_.resize(action + 1, 0.0);
   started_[action] = backend_.time();
-  return backend_.start(to_backend_.at(action));
+  if (action != streak_action_) {
+    streak_action_ = action;
+    streak_starts_ = 0;
+    streak_spent_ = 0.0;
+  }
+  ++streak_starts_;
+  streak_running_ = true;
+  const Status s = backend_.start(to_backend_.at(action));
+  if (s != Status::Running) ended(action);
+  return s;
+}
+
+void BackendRunner::ended(int action) {
+  if (action != streak_action_ || !streak_running_) return;
+  streak_running_ = false;
+  streak_spent_ += backend_.time() - started_[action];
 }
 
 Status BackendRunner::update(int action) {
@@ -36,12 +51,31 @@ Status BackendRunner::update(int action) {
                              format_double(*spec.timeout) + " s (" + spec.where.str() +
                              "); halted after " + format_double(ran) + " s");
   }
-  return backend_.update(to_backend_.at(action));
+  if (default_timeouts_ && !spec.timeout && action == streak_action_) {
+    const ActionModel& am = model_.actions.at(action);
+    const double limit = default_timeout(am);
+    const double total = streak_spent_ + ran;
+    if (limit > 0 && total > limit) {
+      halt(action);
+      throw ExecutionFault(
+          ExecutionFault::Kind::Timeout,
+          "action " + spec.name + " ran " + format_double(std::round(total * 10) / 10) +
+              " s over " + std::to_string(streak_starts_) +
+              " starts without another action starting; its default timeout is " +
+              format_double(limit) + " s (3 times its longest demonstration, " +
+              format_double(std::round(am.demonstrated_s * 100) / 100) +
+              " s, at least 10 s; a `timeout` of the action sets another); halted");
+    }
+  }
+  const Status s = backend_.update(to_backend_.at(action));
+  if (s != Status::Running) ended(action);
+  return s;
 }
 
 void BackendRunner::halt(int action) {
   report_.halted.push_back(model_.actions.at(action).name);
   spdlog::info("halt {}", model_.actions.at(action).name);
+  ended(action);  // halted short of its end: its time counts
   backend_.halt(to_backend_.at(action));
 }
 
@@ -136,7 +170,7 @@ void stop_on_fault(TreeExecutor& executor, ActionRunner& runner, ExecutionWorld&
     report.check = false;
     report.success = false;
     try {
-      report.seconds = world.backend.time();
+      report.seconds = world.elapsed();
     } catch (const std::exception&) {
     }
   }
@@ -152,7 +186,7 @@ long ExecutionWorld::settle_ticks() const {
 void ExecutionWorld::finish(ExecutionReport& report, Status status, std::vector<double>& values) {
   for (long t = 0; t < settle_ticks(); ++t) backend.step(dt);  // let released objects come to rest
   report.status = status;
-  report.seconds = backend.time();
+  report.seconds = elapsed();
   report.feature_names.clear();
   for (const auto& n : features.names()) report.feature_names.push_back(n);
   observe(values, false);

@@ -22,6 +22,12 @@ class BackendRunner final : public ActionRunner {
   void halt(int action) override;
   /// After a model change (actions added): the new mapping.
   void remap(std::vector<int> to_backend) { to_backend_ = std::move(to_backend); }
+  /// A run without a teacher: an action whose pipeline action has no
+  /// `timeout` may run default_timeout() seconds in total over its restarts
+  /// until another action starts (a streak); past that it is halted and the
+  /// run stops (ExecutionFault, Kind::Timeout) instead of restarting until
+  /// max_ticks.
+  void use_default_timeouts() { default_timeouts_ = true; }
 
  private:
   Backend& backend_;
@@ -30,6 +36,15 @@ class BackendRunner final : public ActionRunner {
   const Pipeline& pipeline_;
   ExecutionReport& report_;
   std::vector<double> started_;  // backend time of the last start, per model action
+  bool default_timeouts_ = false;
+  // The streak: the action started last and its starts since another action
+  // started; the seconds its ended runs took; whether one runs now.
+  int streak_action_ = -1;
+  int streak_starts_ = 0;
+  double streak_spent_ = 0.0;
+  bool streak_running_ = false;
+  /// Books the time of the streak's run that ended (or was halted) now.
+  void ended(int action);
 };
 
 /// The features a model's tree reads, and the pipeline's success check, both
@@ -46,7 +61,14 @@ struct ExecutionWorld {
   FeatureComputer checks;    // execution.success features
   FeatureComputer guards;    // execution.safety features, parallel to pipeline.execution.safety
   double dt;
+  /// The backend's clock when the run began (after its reset): a robot's
+  /// clock need not start at 0, and a report gives the run's length.
+  double start_time = 0.0;
 
+  /// After the backend's reset: the run starts now.
+  void started() { start_time = backend.time(); }
+  /// Robot seconds since started().
+  double elapsed() const { return backend.time() - start_time; }
   /// The model's feature values now (and the safety guards' from the same
   /// poses). `advance`: remember these poses for the next velocity.
   void observe(std::vector<double>& out, bool advance);

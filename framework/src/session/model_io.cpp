@@ -107,6 +107,8 @@ void save_model(const LearnedModel& m, const fs::path& dir) {
     emit_set(y, a.pre, features);
     y << YAML::Key << "post" << YAML::Value;
     emit_set(y, a.post, features);
+    if (a.demonstrated_s > 0)
+      y << YAML::Key << "demonstrated_s" << YAML::Value << format_double(a.demonstrated_s);
     y << YAML::EndMap;
   }
   y << YAML::EndSeq;
@@ -174,6 +176,12 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
                          "action '" + am.name + "' is not in the pipeline");
       am.pre = parse_set(a["pre"], m.model.features, file);
       am.post = parse_set(a["post"], m.model.features, file);
+      if (a["demonstrated_s"]) {
+        am.demonstrated_s = a["demonstrated_s"].as<double>();
+        if (!(am.demonstrated_s >= 0 && am.demonstrated_s <= 1e6))
+          throw InputError(location_of(a["demonstrated_s"], file),
+                           "demonstrated_s must be a duration from 0 to 1e6 s");
+      }
       m.model.actions.push_back(std::move(am));
     }
     for (const auto& s : root["starts"])

@@ -172,6 +172,14 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
   LearnedModel m;
   m.task = pipeline_.task;
   m.model = learner().learn(demos);
+  // The longest demonstration of each action: a run without a teacher
+  // stops an action that runs far longer (default_timeout).
+  for (auto& a : m.model.actions)
+    for (const auto& d : demos)
+      for (const auto& seg : d.segments)
+        if (seg.action == a.name && d.features.fps > 0)
+          a.demonstrated_s =
+              std::max(a.demonstrated_s, (seg.last - seg.first + 1) / d.features.fps);
   if (pipeline_.execution.rehearse && pipeline_.stage("backend")) {
     auto backend = make_backend("");
     m.rehearsal = rehearse(m.model, demos, pipeline_, world(), *backend);
@@ -202,6 +210,7 @@ ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions
 
   TreeExecutor executor(model.tree, world.features.size(), pipeline_.execution.tick_hz);
   BackendRunner runner(*backend, world.to_backend, model.model, pipeline_, report);
+  runner.use_default_timeouts();  // no teacher here to resolve an action that never succeeds
   const long max_ticks = options.max_ticks > 0 ? options.max_ticks : pipeline_.execution.max_ticks;
   // A failed root with no action running means the world only changes by
   // itself (an object still falling): wait this long before calling it stuck.
@@ -213,6 +222,7 @@ ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions
   TickReport last;
   try {
     backend->reset(options.seed);  // a robot that does not answer is a fault from here on
+    world.started();
     for (long t = 0; t < max_ticks; ++t) {
       world.observe(values, true);
       world.check_safety();  // before the tree: a guard halts whatever the tree would do
