@@ -4,11 +4,14 @@
 // more than twice.
 #include <catch2/catch.hpp>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "ilbert/features.hpp"
 #include "ilbert/rehearsal.hpp"
+#include "ilbert/world.hpp"
 #include "support/test_util.hpp"
 
 using namespace ilbert;
@@ -148,4 +151,29 @@ TEST_CASE("the dialogue never repeats an exchange that changed nothing more than
       CHECK(++repeats[key] <= 2);
     }
   }
+}
+
+TEST_CASE("no range may widen beyond what the world's workspace makes plausible",
+          "[rehearsal][refinement]") {
+  const World world = World::load(test::source_dir() / "pipelines/worlds/tabletop_trash.yaml");
+  const Eigen::Vector3d extent = world.workspace.sizes();
+  FeatureSpec d;
+  d.name = "dis_hand_trash";
+  d.kind = "distance";
+  const Range dd = feature_domain(d, &world);
+  CHECK(dd.lo == 0.0);
+  CHECK(dd.hi == Approx(extent.norm()));
+  CHECK(dd.hi < 5.0);  // a pose 25 m away is no distance of this task
+  CHECK_FALSE(dd.contains(25.0));
+  FeatureSpec z;
+  z.name = "dis_z_trash_trashcan";
+  z.kind = "distance_z";
+  const Range dz = feature_domain(z, &world);
+  CHECK(dz.lo == Approx(-extent.z()));
+  CHECK(dz.hi == Approx(extent.z()));
+  FeatureSpec c;
+  c.name = "trash_in_trashcan";
+  c.kind = "containment";
+  CHECK(feature_domain(c, &world) == Range{0.0, 1.0});
+  CHECK(feature_domain(d, nullptr).hi == std::numeric_limits<double>::infinity());
 }

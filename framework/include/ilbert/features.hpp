@@ -52,6 +52,12 @@ std::vector<FeatureSpec> classifier_feature_specs(const Pipeline& p);
 /// distance_z any sign; each intersected with the spec's clamp. A learned or
 /// widened range never needs to leave it. Throws InputError on an unknown kind.
 Range feature_domain(const FeatureSpec& spec);
+/// The same, bounded by what `world` (may be null) makes plausible: no
+/// distance or clearance beyond its workspace's diagonal (distance_xy: the
+/// diagonal of its footprint; distance_z: +- its height). Refinement and the
+/// rehearsal never widen a range beyond it: a pose 25 m away is a fault, not
+/// a new range.
+Range feature_domain(const FeatureSpec& spec, const World* world);
 
 /// Moving average over `window` frames (centred, shrinking at the ends,
 /// ignoring NaN). In place over each column.

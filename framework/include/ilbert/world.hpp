@@ -6,6 +6,7 @@
 
 #include <yaml-cpp/yaml.h>
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -47,6 +48,11 @@ struct World {
   std::filesystem::path file;
   std::string name;
   std::vector<WorldEntity> entities;
+  /// Every pose lies in this box (the file's `workspace`, or the entities'
+  /// initial positions and randomisation ranges grown by 1 m): a pose
+  /// outside is a backend fault, and no distance is plausible beyond its
+  /// diagonal (feature_domain).
+  Eigen::AlignedBox3d workspace;
   /// Top-level sections other than ilbert/name/entities (gripper, regions ...),
   /// each with its location, for the backend that reads them.
   std::map<std::string, YAML::Node> sections;

@@ -50,6 +50,30 @@ Range feature_domain(const FeatureSpec& spec) {
   return d;
 }
 
+Range feature_domain(const FeatureSpec& spec, const World* world) {
+  Range d = feature_domain(spec);
+  if (!world || world->workspace.isEmpty()) return d;
+  const Eigen::Vector3d extent = world->workspace.sizes();
+  double bound = std::numeric_limits<double>::infinity();
+  switch (parse_kind_or_throw(spec)) {
+    case Kind::Distance:
+    case Kind::Clearance:
+      bound = extent.norm();
+      break;
+    case Kind::DistanceXY:
+      bound = extent.head<2>().norm();
+      break;
+    case Kind::DistanceZ:
+      bound = extent.z();
+      d.lo = std::max(d.lo, -bound);
+      break;
+    default:
+      return d;
+  }
+  d.hi = std::min(d.hi, bound);
+  return d;
+}
+
 struct FeatureComputer::Impl {
   struct Compiled {
     FeatureSpec spec;

@@ -45,7 +45,7 @@ struct Refiner::Run {
     for (const auto& name : model.model.features) {
       domains.emplace_back();
       for (const auto& f : pipeline.features)
-        if (f.name == name) domains.back() = feature_domain(f);
+        if (f.name == name) domains.back() = feature_domain(f, r.session_.world());
     }
   }
 
@@ -103,6 +103,10 @@ struct Refiner::Run {
     for (auto& c : set) {
       if (!chosen(c)) continue;
       Range before = c.range;
+      // A value the world's workspace makes implausible (a pose 25 m away
+      // that the backend did not catch) never widens a range.
+      const Range& domain = domains.at(static_cast<std::size_t>(c.feature));
+      if (!std::isnan(values[c.feature]) && !domain.contains(values[c.feature])) continue;
       if (adapt_range(c.range, values[c.feature],
                       on_approach ? margin_for(c) : self.options_.epsilon,
                       domains.at(static_cast<std::size_t>(c.feature)))) {

@@ -84,8 +84,9 @@ class Rehearsal {
         options_(options) {
     for (const auto& name : model_.features) {
       const int i = pipeline_.feature_index(name);
-      domains_.push_back(i >= 0 ? feature_domain(pipeline_.features[static_cast<std::size_t>(i)])
-                                : Range{});
+      domains_.push_back(
+          i >= 0 ? feature_domain(pipeline_.features[static_cast<std::size_t>(i)], world_)
+                 : Range{});
     }
   }
 
@@ -165,6 +166,8 @@ class Rehearsal {
   void widen(Condition& c, Range* other, double v, const std::string& action,
              const std::string& side, std::size_t demo) {
     if (std::isnan(v) || c.range.contains(v)) return;
+    // Beyond what the world makes plausible (a pose 25 m away): no new range.
+    if (!domains_[c.feature].contains(v)) return;
     const Range was = c.range;
     const Range next = widened(c.range, v, options_.epsilon, options_.margin, domains_[c.feature]);
     if (other) {

@@ -211,11 +211,29 @@ World World::load(const fs::path& path) {
     problems.add(written("min_gap"), "gripper: min_gap must be below stroke");
   if (!(vector3(gripper["finger_axis"]).norm() > 1e-9))
     problems.add(written("finger_axis"), "gripper: finger_axis is a zero vector");
+  if (raw["workspace"]) {
+    world.workspace =
+        Eigen::AlignedBox3d(vector3(raw["workspace"]["min"]), vector3(raw["workspace"]["max"]));
+    for (int k = 0; k < 3; ++k)
+      if (!(world.workspace.min()[k] < world.workspace.max()[k]))
+        problems.add(raw["workspace"]["min"][k],
+                     "workspace: min " + raw["workspace"]["min"][k].Scalar() +
+                         " is not below max " + raw["workspace"]["max"][k].Scalar());
+  } else {
+    for (const auto& e : world.entities) {
+      world.workspace.extend(e.initial.position + e.randomize_lo);
+      world.workspace.extend(e.initial.position + e.randomize_hi);
+    }
+    if (world.workspace.isEmpty()) world.workspace.extend(Eigen::Vector3d::Zero());
+    world.workspace.min().array() -= 1.0;
+    world.workspace.max().array() += 1.0;
+  }
   problems.throw_if_any();
 
   for (const auto& kv : full) {
     const std::string key = kv.first.as<std::string>();
-    if (key != "ilbert" && key != "name" && key != "description" && key != "entities")
+    if (key != "ilbert" && key != "name" && key != "description" && key != "entities" &&
+        key != "workspace")
       world.sections[key] = kv.second;
   }
   return world;
