@@ -42,6 +42,8 @@ class TerminalProgress final : public Progress {
 /// more digits is an error, not a wrap-around to the same seed).
 inline constexpr const char* kSeedRange = "0 to 9223372036854775807";
 const CLI::Validator& seed_range();
+/// Counts (--participants, --seeds): a decimal integer from 1 to 2^31 - 1.
+const CLI::Validator& positive_count();
 
 /// The model folder's lock (flock on DIR/.lock): ilbert/folder_lock.hpp.
 using ilbert::FolderLock;

@@ -44,6 +44,20 @@ const CLI::Validator& seed_range() {
   return v;
 }
 
+const CLI::Validator& positive_count() {
+  // CLI::PositiveNumber would print its bound, DBL_MAX, in 309 digits.
+  static const CLI::Validator v(
+      [](const std::string& s) -> std::string {
+        const std::string why = "a count is a whole number from 1 to 2147483647";
+        if (s.empty() || s.size() > 10 || s.find_first_not_of("0123456789") != std::string::npos ||
+            std::stoll(s) < 1 || std::stoll(s) > 2147483647LL)
+          return why + ", got '" + s + "'";
+        return {};
+      },
+      "COUNT from 1 to 2147483647");
+  return v;
+}
+
 std::unique_ptr<PluginRegistry> load_registry(const Options& o, bool report_errors) {
   auto reg = PluginRegistry::discover();
   if (report_errors && !o.quiet)

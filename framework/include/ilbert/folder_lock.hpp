@@ -10,7 +10,9 @@ namespace ilbert {
 
 class FolderLock {
  public:
-  /// Takes the lock on `dir` (created if missing). Without `wait` a held lock
+  /// Takes the lock on `dir` (created if missing; a file there is an
+  /// InputError). DIR/.lock exists only while held, and a folder the lock
+  /// created is removed again if nothing was written into it. Without `wait` a held lock
   /// is an EnvironmentError (exit 3) at once, naming the holder's pid and
   /// ending with `hint`; with it, blocks until the holder is done. A lock
   /// file replaced while waiting (the folder was swapped by a web learn) is
@@ -33,7 +35,8 @@ class FolderLock {
  private:
   void release();
   int fd_ = -1;
-  std::string key_;  // the folder, canonical
+  bool created_ = false;  // the lock created the folder: removed again if left empty
+  std::string key_;       // the folder, canonical
 };
 
 /// Swaps two folders of one file system in one step (renameat2

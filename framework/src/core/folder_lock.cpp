@@ -39,7 +39,17 @@ void fsync_path(const fs::path& dir) {
 
 FolderLock::FolderLock(const fs::path& dir, bool wait, const std::string& hint) {
   std::error_code ec;
-  fs::create_directories(dir, ec);
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw InputError(SourceLocation{dir.string()}, "not a folder: a file is in the way");
+  if (!fs::exists(dir, ec)) {
+    created_ = fs::create_directories(dir, ec);
+    if (ec == std::errc::not_a_directory || ec == std::errc::file_exists)
+      throw InputError(SourceLocation{dir.string()},
+                       "cannot be a folder: a file is in the way (" + ec.message() + ")");
+    if (ec)
+      throw EnvironmentError(SourceLocation{dir.string()},
+                             "cannot create the folder: " + ec.message());
+  }
   const fs::path file = dir / ".lock";
   for (;;) {
     fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -80,6 +90,13 @@ FolderLock::~FolderLock() { release(); }
 
 void FolderLock::release() {
   if (fd_ < 0) return;
+  // Removed while still held (a waiter checks it holds the file at the
+  // path): a command refused or failed leaves no .lock behind, and a folder
+  // the lock created for nothing is removed too.
+  std::error_code ec;
+  const fs::path dir(key_);
+  fs::remove(dir / ".lock", ec);
+  if (created_ && fs::is_empty(dir, ec)) fs::remove(dir, ec);
   ::close(fd_);  // releases the lock
   fd_ = -1;
   std::lock_guard lock(g_mu);
@@ -87,7 +104,8 @@ void FolderLock::release() {
   if (it != g_held.end()) g_held.erase(it);
 }
 
-FolderLock::FolderLock(FolderLock&& other) noexcept : fd_(other.fd_), key_(std::move(other.key_)) {
+FolderLock::FolderLock(FolderLock&& other) noexcept
+    : fd_(other.fd_), created_(other.created_), key_(std::move(other.key_)) {
   other.fd_ = -1;
 }
 
@@ -95,6 +113,7 @@ FolderLock& FolderLock::operator=(FolderLock&& other) noexcept {
   if (this != &other) {
     release();
     fd_ = other.fd_;
+    created_ = other.created_;
     key_ = std::move(other.key_);
     other.fd_ = -1;
   }

@@ -103,6 +103,8 @@ std::string conditions_text(const LearnedModel& m) {
     emit_set(y, a.pre, features);
     y << YAML::Key << "post" << YAML::Value;
     emit_set(y, a.post, features);
+    if (a.demonstrated_s > 0)
+      y << YAML::Key << "demonstrated_s" << YAML::Value << format_double(a.demonstrated_s);
     y << YAML::EndMap;
   }
   y << YAML::EndSeq;
@@ -192,6 +194,12 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
                          "action '" + am.name + "' is not in the pipeline");
       am.pre = parse_set(a["pre"], m.model.features, file);
       am.post = parse_set(a["post"], m.model.features, file);
+      if (a["demonstrated_s"]) {
+        am.demonstrated_s = a["demonstrated_s"].as<double>();
+        if (!(am.demonstrated_s >= 0 && am.demonstrated_s <= 1e6))
+          throw InputError(location_of(a["demonstrated_s"], file),
+                           "demonstrated_s must be a duration from 0 to 1e6 s");
+      }
       m.model.actions.push_back(std::move(am));
     }
     for (const auto& s : root["starts"])
@@ -199,6 +207,10 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
     m.model.goal = parse_set(root["goal"], m.model.features, file);
     for (const auto& s : root["sequences"])
       m.model.sequences.push_back(s.as<std::vector<std::string>>());
+  } catch (const YAML::BadConversion& e) {  // yaml-cpp says only "bad conversion"
+    throw InputError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1},
+                     "malformed model: a value of the wrong type here (a number, a name or a "
+                     "list of them was expected)");
   } catch (const YAML::Exception& e) {
     throw InputError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1},
                      "malformed model: " + e.msg);

@@ -174,6 +174,13 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
   m.task = pipeline_.task;
   m.model = learner().learn(demos);
   m.safety = pipeline_.execution.safety;
+  // The longest demonstration of each action: a run without a teacher
+  // stops an action that runs far longer (default_timeout).
+  for (auto& a : m.model.actions)
+    for (const auto& d : demos)
+      for (const auto& seg : d.segments)
+        if (seg.action == a.name && d.features.fps > 0)
+          a.demonstrated_s = std::max(a.demonstrated_s, (seg.last - seg.first + 1) / d.features.fps);
   PluginPtr<Backend> backend;
   if (pipeline_.execution.rehearse && pipeline_.stage("backend")) {
     backend = make_backend("");

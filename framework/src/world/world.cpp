@@ -18,6 +18,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Shapes larger than this are a typo (1e308), not an object on a table; the
+// same bound as every recorded coordinate (recording.cpp).
+constexpr double kMaxExtent = 1000.0;
+
 Eigen::Vector3d vector3(const YAML::Node& node) {
   return {node[0].as<double>(), node[1].as<double>(), node[2].as<double>()};
 }
@@ -65,6 +69,9 @@ std::optional<Shape> read_shape(const YAML::Node& raw, const YAML::Node& full, c
     if (!(v > 0.0))
       problems.add(raw[key],
                    what + "shape has a non-positive " + key + " (" + raw[key].Scalar() + ")");
+    else if (!(v <= kMaxExtent))
+      problems.add(raw[key], what + "shape's " + key + " " + raw[key].Scalar() +
+                                 " is beyond 1000 m (a tabletop's objects are metres at most)");
     return v;
   };
   s.offset = vector3(full["offset"]);
@@ -80,6 +87,10 @@ std::optional<Shape> read_shape(const YAML::Node& raw, const YAML::Node& full, c
         if (!(s.size[i] > 0.0))
           problems.add(raw["size"][i],
                        what + "shape has a non-positive size (" + raw["size"][i].Scalar() + ")");
+        else if (!(s.size[i] <= kMaxExtent))
+          problems.add(raw["size"][i], what + "shape's size " + raw["size"][i].Scalar() +
+                                           " is beyond 1000 m (a tabletop's objects are metres "
+                                           "at most)");
     }
   } else if (kind == "cylinder") {
     s.kind = Shape::Kind::Cylinder;
@@ -200,11 +211,29 @@ World World::load(const fs::path& path) {
     problems.add(written("min_gap"), "gripper: min_gap must be below stroke");
   if (!(vector3(gripper["finger_axis"]).norm() > 1e-9))
     problems.add(written("finger_axis"), "gripper: finger_axis is a zero vector");
+  if (raw["workspace"]) {
+    world.workspace =
+        Eigen::AlignedBox3d(vector3(raw["workspace"]["min"]), vector3(raw["workspace"]["max"]));
+    for (int k = 0; k < 3; ++k)
+      if (!(world.workspace.min()[k] < world.workspace.max()[k]))
+        problems.add(raw["workspace"]["min"][k],
+                     "workspace: min " + raw["workspace"]["min"][k].Scalar() +
+                         " is not below max " + raw["workspace"]["max"][k].Scalar());
+  } else {
+    for (const auto& e : world.entities) {
+      world.workspace.extend(e.initial.position + e.randomize_lo);
+      world.workspace.extend(e.initial.position + e.randomize_hi);
+    }
+    if (world.workspace.isEmpty()) world.workspace.extend(Eigen::Vector3d::Zero());
+    world.workspace.min().array() -= 1.0;
+    world.workspace.max().array() += 1.0;
+  }
   problems.throw_if_any();
 
   for (const auto& kv : full) {
     const std::string key = kv.first.as<std::string>();
-    if (key != "ilbert" && key != "name" && key != "description" && key != "entities")
+    if (key != "ilbert" && key != "name" && key != "description" && key != "entities" &&
+        key != "workspace")
       world.sections[key] = kv.second;
   }
   return world;
