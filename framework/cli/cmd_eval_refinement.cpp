@@ -23,6 +23,8 @@ nlohmann::json runs_json(const std::vector<StudyRun>& runs) {
                  {"pre", r.pre},
                  {"post", r.post},
                  {"followed", r.followed},
+                 {"propagated", r.propagated},
+                 {"retries", r.retries},
                  {"questions", r.questions},
                  {"info_requests", r.info_requests},
                  {"contradictions", r.contradictions},
@@ -36,7 +38,8 @@ std::string row(const StudyResult& r) {
   s << std::fixed << std::setprecision(2) << "| " << r.scenario;
   for (const auto* runs : {&r.first, &r.second})
     s << " | " << r.successes(*runs) << "/" << runs->size() << " | " << r.mean_pre(*runs) << " | "
-      << r.mean_post(*runs) << " | " << r.mean_followed(*runs);
+      << r.mean_post(*runs) << " | " << r.mean_followed(*runs) << " | " << r.mean_propagated(*runs)
+      << " | " << r.mean_retries(*runs);
   s << " |\n";
   return s.str();
 }
@@ -58,13 +61,14 @@ std::string slips(const StudyResult& r) {
 }
 
 /// Table 4's layout: changes per action and feature, first / second run;
-/// asked-for and followed changes in their own columns, both in the totals.
+/// asked-for, followed and propagated changes in their own columns, all in
+/// the totals, and the retries per action.
 std::string table4(const StudyResult& r) {
   std::ostringstream s;
   s << "\n"
     << r.scenario << ": changes summed over " << r.first.size() << " seeds\n\n"
-    << "| condition | action | feature | first run: asked | followed | second run: asked | "
-       "followed |\n|---|---|---|---|---|---|---|\n";
+    << "| condition | action | feature | first run: asked | followed | propagated | second run: "
+       "asked | followed | propagated |\n|---|---|---|---|---|---|---|---|---|\n";
   using Cells = ChangeTable::Cells;
   auto cell = [](const Cells& c, const std::string& action, const std::string& f) {
     auto a = c.find(action);
@@ -72,28 +76,49 @@ std::string table4(const StudyResult& r) {
     auto n = a->second.find(f);
     return n == a->second.end() ? 0 : n->second;
   };
+  static const Cells kNone;
   for (const char* side : {"pre", "post"}) {
     const bool pre = std::string(side) == "pre";
-    const Cells& a = pre ? r.first_table.pre : r.first_table.post;
-    const Cells& b = pre ? r.second_table.pre : r.second_table.post;
+    // Per run: asked, followed (pre-conditions only), propagated.
+    std::vector<const Cells*> cols;
+    for (const ChangeTable* t : {&r.first_table, &r.second_table}) {
+      cols.push_back(pre ? &t->pre : &t->post);
+      cols.push_back(pre ? &t->followed : &kNone);
+      cols.push_back(pre ? &t->propagated : &t->propagated_post);
+    }
     std::map<std::string, std::set<std::string>> rows;
-    for (const Cells* c : {&a, &b})
+    for (const Cells* c : cols)
       for (const auto& [action, features] : *c)
         for (const auto& [f, n] : features) rows[action].insert(f);
-    if (pre)  // followed changes widen pre-conditions only
-      for (const Cells* c : {&r.first_table.followed, &r.second_table.followed})
-        for (const auto& [action, features] : *c)
-          for (const auto& [f, n] : features) rows[action].insert(f);
     for (const auto& [action, features] : rows)
-      for (const auto& f : features)
-        s << "| " << side << " | " << action << " | " << f << " | " << cell(a, action, f) << " | "
-          << (pre ? cell(r.first_table.followed, action, f) : 0) << " | " << cell(b, action, f)
-          << " | " << (pre ? cell(r.second_table.followed, action, f) : 0) << " |\n";
+      for (const auto& f : features) {
+        s << "| " << side << " | " << action << " | " << f;
+        for (const Cells* c : cols) s << " | " << cell(*c, action, f);
+        s << " |\n";
+      }
   }
-  s << "| pre | | total (asked + followed) | " << r.first_table.pre_total << " | | "
-    << r.second_table.pre_total << " | |\n| post | | total | " << r.first_table.post_total
-    << " | | " << r.second_table.post_total << " | |\n| all | | of which followed | "
-    << r.first_table.followed_total << " | | " << r.second_table.followed_total << " | |\n";
+  std::set<std::string> retried;
+  for (const ChangeTable* t : {&r.first_table, &r.second_table})
+    for (const auto& [action, n] : t->retries) retried.insert(action);
+  for (const auto& action : retried) {
+    auto n = [&](const ChangeTable& t) {
+      auto it = t.retries.find(action);
+      return it == t.retries.end() ? 0 : it->second;
+    };
+    s << "| retry | " << action << " | | " << n(r.first_table) << " | | | " << n(r.second_table)
+      << " | | |\n";
+  }
+  auto totals = [&](const char* what, int ChangeTable::*field) {
+    s << "| all | | " << what << " | " << r.first_table.*field << " | | | " << r.second_table.*field
+      << " | | |\n";
+  };
+  totals("pre total (asked + followed + propagated)", &ChangeTable::pre_total);
+  totals("post total (asked + propagated)", &ChangeTable::post_total);
+  totals("of which followed", &ChangeTable::followed_total);
+  totals("of which propagated", &ChangeTable::propagated_total);
+  totals("retries", &ChangeTable::retries_total);
+  s << "| all | | every change (pre + post + retries) | " << r.first_table.total() << " | | | "
+    << r.second_table.total() << " | | |\n";
   return s.str();
 }
 
@@ -156,9 +181,9 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
       }
       nlohmann::json j{{"ok", true}, {"seeds", a->seeds}, {"scenarios", nlohmann::json::array()}};
       std::string human =
-          "| scenario | first: done | pre | post | followed | second: done | pre | post | "
-          "followed |\n"
-          "|---|---|---|---|---|---|---|---|---|\n";
+          "| scenario | first: done | pre | post | followed | propagated | retries | second: done "
+          "| pre | post | followed | propagated | retries |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
       std::string tables, users = "\nThe users, over both runs of every seed:\n";
       bool all_done = true;
       for (std::size_t k = 0; k < scenarios.size(); ++k) {
@@ -180,6 +205,8 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
                                     {"mean_pre", r.mean_pre(r.first)},
                                     {"mean_post", r.mean_post(r.first)},
                                     {"mean_followed", r.mean_followed(r.first)},
+                                    {"mean_propagated", r.mean_propagated(r.first)},
+                                    {"mean_retries", r.mean_retries(r.first)},
                                     {"changes", change_table_json(r.first_table)},
                                     {"runs", runs_json(r.first)}}},
                                   {"second",
@@ -187,6 +214,8 @@ void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>
                                     {"mean_pre", r.mean_pre(r.second)},
                                     {"mean_post", r.mean_post(r.second)},
                                     {"mean_followed", r.mean_followed(r.second)},
+                                    {"mean_propagated", r.mean_propagated(r.second)},
+                                    {"mean_retries", r.mean_retries(r.second)},
                                     {"changes", change_table_json(r.second_table)},
                                     {"runs", runs_json(r.second)}}}});
         human += row(r);

@@ -104,8 +104,10 @@ std::string human_refinement(const RefinementReport& r) {
   std::ostringstream s;
   s << human_execution(r.execution) << "\n  " << r.questions << " questions, " << r.table.pre_total
     << " pre-condition and " << r.table.post_total << " post-condition changes";
-  if (r.table.followed_total > 0)
-    s << " (" << r.table.followed_total << " of them widened along a confirmed action's motion)";
+  if (r.table.followed_total > 0 || r.table.propagated_total > 0)
+    s << " (" << r.table.followed_total << " of them widened along a confirmed action's motion, "
+      << r.table.propagated_total << " by the adjacency step)";
+  if (r.table.retries_total > 0) s << ", " << r.table.retries_total << " actions run again";
   for (const auto& rec : r.records) {
     s << "\n    " << rec.failure << (rec.action.empty() ? "" : " of " + rec.action) << " -> "
       << rec.resolution;
@@ -313,9 +315,15 @@ nlohmann::json change_table_json(const ChangeTable& t) {
   return {{"pre", t.pre},
           {"post", t.post},
           {"followed", t.followed},
+          {"propagated", t.propagated},
+          {"propagated_post", t.propagated_post},
+          {"retries", t.retries},
           {"pre_total", t.pre_total},
           {"post_total", t.post_total},
-          {"followed_total", t.followed_total}};
+          {"followed_total", t.followed_total},
+          {"propagated_total", t.propagated_total},
+          {"retries_total", t.retries_total},
+          {"total", t.total()}};
 }
 
 }  // namespace ilbert::cli

@@ -147,18 +147,36 @@ struct RefineOptions {
 };
 
 /// Table 4 of the paper: changes per action and feature, for pre- and
-/// post-conditions, with totals. A widening made without a question along a
-/// confirmed action's motion (`follow_confirmed`) changes the model like any
-/// other: it has its own column (`followed`) beside the asked-for changes and
-/// is part of every total (`pre_total` counts asked and followed pre changes).
+/// post-conditions, with totals. Every change of the model is counted, each
+/// kind in its own column and all of them in the totals:
+/// - asked for (`pre`, `post`): the ranges the dialogue changed;
+/// - followed (`followed`): pre-conditions widened without a question along a
+///   confirmed action's motion (`follow_confirmed`);
+/// - propagated (`propagated`, `propagated_post`): ranges Alg. 1's adjacency
+///   step widened as a consequence of a change (history.jsonl holds them in
+///   the same record);
+/// - retries (`retries`, per action): "no, it did not succeed", the action
+///   run again (`resolution: retry`), which changes no range.
+/// `pre_total` counts every pre-row change (asked, followed, propagated; the
+/// goal is a pre row), `post_total` every post change; `total()` adds the
+/// retries.
 struct ChangeTable {
   using Cells = std::map<std::string, std::map<std::string, int>>;  // action -> feature -> count
-  Cells pre, post;  // asked for: changes the dialogue made
-  Cells followed;   // pre-conditions widened along a confirmed action's motion
+  Cells pre, post;                     // asked for: changes the dialogue made
+  Cells followed;                      // pre-conditions widened along a confirmed action's motion
+  Cells propagated, propagated_post;   // widened by the adjacency step (pre rows, post rows)
+  std::map<std::string, int> retries;  // action -> times run again on "no, it did not succeed"
   int pre_total = 0, post_total = 0;
-  int followed_total = 0;  // of pre_total and post_total, the followed ones
-  void add(const RangeChange& c, bool was_followed = false);
-  int total() const { return pre_total + post_total; }
+  int followed_total = 0;    // of pre_total, the followed ones
+  int propagated_total = 0;  // of pre_total and post_total, the propagated ones
+  int retries_total = 0;
+  enum class Kind { Asked, Followed, Propagated };
+  void add(const RangeChange& c, Kind kind = Kind::Asked);
+  void add_retry(const std::string& action);
+  /// The asked-for changes alone (pre_total + post_total without the
+  /// followed and propagated ones).
+  int asked_total() const { return pre_total + post_total - followed_total - propagated_total; }
+  int total() const { return pre_total + post_total + retries_total; }
 };
 
 struct RefinementReport {
@@ -221,8 +239,11 @@ struct StudyOptions {
 struct StudyRun {
   std::uint64_t seed = 0;
   bool success = false;
-  int pre = 0, post = 0;  // every change, followed ones included
+  int pre = 0, post = 0;  // every range change, followed and propagated ones included
   int followed = 0;       // of pre + post, the changes made along a confirmed motion
+  int propagated = 0;     // of pre + post, the adjacency step's
+  int retries = 0;        // actions run again (no range changed; in total())
+  int total() const { return pre + post + retries; }
   int questions = 0;
   /// The user's slips (RefinementReport): info asked for, contradictions
   /// asked about, answers taken back.
@@ -238,6 +259,8 @@ struct StudyResult {
   double mean_pre(const std::vector<StudyRun>& runs) const;
   double mean_post(const std::vector<StudyRun>& runs) const;
   double mean_followed(const std::vector<StudyRun>& runs) const;
+  double mean_propagated(const std::vector<StudyRun>& runs) const;
+  double mean_retries(const std::vector<StudyRun>& runs) const;
 };
 
 StudyResult run_refinement_study(Session& session, const StudyOptions& options);

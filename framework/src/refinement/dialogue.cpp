@@ -416,6 +416,7 @@ bool Refiner::Run::finish_task(RefinementRecord& rec) {
 
 bool Refiner::Run::run_again(int action, RefinementRecord& rec) {
   rec.resolution = "retry";
+  report.table.add_retry(model.model.actions.at(action).name);
   count_exchange(rec);
   self.store_.commit(rec);
   report.records.push_back(self.store_.history().back());

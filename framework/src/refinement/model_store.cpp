@@ -266,17 +266,29 @@ void apply_record(LearnedModel& m, const RefinementRecord& r) {
   m.revision = r.revision;
 }
 
-void ChangeTable::add(const RangeChange& c, bool was_followed) {
+void ChangeTable::add(const RangeChange& c, Kind kind) {
   // Table 4 lists the goal among the pre-condition rows.
   const std::string action = c.side == "goal" ? std::string("goal") : c.action;
   const bool is_post = c.side == "post";
-  if (was_followed) {
-    ++followed[action][c.feature];
-    ++followed_total;
-  } else {
-    ++(is_post ? post : pre)[action][c.feature];
+  switch (kind) {
+    case Kind::Followed:
+      ++followed[action][c.feature];
+      ++followed_total;
+      break;
+    case Kind::Propagated:
+      ++(is_post ? propagated_post : propagated)[action][c.feature];
+      ++propagated_total;
+      break;
+    case Kind::Asked:
+      ++(is_post ? post : pre)[action][c.feature];
+      break;
   }
   ++(is_post ? post_total : pre_total);
+}
+
+void ChangeTable::add_retry(const std::string& action) {
+  ++retries[action];
+  ++retries_total;
 }
 
 ModelStore ModelStore::open(const fs::path& dir, const Pipeline& pipeline) {

@@ -108,17 +108,27 @@ void Refiner::Run::commit(RefinementRecord rec) {
       diff_sets(was.post, now->post, was.name, "post", f, changes);
     }
   diff_sets(snapshot.goal, model.model.goal, "", "goal", f, changes);
-  // Table 4 counts what the dialogue changed, not what Alg. 1's adjacency
-  // step propagated from it; the history keeps both.
+  // Table 4 counts every change: the dialogue's (asked for or followed) and
+  // what Alg. 1's adjacency step propagated from it, in its own column.
   // G is the last action's post-condition (Alg. 1): one change, not two.
-  auto mirrors_post = [&](const RangeChange& g) {
-    for (const auto& c : rec.changes)
+  auto same_range = [](const RangeChange& a, const RangeChange& b) {
+    return a.action == b.action && a.side == b.side && a.feature == b.feature;
+  };
+  auto mirrors_post_in = [](const std::vector<RangeChange>& in, const RangeChange& g) {
+    for (const auto& c : in)
       if (c.side == "post" && c.feature == g.feature) return true;
     return false;
   };
-  const bool followed = rec.resolution == "follow_confirmed";
+  const ChangeTable::Kind kind =
+      rec.resolution == "follow_confirmed" ? ChangeTable::Kind::Followed : ChangeTable::Kind::Asked;
   for (const auto& c : rec.changes)
-    if (c.side != "goal" || !mirrors_post(c)) report.table.add(c, followed);
+    if (c.side != "goal" || !mirrors_post_in(rec.changes, c)) report.table.add(c, kind);
+  for (const auto& c : changes) {
+    if (c.before == c.after || (c.side == "goal" && mirrors_post_in(changes, c))) continue;
+    bool asked = false;
+    for (const auto& d : rec.changes) asked = asked || same_range(c, d);
+    if (!asked) report.table.add(c, ChangeTable::Kind::Propagated);
+  }
   rec.changes = std::move(changes);
   for (auto& a : rec.added_actions)
     if (const ActionModel* now = model.model.find_action(a.name)) a = *now;

@@ -14,9 +14,16 @@ void add_table(ChangeTable& sum, const ChangeTable& t) {
     for (const auto& [feature, n] : features) sum.post[action][feature] += n;
   for (const auto& [action, features] : t.followed)
     for (const auto& [feature, n] : features) sum.followed[action][feature] += n;
+  for (const auto& [action, features] : t.propagated)
+    for (const auto& [feature, n] : features) sum.propagated[action][feature] += n;
+  for (const auto& [action, features] : t.propagated_post)
+    for (const auto& [feature, n] : features) sum.propagated_post[action][feature] += n;
+  for (const auto& [action, n] : t.retries) sum.retries[action] += n;
   sum.pre_total += t.pre_total;
   sum.post_total += t.post_total;
   sum.followed_total += t.followed_total;
+  sum.propagated_total += t.propagated_total;
+  sum.retries_total += t.retries_total;
 }
 
 }  // namespace
@@ -40,6 +47,8 @@ StudyRun refined_run(Session& session, const std::filesystem::path& model,
   run.pre = r.table.pre_total;
   run.post = r.table.post_total;
   run.followed = r.table.followed_total;
+  run.propagated = r.table.propagated_total;
+  run.retries = r.table.retries_total;
   run.questions = r.questions;
   run.info_requests = r.info_requests;
   run.contradictions = r.contradictions;
@@ -73,6 +82,12 @@ double StudyResult::mean_post(const std::vector<StudyRun>& runs) const {
 }
 double StudyResult::mean_followed(const std::vector<StudyRun>& runs) const {
   return mean_of(runs, &StudyRun::followed);
+}
+double StudyResult::mean_propagated(const std::vector<StudyRun>& runs) const {
+  return mean_of(runs, &StudyRun::propagated);
+}
+double StudyResult::mean_retries(const std::vector<StudyRun>& runs) const {
+  return mean_of(runs, &StudyRun::retries);
 }
 
 StudyResult run_refinement_study(Session& session, const StudyOptions& o) {
