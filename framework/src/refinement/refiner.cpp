@@ -248,7 +248,10 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
         livelock = run.turns.tick(run.tick, last, was_running) && run.turns.last().broke < 0;
       }
       if (failing >= settle || livelock || breaks) {
-        run.world->observe(run.values, false);
+        // The dialogue is about the values the tree failed on: nothing moved
+        // since this tick's observation, and observing again would draw new
+        // tracking noise (observation_noise), a value back inside the range
+        // that no answer could change.
         if (changes >= options_.max_changes) {
           run.report.gave_up = true;
           break;
