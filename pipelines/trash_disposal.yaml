@@ -203,5 +203,26 @@ study:
     late_rate: [0, 0.5]
     info_rate: [0, 0.5]
     notice_rate: [0, 1]
+  # The task's action set (§4.3.1): a tree without one of these is not built
+  # (the paper's trees without Grasp-Trash were failures, §4.3.2).
+  actions: [move_to_trash, grasp_trash, move_to_trashcan, release_trash]
+  # The robot observes through tracking like the demonstrations': the
+  # humanlike profile's object jitter (humanlike.yaml, tracking.object).
+  robot_observation_noise: 0.002
+  # The fallback tree (§4.3.2) for a participant without one: learned from a
+  # person who makes no mistake, the humanlike profile with its imperfection
+  # rates 0 (the camera-like tracking stays), never the robot's primitives.
+  fallback:
+    profile: humanlike
+    demo_params:
+      humanlike:
+        participant:
+          pause_rate: 0
+          hesitation_rate: 0
+          overshoot_rate: 0
+          regrasp_rate: 0
+          missed_grasp_rate: 0
+          start_above_first_target: false
+          marginal_opening: false
   reactivity: {scenario: reactivity_drop, trials: 1}
   extension: {scenario: lid_on_can}

@@ -20,8 +20,15 @@ namespace fs = std::filesystem;
 namespace {
 
 // What `eval study` writes into --out; --force removes these and nothing else.
-const std::vector<std::string> kOutputs = {"results.md", "results.json", "figure7a.svg",
-                                           "table4.svg", "figure10.svg", "work"};
+// (with --seeds: seeds.md and a folder seed_S of these per seed).
+const std::vector<std::string> kOutputs = {
+    "results.md", "results.json", "figure7a.svg", "table4.svg", "figure10.svg", "work", "seeds.md"};
+
+bool study_output(const std::string& name) {
+  if (std::find(kOutputs.begin(), kOutputs.end(), name) != kOutputs.end()) return true;
+  return name.size() > 5 && name.rfind("seed_", 0) == 0 &&
+         name.find_first_not_of("0123456789", 5) == std::string::npos;
+}
 
 void prepare_study_out(const fs::path& dir, bool force) {
   std::error_code ec;
@@ -37,7 +44,7 @@ void prepare_study_out(const fs::path& dir, bool force) {
                      "replace what it wrote, or choose a new folder");
   std::sort(entries.begin(), entries.end());
   for (const auto& e : entries)
-    if (std::find(kOutputs.begin(), kOutputs.end(), e.filename().string()) == kOutputs.end())
+    if (!study_output(e.filename().string()))
       throw InputError(SourceLocation{e.string()},
                        "not written by `ilbert eval study`: --force removes only what it writes; "
                        "nothing was removed");
@@ -81,43 +88,8 @@ Segmentation actions_only(const Segmentation& s, const Pipeline& p) {
   return out;
 }
 
-std::string first_line(const std::string& s) {
-  const std::string line = s.substr(0, s.find('\n'));
-  return line.size() > 160 ? line.substr(0, 157) + "..." : line;
-}
-
-struct Learned {
-  std::optional<LearnedModel> model;
-  std::string reason;  // why not
-};
-
-/// Alg. 1 + Alg. 2 on `demos`; the tree must hold every demonstrated action.
-/// That is Figure 7A's "built" (the paper's "meaningful conditions could be
-/// extracted and an executable BT was successfully built"): the learner
-/// rejects a G that holds at a demonstration's start, the planner a tree
-/// whose self-simulation does not reach G from every start.
-Learned learn_checked(Session& session, const std::vector<Demonstration>& demos,
-                      const std::set<std::string>& demonstrated) {
-  Learned out;
-  try {
-    LearnedModel m = session.learn(demos);
-    std::set<std::string> in_tree;
-    for (const auto& n : m.tree.nodes)
-      if (n.kind == NodeKind::Action) in_tree.insert(n.action_name);
-    for (const auto& a : demonstrated)
-      if (!in_tree.count(a)) {
-        out.reason = "the tree has no " + a;
-        return out;
-      }
-    out.model = std::move(m);
-  } catch (const std::exception& e) {  // PlanningError, an InputError of the learner
-    out.reason = first_line(e.what());
-  }
-  return out;
-}
-
 struct StudyJob {
-  const Pipeline* pipeline = nullptr;      // the task's
+  const Pipeline* pipeline = nullptr;      // the task's, as the study runs the robot
   const Pipeline* seg_pipeline = nullptr;  // its segmenter replaced by the study's
   const PluginRegistry* registry = nullptr;
   const StudySpec* spec = nullptr;
@@ -179,6 +151,8 @@ void study_participant(const StudyJob& job, int i, ParticipantResult& row,
       classifier_labels = job.classifier_decoded ? f.by_decoder : f.by_argmax;
       held_out = f.held_out;
       row.demos = f.demos;
+      row.demos_exact_argmax = f.exact_argmax;
+      row.demos_exact_decoded = f.exact_decoded;
       row.demos_exact = job.classifier_decoded ? f.exact_decoded : f.exact_argmax;
     }
   }
@@ -196,11 +170,15 @@ void study_participant(const StudyJob& job, int i, ParticipantResult& row,
     demo.segments = actions_only(classifier_labels[k], p);
     by_classifier.push_back(std::move(demo));
   }
-  Learned from_truth = learn_checked(session, truth, demonstrated);
-  Learned from_classifier = learn_checked(session, by_classifier, demonstrated);
+  // Built: every action of the task's action set (and every demonstrated
+  // one) in the tree, §4.3.1; lenient: every demonstrated one.
+  BuiltTree from_truth = build_tree(session, truth, job.spec->actions, demonstrated);
+  BuiltTree from_classifier = build_tree(session, by_classifier, job.spec->actions, demonstrated);
   row.bt_true = from_truth.model.has_value();
+  row.bt_true_lenient = from_truth.lenient;
   row.bt_true_reason = from_truth.reason;
   row.bt_classifier_built = from_classifier.model.has_value();
+  row.bt_classifier_lenient = from_classifier.lenient;
   if (!from_classifier.model) {
     row.bt_classifier_reason = from_classifier.reason;
   } else if (!row.bt_true) {
@@ -214,27 +192,13 @@ void study_participant(const StudyJob& job, int i, ParticipantResult& row,
   // at most 2^63 - 1 everywhere).
   const std::uint64_t user =
       (job.seed * 1000 + static_cast<std::uint64_t>(i) + 1) & ((std::uint64_t{1} << 62) - 1);
-  std::optional<LearnedModel> model;
-  if (row.bt_classifier) {
-    row.model_used = "classifier";
-    model = std::move(from_classifier.model);
-  } else if (row.bt_true) {
-    row.model_used = "true";
-    model = std::move(from_truth.model);
-  } else {
-    // The paper ran a fallback tree for the participants without one
-    // (§4.3.2): here the tree learned from the demo source's default
-    // demonstrator, drawn for this participant.
-    DemoRequest req;
-    req.out_dir = dir / "fallback_demos";
-    fs::remove_all(req.out_dir);
-    req.participants = 1;
-    req.demos_per_participant = job.spec->demos_per_participant;
-    req.seed = user;
-    Learned fallback = learn_checked(session, session.prepare_all(session.make_demos(req)), {});
-    row.model_used = fallback.model ? "fallback" : "none";
-    model = std::move(fallback.model);
-  }
+  // The paper's protocol: the participant's own tree, from the classifier's
+  // labels, is executed and refined; without one, the fallback tree, learned
+  // from a person who makes no mistake (§4.3.2).
+  std::optional<LearnedModel> model = tree_to_run(
+      std::move(from_classifier),
+      [&] { return fallback_tree(p, *job.registry, *job.spec, dir / "fallback_demos", user); },
+      row.model_used);
   if (model) run_participant(session, *job.spec, *model, dir, user, row);
 }
 
@@ -286,22 +250,180 @@ std::string read_text(const fs::path& file) {
   return s.str();
 }
 
+struct StudyArgs {
+  std::string pipeline, out, shard = "1/1", models, seeds;
+  int participants = 20, threads = 0, extended = 0;
+  std::uint64_t seed = 1;
+  bool force = false;
+};
+
+/// What one study (one seed, one shard) ran, for --json.
+struct OneStudy {
+  StudyResults results;
+  int first = 0, last = 0, base_jobs = 0, ext_jobs = 0, threads = 1;
+  std::map<std::string, double> train_seconds;
+};
+
+/// One study of seed `seed` into `out` (its outputs written).
+OneStudy run_one_study(const StudyArgs& args, const PluginRegistry& reg, Session& session,
+                       const Pipeline& pipeline, const StudySpec& spec, std::uint64_t seed,
+                       const fs::path& out, Progress& progress, int shard, int shards) {
+  const StudyArgs* a = &args;
+  const PluginRegistry* registry = &reg;
+  const int extra = a->extended;
+  OneStudy one;
+  // The whole cohort, in every shard: each fold trains on the others.
+  // A participant's demonstrations depend on the seed and their index
+  // only, so the base cohort is the extended one's first participants.
+  StudyJob job;
+  // The robot observes with the study's tracking noise.
+  const Pipeline run_pipeline = study_run_pipeline(session.pipeline(), spec);
+  job.pipeline = &run_pipeline;
+  job.registry = registry;
+  job.spec = &spec;
+  job.seed = seed;
+  job.work = out / "work";
+  DemoRequest req;
+  req.out_dir = job.work / "cohort";
+  req.participants = a->participants + extra;
+  req.demos_per_participant = spec.demos_per_participant;
+  req.seed = seed;
+  req.profile = spec.profile;
+  session.make_demos(req);
+  std::vector<LabelledDemo> all = load_labelled_demos(session, req.out_dir.string(), progress);
+  job.ids = participant_order(all);
+  if (static_cast<int>(job.ids.size()) != req.participants)
+    throw LogicError("eval study: the demo source wrote " + std::to_string(job.ids.size()) +
+                     " participants, asked for " + std::to_string(req.participants));
+  const auto dirs = find_recordings(req.out_dir);
+  std::set<std::string> base_ids(job.ids.begin(), job.ids.begin() + a->participants);
+  std::vector<fs::path> base_dirs;
+  for (std::size_t k = 0; k < all.size(); ++k)
+    if (base_ids.count(all[k].series.participant)) {
+      job.base.push_back(all[k]);
+      base_dirs.push_back(dirs[k]);
+    }
+  job.recordings = base_dirs;
+  if (extra > 0) job.extended = all;
+  Pipeline seg_pipeline = session.pipeline();
+  // Not operator=: a YAML::Node assigned over another writes into the node
+  // it shares with the task's pipeline.
+  seg_pipeline.stages.erase("segmenter");
+  seg_pipeline.stages.emplace("segmenter", spec.segmenter);
+  job.seg_pipeline = &seg_pipeline;
+  job.base_data = fold_data(seg_pipeline, job.base);
+  if (extra > 0) job.extended_data = fold_data(seg_pipeline, job.extended);
+  job.classifier_decoded = !(spec.segmenter.params && spec.segmenter.params["decoder"] &&
+                             spec.segmenter.params["decoder"].as<std::string>() == "argmax");
+
+  const auto [first, last] = shard_range(a->participants, shard, shards);
+  const auto [ext_first, ext_last] =
+      extra > 0 ? shard_range(a->participants + extra, shard, shards) : std::pair{0, 0};
+  const int threads = a->threads > 0
+                          ? a->threads
+                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  StudyResults results;
+  results.pipeline = a->pipeline;
+  results.task = pipeline.task;
+  results.seed = seed;
+  results.participants = a->participants;
+  results.extended_participants = extra;
+  results.profile = spec.profile;
+  {
+    YAML::Node flow = YAML::Clone(spec.teacher_params);
+    flow.SetStyle(YAML::EmitterStyle::Flow);
+    YAML::Emitter users;
+    users << flow;
+    results.teacher_params = users.c_str();
+  }
+  results.classifier = spec.classifier;
+  results.actions = spec.actions;
+  results.robot_observation_noise = spec.robot_observation_noise;
+  {
+    YAML::Node fb(YAML::NodeType::Map);
+    fb["profile"] = spec.fallback_profile;
+    fb["demo_params"] = YAML::Clone(spec.fallback_demo_params);
+    fb.SetStyle(YAML::EmitterStyle::Flow);
+    YAML::Emitter e;
+    e << fb;
+    results.fallback = e.c_str();
+  }
+  results.models = spec.models;
+  results.scenario = spec.scenario;
+  results.reactivity_scenario = spec.reactivity_scenario;
+  results.reactivity_trials = spec.reactivity_scenario.empty() ? 0 : spec.reactivity_trials;
+  results.extension_scenario = spec.extension_scenario;
+  results.shard = shard;
+  results.shards = shards;
+  const int base_jobs = last - first, ext_jobs = ext_last - ext_first;
+  std::vector<ParticipantResult> rows(static_cast<std::size_t>(base_jobs));
+  std::vector<std::vector<SegmentationFold>> folds(static_cast<std::size_t>(base_jobs + ext_jobs));
+  parallel_for(base_jobs + ext_jobs, threads, progress, "study participants", [&](int k) {
+    if (k < base_jobs) {
+      study_participant(job, first + k, rows[static_cast<std::size_t>(k)],
+                        folds[static_cast<std::size_t>(k)]);
+      return;
+    }
+    const int i = ext_first + (k - base_jobs);
+    const std::string& id = job.ids[static_cast<std::size_t>(i)];
+    const fs::path scratch = job.work / ("extended_" + id);
+    fs::create_directories(scratch);
+    for (const auto& model : spec.models) {
+      const FoldEvaluation f =
+          evaluate_fold(seg_pipeline, *registry, job.extended, job.extended_data, model, id, 1,
+                        scratch / "fold_model.yml");
+      job.timed(model, f.train_seconds);
+      folds[static_cast<std::size_t>(k)].push_back(fold_result(f, "extended", model, i));
+    }
+  });
+  results.rows = std::move(rows);
+  for (auto& f : folds)
+    for (auto& x : f) results.folds.push_back(std::move(x));
+  results.sort();
+  write_outputs(results, out);
+  one.results = std::move(results);
+  one.first = first;
+  one.last = last;
+  one.base_jobs = base_jobs;
+  one.ext_jobs = ext_jobs;
+  one.threads = threads;
+  one.train_seconds = job.train_seconds;
+  return one;
+}
+
+/// "A..B" with A <= B (at most 100 seeds).
+std::pair<std::uint64_t, std::uint64_t> parse_seeds(const std::string& s) {
+  const auto dots = s.find("..");
+  try {
+    if (dots == std::string::npos) throw std::invalid_argument("no ..");
+    std::size_t used = 0;
+    const std::uint64_t lo = std::stoull(s.substr(0, dots), &used);
+    if (used != dots) throw std::invalid_argument("trailing");
+    const std::string rest = s.substr(dots + 2);
+    const std::uint64_t hi = std::stoull(rest, &used);
+    if (used != rest.size() || s[0] == '-' || rest[0] == '-') throw std::invalid_argument("sign");
+    if (lo > hi || hi - lo >= 100 || hi > (std::uint64_t{1} << 62))
+      throw std::out_of_range("range");
+    return {lo, hi};
+  } catch (const std::exception&) {
+    throw InputError("--seeds '" + s + "': expected A..B with 0 <= A <= B, at most 100 seeds");
+  }
+}
+
 void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
   auto* cmd = eval_command(app)->add_subcommand(
       "study",
       "The paper's study (§4.3) on simulated participants: Figure 7A, Tables 1, 2 and 4, "
       "Figures 10 and 11 beside the paper's; writes results.md, results.json and SVG plots");
-  struct Args {
-    std::string pipeline, out, shard = "1/1", models;
-    int participants = 20, threads = 0, extended = 0;
-    std::uint64_t seed = 1;
-    bool force = false;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<StudyArgs>();
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file with a study: block")->required();
   cmd->add_option("--participants", a->participants, "Participants of the base cohort (paper: 20)")
       ->check(CLI::Range(2, 10000));
-  cmd->add_option("--seed", a->seed, "Cohort seed")->check(seed_range());
+  auto* seed_opt = cmd->add_option("--seed", a->seed, "Cohort seed")->check(seed_range());
+  cmd->add_option("--seeds", a->seeds,
+                  "Seeds A..B: one whole study per seed into OUT/seed_S, and seeds.md with every "
+                  "figure's mean and range over them")
+      ->excludes(seed_opt);
   cmd->add_option("--shard", a->shard, "Run participant range K of N (K/N); merge with eval merge");
   cmd->add_option("--extended", a->extended,
                   "Also Table 2: leave-one-participant-out on the cohort extended by N "
@@ -331,124 +453,60 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
           spec.models.push_back(spec.classifier);
         check_study_models(spec, *registry, "--models");
       }
-      const int extra = a->extended;
+      {
+        // The fallback's demonstrator is configured now: a wrong trait in
+        // study.fallback is an input error before the cohort, not a failure
+        // of the first participant without a tree.
+        NoProgress quiet;
+        Session fallback(fallback_pipeline(pipeline, spec), *registry, quiet);
+        (void)fallback.demo_source();
+      }
+      std::pair<std::uint64_t, std::uint64_t> seeds{a->seed, a->seed};
+      if (!a->seeds.empty()) {
+        seeds = parse_seeds(a->seeds);
+        if (shards != 1)
+          throw InputError("--seeds runs whole studies: shard one seed with --seed and --shard");
+      }
       const fs::path out =
           a->out.empty() ? fs::path("out") / (pipeline.task + "_study") : fs::path(a->out);
       prepare_study_out(out, a->force);
       confine_writes({out});
       Session session(pipeline, *registry, progress);
-
-      // The whole cohort, in every shard: each fold trains on the others.
-      // A participant's demonstrations depend on the seed and their index
-      // only, so the base cohort is the extended one's first participants.
-      StudyJob job;
-      job.pipeline = &session.pipeline();
-      job.registry = registry.get();
-      job.spec = &spec;
-      job.seed = a->seed;
-      job.work = out / "work";
-      DemoRequest req;
-      req.out_dir = job.work / "cohort";
-      req.participants = a->participants + extra;
-      req.demos_per_participant = spec.demos_per_participant;
-      req.seed = a->seed;
-      req.profile = spec.profile;
-      session.make_demos(req);
-      std::vector<LabelledDemo> all = load_labelled_demos(session, req.out_dir.string(), progress);
-      job.ids = participant_order(all);
-      if (static_cast<int>(job.ids.size()) != req.participants)
-        throw LogicError("eval study: the demo source wrote " + std::to_string(job.ids.size()) +
-                         " participants, asked for " + std::to_string(req.participants));
-      const auto dirs = find_recordings(req.out_dir);
-      std::set<std::string> base_ids(job.ids.begin(), job.ids.begin() + a->participants);
-      std::vector<fs::path> base_dirs;
-      for (std::size_t k = 0; k < all.size(); ++k)
-        if (base_ids.count(all[k].series.participant)) {
-          job.base.push_back(all[k]);
-          base_dirs.push_back(dirs[k]);
-        }
-      job.recordings = base_dirs;
-      if (extra > 0) job.extended = all;
-      Pipeline seg_pipeline = session.pipeline();
-      // Not operator=: a YAML::Node assigned over another writes into the node
-      // it shares with the task's pipeline.
-      seg_pipeline.stages.erase("segmenter");
-      seg_pipeline.stages.emplace("segmenter", spec.segmenter);
-      job.seg_pipeline = &seg_pipeline;
-      job.base_data = fold_data(seg_pipeline, job.base);
-      if (extra > 0) job.extended_data = fold_data(seg_pipeline, job.extended);
-      job.classifier_decoded = !(spec.segmenter.params && spec.segmenter.params["decoder"] &&
-                                 spec.segmenter.params["decoder"].as<std::string>() == "argmax");
-
-      const auto [first, last] = shard_range(a->participants, shard, shards);
-      const auto [ext_first, ext_last] =
-          extra > 0 ? shard_range(a->participants + extra, shard, shards) : std::pair{0, 0};
-      const int threads = a->threads > 0
-                              ? a->threads
-                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-      StudyResults results;
-      results.pipeline = a->pipeline;
-      results.task = pipeline.task;
-      results.seed = a->seed;
-      results.participants = a->participants;
-      results.extended_participants = extra;
-      results.profile = spec.profile;
-      {
-        YAML::Node flow = YAML::Clone(spec.teacher_params);
-        flow.SetStyle(YAML::EmitterStyle::Flow);
-        YAML::Emitter users;
-        users << flow;
-        results.teacher_params = users.c_str();
+      std::vector<OneStudy> runs;
+      for (std::uint64_t seed = seeds.first;; ++seed) {
+        const fs::path dir = a->seeds.empty() ? out : out / ("seed_" + std::to_string(seed));
+        runs.push_back(run_one_study(*a, *registry, session, pipeline, spec, seed, dir, progress,
+                                     shard, shards));
+        if (seed == seeds.second) break;
       }
-      results.classifier = spec.classifier;
-      results.models = spec.models;
-      results.scenario = spec.scenario;
-      results.reactivity_scenario = spec.reactivity_scenario;
-      results.reactivity_trials = spec.reactivity_scenario.empty() ? 0 : spec.reactivity_trials;
-      results.extension_scenario = spec.extension_scenario;
-      results.shard = shard;
-      results.shards = shards;
-      const int base_jobs = last - first, ext_jobs = ext_last - ext_first;
-      std::vector<ParticipantResult> rows(static_cast<std::size_t>(base_jobs));
-      std::vector<std::vector<SegmentationFold>> folds(
-          static_cast<std::size_t>(base_jobs + ext_jobs));
-      parallel_for(base_jobs + ext_jobs, threads, progress, "study participants", [&](int k) {
-        if (k < base_jobs) {
-          study_participant(job, first + k, rows[static_cast<std::size_t>(k)],
-                            folds[static_cast<std::size_t>(k)]);
-          return;
-        }
-        const int i = ext_first + (k - base_jobs);
-        const std::string& id = job.ids[static_cast<std::size_t>(i)];
-        const fs::path scratch = job.work / ("extended_" + id);
-        fs::create_directories(scratch);
-        for (const auto& model : spec.models) {
-          const FoldEvaluation f =
-              evaluate_fold(seg_pipeline, *registry, job.extended, job.extended_data, model, id, 1,
-                            scratch / "fold_model.yml");
-          job.timed(model, f.train_seconds);
-          folds[static_cast<std::size_t>(k)].push_back(fold_result(f, "extended", model, i));
-        }
-      });
-      results.rows = std::move(rows);
-      for (auto& f : folds)
-        for (auto& x : f) results.folds.push_back(std::move(x));
-      results.sort();
-      write_outputs(results, out);
+      if (!a->seeds.empty()) {
+        std::vector<StudyResults> all;
+        for (const auto& r : runs) all.push_back(r.results);
+        write_file_atomic(out / "seeds.md", study_seeds_markdown(all));
+      }
+      const OneStudy& last = runs.back();
+      std::map<std::string, double> train_seconds;
+      for (const auto& r : runs)
+        for (const auto& [m, t] : r.train_seconds) train_seconds[m] += t;
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       nlohmann::json j{{"ok", true},
                        {"out", out.string()},
-                       {"participants", base_jobs},
-                       {"extended_folds", ext_jobs},
+                       {"seeds", runs.size()},
+                       {"participants", last.base_jobs},
+                       {"extended_folds", last.ext_jobs},
                        {"shard", a->shard},
-                       {"threads", threads},
+                       {"threads", last.threads},
                        {"seconds", seconds},
-                       {"train_seconds", job.train_seconds}};
+                       {"train_seconds", train_seconds}};
+      const int extra = a->extended;
       std::ostringstream h;
-      h << "eval study: participants " << first + 1 << "-" << last << " of " << a->participants
-        << (extra > 0 ? " (+" + std::to_string(extra) + " for Table 2)" : std::string()) << " in "
-        << seconds << " s on " << threads << " thread(s) -> " << (out / "results.md") << "\n";
+      h << "eval study: participants " << last.first + 1 << "-" << last.last << " of "
+        << a->participants
+        << (extra > 0 ? " (+" + std::to_string(extra) + " for Table 2)" : std::string());
+      if (runs.size() > 1) h << ", " << runs.size() << " seeds";
+      h << " in " << seconds << " s on " << last.threads << " thread(s) -> "
+        << (out / (runs.size() > 1 ? "seeds.md" : "results.md")) << "\n";
       emit(opts, j, h.str());
       return kOk;
     };

@@ -70,6 +70,16 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
     // (the paper's criterion), and needs a tree from the true labels.
     if (p.bt_classifier) CHECK(p.bt_true);
     if (p.bt_classifier) CHECK(p.bt_classifier_built);
+    // The paper's protocol: the own tree runs whenever it is built.
+    CHECK((p.model_used == "classifier") == p.bt_classifier_built);
+    if (p.bt_classifier_built) CHECK(p.bt_classifier_lenient);
+    if (p.bt_true) CHECK(p.bt_true_lenient);
+    CHECK(p.demos_exact_argmax <= p.demos);
+    CHECK(p.demos_exact_decoded <= p.demos);
+    // Every change of a run is in its total.
+    CHECK(p.first.total() == p.first.table.total());
+    CHECK(p.first.retries == p.first.table.retries_total);
+    CHECK(p.first.propagated == p.first.table.propagated_total);
     bt_classifier_built += p.bt_classifier_built;
     CHECK(p.bt_true == p.bt_true_reason.empty());
     bt_true += p.bt_true;
@@ -95,12 +105,25 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
                 "participant: 12 demonstrations (3 more than Table 1's 9), "
                 "leave-one-participant-out over all 4") != std::string::npos);
   CHECK(md.find("Table 2 (extended cohort): not run") == std::string::npos);
-  CHECK(md.find("| BT from classifier labels = the tree from the true labels | " +
-                std::to_string(bt_classifier) + "/3 | >= 3/3 | | ") != std::string::npos);
-  // Both criteria are defined where they are reported.
-  CHECK(md.find("the paper's criterion") != std::string::npos);
-  CHECK(md.find("*= the true labels' tree*") != std::string::npos);
-  CHECK(md.find("| pre-conditions | ") != std::string::npos);
+  CHECK(md.find("the classifier's tree = the true labels' tree " + std::to_string(bt_classifier) +
+                "/3") != std::string::npos);
+  // The criteria are defined where they are reported, the lenient one labelled.
+  CHECK(md.find("## Protocol") != std::string::npos);
+  CHECK(md.find("holding an action node for every action of the task's action set "
+                "(move_to_trash, grasp_trash, move_to_trashcan, release_trash)") !=
+        std::string::npos);
+  CHECK(md.find("*lenient*: every demonstrated action only") != std::string::npos);
+  CHECK(md.find("sd 0.002 m on every position") != std::string::npos);
+  CHECK(md.find("| task done in the first run with the participant's own tree | ") !=
+        std::string::npos);
+  CHECK(md.find("| second-run changes per participant, every kind (own trees) | ") !=
+        std::string::npos);
+  // Segmentation: the paper's per-frame figure first, the decoded one beside it.
+  CHECK(md.find("| segmentation exact (all demonstrations), per frame (the paper's) | ") !=
+        std::string::npos);
+  CHECK(md.find("| pre-conditions (every kind) | ") != std::string::npos);
+  CHECK(md.find("| retries | ") != std::string::npos);
+  CHECK(md.find("| of pre and post, propagated | ") != std::string::npos);
   CHECK(md.find("| svm_poly3 | ") != std::string::npos);
   CHECK(md.find("0.856 |") != std::string::npos);  // the paper's F1 of svm_poly3 (Table 1)
   for (const char* svg : {"figure7a.svg", "table4.svg", "figure10.svg"}) {
@@ -200,6 +223,14 @@ TEST_CASE("eval study: input errors exit 2 with the place", "[study][cli]") {
                     (dir / "b").string());
   CHECK(r.exit_code == 2);
   CHECK(r.err.find("--shard '3/2'") != std::string::npos);
+  r = test::run_cli("eval study " + trash_pipeline() + " --seeds 3..1 --out " +
+                    (dir / "s").string());
+  CHECK(r.exit_code == 2);
+  CHECK(r.err.find("--seeds '3..1'") != std::string::npos);
+  r = test::run_cli("eval study " + trash_pipeline() + " --seeds 1..2 --shard 1/2 --out " +
+                    (dir / "s").string());
+  CHECK(r.exit_code == 2);
+  CHECK(r.err.find("--seeds runs whole studies") != std::string::npos);
   r = test::run_cli("eval study " + trash_pipeline() + " --models nope --out " +
                     (dir / "c").string());
   CHECK(r.exit_code == 2);
@@ -216,7 +247,11 @@ TEST_CASE("eval study: input errors exit 2 with the place", "[study][cli]") {
       {"    notice_rate: [0, 1]\n", "    notice_rate: [0, 1]\n    confusion: 0.1\n",
        "study.teacher_params"},
       {"reactivity: {scenario: reactivity_drop", "reactivity: {scenario: no_such_scenario",
-       "'no_such_scenario' is not a scenario"}};
+       "'no_such_scenario' is not a scenario"},
+      {"\n  actions: [move_to_trash,", "\n  actions: [fly_away, move_to_trash,",
+       "study.actions: 'fly_away' is not an action"},
+      {"          pause_rate: 0\n", "          pause_rate: 0\n          wings: 2\n", "wings"},
+      {"robot_observation_noise: 0.002", "robot_observation_noise: -1", "robot_observation_noise"}};
   for (std::size_t k = 0; k < edits.size(); ++k) {
     const Edit& e = edits[k];
     std::string edited = text;
@@ -227,10 +262,43 @@ TEST_CASE("eval study: input errors exit 2 with the place", "[study][cli]") {
     fs::copy(test::source_dir() / "pipelines" / "worlds", dir / "pipelines" / "worlds",
              fs::copy_options::recursive | fs::copy_options::skip_existing);
     std::ofstream(copy) << edited;
-    r = test::run_cli("eval study " + copy.string() + " --out " + (dir / "d").string());
+    r = test::run_cli("eval study " + copy.string() +
+                      " --participants 2 --models svm_poly3 --out " + (dir / "d").string());
     INFO(r.err);
     CHECK(r.exit_code == 2);
     CHECK(r.err.find(copy.filename().string() + ":") != std::string::npos);
     CHECK(r.err.find(e.expected) != std::string::npos);
   }
+}
+
+TEST_CASE("eval study --seeds: one study per seed, every figure's mean and range", "[study][cli]") {
+  test::TempDir dir("study-seeds");
+  const auto r = test::run_cli("--json eval study " + trash_pipeline() +
+                               " --participants 2 --models svm_poly3 --seeds 5..6 --threads 1 "
+                               "--out " +
+                               (dir / "out").string());
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(nlohmann::json::parse(r.out)["seeds"] == 2);
+  std::vector<StudyResults> runs;
+  for (int seed : {5, 6}) {
+    const fs::path d = dir / "out" / ("seed_" + std::to_string(seed));
+    runs.push_back(parse_study_results(slurp(d / "results.json"), "results.json"));
+    CHECK(runs.back().seed == static_cast<std::uint64_t>(seed));
+    CHECK(fs::exists(d / "results.md"));
+  }
+  const std::string md = slurp(dir / "out" / "seeds.md");
+  CHECK(md == study_seeds_markdown(runs));
+  CHECK(md.find("## Over 2 seeds (5 to 6)") != std::string::npos);
+  CHECK(md.find("| figure | seed 5 | seed 6 | mean | range |") != std::string::npos);
+  CHECK(md.find("| BT built from classifier labels | ") != std::string::npos);
+  CHECK(md.find("The aims on the means over the seeds") != std::string::npos);
+  // --force replaces what --seeds wrote, and only that.
+  const auto again = test::run_cli("eval study " + trash_pipeline() +
+                                   " --participants 2 --models svm_poly3 --seeds 5..5 --threads 1 "
+                                   "--force --out " +
+                                   (dir / "out").string());
+  INFO(again.err);
+  CHECK(again.exit_code == 0);
+  CHECK_FALSE(fs::exists(dir / "out" / "seed_6"));
 }

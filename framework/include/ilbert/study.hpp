@@ -11,14 +11,22 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "ilbert/pipeline.hpp"
 #include "ilbert/plugin_registry.hpp"
 #include "ilbert/refinement.hpp"
+#include "ilbert/session.hpp"
 
 namespace ilbert {
+
+/// The study's default robot_observation_noise: the humanlike profile's
+/// object jitter (plugins/tabletop_common/humanlike.yaml, tracking.object).
+inline constexpr double kDefaultRobotObservationNoise = 0.002;
 
 /// The pipeline's `study:` block (schemas/pipeline.schema.json, docs/results.md).
 struct StudySpec {
@@ -38,6 +46,18 @@ struct StudySpec {
   std::string reactivity_scenario;  // Figure 10; empty = none
   int reactivity_trials = 1;        // per participant
   std::string extension_scenario;   // Figure 11; empty = none
+  /// The task's action set (§4.3.1): a tree is built only if it holds every
+  /// one (`study.actions`; default every action of the pipeline).
+  std::vector<std::string> actions;
+  /// The sd of the tracking noise on every position the robot observes in
+  /// the study's runs (`study.robot_observation_noise`), set as the
+  /// backend's `observation_noise` param; < 0: the backend's own.
+  double robot_observation_noise = -1;
+  /// The fallback tree's demonstrator (`study.fallback`): a profile and
+  /// demo-source params merged over stages.demos.params (a person who makes
+  /// no mistake: the study's profile with its imperfection rates 0).
+  std::string fallback_profile;
+  YAML::Node fallback_demo_params;
 };
 
 /// Reads and checks the `study:` block. Throws InputError naming the file and
@@ -73,6 +93,9 @@ struct StudyRunResult {
   bool success = false;
   std::uint64_t start_seed = 0;
   int pre = 0, post = 0, followed = 0, questions = 0, grown = 0;
+  int propagated = 0, retries = 0;  // of pre + post, the adjacency step's; actions run again
+  /// Every change of the run: ranges (asked, followed, propagated) and retries.
+  int total() const { return pre + post + retries; }
   /// The user's slips and what the engine made of them (RefinementReport).
   int undone = 0, contradictions = 0, info_requests = 0;
   ChangeTable table;
@@ -82,14 +105,21 @@ struct StudyRunResult {
 struct ParticipantResult {
   int index = 0;  // 0-based in the cohort
   std::string id;
-  int demos = 0, demos_exact = 0;  // demonstrations whose classifier sequence is exact
-  bool bt_true = false;
-  /// From the classifier's labels: built (the paper's criterion, Figure 7A:
-  /// Alg. 1 and 2 return a tree holding every demonstrated action whose
-  /// self-simulation reaches G), and the same tree as from the true labels.
-  bool bt_classifier_built = false, bt_classifier = false;
+  /// Held-out demonstrations whose classifier sequence is exact: by the
+  /// paper's per-frame decision (argmax) and by the segmenter's decoder;
+  /// demos_exact is the one of the labels the trees were learned from.
+  int demos = 0, demos_exact = 0, demos_exact_argmax = 0, demos_exact_decoded = 0;
+  /// Built (the paper's criterion, §4.3.1-4.3.2): Alg. 1 and 2 return a tree
+  /// whose self-simulation reaches G and which holds every action of the
+  /// task's action set; *_lenient: every action the participant demonstrated.
+  bool bt_true = false, bt_true_lenient = false;
+  /// From the classifier's labels: built, built leniently, and the same tree
+  /// as from the true labels.
+  bool bt_classifier_built = false, bt_classifier_lenient = false, bt_classifier = false;
   std::string bt_true_reason, bt_classifier_reason;  // why not, if not
-  std::string model_used;                            // "classifier", "true", "fallback" or "none"
+  /// "classifier" (the participant's own tree, built from the classifier's
+  /// labels), "fallback" or "none".
+  std::string model_used;
   StudyRunResult first, second;
   std::vector<bool> reactivity;  // per trial: the task done without a teacher
   StudyRunResult extension;
@@ -103,7 +133,10 @@ struct StudyResults {
   std::uint64_t seed = 1;
   int participants = 0, extended_participants = 0;
   std::string profile, classifier, scenario, reactivity_scenario, extension_scenario;
-  std::string teacher_params;  // the study's teacher_params, as one-line YAML
+  std::string teacher_params;           // the study's teacher_params, as one-line YAML
+  std::vector<std::string> actions;     // the task's action set (built)
+  double robot_observation_noise = -1;  // < 0: the backend's own
+  std::string fallback;                 // the fallback's demonstrator, as one-line YAML
   std::vector<std::string> models;
   int reactivity_trials = 0;
   int shard = 1, shards = 1;            // a merge's result is shard 1 of 1
@@ -122,6 +155,39 @@ StudyRun refined_run(Session& session, const std::filesystem::path& model,
                      const std::string& teacher, const std::string& scenario, std::uint64_t user,
                      std::uint64_t seed, ChangeTable& sum, RefinementReport* report = nullptr,
                      const YAML::Node& teacher_params = YAML::Node());
+
+/// The task's pipeline as the study runs the robot: the backend's
+/// observation_noise set to spec.robot_observation_noise (if >= 0).
+Pipeline study_run_pipeline(const Pipeline& pipeline, const StudySpec& spec);
+/// The fallback demonstrator's pipeline: spec.fallback_demo_params merged
+/// over stages.demos.params.
+Pipeline fallback_pipeline(const Pipeline& pipeline, const StudySpec& spec);
+
+/// A tree learned for Figure 7A: `model` is set if it is built (Alg. 1 and
+/// Alg. 2 returned a tree holding every demonstrated action and every action
+/// of the task's action set); `lenient`: it holds every demonstrated action.
+struct BuiltTree {
+  std::optional<LearnedModel> model;
+  bool lenient = false;
+  std::string reason;  // why not built
+};
+BuiltTree build_tree(Session& session, const std::vector<Demonstration>& demos,
+                     const std::vector<std::string>& task_actions,
+                     const std::set<std::string>& demonstrated);
+
+/// The fallback tree (§4.3.2) for the participant whose simulated user has
+/// seed `user`: learned from demonstrations of spec.fallback_profile with
+/// spec.fallback_demo_params (a person who makes no mistake), written to `dir`.
+BuiltTree fallback_tree(const Pipeline& pipeline, const PluginRegistry& registry,
+                        const StudySpec& spec, const std::filesystem::path& dir,
+                        std::uint64_t user);
+
+/// The tree a participant's runs execute, by the paper's protocol: their own
+/// tree, learned from the classifier's labels, if it is built (whatever the
+/// true labels give), else the fallback tree (`fallback` is called only
+/// then). `model_used` says which: "classifier", "fallback" or "none".
+std::optional<LearnedModel> tree_to_run(BuiltTree own, const std::function<BuiltTree()>& fallback,
+                                        std::string& model_used);
 
 /// A participant's runs of `model` (learned or fallback) in `dir`: the first
 /// run refined by the teacher, the second run of the refined model from
@@ -146,6 +212,9 @@ StudyResults merge_study_results(std::vector<StudyResults> parts,
 
 /// results.md: every figure beside the paper's and the project's aims.
 std::string study_markdown(const StudyResults& results);
+/// `eval study --seeds`: every figure per seed, its mean and range, and the
+/// aims judged on the means (the studies of one pipeline, by seed).
+std::string study_seeds_markdown(const std::vector<StudyResults>& runs);
 /// The plots: Figure 7A bars, Table 4 bars, Figure 10 (reactivity) bars.
 std::string figure7a_svg(const StudyResults& results);
 std::string table4_svg(const StudyResults& results);

@@ -61,7 +61,10 @@ inline const std::map<std::string, std::vector<double>> kTable2 = {
     {"mlp", {0.952, 0.813, 0.941, 0.863, 0.856, 0.887}}};
 
 // The project's aims (issue 13), beside the paper's.
-inline constexpr int kAimBtTrue = 19, kAimBtClassifier = 18;  // of 20
-inline constexpr double kAimSecondRunChanges = 0.5;           // per participant, pre + post
+inline constexpr int kAimBtTrue = 19, kAimBtClassifier = 18;   // of 20
+inline constexpr int kAimFirstRunOwnTree = 19;                 // of 20 (issue 25)
+inline constexpr int kAimReactivity = 18, kAimExtension = 18;  // of 20 trials (issue 25)
+/// Per participant, every kind (asked, followed, propagated, retries).
+inline constexpr double kAimSecondRunChanges = 0.5;
 
 }  // namespace ilbert::paper

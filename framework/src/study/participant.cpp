@@ -2,6 +2,7 @@
 #include <filesystem>
 
 #include "ilbert/files.hpp"
+#include "ilbert/progress.hpp"
 #include "ilbert/study.hpp"
 
 namespace ilbert {
@@ -22,6 +23,8 @@ StudyRunResult run_result(const StudyRun& run, const RefinementReport& report) {
   r.pre = run.pre;
   r.post = run.post;
   r.followed = run.followed;
+  r.propagated = run.propagated;
+  r.retries = run.retries;
   r.questions = run.questions;
   r.failure = run.failure;
   r.undone = run.undone;
@@ -42,6 +45,98 @@ StudyRunResult refined(Session& session, const StudySpec& spec, const fs::path& 
 }
 
 }  // namespace
+
+namespace {
+
+/// `p` with stage `role`'s params replaced by `params`. The stage is made
+/// anew: assigning a YAML::Node over a copied one writes into the node the
+/// copies share, the task's own pipeline included.
+Pipeline with_stage_params(const Pipeline& p, const std::string& role, const YAML::Node& params) {
+  Pipeline out = p;
+  const StageSpec* stage = p.stage(role);
+  if (!stage) return out;
+  StageSpec changed{stage->role, stage->plugin, params, stage->where, stage->params_where};
+  out.stages.erase(role);
+  out.stages.emplace(role, std::move(changed));
+  return out;
+}
+
+std::string first_line(const std::string& s) {
+  const std::string line = s.substr(0, s.find('\n'));
+  return line.size() > 160 ? line.substr(0, 157) + "..." : line;
+}
+
+}  // namespace
+
+Pipeline study_run_pipeline(const Pipeline& p, const StudySpec& spec) {
+  const StageSpec* backend = p.stage("backend");
+  if (!backend || spec.robot_observation_noise < 0) return p;
+  YAML::Node params =
+      backend->params && backend->params.IsMap() ? YAML::Clone(backend->params) : YAML::Node();
+  params["observation_noise"] = spec.robot_observation_noise;
+  return with_stage_params(p, "backend", params);
+}
+
+Pipeline fallback_pipeline(const Pipeline& p, const StudySpec& spec) {
+  const StageSpec* demos = p.stage("demos");
+  if (!demos) return p;
+  const YAML::Node own =
+      demos->params && demos->params.IsMap() ? demos->params : YAML::Node(YAML::NodeType::Map);
+  return with_stage_params(p, "demos", merge_yaml(YAML::Clone(own), spec.fallback_demo_params));
+}
+
+BuiltTree build_tree(Session& session, const std::vector<Demonstration>& demos,
+                     const std::vector<std::string>& task_actions,
+                     const std::set<std::string>& demonstrated) {
+  BuiltTree out;
+  try {
+    LearnedModel m = session.learn(demos);
+    std::set<std::string> in_tree;
+    for (const auto& n : m.tree.nodes)
+      if (n.kind == NodeKind::Action) in_tree.insert(n.action_name);
+    std::string missing_shown, missing_task;
+    for (const auto& a : demonstrated)
+      if (!in_tree.count(a) && missing_shown.empty()) missing_shown = a;
+    for (const auto& a : task_actions)
+      if (!in_tree.count(a) && missing_task.empty()) missing_task = a;
+    out.lenient = missing_shown.empty();
+    if (!out.lenient) {
+      out.reason = "the tree has no " + missing_shown;
+    } else if (!missing_task.empty()) {
+      out.reason = "the tree has no " + missing_task + " (not demonstrated)";
+    } else {
+      out.model = std::move(m);
+    }
+  } catch (const std::exception& e) {  // PlanningError, an InputError of the learner
+    out.reason = first_line(e.what());
+  }
+  return out;
+}
+
+BuiltTree fallback_tree(const Pipeline& pipeline, const PluginRegistry& registry,
+                        const StudySpec& spec, const fs::path& dir, std::uint64_t user) {
+  NoProgress quiet;
+  Session session(fallback_pipeline(pipeline, spec), registry, quiet);
+  DemoRequest req;
+  req.out_dir = dir;
+  fs::remove_all(req.out_dir);
+  req.participants = 1;
+  req.demos_per_participant = spec.demos_per_participant;
+  req.seed = user;
+  req.profile = spec.fallback_profile;
+  return build_tree(session, session.prepare_all(session.make_demos(req)), spec.actions, {});
+}
+
+std::optional<LearnedModel> tree_to_run(BuiltTree own, const std::function<BuiltTree()>& fallback,
+                                        std::string& model_used) {
+  if (own.model) {
+    model_used = "classifier";
+    return std::move(own.model);
+  }
+  BuiltTree other = fallback();
+  model_used = other.model ? "fallback" : "none";
+  return std::move(other.model);
+}
 
 void run_participant(Session& session, const StudySpec& spec, const LearnedModel& model,
                      const fs::path& dir, std::uint64_t user, ParticipantResult& out) {

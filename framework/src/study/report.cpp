@@ -1,15 +1,16 @@
-// results.md and the SVG plots of `eval study`, each figure beside the paper's.
-#include <algorithm>
+// results.md of `eval study`: every figure beside the paper's, the protocol
+// and the project's aims (the plots are plots.cpp).
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <set>
 #include <sstream>
 
-#include "ilbert/study.hpp"
-#include "paper_figures.hpp"
+#include "report_data.hpp"
 
 namespace ilbert {
+
+using namespace study_report;
 
 namespace {
 
@@ -21,41 +22,7 @@ std::string fmt(const char* format, double v) {
 
 std::string f2(double v) { return fmt("%.2f", v); }
 std::string f3(double v) { return fmt("%.3f", v); }
-
-template <class F>
-int count(const StudyResults& r, F pred) {
-  return static_cast<int>(std::count_if(r.rows.begin(), r.rows.end(), pred));
-}
-
-bool learned(const ParticipantResult& p) {
-  return p.model_used == "classifier" || p.model_used == "true";
-}
-
-/// Table 4's means: over the participants who ran a learned tree (the paper
-/// excludes the fallback tree's runs), or over all who ran.
-struct ChangeMeans {
-  int n = 0;
-  double first_pre = 0, first_post = 0, second_pre = 0, second_post = 0;
-};
-
-ChangeMeans change_means(const StudyResults& r, bool learned_only) {
-  ChangeMeans m;
-  for (const auto& p : r.rows) {
-    if (!p.first.ran || (learned_only && !learned(p))) continue;
-    ++m.n;
-    m.first_pre += p.first.pre;
-    m.first_post += p.first.post;
-    m.second_pre += p.second.pre;
-    m.second_post += p.second.post;
-  }
-  if (m.n) {
-    m.first_pre /= m.n;
-    m.first_post /= m.n;
-    m.second_pre /= m.n;
-    m.second_post /= m.n;
-  }
-  return m;
-}
+std::string of(int k, int n) { return std::to_string(k) + "/" + std::to_string(n); }
 
 void add_cells(ChangeTable::Cells& sum, const ChangeTable::Cells& c) {
   for (const auto& [action, features] : c)
@@ -77,21 +44,29 @@ int action_total(const ChangeTable::Cells& c, const std::string& action) {
   return n;
 }
 
-/// Table 4 over the learned trees: [pre|post] [first|second], asked + followed.
+/// Table 4 over the own trees, [first|second]: every kind in its own cells;
+/// pre / post sum every kind of range change.
 struct Table4 {
-  ChangeTable::Cells pre[2], post[2], followed[2];
+  ChangeTable::Cells pre[2], post[2], asked_pre[2], asked_post[2], followed[2], propagated[2],
+      propagated_post[2];
+  std::map<std::string, int> retries[2];
 };
 
 Table4 table4(const StudyResults& r) {
   Table4 t;
   for (const auto& p : r.rows) {
-    if (!learned(p)) continue;
+    if (!own_tree(p)) continue;
     int k = 0;
     for (const StudyRunResult* run : {&p.first, &p.second}) {
-      add_cells(t.pre[k], run->table.pre);
-      add_cells(t.pre[k], run->table.followed);  // followed changes widen pre-conditions
-      add_cells(t.post[k], run->table.post);
-      add_cells(t.followed[k], run->table.followed);
+      const ChangeTable& c = run->table;
+      for (const auto* cells : {&c.pre, &c.followed, &c.propagated}) add_cells(t.pre[k], *cells);
+      for (const auto* cells : {&c.post, &c.propagated_post}) add_cells(t.post[k], *cells);
+      add_cells(t.asked_pre[k], c.pre);
+      add_cells(t.asked_post[k], c.post);
+      add_cells(t.followed[k], c.followed);
+      add_cells(t.propagated[k], c.propagated);
+      add_cells(t.propagated_post[k], c.propagated_post);
+      for (const auto& [action, n] : c.retries) t.retries[k][action] += n;
       ++k;
     }
   }
@@ -135,8 +110,8 @@ std::string segmentation_table(const StudyResults& r, const std::string& cohort,
   const auto agg = aggregate(r, cohort);
   std::ostringstream s;
   s << "| model | acc. train | acc. test | F1 train | F1 test | precision | recall | F1 test "
-       "decoded | decoder gain (F1) | exact seq. argmax | exact seq. decoded | paper acc. test | "
-       "paper F1 test |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "decoded | decoder gain (F1) | exact seq. per frame (paper's) | exact seq. decoded | paper "
+       "acc. test | paper F1 test |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& model : r.models) {
     auto it = agg.find(model);
     if (it == agg.end()) continue;
@@ -155,114 +130,85 @@ std::string segmentation_table(const StudyResults& r, const std::string& cohort,
 
 std::string yes(bool b) { return b ? "yes" : "no"; }
 
+/// A run: done or not, (pre/post/retries), every kind counted.
 std::string run_cell(const StudyRunResult& r) {
   if (!r.ran) return "-";
   return std::string(r.success ? "done" : "FAILED") + " (" + std::to_string(r.pre) + "/" +
-         std::to_string(r.post) + ")";
-}
-
-// --- SVG -------------------------------------------------------------------
-
-struct Series {
-  std::string name, colour;
-  std::vector<double> values;  // per category; NaN = no bar
-};
-
-std::string escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '&')
-      out += "&amp;";
-    else
-      out += c;
-  }
-  return out;
-}
-
-/// Grouped vertical bars: one group per category, one bar per series.
-std::string bar_chart(const std::string& title, const std::string& y_label,
-                      const std::vector<std::string>& categories, const std::vector<Series>& series,
-                      double y_max = 0) {
-  for (const auto& s : series)
-    for (double v : s.values)
-      if (std::isfinite(v)) y_max = std::max(y_max, v);
-  if (y_max <= 0) y_max = 1;
-  const int group = 26 * static_cast<int>(series.size()) + 30, left = 60, top = 50, plot_h = 260;
-  const int width = left + group * static_cast<int>(categories.size()) + 170;
-  const int height = top + plot_h + 150;
-  std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-    << "\" font-family=\"sans-serif\" font-size=\"11\">\n"
-    << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    << "<text x=\"" << left << "\" y=\"22\" font-size=\"14\">" << escape(title) << "</text>\n";
-  const int base = top + plot_h;
-  for (int k = 0; k <= 4; ++k) {  // grid and y axis labels
-    const double v = y_max * k / 4;
-    const int y = base - static_cast<int>(plot_h * k / 4.0);
-    s << "<line x1=\"" << left << "\" y1=\"" << y << "\" x2=\""
-      << left + group * static_cast<int>(categories.size()) << "\" y2=\"" << y
-      << "\" stroke=\"#ddd\"/>\n<text x=\"" << left - 6 << "\" y=\"" << y + 4
-      << "\" text-anchor=\"end\">" << fmt(y_max >= 10 ? "%.0f" : "%.2f", v) << "</text>\n";
-  }
-  s << "<text x=\"14\" y=\"" << top + plot_h / 2 << "\" transform=\"rotate(-90 14 "
-    << top + plot_h / 2 << ")\" text-anchor=\"middle\">" << escape(y_label) << "</text>\n";
-  for (std::size_t c = 0; c < categories.size(); ++c) {
-    const int x0 = left + group * static_cast<int>(c) + 15;
-    for (std::size_t k = 0; k < series.size(); ++k) {
-      const double v = series[k].values[c];
-      if (!std::isfinite(v)) continue;
-      const int h = static_cast<int>(plot_h * v / y_max);
-      const int x = x0 + 26 * static_cast<int>(k);
-      s << "<rect x=\"" << x << "\" y=\"" << base - h << "\" width=\"22\" height=\"" << h
-        << "\" fill=\"" << series[k].colour << "\"/>\n<text x=\"" << x + 11 << "\" y=\""
-        << base - h - 3 << "\" text-anchor=\"middle\" font-size=\"9\">"
-        << fmt(v == std::floor(v) ? "%.0f" : "%.2f", v) << "</text>\n";
-    }
-    const int lx = x0 + 13 * static_cast<int>(series.size()), ly = base + 12;
-    s << "<text x=\"" << lx << "\" y=\"" << ly << "\" text-anchor=\"end\" transform=\"rotate(-35 "
-      << lx << " " << ly << ")\">" << escape(categories[c]) << "</text>\n";
-  }
-  s << "<line x1=\"" << left << "\" y1=\"" << base << "\" x2=\""
-    << left + group * static_cast<int>(categories.size()) << "\" y2=\"" << base
-    << "\" stroke=\"black\"/>\n";
-  const int lx = left + group * static_cast<int>(categories.size()) + 15;
-  for (std::size_t k = 0; k < series.size(); ++k) {
-    const int y = top + 18 * static_cast<int>(k);
-    s << "<rect x=\"" << lx << "\" y=\"" << y << "\" width=\"12\" height=\"12\" fill=\""
-      << series[k].colour << "\"/>\n<text x=\"" << lx + 18 << "\" y=\"" << y + 10 << "\">"
-      << escape(series[k].name) << "</text>\n";
-  }
-  s << "</svg>\n";
-  return s.str();
-}
-
-const char* kMeasured = "#3465a4";
-const char* kPaper = "#bbbbbb";
-
-struct Figure7 {
-  int seg, bt_classifier_built, bt_classifier, bt_true, first, second;
-};
-
-Figure7 figure7(const StudyResults& r) {
-  return {count(r, [](const auto& p) { return p.segmentation_exact(); }),
-          count(r, [](const auto& p) { return p.bt_classifier_built; }),
-          count(r, [](const auto& p) { return p.bt_classifier; }),
-          count(r, [](const auto& p) { return p.bt_true; }),
-          count(r, [](const auto& p) { return p.first.success; }),
-          count(r, [](const auto& p) { return p.first.success && p.second.success; })};
+         std::to_string(r.post) + "/" + std::to_string(r.retries) + ")";
 }
 
 std::vector<std::string> table4_actions(const Table4& t) {
   std::set<std::string> seen;
-  for (int k = 0; k < 2; ++k)
+  for (int k = 0; k < 2; ++k) {
     for (const auto* c : {&t.pre[k], &t.post[k]})
       for (const auto& [action, f] : *c) seen.insert(action);
+    for (const auto& [action, n] : t.retries[k]) seen.insert(action);
+  }
   for (const auto& [action, v] : paper::kTable4Pre) seen.insert(action);
   return {seen.begin(), seen.end()};
+}
+
+void aims(std::ostringstream& s, const StudyResults& r, const Figure7& f, const ChangeMeans& own) {
+  const int n = static_cast<int>(r.rows.size());
+  const int aim_true = scaled_aim(paper::kAimBtTrue, n);
+  const int aim_classifier = scaled_aim(paper::kAimBtClassifier, n);
+  const int aim_first = scaled_aim(paper::kAimFirstRunOwnTree, n);
+  const Trials re = reactivity(r), ext = extension(r);
+  const int aim_re = scaled_aim(paper::kAimReactivity, re.ran);
+  const int aim_ext = scaled_aim(paper::kAimExtension, ext.ran);
+  const double second = own.total(1);
+  s << "## The project's aims\n\nOn the paper's protocol (below): *built* needs every action of "
+       "the task's action set; each participant's own classifier tree runs; every change "
+       "counted.\n\n| aim | measured | aim | paper | met |\n|---|---|---|---|---|\n"
+    << "| BT built from true labels | " << of(f.bt_true, n) << " | >= " << of(aim_true, n) << " | "
+    << paper::kBtTrueLabels << "/20 | " << yes(f.bt_true >= aim_true) << " |\n"
+    << "| BT built from classifier labels | " << of(f.bt_classifier_built, n)
+    << " | >= " << of(aim_classifier, n) << " | " << paper::kBtClassifierLabels << "/20 | "
+    << yes(f.bt_classifier_built >= aim_classifier) << " |\n"
+    << "| task done in the first run with the participant's own tree | " << of(f.first_own, n)
+    << " | >= " << of(aim_first, n) << " | " << paper::kBtClassifierLabels << "/20 | "
+    << yes(f.first_own >= aim_first) << " |\n"
+    << "| second-run changes per participant, every kind (own trees) | "
+    << (own.n ? f2(second) : std::string("n/a")) << " | <= " << f2(paper::kAimSecondRunChanges)
+    << " | " << f2(paper::kSecondRunPre + paper::kSecondRunPost) << " | "
+    << yes(own.n && second <= paper::kAimSecondRunChanges) << " |\n";
+  if (re.ran)
+    s << "| reactivity (Figure 10 trials done) | " << of(re.done, re.ran)
+      << " | >= " << of(aim_re, re.ran) << " | 1 run shown | " << yes(re.done >= aim_re) << " |\n";
+  if (ext.ran)
+    s << "| extension to the unseen start (Figure 11 done) | " << of(ext.done, ext.ran)
+      << " | >= " << of(aim_ext, ext.ran) << " | 1 run shown | " << yes(ext.done >= aim_ext)
+      << " |\n";
+  s << "\nBeside them, not the paper's criteria: BT built from classifier labels holding every "
+       "*demonstrated* action (lenient) "
+    << of(f.bt_classifier_lenient, n) << ", from true labels " << of(f.bt_true_lenient, n)
+    << "; the classifier's tree = the true labels' tree " << of(f.bt_classifier_same, n) << ".\n\n";
+}
+
+void protocol(std::ostringstream& s, const StudyResults& r) {
+  s << "## Protocol\n\n"
+    << "- *Built* (§4.3.1-4.3.2): Alg. 1 and Alg. 2 return a tree whose self-simulation reaches G "
+       "from every demonstration's start, holding an action node for every action of the "
+       "task's action set (";
+  for (std::size_t k = 0; k < r.actions.size(); ++k) s << (k ? ", " : "") << r.actions[k];
+  s << ") and every demonstrated one; *lenient*: every demonstrated action only.\n"
+    << "- The first and second runs execute the participant's own tree, learned from the "
+       "classifier's labels, whatever the true labels give; without one, the fallback tree, "
+       "learned from demonstrations of `"
+    << r.fallback << "` (a person who makes no mistake) drawn for the participant (§4.3.2).\n"
+    << "- The robot observes with tracking noise: "
+    << (r.robot_observation_noise > 0
+            ? "sd " + fmt("%.4g", r.robot_observation_noise) + " m on every position"
+        : r.robot_observation_noise == 0 ? std::string("none (0)")
+                                         : std::string("the backend's own"))
+    << " (the demonstrations carry the demo source's camera-like tracking).\n"
+    << "- Every change counts: asked for, followed (widened without a question along a "
+       "confirmed action's motion), propagated (widened by Alg. 1's adjacency step after an "
+       "answer) and retries (\"no, it did not succeed\": the action run again); the aims are "
+       "on the totals.\n"
+    << "- Segmentation: the paper's per-frame decision (argmax) first, the segmenter's decoder "
+       "beside it; the trees are learned from the study segmenter's labels ("
+    << (r.classifier.empty() ? std::string("-") : r.classifier) << ").\n\n";
 }
 
 }  // namespace
@@ -270,7 +216,7 @@ std::vector<std::string> table4_actions(const Table4& t) {
 std::string study_markdown(const StudyResults& r) {
   const int n = static_cast<int>(r.rows.size());
   const Figure7 f = figure7(r);
-  const ChangeMeans learned_means = change_means(r, true), all_means = change_means(r, false);
+  const ChangeMeans own = change_means(r, true), all = change_means(r, false);
   std::ostringstream s;
   s << "# The paper's study in simulation: " << r.task << "\n\n"
     << n << " simulated participants (seed " << r.seed << ", profile `" << r.profile
@@ -284,81 +230,60 @@ std::string study_markdown(const StudyResults& r) {
   for (std::size_t k = 0; k < r.models.size(); ++k) s << (k ? "," : "") << r.models[k];
   s << "` (or its shards merged by `ilbert eval merge`); the plots are figure7a.svg, "
        "table4.svg and figure10.svg beside it.\n\n";
-
-  // The project's aims (issue 13).
-  const double scale = n / static_cast<double>(paper::kMainParticipants);
-  const int aim_true = static_cast<int>(std::ceil(paper::kAimBtTrue * scale));
-  const int aim_classifier = static_cast<int>(std::ceil(paper::kAimBtClassifier * scale));
-  const double second = learned_means.second_pre + learned_means.second_post;
-  s << "## The project's aims\n\n| aim | measured | aim | paper | met |\n|---|---|---|---|---|\n"
-    << "| BT built from true labels | " << f.bt_true << "/" << n << " | >= " << aim_true << "/" << n
-    << " | " << paper::kBtTrueLabels << "/20 | " << yes(f.bt_true >= aim_true) << " |\n"
-    << "| BT built from classifier labels | " << f.bt_classifier_built << "/" << n
-    << " | >= " << aim_classifier << "/" << n << " | " << paper::kBtClassifierLabels << "/20 | "
-    << yes(f.bt_classifier_built >= aim_classifier) << " |\n"
-    << "| BT from classifier labels = the tree from the true labels | " << f.bt_classifier << "/"
-    << n << " | >= " << aim_classifier << "/" << n << " | | "
-    << yes(f.bt_classifier >= aim_classifier) << " |\n"
-    << "| second-run changes per participant (pre + post, learned trees) | "
-    << (learned_means.n ? f2(second) : std::string("n/a"))
-    << " | <= " << f2(paper::kAimSecondRunChanges) << " | "
-    << f2(paper::kSecondRunPre + paper::kSecondRunPost) << " (" << f2(paper::kSecondRunPre) << " + "
-    << f2(paper::kSecondRunPost) << ") | "
-    << yes(learned_means.n && second <= paper::kAimSecondRunChanges) << " |\n\n";
+  aims(s, r, f, own);
+  protocol(s, r);
 
   s << "## Figure 7A: the pipeline per participant\n\n"
-    << "A tree is *built* from a labelling when Alg. 1 and Alg. 2 return one (G does not hold at "
-       "any demonstration's start, and the planner's self-simulation reaches G from every "
-       "start) that holds an action node for every action the participant demonstrated: the "
-       "paper's criterion (\"meaningful conditions could be extracted and an executable BT was "
-       "successfully built\", §4.3). Stricter, *= the true labels' tree*: the tree from the "
-       "classifier's labels also has the shape (nodes, condition features, actions) of the tree "
-       "from the true labels. *First run*: the tree (classifier's if it is the true labels' "
-       "tree, else true labels', else the fallback) executed and refined by the simulated "
-       "teacher; *after refinement*: the refined tree run again from a new start.\n\n"
-    << "| step | measured | paper |\n|---|---|---|\n"
-    << "| segmentation exact (all demonstrations) | " << f.seg << "/" << n << " | "
+    << "| step | measured | beside it | paper |\n|---|---|---|---|\n"
+    << "| segmentation exact (all demonstrations), per frame (the paper's) | "
+    << of(f.seg_argmax, n) << " | decoded: " << of(f.seg_decoded, n) << " | "
     << paper::kSegmentationExact << "/20 |\n"
-    << "| BT built from classifier labels | " << f.bt_classifier_built << "/" << n << " | "
+    << "| BT built from classifier labels | " << of(f.bt_classifier_built, n)
+    << " | lenient: " << of(f.bt_classifier_lenient, n)
+    << "; = the true labels' tree: " << of(f.bt_classifier_same, n) << " | "
     << paper::kBtClassifierLabels << "/20 |\n"
-    << "| BT from classifier labels = the true labels' tree | " << f.bt_classifier << "/" << n
-    << " | |\n"
-    << "| BT built from true labels | " << f.bt_true << "/" << n << " | " << paper::kBtTrueLabels
+    << "| BT built from true labels | " << of(f.bt_true, n)
+    << " | lenient: " << of(f.bt_true_lenient, n) << " | " << paper::kBtTrueLabels << "/20 |\n"
+    << "| task done in the first run, own tree | " << of(f.first_own, n) << " | of " << f.own
+    << " own trees | " << paper::kBtClassifierLabels << "/20 |\n"
+    << "| task done in the first run, fallback tree | " << of(f.first_fallback, n) << " | of "
+    << f.fallback << " fallback runs | " << paper::kMainParticipants - paper::kBtClassifierLabels
     << "/20 |\n"
-    << "| task done in the first run | " << f.first << "/" << n << " | " << paper::kTaskDoneWithUser
-    << "/20 |\n"
-    << "| task done after refinement (second run) | " << f.second << "/" << n << " | "
-    << paper::kTaskDoneWithUser << "/20 |\n\n";
+    << "| task done in the first run, every tree | " << of(f.first, n) << " | | "
+    << paper::kTaskDoneWithUser << "/20 |\n"
+    << "| task done after refinement (second run), every tree | " << of(f.second, n) << " | own "
+    << "trees: " << of(f.second_own, f.own) << " | " << paper::kTaskDoneWithUser << "/20 |\n\n";
 
-  s << "Per participant (runs: pre/post changes):\n\n"
+  s << "Per participant (runs: done, and pre/post/retries changes of every kind; demos exact: "
+       "per frame, decoded):\n\n"
     << "| participant | demos exact | BT classifier | BT true labels | tree run | first run | "
        "second run | reactivity | extension |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& p : r.rows) {
     int ok = 0;
     for (bool b : p.reactivity) ok += b;
-    s << "| " << p.id << " | " << p.demos_exact << "/" << p.demos << " | "
+    s << "| " << p.id << " | " << p.demos_exact_argmax << ", " << p.demos_exact_decoded << " of "
+      << p.demos << " | "
       << (p.bt_classifier         ? std::string("yes, the true labels' tree")
-          : p.bt_classifier_built ? "built; " + p.bt_classifier_reason
+          : p.bt_classifier_built ? "yes; " + p.bt_classifier_reason
                                   : "no: " + p.bt_classifier_reason)
       << " | " << (p.bt_true ? std::string("yes") : "no: " + p.bt_true_reason) << " | "
       << p.model_used << " | " << run_cell(p.first) << " | " << run_cell(p.second) << " | "
-      << (p.reactivity.empty() ? std::string("-")
-                               : std::to_string(ok) + "/" + std::to_string(p.reactivity.size()))
+      << (p.reactivity.empty() ? std::string("-") : of(ok, static_cast<int>(p.reactivity.size())))
       << " | " << run_cell(p.extension) << " |\n";
   }
 
   s << "\n## Table 1: classifiers, leave-one-participant-out, base cohort (" << r.participants
     << " participants)\n\n"
-    << "Per-frame scores are means over the folds (the paper's argmax); *decoded*: the "
-       "segmenter's Viterbi decoder; exact seq.: held-out demonstrations whose action sequence "
-       "is exactly right.\n\n"
+    << "Per-frame scores (the paper's argmax) are means over the folds; beside them the "
+       "segmenter's Viterbi decoder (*decoded*); exact seq.: held-out demonstrations whose "
+       "action sequence is exactly right, per frame first, decoded beside.\n\n"
     << segmentation_table(r, "base", paper::kTable1);
   if (r.extended_participants > 0) {
     // Demonstrations of each cohort, from the study's classifier's folds
     // (every model holds out the same demonstrations).
     int base_demos = 0, extended_demos = 0;
-    for (const auto& f : r.folds)
-      if (f.model == r.classifier) (f.cohort == "base" ? base_demos : extended_demos) += f.demos;
+    for (const auto& fo : r.folds)
+      if (fo.model == r.classifier) (fo.cohort == "base" ? base_demos : extended_demos) += fo.demos;
     const int total = r.participants + r.extended_participants;
     s << "\n## Table 2: extended cohort (" << total << " participants)\n\n"
       << "The base cohort and " << r.extended_participants
@@ -375,53 +300,72 @@ std::string study_markdown(const StudyResults& r) {
 
   const Table4 t = table4(r);
   s << "\n## Table 4: condition changes, first and second run\n\n"
-    << "Over the " << learned_means.n
-    << " participants whose own learned tree ran (the paper excludes the fallback tree's, as "
-       "here). Counts are asked-for plus followed changes (of which followed, widened without a "
-       "question along a confirmed action's motion, in brackets).\n\n"
+    << "Over the " << own.n
+    << " participants whose own tree ran (the paper excludes the fallback tree's, as here). "
+       "Every change counts: pre and post sum the asked-for, followed and propagated range "
+       "changes; retries change no range.\n\n"
     << "| per participant | measured first | paper first | measured second | paper second |\n"
     << "|---|---|---|---|---|\n"
-    << "| pre-conditions | " << f2(learned_means.first_pre) << " | " << f2(paper::kFirstRunPre)
-    << " | " << f2(learned_means.second_pre) << " | " << f2(paper::kSecondRunPre) << " |\n"
-    << "| post-conditions | " << f2(learned_means.first_post) << " | " << f2(paper::kFirstRunPost)
-    << " | " << f2(learned_means.second_post) << " | " << f2(paper::kSecondRunPost) << " |\n"
-    << "| all " << all_means.n << " who ran (fallback included): pre + post | "
-    << f2(all_means.first_pre + all_means.first_post) << " | | "
-    << f2(all_means.second_pre + all_means.second_post) << " | |\n\n";
-  s << "| condition | action | feature | first run | second run |\n|---|---|---|---|---|\n";
+    << "| pre-conditions (every kind) | " << f2(own.pre[0]) << " | " << f2(paper::kFirstRunPre)
+    << " | " << f2(own.pre[1]) << " | " << f2(paper::kSecondRunPre) << " |\n"
+    << "| of which followed | " << f2(own.followed[0]) << " | | " << f2(own.followed[1]) << " | |\n"
+    << "| post-conditions (every kind) | " << f2(own.post[0]) << " | " << f2(paper::kFirstRunPost)
+    << " | " << f2(own.post[1]) << " | " << f2(paper::kSecondRunPost) << " |\n"
+    << "| of pre and post, propagated | " << f2(own.propagated[0]) << " | | "
+    << f2(own.propagated[1]) << " | |\n"
+    << "| retries | " << f2(own.retries[0]) << " | | " << f2(own.retries[1]) << " | |\n"
+    << "| every change | " << f2(own.total(0)) << " | "
+    << f2(paper::kFirstRunPre + paper::kFirstRunPost) << " | " << f2(own.total(1)) << " | "
+    << f2(paper::kSecondRunPre + paper::kSecondRunPost) << " |\n"
+    << "| all " << all.n << " who ran (fallback included): every change | " << f2(all.total(0))
+    << " | | " << f2(all.total(1)) << " | |\n\n";
+  s << "| condition | action | feature | first: asked | followed | propagated | second: asked | "
+       "followed | propagated |\n|---|---|---|---|---|---|---|---|---|\n";
+  static const ChangeTable::Cells kNone;
   for (int side = 0; side < 2; ++side) {
-    const ChangeTable::Cells* c = side == 0 ? t.pre : t.post;
+    std::vector<const ChangeTable::Cells*> cols;
+    for (int k = 0; k < 2; ++k) {
+      cols.push_back(side == 0 ? &t.asked_pre[k] : &t.asked_post[k]);
+      cols.push_back(side == 0 ? &t.followed[k] : &kNone);
+      cols.push_back(side == 0 ? &t.propagated[k] : &t.propagated_post[k]);
+    }
     std::map<std::string, std::set<std::string>> rows;
-    for (int k = 0; k < 2; ++k)
-      for (const auto& [action, features] : c[k])
+    for (const auto* c : cols)
+      for (const auto& [action, features] : *c)
         for (const auto& [feature, v] : features) rows[action].insert(feature);
     for (const auto& [action, features] : rows)
       for (const auto& feature : features) {
-        auto with_followed = [&](int k) {
-          const int followed = side == 0 ? cell(t.followed[k], action, feature) : 0;
-          return std::to_string(cell(c[k], action, feature)) +
-                 (followed ? " (" + std::to_string(followed) + " followed)" : "");
-        };
-        s << "| " << (side == 0 ? "pre" : "post") << " | " << action << " | " << feature << " | "
-          << with_followed(0) << " | " << with_followed(1) << " |\n";
+        s << "| " << (side == 0 ? "pre" : "post") << " | " << action << " | " << feature;
+        for (const auto* c : cols) s << " | " << cell(*c, action, feature);
+        s << " |\n";
       }
   }
-  s << "\nPer action, beside the paper's totals (first run / second run):\n\n"
-    << "| action | pre measured | pre paper | post measured | post paper "
-       "|\n|---|---|---|---|---|\n";
+  std::set<std::string> retried;
+  for (int k = 0; k < 2; ++k)
+    for (const auto& [action, v] : t.retries[k]) retried.insert(action);
+  auto retries_of = [&](int k, const std::string& action) {
+    auto it = t.retries[k].find(action);
+    return it == t.retries[k].end() ? 0 : it->second;
+  };
+  for (const auto& action : retried)
+    s << "| retry | " << action << " | | " << retries_of(0, action) << " | | | "
+      << retries_of(1, action) << " | | |\n";
+  s << "\nPer action, every kind, beside the paper's totals (first run / second run):\n\n"
+    << "| action | pre measured | pre paper | post measured | post paper | retries measured "
+       "|\n|---|---|---|---|---|---|\n";
   for (const auto& action : table4_actions(t)) {
-    const std::string& key = action;
-    auto pp = paper::kTable4Pre.find(key);
-    auto pq = paper::kTable4Post.find(key);
+    auto pp = paper::kTable4Pre.find(action);
+    auto pq = paper::kTable4Post.find(action);
     auto pair = [](auto it, const auto& map) {
       return it == map.end()
                  ? std::string("-")
                  : std::to_string(it->second.first) + " / " + std::to_string(it->second.second);
     };
-    s << "| " << key << " | " << action_total(t.pre[0], action) << " / "
+    s << "| " << action << " | " << action_total(t.pre[0], action) << " / "
       << action_total(t.pre[1], action) << " | " << pair(pp, paper::kTable4Pre) << " | "
       << action_total(t.post[0], action) << " / " << action_total(t.post[1], action) << " | "
-      << pair(pq, paper::kTable4Post) << " |\n";
+      << pair(pq, paper::kTable4Post) << " | " << retries_of(0, action) << " / "
+      << retries_of(1, action) << " |\n";
   }
 
   s << "\n## The simulated users\n\n"
@@ -452,14 +396,9 @@ std::string study_markdown(const StudyResults& r) {
   if (r.reactivity_scenario.empty()) {
     s << "Not run (the study block names no reactivity scenario).\n";
   } else {
-    int trials = 0, ok = 0;
-    for (const auto& p : r.rows)
-      for (bool b : p.reactivity) {
-        ++trials;
-        ok += b;
-      }
+    const Trials re = reactivity(r);
     s << "Scenario `" << r.reactivity_scenario << "`, " << r.reactivity_trials
-      << " trial(s) per participant with the refined tree and no teacher: **" << ok << "/" << trials
+      << " trial(s) per participant with the refined tree and no teacher: **" << of(re.done, re.ran)
       << "** done. The paper shows one such run (Figure 10), done.\n";
   }
 
@@ -467,78 +406,15 @@ std::string study_markdown(const StudyResults& r) {
   if (r.extension_scenario.empty()) {
     s << "Not run (the study block names no extension scenario).\n";
   } else {
-    int ran = 0, ok = 0, grown = 0, changes = 0;
-    for (const auto& p : r.rows)
-      if (p.extension.ran) {
-        ++ran;
-        ok += p.extension.success;
-        grown += p.extension.grown > 0;
-        changes += p.extension.pre + p.extension.post;
-      }
+    const Trials ext = extension(r);
     s << "Scenario `" << r.extension_scenario
-      << "`: the refined tree run with the teacher, who demonstrates the missing actions: **" << ok
-      << "/" << ran << "** done, " << grown << " tree(s) extended, "
-      << (ran ? f2(static_cast<double>(changes) / ran) : std::string("n/a"))
-      << " condition changes per participant. The paper shows one extension (Figure 11), "
+      << "`: the refined tree run with the teacher, who demonstrates the missing actions: **"
+      << of(ext.done, ext.ran) << "** done, " << ext.grown << " tree(s) extended, "
+      << (ext.ran ? f2(static_cast<double>(ext.changes) / ext.ran) : std::string("n/a"))
+      << " changes of every kind per participant. The paper shows one extension (Figure 11), "
          "done.\n";
   }
   return s.str();
-}
-
-std::string figure7a_svg(const StudyResults& r) {
-  const Figure7 f = figure7(r);
-  const double scale = paper::kMainParticipants > 0 && !r.rows.empty()
-                           ? r.rows.size() / static_cast<double>(paper::kMainParticipants)
-                           : 1.0;
-  return bar_chart("Figure 7A: participants per pipeline step (paper scaled to " +
-                       std::to_string(r.rows.size()) + ")",
-                   "participants",
-                   {"segmentation exact", "BT (classifier labels)", "= true labels' BT",
-                    "BT (true labels)", "done, first run", "done, second run"},
-                   {{"measured",
-                     kMeasured,
-                     {double(f.seg), double(f.bt_classifier_built), double(f.bt_classifier),
-                      double(f.bt_true), double(f.first), double(f.second)}},
-                    {"paper",
-                     kPaper,
-                     {paper::kSegmentationExact * scale, paper::kBtClassifierLabels * scale, 0.0,
-                      paper::kBtTrueLabels * scale, paper::kTaskDoneWithUser * scale,
-                      paper::kTaskDoneWithUser * scale}}},
-                   static_cast<double>(r.rows.size()));
-}
-
-std::string table4_svg(const StudyResults& r) {
-  const ChangeMeans m = change_means(r, true);
-  return bar_chart(
-      "Table 4: condition changes per participant (learned trees)", "changes per participant",
-      {"pre, first run", "post, first run", "pre, second run", "post, second run"},
-      {{"measured", kMeasured, {m.first_pre, m.first_post, m.second_pre, m.second_post}},
-       {"paper",
-        kPaper,
-        {paper::kFirstRunPre, paper::kFirstRunPost, paper::kSecondRunPre, paper::kSecondRunPost}}});
-}
-
-std::string figure10_svg(const StudyResults& r) {
-  int trials = 0, ok = 0, ext = 0, ext_ok = 0;
-  for (const auto& p : r.rows) {
-    for (bool b : p.reactivity) {
-      ++trials;
-      ok += b;
-    }
-    if (p.extension.ran) {
-      ++ext;
-      ext_ok += p.extension.success;
-    }
-  }
-  const double nan = std::nan("");
-  return bar_chart(
-      "Figure 10 / 11: success rate of the reactivity trials and the extension", "share done",
-      {"reactivity (" + r.reactivity_scenario + ")", "extension (" + r.extension_scenario + ")"},
-      {{"measured",
-        kMeasured,
-        {trials ? double(ok) / trials : nan, ext ? double(ext_ok) / ext : nan}},
-       {"paper (one shown run)", kPaper, {1.0, 1.0}}},
-      1.0);
 }
 
 }  // namespace ilbert

@@ -12,7 +12,8 @@ using nlohmann::json;
 
 namespace {
 
-constexpr int kResultsVersion = 2;  // 2: the users' error model and slips
+constexpr int kResultsVersion = 3;  // 2: the users' error model and slips; 3: every change
+                                    // counted, the strict built, the robot's noise
 
 json cells_json(const ChangeTable::Cells& c) {
   json j = json::object();
@@ -29,9 +30,17 @@ ChangeTable::Cells cells_from(const json& j) {
 }
 
 json table_json(const ChangeTable& t) {
-  return {{"pre", cells_json(t.pre)},           {"post", cells_json(t.post)},
-          {"followed", cells_json(t.followed)}, {"pre_total", t.pre_total},
-          {"post_total", t.post_total},         {"followed_total", t.followed_total}};
+  return {{"pre", cells_json(t.pre)},
+          {"post", cells_json(t.post)},
+          {"followed", cells_json(t.followed)},
+          {"propagated", cells_json(t.propagated)},
+          {"propagated_post", cells_json(t.propagated_post)},
+          {"retries", t.retries},
+          {"pre_total", t.pre_total},
+          {"post_total", t.post_total},
+          {"followed_total", t.followed_total},
+          {"propagated_total", t.propagated_total},
+          {"retries_total", t.retries_total}};
 }
 
 ChangeTable table_from(const json& j) {
@@ -39,9 +48,14 @@ ChangeTable table_from(const json& j) {
   t.pre = cells_from(j.at("pre"));
   t.post = cells_from(j.at("post"));
   t.followed = cells_from(j.at("followed"));
+  t.propagated = cells_from(j.at("propagated"));
+  t.propagated_post = cells_from(j.at("propagated_post"));
+  t.retries = j.at("retries").get<std::map<std::string, int>>();
   t.pre_total = j.at("pre_total").get<int>();
   t.post_total = j.at("post_total").get<int>();
   t.followed_total = j.at("followed_total").get<int>();
+  t.propagated_total = j.at("propagated_total").get<int>();
+  t.retries_total = j.at("retries_total").get<int>();
   return t;
 }
 
@@ -52,6 +66,8 @@ json run_json(const StudyRunResult& r) {
           {"pre", r.pre},
           {"post", r.post},
           {"followed", r.followed},
+          {"propagated", r.propagated},
+          {"retries", r.retries},
           {"questions", r.questions},
           {"grown", r.grown},
           {"undone", r.undone},
@@ -69,6 +85,8 @@ StudyRunResult run_from(const json& j) {
   r.pre = j.at("pre").get<int>();
   r.post = j.at("post").get<int>();
   r.followed = j.at("followed").get<int>();
+  r.propagated = j.at("propagated").get<int>();
+  r.retries = j.at("retries").get<int>();
   r.questions = j.at("questions").get<int>();
   r.grown = j.at("grown").get<int>();
   r.undone = j.at("undone").get<int>();
@@ -97,6 +115,9 @@ json config_json(const StudyResults& r) {
           {"extended_participants", r.extended_participants},
           {"profile", r.profile},
           {"teacher_params", r.teacher_params},
+          {"actions", r.actions},
+          {"robot_observation_noise", r.robot_observation_noise},
+          {"fallback", r.fallback},
           {"classifier", r.classifier},
           {"models", r.models},
           {"scenario", r.scenario},
@@ -138,9 +159,13 @@ std::string study_results_json(const StudyResults& r) {
                     {"id", p.id},
                     {"demos", p.demos},
                     {"demos_exact", p.demos_exact},
+                    {"demos_exact_argmax", p.demos_exact_argmax},
+                    {"demos_exact_decoded", p.demos_exact_decoded},
                     {"bt_true", p.bt_true},
+                    {"bt_true_lenient", p.bt_true_lenient},
                     {"bt_true_reason", p.bt_true_reason},
                     {"bt_classifier_built", p.bt_classifier_built},
+                    {"bt_classifier_lenient", p.bt_classifier_lenient},
                     {"bt_classifier", p.bt_classifier},
                     {"bt_classifier_reason", p.bt_classifier_reason},
                     {"model_used", p.model_used},
@@ -181,6 +206,9 @@ StudyResults parse_study_results(const std::string& text, const std::string& fil
     r.extended_participants = j.at("extended_participants").get<int>();
     r.profile = j.at("profile").get<std::string>();
     r.teacher_params = j.at("teacher_params").get<std::string>();
+    r.actions = j.at("actions").get<std::vector<std::string>>();
+    r.robot_observation_noise = j.at("robot_observation_noise").get<double>();
+    r.fallback = j.at("fallback").get<std::string>();
     r.classifier = j.at("classifier").get<std::string>();
     r.models = j.at("models").get<std::vector<std::string>>();
     r.scenario = j.at("scenario").get<std::string>();
@@ -195,9 +223,13 @@ StudyResults parse_study_results(const std::string& text, const std::string& fil
       row.id = p.at("id").get<std::string>();
       row.demos = p.at("demos").get<int>();
       row.demos_exact = p.at("demos_exact").get<int>();
+      row.demos_exact_argmax = p.at("demos_exact_argmax").get<int>();
+      row.demos_exact_decoded = p.at("demos_exact_decoded").get<int>();
       row.bt_true = p.at("bt_true").get<bool>();
+      row.bt_true_lenient = p.at("bt_true_lenient").get<bool>();
       row.bt_true_reason = p.at("bt_true_reason").get<std::string>();
       row.bt_classifier_built = p.at("bt_classifier_built").get<bool>();
+      row.bt_classifier_lenient = p.at("bt_classifier_lenient").get<bool>();
       row.bt_classifier = p.at("bt_classifier").get<bool>();
       row.bt_classifier_reason = p.at("bt_classifier_reason").get<std::string>();
       row.model_used = p.at("model_used").get<std::string>();

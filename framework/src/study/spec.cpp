@@ -105,6 +105,52 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
   if (std::find(spec.models.begin(), spec.models.end(), spec.classifier) == spec.models.end())
     spec.models.push_back(spec.classifier);  // its folds give Figure 7A's labels
   check_study_models(spec, registry, location_of(s["models"] ? s["models"] : seg, file).str());
+  // The task's action set: a tree is built only if it holds every one.
+  if (const auto a = s["actions"]) {
+    for (const auto& v : a) {
+      const std::string name = v.as<std::string>();
+      if (p.action_index(name) < 0)
+        throw InputError(location_of(v, file),
+                         "study.actions: '" + name + "' is not an action of the pipeline");
+      spec.actions.push_back(name);
+    }
+  } else {
+    for (const auto& a : p.actions) spec.actions.push_back(a.name);
+  }
+  // The robot observes through the same kind of tracking as the
+  // demonstrations: the backend's observation_noise, if it has that param.
+  {
+    const StageSpec* backend = p.stage("backend");
+    const PluginInfo* info = backend ? registry.find(backend->plugin) : nullptr;
+    const bool has_noise =
+        info &&
+        nlohmann::json::parse(info->params_schema)["properties"].contains("observation_noise");
+    if (const auto n = s["robot_observation_noise"]) {
+      if (!has_noise)
+        throw InputError(location_of(n, file),
+                         "study.robot_observation_noise: the backend '" +
+                             (backend ? backend->plugin : std::string("(none)")) +
+                             "' has no observation_noise param");
+      spec.robot_observation_noise = n.as<double>();
+    } else if (has_noise) {
+      spec.robot_observation_noise = kDefaultRobotObservationNoise;
+    }
+  }
+  // The fallback tree's demonstrator: the study's profile unless named, the
+  // demo source's params with the block's over them, checked as it will see them.
+  spec.fallback_profile = spec.profile;
+  spec.fallback_demo_params = YAML::Node(YAML::NodeType::Map);
+  if (const auto fb = s["fallback"]) {
+    if (fb["profile"]) spec.fallback_profile = fb["profile"].as<std::string>();
+    if (fb["demo_params"]) spec.fallback_demo_params = YAML::Clone(fb["demo_params"]);
+    const StageSpec* demos = p.stage("demos");
+    if (!demos)
+      throw InputError(location_of(fb, file), "study.fallback: the pipeline has no stages.demos");
+    const YAML::Node own = demos->params ? demos->params : YAML::Node(YAML::NodeType::Map);
+    const auto problems = registry.check_params(
+        demos->plugin, merge_yaml(own, spec.fallback_demo_params), file, "study.fallback");
+    if (!problems.empty()) throw problems.front();
+  }
   if (p.classifier_features().empty())
     throw InputError(location_of(s, file),
                      "study: the pipeline declares no classifier features (`use: classifier` or "
