@@ -128,16 +128,21 @@ TEST_CASE("every scenario ends with the trash in the can with the simulated teac
     }
     // Table 4's layout sums to its totals.
     // Followed widenings are pre-condition changes: their own column, in the totals.
-    int pre = 0, post = 0, followed = 0;
-    for (const auto& [action, features] : r.first_table.pre)
-      for (const auto& [feature, n] : features) pre += n;
-    for (const auto& [action, features] : r.first_table.post)
-      for (const auto& [feature, n] : features) post += n;
-    for (const auto& [action, features] : r.first_table.followed)
-      for (const auto& [feature, n] : features) followed += n;
-    CHECK(pre + followed == r.first_table.pre_total);
-    CHECK(post == r.first_table.post_total);
+    // So are the adjacency step's (propagated), pre and post rows.
+    auto sum = [](const ChangeTable::Cells& cells) {
+      int n = 0;
+      for (const auto& [action, features] : cells)
+        for (const auto& [feature, k] : features) n += k;
+      return n;
+    };
+    const int pre = sum(r.first_table.pre), post = sum(r.first_table.post);
+    const int followed = sum(r.first_table.followed);
+    const int propagated = sum(r.first_table.propagated),
+              propagated_post = sum(r.first_table.propagated_post);
+    CHECK(pre + followed + propagated == r.first_table.pre_total);
+    CHECK(post + propagated_post == r.first_table.post_total);
     CHECK(followed == r.first_table.followed_total);
+    CHECK(propagated + propagated_post == r.first_table.propagated_total);
     int followed_runs = 0;
     for (const auto& run : r.first) followed_runs += run.followed;
     CHECK(followed_runs == followed);

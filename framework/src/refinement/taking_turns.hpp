@@ -52,6 +52,7 @@ class TakingTurns {
       // Progress: an action not run before since the last reset.
       first_start_[a] = order_++;
       returns_seen_.clear();
+      pending_ = -1;  // a new action started: no livelock to ask about
       return false;
     }
     const auto other = first_start_.find(from);
@@ -72,7 +73,8 @@ class TakingTurns {
   /// tick): to be asked about at once, without waiting for the tree to stay
   /// failed (it would not: the tick goes back at once).
   bool breaks(const TickReport& rep) const {
-    return pending_ >= 0 && rep.status == Status::Failure && rep.failed_condition == pending_;
+    return pending_ >= 0 && !returns_seen_.empty() && rep.status == Status::Failure &&
+           rep.failed_condition == pending_;
   }
 
   const Return& last() const { return returns_seen_.back(); }
