@@ -180,7 +180,8 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
     for (const auto& d : demos)
       for (const auto& seg : d.segments)
         if (seg.action == a.name && d.features.fps > 0)
-          a.demonstrated_s = std::max(a.demonstrated_s, (seg.last - seg.first + 1) / d.features.fps);
+          a.demonstrated_s =
+              std::max(a.demonstrated_s, (seg.last - seg.first + 1) / d.features.fps);
   PluginPtr<Backend> backend;
   if (pipeline_.execution.rehearse && pipeline_.stage("backend")) {
     backend = make_backend("");
