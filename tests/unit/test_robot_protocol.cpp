@@ -12,6 +12,7 @@
 #include <fstream>
 #include <functional>
 #include <mutex>
+#include <random>
 #include <thread>
 
 #include "ilbert/world.hpp"
@@ -509,4 +510,48 @@ TEST_CASE("a pose outside the world's workspace is a backend fault with a halt",
   CHECK(what.find("pose of trash at (25, 0.2, 0.3) is outside the world's workspace") !=
         std::string::npos);
   CHECK(what.find("grab halted") != std::string::npos);
+}
+
+TEST_CASE("mutated messages are answered or refused, never a crash", "[protocol][fuzz]") {
+  std::atomic<int> halts{0};
+  net::RobotServer server(
+      [&](const YAML::Node&, const std::vector<ActionSpec>&, const SourceLocation&) {
+        return std::make_shared<StillBackend>(halts);
+      },
+      net::RobotServerOptions{});
+  const std::vector<std::string> valid = {
+      R"({"ilbert_robot": 1, "id": 1, "op": "hello", "task": "t", "entities": ["cube"], "actions": [{"name": "grab", "primitive": "grasp", "params": {"gap": [0.1, 0.2]}}], "robot": {"noise": 0.01}})",
+      R"({"ilbert_robot": 1, "id": 2, "op": "observe", "entities": ["cube"]})",
+      R"({"ilbert_robot": 1, "id": 3, "op": "start", "action": "grab"})",
+      R"({"ilbert_robot": 1, "id": 4, "op": "step", "dt": 0.033})"};
+  const std::string junk = "[]{}\",:\\0e-+.9 \x01\xff";
+  std::mt19937 rng(7);
+  for (int i = 0; i < 3000; ++i) {
+    std::string text = valid[rng() % valid.size()];
+    for (int m = 1 + static_cast<int>(rng() % 4); m > 0; --m) {
+      const size_t at = rng() % (text.size() + 1);
+      switch (rng() % 4) {
+        case 0:
+          text.insert(at, std::string(1 + rng() % 200, junk[rng() % junk.size()]));
+          break;
+        case 1:
+          if (at < text.size()) text.erase(at, 1 + rng() % 8);
+          break;
+        case 2:
+          if (at < text.size()) text[at] = junk[rng() % junk.size()];
+          break;
+        default:
+          text = text.substr(0, at);
+      }
+    }
+    INFO(text);
+    const json reply = json::parse(server.handle(text));  // the server always answers JSON
+    CHECK(reply["ilbert_robot"] == 1);
+    CHECK(reply.contains("id"));
+    try {                     // the client side: accepted or a ProtocolError, nothing else
+      net::parse_json(text);  // first: the nesting bound
+      net::check_text(text, {"request"});
+    } catch (const net::ProtocolError&) {
+    }
+  }
 }
