@@ -1,8 +1,7 @@
 # yaml-language-server: $schema=../schemas/pipeline.schema.json
 #
 # The smallest pick-and-place task: one cube into one open box. Written from
-# docs/tasks.md with the learner's defaults (no learner params); the example
-# a new task starts from.
+# docs/tasks.md; the example a new task starts from.
 ilbert: 1
 task: pick_place
 description: Put the cube into the box.
@@ -38,7 +37,9 @@ stages:
         - actions: [move_to_cube, grasp_cube, carry_to_box, release_cube]
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  learner: {plugin: ilbert_conditions}
+  # The learner settings measured best on people's demonstrations over the
+  # shipped tasks (docs/tasks.md); planned to become the defaults.
+  learner: {plugin: ilbert_conditions, params: {relevance: paper_or_consistent, pre_features: hand_and_consistent}}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   teacher:

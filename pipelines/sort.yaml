@@ -58,9 +58,13 @@ stages:
                     "place(object=can,bin=bin_b)", "drop(object=can,bin=bin_b)"]
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  # The learner's defaults: the order of G comes from the dry run (the
-  # objects' conditions before the hand's here, docs/algorithms.md).
-  learner: {plugin: ilbert_conditions}
+  # world_first: the planner fixes the cube's and the can's goal conditions
+  # before the hand's; with the finger distance first, backchaining nests the
+  # cube's chain under the can's reach and the tree skips it. goal_hand
+  # false: G without where the hand ends (docs/tasks.md, figures).
+  learner:
+    plugin: ilbert_conditions
+    params: {relevance: paper_or_consistent, goal_order: world_first, goal_hand: false}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   teacher:

@@ -53,10 +53,9 @@ stages:
                     move_to_c, grasp_c, carry_c_onto_b, release_c]
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  # The learner's defaults: a block lands on the one below within a few
-  # frames of the release, and the consistent-change criterion (on by
-  # default) finds that drop (docs/algorithms.md).
-  learner: {plugin: ilbert_conditions}
+  # A block lands on the one below within a few frames of the release: the
+  # consistent-change criterion finds that drop (docs/algorithms.md).
+  learner: {plugin: ilbert_conditions, params: {relevance: paper_or_consistent}}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   teacher:

@@ -95,9 +95,12 @@ stages:
         hand_above_trash: {base: start_above}
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  # The learner's defaults (docs/algorithms.md); trash_disposal_classifier
-  # and trash_disposal_rgbd keep the paper's learner.
-  learner: {plugin: ilbert_conditions}
+  # The paper's Alg. 1 with F_pre(a) = F, made robust to people's grasps and
+  # a classifier's boundaries (docs/algorithms.md, docs/tasks.md): G also
+  # holds what the demonstrations leave changed (the paper's part first), a
+  # small consistent change above tau is a post-condition (the finger
+  # closure of a hand opened only a little beyond the trash).
+  learner: {plugin: ilbert_conditions, params: {goal: final_state, goal_order: last_action_first, pre_features: all, relevance: paper_or_consistent, consistent_min_tau: 1}}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   # The simulated user of the refinement dialogue (Figure 8B) reads the
@@ -134,6 +137,9 @@ demonstrations:
 execution:
   tick_hz: 30
   max_ticks: 6000
+  # The paper's study runs on this pipeline (docs/study.md): the conditions
+  # as learned from the demonstrations alone, as its figures were measured.
+  rehearse: false
   success:  # ground truth after execution: the trash is inside the can (FCL)
     - {feature: trash_in_trashcan, range: [0.5, 1.5]}
 

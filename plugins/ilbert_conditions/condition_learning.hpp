@@ -30,8 +30,8 @@ enum class AdaptScope {
 
 /// Which features become post-conditions.
 enum class Relevance {
-  Paper,              // eq. 6 only, as in the paper
-  PaperOrConsistent,  // eq. 6, or a consistent start/end cluster separation (default)
+  Paper,              // eq. 6 only, as in the paper (default)
+  PaperOrConsistent,  // eq. 6, or a consistent start/end cluster separation (extension)
 };
 
 /// What G is (Alg. 1 and its extension, docs/algorithms.md).
@@ -48,7 +48,7 @@ enum class PreFeatures {
   /// distance: what the hand must be like for the action), as in the paper,
   /// and of the other features those whose start values agree: where the
   /// objects were put is no condition unless every demonstration agrees on
-  /// it (default).
+  /// it.
   HandAndConsistent,
 };
 
@@ -82,7 +82,7 @@ struct LearnerParams {
   /// the action's occurrences, but by at least this much (feature units).
   double scale_floor = 0.05;
   AdaptScope adapt_scope = AdaptScope::AllFeatures;
-  Relevance relevance = Relevance::PaperOrConsistent;
+  Relevance relevance = Relevance::Paper;
   /// Extension: minimum normalised distance between the start and end
   /// cluster means for a consistent change.
   double consistent_min_change = 0.05;
@@ -94,7 +94,7 @@ struct LearnerParams {
   /// (a task whose actions achieve changes below tau, e.g. a 5 mm landing).
   double consistent_min_tau = 0.0;
   GoalMode goal = GoalMode::FinalState;
-  PreFeatures pre_features = PreFeatures::HandAndConsistent;
+  PreFeatures pre_features = PreFeatures::Consistent;
   /// PreFeatures::Consistent: f is in F_pre(a) when its start values over
   /// a's occurrences agree within this (feature units); 0: within tau(f).
   double pre_spread = 0.0;

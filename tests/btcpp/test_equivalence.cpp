@@ -12,8 +12,10 @@ namespace fs = std::filesystem;
 namespace {
 
 /// Both runtimes on the feature sequences the simulator showed the tree in
-/// every scenario (actions halted by disturbances included).
-void check_equivalence(Session& session, const LearnedModel& model) {
+/// every scenario (actions halted by disturbances included). Returns the
+/// halts seen: a tree whose guards never halt an action in these runs has
+/// none, and the halts are checked where other pipelines have them.
+long check_equivalence(Session& session, const LearnedModel& model) {
   const std::string xml = test::exported_xml(model);
   std::vector<std::string> scenarios{""};
   for (const auto& s : session.pipeline().scenarios) scenarios.push_back(s.name);
@@ -35,7 +37,7 @@ void check_equivalence(Session& session, const LearnedModel& model) {
     }
   }
   CHECK(starts > 0);
-  CHECK(halts > 0);  // reactivity: guards halted running actions
+  return halts;
 }
 
 }  // namespace
@@ -44,6 +46,7 @@ TEST_CASE("every shipped pipeline's learned tree ticks the same in BT.CPP and in
           "[btcpp]") {
   auto registry = PluginRegistry::discover();
   int checked = 0;
+  long halts = 0;
   for (const auto& file : test::shipped_pipelines()) {
     INFO(file.filename().string());
     NoProgress quiet;
@@ -54,10 +57,11 @@ TEST_CASE("every shipped pipeline's learned tree ticks the same in BT.CPP and in
       WARN(file.filename().string() << ": " << test::why_skipped(session));
       continue;
     }
-    check_equivalence(session, *learned);
+    halts += check_equivalence(session, *learned);
     ++checked;
   }
   CHECK(checked >= 2);
+  CHECK(halts > 0);  // reactivity: guards halted running actions, and both runtimes agree
 }
 
 TEST_CASE("the RGB-D pipeline's learned tree ticks the same in BT.CPP and in ilbert",
@@ -69,5 +73,5 @@ TEST_CASE("the RGB-D pipeline's learned tree ticks the same in BT.CPP and in ilb
       load_pipeline(test::source_dir() / "pipelines/trash_disposal_rgbd.yaml", registry.get()),
       *registry, quiet);
   REQUIRE(fs::exists(test::rgbd_model() / "bt.xml"));
-  check_equivalence(session, load_model(test::rgbd_model(), session.pipeline()));
+  CHECK(check_equivalence(session, load_model(test::rgbd_model(), session.pipeline())) > 0);
 }

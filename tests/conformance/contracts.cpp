@@ -149,7 +149,10 @@ TEST_CASE("a condition learner models every shown action with ordered ranges",
   for (const auto& a : shown) CHECK(m.find_action(a) != nullptr);
   for (const auto& a : m.actions) {
     INFO(a.name);
-    CHECK(a.pre.size() == static_cast<size_t>(K));  // F_pre(a) = F (paper §3.2.1)
+    // F_pre(a) is F (paper §3.2.1) or a selection of it: each feature once.
+    CHECK(a.pre.size() <= static_cast<size_t>(K));
+    std::set<int> pre_features;
+    for (const auto& cnd : a.pre) CHECK(pre_features.insert(cnd.feature).second);
     for (const auto* set : {&a.pre, &a.post})
       for (const auto& cnd : *set) {
         CHECK(cnd.feature >= 0);
