@@ -100,11 +100,18 @@ bench: build
 # some. Table 2 extends the cohort by STUDY_EXTENDED participants: 14 x 3
 # demonstrations are the 42 the paper's Table 2 added (§4.3.1); 0 skips it.
 # About 4 min on an idle 2-core machine (docs/performance.md).
+# Then the study's own figures (Figure 7A, Table 4, Figures 10-11: the
+# study's classifier only) over the seeds STUDY_SEEDS, each figure's mean and
+# range appended to docs/results.md (about 30 s per seed).
 STUDY_MODELS ?=
 STUDY_EXTENDED ?= 14
+STUDY_SEEDS ?= 1..5
 results: build
 	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --extended $(STUDY_EXTENDED) --seed 1 $(if $(STUDY_MODELS),--models $(STUDY_MODELS)) --out $(BUILD)/results --force
-	cp $(BUILD)/results/results.md docs/results.md
+	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --models svm_poly3 --seeds $(STUDY_SEEDS) --out $(BUILD)/results_seeds --force
+	cat $(BUILD)/results/results.md > docs/results.md
+	printf '\n' >> docs/results.md
+	cat $(BUILD)/results_seeds/seeds.md >> docs/results.md
 	mkdir -p docs/results && cp $(BUILD)/results/*.svg docs/results/
 
 install: build
