@@ -58,13 +58,10 @@ stages:
                     "place(object=can,bin=bin_b)", "drop(object=can,bin=bin_b)"]
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  # world_first: the planner fixes the cube's and the can's goal conditions
-  # before the hand's; with the finger distance first, backchaining nests the
-  # cube's chain under the can's reach and the tree skips it. goal_hand
-  # false: G without where the hand ends (docs/tasks.md, figures).
-  learner:
-    plugin: ilbert_conditions
-    params: {relevance: paper_or_consistent, goal_order: world_first, goal_hand: false}
+  # The learner settings measured best on people's demonstrations over every
+  # shipped task, the same for each (docs/tasks.md); G's order comes from the
+  # dry run (docs/algorithms.md).
+  learner: {plugin: ilbert_conditions, params: {relevance: paper_or_consistent, pre_features: hand_and_consistent}}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   teacher:

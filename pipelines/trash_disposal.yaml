@@ -137,9 +137,6 @@ demonstrations:
 execution:
   tick_hz: 30
   max_ticks: 6000
-  # The paper's study runs on this pipeline (docs/study.md): the conditions
-  # as learned from the demonstrations alone, as its figures were measured.
-  rehearse: false
   success:  # ground truth after execution: the trash is inside the can (FCL)
     - {feature: trash_in_trashcan, range: [0.5, 1.5]}
 
