@@ -1,5 +1,7 @@
 #include "json_body.hpp"
 
+#include "ilbert/json_depth.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -7,34 +9,9 @@
 
 namespace ilbert::web {
 
-namespace {
-
-/// Deepest nesting of [ and { outside strings: a body of ours is two levels.
-int nesting(const std::string& text) {
-  int depth = 0, deepest = 0;
-  bool in_string = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (in_string) {
-      if (c == '\\')
-        ++i;
-      else if (c == '"')
-        in_string = false;
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      deepest = std::max(deepest, ++depth);
-    } else if (c == ']' || c == '}') {
-      --depth;
-    }
-  }
-  return deepest;
-}
-
-}  // namespace
-
 JsonBody::JsonBody(const std::string& text, std::set<std::string> allowed) {
-  if (nesting(text) > 8) throw HttpError(400, "the body is nested deeper than 8 levels");
+  // A body of ours is two levels deep.
+  if (json_depth(text, 8) > 8) throw HttpError(400, "the body is nested deeper than 8 levels");
   try {
     j_ = nlohmann::json::parse(text.empty() ? std::string("{}") : text);
   } catch (const nlohmann::json::parse_error& e) {

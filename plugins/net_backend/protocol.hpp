@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "ilbert/error.hpp"
+#include "ilbert/json_depth.hpp"
 #include "ilbert/pose_track.hpp"
 #include "ilbert/status.hpp"
 
@@ -30,9 +31,10 @@ class ProtocolError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// How deep arrays and objects nest in JSON text (strings skipped), counting
-/// no further than `limit + 1`: linear, no recursion, nothing allocated.
-int json_depth(std::string_view text, int limit = kMaxMessageDepth);
+/// ilbert::json_depth with the protocol's bound as the default limit.
+inline int json_depth(std::string_view text, int limit = kMaxMessageDepth) {
+  return ilbert::json_depth(text, limit);
+}
 /// Parses `text` as one JSON object nesting at most kMaxMessageDepth levels;
 /// throws ProtocolError (quoting its start).
 nlohmann::json parse_json(std::string_view text);

@@ -15,6 +15,7 @@
 #include "ilbert/bt_export.hpp"
 #include "ilbert/files.hpp"
 #include "ilbert/folder_lock.hpp"
+#include "ilbert/json_depth.hpp"
 #include "ilbert/refinement.hpp"
 
 namespace ilbert {
@@ -39,30 +40,6 @@ Range range_from(const json& j) {
     throw std::invalid_argument("range [" + j.at(0).dump() + ", " + j.at(1).dump() +
                                 "] is not ordered (lo <= hi)");
   return r;
-}
-
-/// Deepest nesting of [ and { in a JSON line (outside strings): a history
-/// record is a few levels deep, and a deeper line is refused before it is
-/// parsed into nested objects.
-int json_depth(const std::string& line) {
-  int depth = 0, deepest = 0;
-  bool in_string = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (in_string) {
-      if (c == '\\')
-        ++i;
-      else if (c == '"')
-        in_string = false;
-    } else if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      deepest = std::max(deepest, ++depth);
-    } else if (c == ']' || c == '}') {
-      --depth;
-    }
-  }
-  return deepest;
 }
 
 json set_json(const ConditionSet& set, const std::vector<std::string>& features) {
