@@ -70,10 +70,9 @@ stages:
           actions: ["reach(object=can)", "pick(object=can)", "place(object=can)", "drop(object=can)", "reach(object=ball)", "pick(object=ball)", "place(object=ball)", "drop(object=ball)", "reach(object=block)", "pick(object=block)", "place(object=block)", "drop(object=block)"]
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  # The learner settings measured best on people's demonstrations over every
-  # shipped task, the same for each (docs/tasks.md); G's order comes from the
-  # dry run (docs/algorithms.md).
-  learner: {plugin: ilbert_conditions, params: {relevance: paper_or_consistent, pre_features: hand_and_consistent}}
+  # The learner's defaults: the same for every task (docs/tasks.md);
+  # G's order comes from the dry run (docs/algorithms.md).
+  learner: {plugin: ilbert_conditions}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   teacher:

@@ -37,9 +37,9 @@ stages:
         - actions: [move_to_cube, grasp_cube, carry_to_box, release_cube]
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  # The learner settings measured best on people's demonstrations over the
-  # shipped tasks (docs/tasks.md); planned to become the defaults.
-  learner: {plugin: ilbert_conditions, params: {relevance: paper_or_consistent, pre_features: hand_and_consistent}}
+  # The learner's defaults: the same for every task (docs/tasks.md);
+  # G's order comes from the dry run (docs/algorithms.md).
+  learner: {plugin: ilbert_conditions}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   teacher:

@@ -58,10 +58,9 @@ stages:
                     "place(object=can,bin=bin_b)", "drop(object=can,bin=bin_b)"]
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  # The learner settings measured best on people's demonstrations over every
-  # shipped task, the same for each (docs/tasks.md); G's order comes from the
-  # dry run (docs/algorithms.md).
-  learner: {plugin: ilbert_conditions, params: {relevance: paper_or_consistent, pre_features: hand_and_consistent}}
+  # The learner's defaults: the same for every task (docs/tasks.md);
+  # G's order comes from the dry run (docs/algorithms.md).
+  learner: {plugin: ilbert_conditions}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   teacher:

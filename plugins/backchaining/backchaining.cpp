@@ -183,6 +183,10 @@ NodeId Backchainer::make_subtree(BehaviorTree& t, const TaskModel& m, int action
     // Only for a selected F_pre(a): with the paper's F_pre = F a
     // pre-condition is a snapshot of every feature, not what a relies on,
     // and the post side would re-run a whenever anything else moved.
+    // Checked with the guard's range, not a's: the guarded action moves the
+    // feature on its way (the trash lifted off the table), and a's done
+    // side must not turn false under it, or the tick falls back into a's
+    // pre-condition that no longer holds (a finished chain re-entered).
     const bool selected = a.pre.size() < m.features.size();
     for (const auto& c : a.pre) {
       if (!selected) break;
@@ -191,7 +195,7 @@ NodeId Backchainer::make_subtree(BehaviorTree& t, const TaskModel& m, int action
         const BtNode& g = t.node(k);
         if (g.kind == NodeKind::RangeCondition && g.condition.feature == c.feature &&
             inside(c.range, g.condition.range)) {
-          left.push_back(c);
+          left.push_back(Condition{c.feature, g.condition.range});
           break;
         }
       }

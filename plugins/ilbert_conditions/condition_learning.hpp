@@ -82,7 +82,10 @@ struct LearnerParams {
   /// the action's occurrences, but by at least this much (feature units).
   double scale_floor = 0.05;
   AdaptScope adapt_scope = AdaptScope::AllFeatures;
-  Relevance relevance = Relevance::Paper;
+  /// The defaults are the setting measured on people's demonstrations over
+  /// every shipped task (docs/tasks.md); the paper's own is relevance Paper,
+  /// pre_features All, which the paper-fidelity pipelines name.
+  Relevance relevance = Relevance::PaperOrConsistent;
   /// Extension: minimum normalised distance between the start and end
   /// cluster means for a consistent change.
   double consistent_min_change = 0.05;
@@ -94,7 +97,7 @@ struct LearnerParams {
   /// (a task whose actions achieve changes below tau, e.g. a 5 mm landing).
   double consistent_min_tau = 0.0;
   GoalMode goal = GoalMode::FinalState;
-  PreFeatures pre_features = PreFeatures::Consistent;
+  PreFeatures pre_features = PreFeatures::HandAndConsistent;
   /// PreFeatures::Consistent: f is in F_pre(a) when its start values over
   /// a's occurrences agree within this (feature units); 0: within tau(f).
   double pre_spread = 0.0;

@@ -180,6 +180,7 @@ conditions::LearnerParams paper_params() {
   conditions::LearnerParams p;
   p.goal = conditions::GoalMode::LastAction;
   p.pre_features = conditions::PreFeatures::All;
+  p.relevance = conditions::Relevance::Paper;
   p.tau_exempt = {"dis_fingers"};
   // These features have no raised can floor (docs/simulator.md): for some
   // seeds the paper's G holds at the start, which the learner reports.

@@ -139,6 +139,34 @@ bool Refiner::Run::backtrack_to(int wanted, RefinementRecord& rec) {
     if (x < 0) return false;
     const auto parents = model.tree.parents();
     NodeId fallback = -1;
+    // The branch in front of the wanted action's in the lowest sequence
+    // holding both: while its check fails the tick never gets past it,
+    // whatever is widened inside it (a carry whose post-condition fails
+    // sends the tick back into the chain before it).
+    for (NodeId p = at, q = parents[at]; q >= 0 && fallback < 0; p = q, q = parents[q]) {
+      const BtNode& s = model.tree.node(q);
+      if ((s.kind != NodeKind::Sequence && s.kind != NodeKind::ReactiveSequence) ||
+          !refine::runs_action(model.tree, q, wanted))
+        continue;
+      const auto& kids = s.children;
+      const auto mine = std::find(kids.begin(), kids.end(), p);
+      const auto theirs = std::find_if(kids.begin(), kids.end(), [&](NodeId k) {
+        return refine::runs_action(model.tree, k, wanted);
+      });
+      const BtNode& b = model.tree.node(p);
+      if (mine < theirs && (b.kind == NodeKind::ReactiveFallback || b.kind == NodeKind::Fallback) &&
+          !b.children.empty() && !refine::checks_hold(model.tree, b.children.front(), values) &&
+          subtree_action(model.tree, p) >= 0)
+        fallback = p;
+      break;
+    }
+    if (fallback >= 0) {
+      if (adapt_failing_check(subtree_action(model.tree, fallback),
+                              model.tree.node(fallback).children.front(), rec, true) == 0)
+        return false;
+      sync_tree_ranges(model.tree, model.model);
+      continue;
+    }
     for (NodeId p = parents[at]; p >= 0 && fallback < 0; p = parents[p]) {
       const BtNode& n = model.tree.node(p);
       if ((n.kind == NodeKind::ReactiveFallback || n.kind == NodeKind::Fallback) &&

@@ -268,6 +268,32 @@ void sync_tree_ranges(BehaviorTree& tree, const TaskModel& model) {
         n.condition.range = guard_range(a, *c);
     }
   }
+  // What an achiever keeps for the guard it serves (a pre-condition of the
+  // achiever on a feature it does not change) is checked with that guard's
+  // range (the planner's make_subtree): it follows the guard's refinement.
+  const auto parents = tree.parents();
+  for (NodeId id : tree.preorder()) {
+    BtNode& n = tree.node(id);
+    const ConditionContext& ctx = contexts[id];
+    if (n.kind != NodeKind::RangeCondition || ctx.role != ConditionRole::Post || ctx.action < 0 ||
+        ctx.action >= static_cast<int>(model.actions.size()) ||
+        find_condition(model.actions[ctx.action].post, n.condition.feature))
+      continue;
+    for (NodeId p = parents[id]; p >= 0; p = parents[p]) {
+      const BtNode& s = tree.node(p);
+      if (s.kind != NodeKind::Sequence || s.children.size() < 2) continue;
+      const BtNode& guard = tree.node(s.children.back());
+      if (guard.kind != NodeKind::ReactiveSequence || guard.children.empty() ||
+          tree.node(guard.children.back()).kind != NodeKind::Action)
+        continue;
+      for (NodeId k : guard.children) {
+        const BtNode& g = tree.node(k);
+        if (g.kind == NodeKind::RangeCondition && g.condition.feature == n.condition.feature)
+          n.condition.range = g.condition.range;
+      }
+      break;
+    }
+  }
 }
 
 void apply_record(LearnedModel& m, const RefinementRecord& r) {
