@@ -154,6 +154,8 @@ TEST_CASE("widening below tau stays inside the feature's domain", "[conditions][
   CHECK(inside.hi == 1.0);
   // A domain narrower than tau: the whole domain.
   CHECK(widen(Range{0.4, 0.4}, 2.0, std::nullopt, Range{0.0, 1.0}) == Range{0.0, 1.0});
+  // Wider than tau already (a margin took it below 0): cut at the domain.
+  CHECK(widen(Range{-0.005, 0.012}, 0.015, std::nullopt, Range{0.0, 1.0}) == Range{0.0, 0.012});
 }
 
 TEST_CASE("trash task through the pipeline: no learned range leaves its feature's domain",
