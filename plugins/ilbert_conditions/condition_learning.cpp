@@ -206,7 +206,8 @@ Range widen(Range r, double tau, const std::optional<Range>& avoid, const Range&
   // A margin (noise, the start cluster's tau/2) never takes a range out of
   // the values its feature's kind can take (a distance is never negative).
   if (!(tau > 0) || r.width() >= tau)
-    return Range{std::max(r.lo, std::min(domain.lo, r.hi)), std::min(r.hi, std::max(domain.hi, r.lo))};
+    return Range{std::max(r.lo, std::min(domain.lo, r.hi)),
+                 std::min(r.hi, std::max(domain.hi, r.lo))};
   const Range learned = r;
   if (avoid && avoid->lo > r.hi) {
     r.lo = r.hi - tau;  // the other range is above: grow downwards

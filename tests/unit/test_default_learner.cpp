@@ -103,10 +103,9 @@ TEST_CASE("the trash task on the learner's defaults: the robot releasing higher 
   test::TempDir dir("default-release-height");
   const fs::path pipeline = on_defaults("trash_disposal", dir.path());
   for (int seed : {1, 2, 3}) {
-    const auto r = test::run_cli("run " + pipeline.string() +
-                                 " --scenario release_height --json --force --seed " +
-                                 std::to_string(seed) + " --out " +
-                                 (dir / ("run" + std::to_string(seed))).string());
+    const auto r = test::run_cli(
+        "run " + pipeline.string() + " --scenario release_height --json --force --seed " +
+        std::to_string(seed) + " --out " + (dir / ("run" + std::to_string(seed))).string());
     INFO("seed " << seed << ": " << r.out << r.err);
     CHECK(r.exit_code == 0);
     CHECK(r.out.find("\"success\":true") != std::string::npos);
