@@ -1,7 +1,7 @@
 # Google Benchmark: `make bench` runs build/bin/ilbert_bench.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 file(GLOB support_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/support/*.cpp)
-list(FILTER support_sources EXCLUDE REGEX "test_util")
+list(FILTER support_sources EXCLUDE REGEX "test_util|trash_session")
 if(bench_sources)
   add_executable(ilbert_bench ${bench_sources} ${support_sources})
   target_include_directories(ilbert_bench PRIVATE ${PROJECT_SOURCE_DIR}/plugins ${PROJECT_SOURCE_DIR}/tests)

@@ -202,6 +202,27 @@ bool separate(Range& pre, Range& post) {
   return cut_outside(post, pre);
 }
 
+// PreFeatures::HandAndConsistent: a hand-to-object distance whose start
+// values lie within this fraction of its value range above its least value
+// over the demonstrations is the hand at the object.
+constexpr double kContactBand = 0.1;
+// ... and its least value at most this many times the least value of any
+// hand-to-object distance (the object the hand grasps, not one it passes).
+constexpr double kContactRatio = 2.0;
+
+// The least value of column f over the demonstrations plus kContactBand of
+// its value range (+inf if f is never measured).
+static double contact_bound(const std::vector<Demonstration>& demos, int f) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& d : demos)
+    for (int r = 0; r < d.features.frames(); ++r)
+      if (const double x = d.features.values(r, f); !std::isnan(x)) {
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
+  return hi >= lo ? lo + kContactBand * (hi - lo) : lo;
+}
+
 Range widen(Range r, double tau, const std::optional<Range>& avoid, const Range& domain) {
   // A margin (noise, the start cluster's tau/2) never takes a range out of
   // the values its feature's kind can take (a distance is never negative).
@@ -273,6 +294,36 @@ double ConditionLearning::tau_for(const std::string& feature) const {
 }
 
 TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
+  contacts_.clear();
+  TaskModel first = learn_pass(demos);
+  if (params_.pre_features != PreFeatures::HandAndConsistent || params_.pre_spread > 0)
+    return first;
+  // The hand touches what it comes closest to: an object it only passes
+  // (the lid beside the trash, reached for the trash) it never comes as
+  // close to as to the one it grasps; kContactRatio allows for objects of
+  // other sizes (the wrist further from a box's centre than a cube's).
+  const int K = static_cast<int>(first.features.size());
+  std::vector<double> least(static_cast<std::size_t>(K), kInf);
+  double closest = kInf;
+  for (int f = 0; f < K; ++f) {
+    if (!is_hand(f, first) || is_hand_only(f, first)) continue;
+    for (const auto& d : demos)
+      for (int r = 0; r < d.features.frames(); ++r)
+        if (const double x = d.features.values(r, f); !std::isnan(x))
+          least[static_cast<std::size_t>(f)] = std::min(least[static_cast<std::size_t>(f)], x);
+    closest = std::min(closest, least[static_cast<std::size_t>(f)]);
+  }
+  for (const auto& a : first.actions)
+    for (const auto& c : a.post)
+      if (is_hand(c.feature, first) && !is_hand_only(c.feature, first) &&
+          c.range.lo <= contact_bound(demos, c.feature) &&
+          least[static_cast<std::size_t>(c.feature)] <= kContactRatio * std::max(closest, 0.0))
+        contacts_.insert(c.feature);
+  if (contacts_.empty()) return first;
+  return learn_pass(demos);
+}
+
+TaskModel ConditionLearning::learn_pass(const std::vector<Demonstration>& demos) {
   if (demos.empty()) throw InputError("no demonstrations to learn conditions from");
   TaskModel model;
   model.features = demos.front().features.names;
@@ -314,6 +365,7 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
   // The value range of each feature over all demonstrations: the yardstick of
   // the start consistency that selects F_pre(a).
   std::vector<double> value_range(static_cast<std::size_t>(K), 0.0);
+  std::vector<double> value_lo(static_cast<std::size_t>(K), 0.0);
   for (int f = 0; f < K; ++f) {
     double lo = kInf, hi = -kInf;
     for (const auto& d : demos)
@@ -323,6 +375,7 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
           hi = std::max(hi, x);
         }
     value_range[static_cast<std::size_t>(f)] = hi > lo ? hi - lo : 0.0;
+    value_lo[static_cast<std::size_t>(f)] = hi >= lo ? lo : 0.0;
   }
 
   noise_.assign(static_cast<std::size_t>(K), 0.0);
@@ -428,7 +481,17 @@ TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
           agree = agree && bhi[b] - blo[b] <= spread;
           cluster = Range{std::min(cluster.lo, blo[b]), std::max(cluster.hi, bhi[b])};
         }
-        fr.in_pre = fr.in_pre && agree;
+        // The hand at the object: a person's hand stops a few centimetres
+        // apart from one grasp to the next (beyond tau), but always next to
+        // the object (about to grasp it, holding it): every start value in
+        // the lowest tenth of the values the hand-to-object distance takes
+        // over the demonstrations is a contact, not a placement, and a
+        // pre-condition (without it a place runs while another object is
+        // held, a grasp without the reach before it).
+        const std::size_t fc = static_cast<std::size_t>(f0);
+        const bool at_object = contacts_.count(f0) > 0 && cluster.hi >= cluster.lo &&
+                               cluster.hi <= value_lo[fc] + kContactBand * value_range[fc];
+        fr.in_pre = fr.in_pre && (agree || at_object);
         if (fr.in_pre) start_cluster = Range{cluster.lo - tau / 2, cluster.hi + tau / 2};
       }
 

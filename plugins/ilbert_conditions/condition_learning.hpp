@@ -6,6 +6,7 @@
 #pragma once
 
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -281,6 +282,12 @@ class ConditionLearning {
   // eq. 7's range r extended by noise_margin * noise_[f], inside f's domain.
   Range with_margin(const Range& r, int f, const TaskModel& model) const;
   std::vector<double> noise_;  // measured_noise per column, set by learn()
+  // One pass of Alg. 1; learn() runs a second when contacts_ is not empty.
+  TaskModel learn_pass(const std::vector<Demonstration>& demos);
+  // The hand-to-object distances some action's post-condition brings to
+  // the least values the demonstrations show (a reach ends at the object):
+  // where those are a contact (PreFeatures::HandAndConsistent).
+  std::set<int> contacts_;
 };
 
 /// The tracking noise of column f (feature units): the robust standard

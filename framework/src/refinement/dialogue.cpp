@@ -33,8 +33,37 @@ bool Refiner::Run::repeated(const RefinementRecord& rec) const {
   return it != repeats.end() && it->second >= 2;
 }
 
+namespace {
+
+// Every range of the model and the tree's size, exactly.
+std::string model_state(const TaskModel& m, const BehaviorTree& tree) {
+  std::ostringstream o;
+  o.precision(17);
+  const auto put = [&](const ConditionSet& set) {
+    for (const auto& c : set) o << c.feature << ':' << c.range.lo << ',' << c.range.hi << ';';
+    o << '|';
+  };
+  for (const auto& a : m.actions) {
+    o << a.name << '|';
+    put(a.pre);
+    put(a.post);
+  }
+  put(m.goal);
+  o << tree.size();
+  return o.str();
+}
+
+}  // namespace
+
 void Refiner::Run::count_exchange(const RefinementRecord& rec) {
-  if (!rec.changes.empty() || !rec.added_actions.empty())
+  if (rec.changes.empty() && rec.added_actions.empty()) {
+    ++repeats[exchange_key(rec)];
+    return;
+  }
+  // A change back to ranges this run had before (made, taken back by an
+  // undo, made again) is no way on: the exchange counts as a repeat, so a
+  // cycle of answers and undos escalates like one answer repeated.
+  if (states_seen.insert(model_state(model.model, model.tree)).second)
     repeats.clear();
   else
     ++repeats[exchange_key(rec)];

@@ -5,6 +5,7 @@
 
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -230,8 +231,12 @@ struct Refiner::Run {
   std::string exchange_key(const RefinementRecord& rec) const;
   /// True if this exchange already changed nothing twice.
   bool repeated(const RefinementRecord& rec) const;
-  /// A committed record: counts it if it changed no range, else clears.
+  /// A committed record: counts it if it changed no range or only brought
+  /// the model back to ranges this run already had (a change its user then
+  /// took back, made again), else clears.
   void count_exchange(const RefinementRecord& rec);
+  /// The models (ranges and tree size) this run's changes led to.
+  std::set<std::string> states_seen;
   /// Why the run stopped when escalation could not help (the report's failure).
   std::string stopped;
 };
