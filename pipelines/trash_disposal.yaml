@@ -95,12 +95,9 @@ stages:
         hand_above_trash: {base: start_above}
   extractor: {plugin: pose_track_import}
   segmenter: {plugin: ground_truth_labels}
-  # The paper's Alg. 1 with F_pre(a) = F, made robust to people's grasps and
-  # a classifier's boundaries (docs/algorithms.md, docs/tasks.md): G also
-  # holds what the demonstrations leave changed (the paper's part first), a
-  # small consistent change above tau is a post-condition (the finger
-  # closure of a hand opened only a little beyond the trash).
-  learner: {plugin: ilbert_conditions, params: {goal: final_state, goal_order: last_action_first, pre_features: all, relevance: paper_or_consistent, consistent_min_tau: 1}}
+  # The learner's defaults: the same for every task (docs/tasks.md);
+  # G's order comes from the dry run (docs/algorithms.md).
+  learner: {plugin: ilbert_conditions}
   planner: {plugin: backchaining}
   backend: {plugin: sim_tabletop, params: {}}
   # The simulated user of the refinement dialogue (Figure 8B) reads the

@@ -5,6 +5,7 @@
 // import as the same tree with the same behaviour.
 #include <catch2/catch.hpp>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "btcpp_rig.hpp"
@@ -50,6 +51,17 @@ BehaviorTree wrap_guards(BehaviorTree t, NodeKind kind, long param) {
           t.node(c.children.back()).kind == NodeKind::Action)
         slots.emplace_back(id, i);
     }
+  return wrap_slots(std::move(t), slots, kind, param);
+}
+
+/// Every action's done side (the first child of its ReactiveFallback: the
+/// post-condition check) wrapped in a decorator of `kind`: it fails on the
+/// recorded features until the action has run.
+BehaviorTree wrap_checks(BehaviorTree t, NodeKind kind, long param) {
+  std::vector<std::pair<NodeId, std::size_t>> slots;
+  for (NodeId id : t.preorder())
+    if (t.node(id).kind == NodeKind::ReactiveFallback && t.node(id).children.size() > 1)
+      slots.emplace_back(id, 0);
   return wrap_slots(std::move(t), slots, kind, param);
 }
 
@@ -118,14 +130,20 @@ TEST_CASE("every decorator and SequenceWithMemory tick the same in BT.CPP and in
           "[btcpp][decorators]") {
   Rig& r = rig();
   const std::vector<std::pair<std::string, BehaviorTree>> edits{
+      // On the guards it changes nothing where no guard fails (the trash
+      // tree on the learner's defaults): on the checks it skips actions.
       {"ForceSuccess", wrap_guards(r.model.tree, NodeKind::ForceSuccess, 0)},
+      {"ForceSuccess", wrap_checks(r.model.tree, NodeKind::ForceSuccess, 0)},
       {"ForceFailure", wrap_actions(r.model.tree, NodeKind::ForceFailure, 0)},
       {"Inverter", wrap_actions(r.model.tree, NodeKind::Inverter, 0)},
       {"RetryUntilSuccessful", wrap_guards(r.model.tree, NodeKind::RetryUntilSuccessful, 3)},
       {"RetryUntilSuccessful", wrap_guards(r.model.tree, NodeKind::RetryUntilSuccessful, -1)},
       {"Repeat", wrap_actions(r.model.tree, NodeKind::Repeat, 2)},
       {"SequenceWithMemory", with_memory(r.model.tree)}};
-  const auto plain = test::tick_ilbert(r.model, r.sequences[1]);
+  std::vector<std::vector<std::string>> plain;
+  for (const auto& sequence : r.sequences)
+    plain.push_back(test::tick_ilbert(r.model, sequence).events);
+  std::map<std::string, int> changed_by;
   for (const auto& [what, tree] : edits) {
     INFO(what);
     LearnedModel m = r.model;
@@ -133,14 +151,22 @@ TEST_CASE("every decorator and SequenceWithMemory tick the same in BT.CPP and in
     const std::string xml = to_btcpp_xml(m.tree, m.model.features, names_of(m));
     REQUIRE(xml.find("<" + what) != std::string::npos);
     int ran_through = 0;  // sequences the edited tree ticks to the end in both runtimes
-    for (const auto& sequence : r.sequences) {
-      check_same(m, xml, sequence);
-      ran_through += !test::tick_ilbert(m, sequence).rejected;
+    int changed = 0;      // sequences on which the node changes what happens
+    for (std::size_t k = 0; k < r.sequences.size(); ++k) {
+      check_same(m, xml, r.sequences[k]);
+      const auto edited = test::tick_ilbert(m, r.sequences[k]);
+      ran_through += !edited.rejected;
+      changed += edited.events != plain[k];
     }
     CHECK(ran_through > 0);
-    // The node changes what happens (the test would see a node ticked wrongly).
-    CHECK(test::tick_ilbert(m, r.sequences[1]).events != plain.events);
+    changed_by[what] += changed;
     check_round_trip(m, xml, r.sequences[1]);
+  }
+  // Each node changes what happens on a recorded sequence in one of its
+  // places (the test would see it ticked wrongly there).
+  for (const auto& [what, n] : changed_by) {
+    INFO(what);
+    CHECK(n > 0);
   }
 }
 

@@ -27,6 +27,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Rig : test::TrashSession {
+  using TrashSession::TrashSession;
   /// Three demonstrations of one careful participant, learned into `dir`/model.
   void learn(const fs::path& dir, std::uint64_t seed) {
     save_model(TrashSession::learn(dir / "recordings", seed), dir / "model");
@@ -364,7 +365,9 @@ TEST_CASE("the terminal teacher drives the lid scenario to success from a script
 TEST_CASE("eval refinement reports first and second runs in Table 4's layout",
           "[refinement][cli]") {
   test::TempDir dir("eval-refinement");
-  const std::string pipeline = (test::source_dir() / "pipelines/trash_disposal.yaml").string();
+  // On the trash pipeline's earlier learner settings, whose Move-to-Trash
+  // has a pre-condition on the trash's place (support/trash_session.hpp).
+  const std::string pipeline = test::trash_pipeline_earlier_learner().string();
   const auto r =
       test::run_cli("--json eval refinement " + pipeline +
                     " --scenario trash_outside_area --seeds 3 --work " + (dir / "work").string());
@@ -551,7 +554,8 @@ TEST_CASE("a check widened where the robot's motion was heading gets no margin o
   // height. The horizontal distance was closing in (the user said "release
   // now" there, not before): widened to the value itself. The height was
   // moving away from the range: Alg. 3's margin beyond it.
-  Rig rig;
+  // The earlier learner settings' tree (support/trash_session.hpp).
+  Rig rig(test::trash_pipeline_earlier_learner());
   test::TempDir dir("approach");
   rig.learn(dir.path(), 10);
   const RefinementReport r = rig.refine(dir / "model", "release_height", 10);

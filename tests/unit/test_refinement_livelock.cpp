@@ -74,7 +74,9 @@ bool livelock_asked(const RefinementReport& r) {
 
 TEST_CASE("a tree taking turns between two actions is asked about, and the task is then done",
           "[refinement][livelock]") {
-  test::TrashSession rig;
+  // The trash pipeline on its earlier learner settings: the case is built on
+  // the tree they give (support/trash_session.hpp).
+  test::TrashSession rig(test::trash_pipeline_earlier_learner());
   test::TempDir dir("livelock");
   half_closed_grasp(rig, dir.path());
 

@@ -209,7 +209,9 @@ TEST_CASE("the fallback tree's demonstrations are a person's, not the robot's pr
 }
 
 TEST_CASE("propagated changes and retries appear in the counts of a run", "[study][refinement]") {
-  test::TrashSession rig;
+  // On the trash pipeline's earlier learner settings: its move_to_trash
+  // has a pre-condition on the trash's place (support/trash_session.hpp).
+  test::TrashSession rig(test::trash_pipeline_earlier_learner());
   {
     // Beyond the shown area: Move-to-Trash's guard is widened, and Alg. 1's
     // adjacency step widens Grasp-Trash's pre-condition after it.

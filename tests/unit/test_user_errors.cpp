@@ -34,8 +34,10 @@ struct Variant {
   NoProgress quiet;
   std::unique_ptr<Session> session;
 
-  explicit Variant(const std::string& teacher, const std::string& scenario = "") {
-    std::ifstream in(test::source_dir() / "pipelines/trash_disposal.yaml");
+  explicit Variant(const std::string& teacher, const std::string& scenario = "",
+                   bool earlier_learner = false) {
+    std::ifstream in(earlier_learner ? test::trash_pipeline_earlier_learner()
+                                     : test::source_dir() / "pipelines/trash_disposal.yaml");
     std::stringstream text;
     text << in.rdbuf();
     std::string yaml = text.str();
@@ -43,7 +45,9 @@ struct Variant {
       REQUIRE(yaml.find(what) != std::string::npos);
       yaml.replace(yaml.find(what), what.size(), with);
     };
-    replace("world: worlds/", "world: " + (test::source_dir() / "pipelines/worlds").string() + "/");
+    if (!earlier_learner)
+      replace("world: worlds/",
+              "world: " + (test::source_dir() / "pipelines/worlds").string() + "/");
     replace("      expert:\n", teacher + "      expert:\n");
     replace("\nscenarios:\n", "\nscenarios:\n" + scenario);
     test::write_text(dir / "trash.yaml", yaml);
@@ -282,14 +286,16 @@ class TakesBack : public Teacher {
 }  // namespace
 
 TEST_CASE("taking back an answer whose change is committed undoes that change", "[refinement]") {
-  Variant v("");
+  // The earlier learner settings' tree asks on trash_outside_area
+  // (support/trash_session.hpp).
+  Variant v("", "", true);
   v.learn(1);
   // The careful user's run: which answer committed the first change?
   const RefinementReport plain = v.refine("trash_outside_area", 1);
   REQUIRE(plain.records.size() >= 2);
   const int first_dialogue = static_cast<int>(plain.records.front().dialogue.size());
   REQUIRE(first_dialogue > 0);
-  Variant w("");
+  Variant w("", "", true);
   w.learn(1);
   ModelStore store = ModelStore::open(w.dir / "model", w.session->pipeline());
   // Right after the first dialogue: "my previous answer was wrong".
