@@ -18,6 +18,9 @@ namespace ilbert::conditions {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// G: a feature put back where it started moved away by more than this
+// fraction of its value range (at least scale_floor) in every demonstration.
+constexpr double kPutBack = 0.5;
 
 // The frames [first, last] from a demonstration's first task segment to its last.
 std::pair<int, int> task_span(const Demonstration& d, const std::vector<std::string>& seq) {
@@ -173,7 +176,15 @@ ConditionSet ConditionLearning::final_state_goal(const std::vector<Demonstration
     }
     if (occ.size() != demos.size()) continue;  // not measured in every demonstration
     const double sc = std::max(hi > lo ? hi - lo : 0.0, params_.scale_floor);
-    if (!consistent_change(occ, params_.delta, sc, params_.consistent_min_change) ||
+    // Or f was taken away and put back in every demonstration (an object
+    // lifted and set down on a mat as high as the table it came from): its
+    // end is as deliberate as a change, and without it "the block on the
+    // spot" held while the block was still carried above the spot.
+    const bool put_back = std::all_of(occ.begin(), occ.end(), [&](const Occurrence& o) {
+      const auto [mn, mx] = std::minmax_element(o.begin(), o.end());
+      return *mx - *mn > kPutBack * sc;
+    });
+    if (!(consistent_change(occ, params_.delta, sc, params_.consistent_min_change) || put_back) ||
         !(metric_m3(occ, sc) < params_.m3_max))
       continue;
     const std::optional<Range> end = post_range(occ, params_.delta);

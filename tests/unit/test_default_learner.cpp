@@ -111,3 +111,36 @@ TEST_CASE("the trash task on the learner's defaults: the robot releasing higher 
     CHECK(r.out.find("\"success\":true") != std::string::npos);
   }
 }
+
+TEST_CASE("G holds where an object was set down as high as it started", "[conditions][goal]") {
+  // clear_table: each object is lifted and set down on a mat as high as the
+  // table, so its height above the spot ends where it started and was no
+  // change of G; only the last object's came in, from the last action's
+  // post-condition. Without the others "the block on its spot" held while
+  // the block was still carried above the spot: the tree went on to the can
+  // with the block in the hand (humanlike seed 12).
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session session(load_pipeline(test::source_dir() / "pipelines/clear_table.yaml", registry.get()),
+                  *registry, quiet);
+  for (const auto& [profile, seed] :
+       std::vector<std::pair<std::string, std::uint64_t>>{{"careful", 1}, {"humanlike", 12}}) {
+    test::TempDir dir("put-back");
+    DemoRequest req;
+    req.out_dir = dir.path();
+    req.demos_per_participant = 3;
+    req.seed = seed;
+    req.profile = profile;
+    const LearnedModel m = session.learn(session.prepare_all(session.make_demos(req)));
+    for (const std::string f : {"dis_z_block_spot", "dis_z_can_spot", "dis_z_ball_spot"}) {
+      INFO(profile << " seed " << seed << ": " << f);
+      const auto at = std::find(m.model.features.begin(), m.model.features.end(), f);
+      REQUIRE(at != m.model.features.end());
+      const Condition* c =
+          find_condition(m.model.goal, static_cast<int>(at - m.model.features.begin()));
+      REQUIRE(c);
+      CHECK(c->range.contains(0.0));  // on the mat, as on the table
+      CHECK(c->range.hi < 0.05);      // not carried above it
+    }
+  }
+}

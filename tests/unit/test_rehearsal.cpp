@@ -153,6 +153,26 @@ TEST_CASE("the dialogue never repeats an exchange that changed nothing more than
   }
 }
 
+TEST_CASE("a cycle of an answer and its undo escalates and never gives up",
+          "[rehearsal][refinement]") {
+  // tower, humanlike seeds 3 and 18 with the simulated teacher: "did
+  // carry_c_onto_b succeed? no" three times, "which action now? grasp_b",
+  // a contradiction undoes it, and the same again: each answer changed the
+  // model, so the repeat counts were cleared every time and the run gave up
+  // after 40 changes. The change back to ranges the run already had counts
+  // as a repeat now: the run escalates and stops with a message.
+  for (const char* seed : {"3", "18"}) {
+    test::TempDir dir("cycle");
+    const fs::path file = test::source_dir() / "pipelines" / "tower.yaml";
+    const auto r = test::run_cli("run '" + file.string() + "' --profile humanlike --json --seed " +
+                                 seed + " --out '" + dir.path().string() + "'");
+    INFO("tower seed " << seed << ": " << r.out.substr(0, 600) << r.err.substr(0, 400));
+    REQUIRE((r.exit_code == 0 || r.exit_code == 1));
+    const auto j = nlohmann::json::parse(r.out);
+    CHECK_FALSE(j.value("gave_up", false));
+  }
+}
+
 TEST_CASE("no range may widen beyond what the world's workspace makes plausible",
           "[rehearsal][refinement]") {
   const World world = World::load(test::source_dir() / "pipelines/worlds/tabletop_trash.yaml");
