@@ -26,14 +26,12 @@ TempDir::~TempDir() {
   fs::remove_all(path_, ec);
 }
 
-namespace {
-std::string slurp(const fs::path& p) {
+std::string read_text(const fs::path& p) {
   std::ifstream in(p);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
-}  // namespace
 
 CommandResult run_cli(const std::string& args, const std::string& env) {
   TempDir tmp("cli");
@@ -42,8 +40,8 @@ CommandResult run_cli(const std::string& args, const std::string& env) {
   int rc = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  r.out = slurp(tmp / "out");
-  r.err = slurp(tmp / "err");
+  r.out = read_text(tmp / "out");
+  r.err = read_text(tmp / "err");
   return r;
 }
 

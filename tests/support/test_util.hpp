@@ -34,6 +34,8 @@ CommandResult run_cli(const std::string& args, const std::string& env = {});
 
 /// Writes `text` to `path` (creating folders).
 void write_text(const std::filesystem::path& path, const std::string& text);
+/// The whole file as text ("" if it cannot be read).
+std::string read_text(const std::filesystem::path& path);
 
 /// The source tree (for shipped pipelines and fixtures).
 std::filesystem::path source_dir();

@@ -2,8 +2,6 @@
 
 #include <unistd.h>
 
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 namespace ilbert::test {
@@ -23,10 +21,7 @@ struct OwnedFile {
 
 fs::path trash_pipeline_earlier_learner() {
   static const OwnedFile file{[] {
-    std::ifstream in(source_dir() / "pipelines/trash_disposal.yaml");
-    std::stringstream text;
-    text << in.rdbuf();
-    std::string yaml = text.str();
+    std::string yaml = read_text(source_dir() / "pipelines/trash_disposal.yaml");
     const auto replace = [&](const std::string& what, const std::string& with) {
       const auto at = yaml.find(what);
       if (at == std::string::npos)

@@ -158,36 +158,6 @@ TEST_CASE("widening below tau stays inside the feature's domain", "[conditions][
   CHECK(widen(Range{-0.005, 0.012}, 0.015, std::nullopt, Range{0.0, 1.0}) == Range{0.0, 0.012});
 }
 
-TEST_CASE("trash task through the pipeline: no learned range leaves its feature's domain",
-          "[conditions][domain]") {
-  // Seed 5: dis_xy_trash_trashcan (the trash over the can's centre) ended
-  // in [-0.0097, 0.0053] after tau widening.
-  test::TrashSession t;
-  std::vector<Range> domains;
-  for (const auto& f : condition_feature_specs(t.session.pipeline()))
-    domains.push_back(feature_domain(f));
-  for (std::uint64_t seed : {1, 5, 9}) {
-    test::TempDir dir("domain");
-    const LearnedModel m = t.learn(dir.path(), seed);
-    REQUIRE(domains.size() == m.model.features.size());
-    auto check = [&](const ConditionSet& set, const std::string& where) {
-      for (const auto& c : set) {
-        const Range& d = domains[static_cast<std::size_t>(c.feature)];
-        INFO("seed " << seed << " " << where << " " << m.model.features[c.feature] << " ["
-                     << c.range.lo << ", " << c.range.hi << "]");
-        CHECK(c.range.lo >= d.lo);
-        CHECK(c.range.hi <= d.hi);
-      }
-    };
-    for (const auto& a : m.model.actions) {
-      check(a.pre, a.name + ".pre");
-      check(a.post, a.name + ".post");
-    }
-    for (const auto& s : m.model.starts) check(s, "start");
-    check(m.model.goal, "goal");
-  }
-}
-
 TEST_CASE("tau(f): pipeline override, then the exempt list (finger distance), then tau",
           "[conditions]") {
   ConditionLearning l(testing::paper_params(),

@@ -3,8 +3,6 @@
 // feature's domain, and the trash task learned with them gets through the
 // paper's release-height failure with the simulated teacher.
 #include <catch2/catch.hpp>
-#include <fstream>
-#include <sstream>
 
 #include "ilbert/features.hpp"
 #include "ilbert/session.hpp"
@@ -15,17 +13,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 /// pipelines/NAME.yaml with its learner stage on the learner's defaults,
 /// written into `dir` (the world path made absolute).
 fs::path on_defaults(const std::string& name, const fs::path& dir) {
-  std::string yaml = slurp(test::source_dir() / "pipelines" / (name + ".yaml"));
+  std::string yaml = test::read_text(test::source_dir() / "pipelines" / (name + ".yaml"));
   const std::string world = "world: worlds/";
   REQUIRE(yaml.find(world) != std::string::npos);
   yaml.replace(yaml.find(world), world.size(),
@@ -45,7 +36,8 @@ TEST_CASE("the learner's defaults: no learned range leaves its feature's domain"
           "[conditions][domain]") {
   // trash, seed 1: release_trash.pre dis_xy_trash_trashcan was
   // [-0.0049, 0.0115]: the start cluster's tau/2 margin below 0 on a range
-  // already wider than tau, which the tau widening then left as it was.
+  // already wider than tau, which the tau widening then left as it was
+  // (seed 5 once ended in [-0.0097, 0.0053] after tau widening).
   auto registry = PluginRegistry::discover();
   NoProgress quiet;
   for (const std::string name : {"trash_disposal", "tower", "sort", "clear_table", "pick_place"}) {
