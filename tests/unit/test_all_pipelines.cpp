@@ -88,9 +88,9 @@ TEST_CASE("every labelled pipeline learns from people's demonstrations and runs 
   // Issue 24: the humanlike cohort on seeds 1 and 2 with the simulated
   // teacher. Every labelled pipeline must learn a tree (no stop at learn
   // time) and end its run without giving up. Success is required where the
-  // 20-seed figure of docs/tasks.md meets the aim (18 / 20): pick_place; the
-  // others are run and reported.
-  const std::vector<std::string> meets_aim{"pick_place.yaml"};
+  // 20-seed figure of docs/tasks.md meets the aim (18 / 20): trash_disposal
+  // and pick_place; the others are run and reported.
+  const std::vector<std::string> meets_aim{"trash_disposal.yaml", "pick_place.yaml"};
   for (const auto& file : shipped_pipelines()) {
     if (rendered(file) || !labelled(file)) continue;
     const bool must_succeed =
