@@ -110,3 +110,43 @@ TEST_CASE("a torn history record of a folder another process holds is read aroun
   CHECK(ModelStore::open(dir / "model", p).history().size() == 1);
   CHECK(fs::exists(dir / "model" / "history.jsonl.torn"));
 }
+
+TEST_CASE("a history record with a wrong side, revision or bound is refused at its line by name",
+          "[refinement][history]") {
+  test::TrashSession trash;
+  test::TempDir dir("bad-record");
+  const Pipeline& p = trash.session.pipeline();
+  save_model(trash.learn(dir / "demos", 3), dir / "model");
+  {
+    ModelStore store = ModelStore::open(dir / "model", p);
+    widen(store, 0.01);
+  }
+  const fs::path hist = dir / "model" / "history.jsonl";
+  const std::string good = slurp(hist);
+  REQUIRE(good.find("\"side\":\"pre\"") != std::string::npos);
+  const auto with = [&](const std::string& what, const std::string& instead) {
+    std::string line = good;
+    REQUIRE(line.find(what) != std::string::npos);
+    line.replace(line.find(what), what.size(), instead);
+    return line;
+  };
+  // Each was accepted before (exit 0), or refused as "bad history entry: stod".
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {with("\"side\":\"pre\"", "\"side\":\"sideways\""), "change side 'sideways'"},
+      {with("\"revision\":1", "\"revision\":-5"), "revision -5 is not a revision"},
+      {with("\"old\":[\"", "\"old\":[\"abc"), "is not a number"},
+      {with("\"old\":[\"", "\"old\":[\"1e400"), "is not a number"}};
+  for (const auto& [text, message] : cases) {
+    INFO(text);
+    std::ofstream(hist, std::ios::binary | std::ios::trunc) << text;
+    try {
+      ModelStore::open(dir / "model", p);
+      FAIL("opened");
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      CHECK(what.find("history.jsonl:1") != std::string::npos);
+      CHECK(what.find(message) != std::string::npos);
+      CHECK(what.find("stod") == std::string::npos);
+    }
+  }
+}

@@ -33,7 +33,18 @@ Range range_from(const json& j) {
     const std::string s = v.get<std::string>();
     if (s == "inf") return std::numeric_limits<double>::infinity();
     if (s == "-inf") return -std::numeric_limits<double>::infinity();
-    return std::stod(s);
+    // The whole text a finite number, or the record is refused by name (not
+    // "stod", the parser's word).
+    std::size_t used = 0;
+    double x = std::nan("");
+    try {
+      x = std::stod(s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != s.size() || !std::isfinite(x))
+      throw std::invalid_argument("range bound '" + s + "' is not a number");
+    return x;
   };
   const Range r{num(j.at(0)), num(j.at(1))};
   if (std::isnan(r.lo) || std::isnan(r.hi) || r.lo > r.hi)
@@ -122,10 +133,17 @@ RefinementRecord from_json(const json& j, const std::vector<std::string>& featur
     r.feature_names.push_back(name);
     r.feature_values.push_back(v.is_null() ? std::nan("") : v.get<double>());
   }
-  for (const auto& c : j.at("changes"))
+  if (r.revision < 1)
+    throw std::invalid_argument("revision " + std::to_string(r.revision) +
+                                " is not a revision (1, 2, ...)");
+  for (const auto& c : j.at("changes")) {
+    const std::string side = c.at("side").get<std::string>();
+    if (side != "pre" && side != "post" && side != "goal")
+      throw std::invalid_argument("change side '" + side + "' is not pre, post or goal");
     r.changes.push_back(RangeChange{
         c.at("action").get<std::string>(), c.at("side").get<std::string>(),
         c.at("feature").get<std::string>(), range_from(c.at("old")), range_from(c.at("new"))});
+  }
   for (const auto& a : j.value("added_actions", json::array()))
     r.added_actions.push_back(ActionModel{a.at("name").get<std::string>(),
                                           set_from(a.at("pre"), features),
