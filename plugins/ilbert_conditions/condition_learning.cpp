@@ -488,9 +488,15 @@ TaskModel ConditionLearning::learn_pass(const std::vector<Demonstration>& demos)
         // over the demonstrations is a contact, not a placement, and a
         // pre-condition (without it a place runs while another object is
         // held, a grasp without the reach before it).
-        const std::size_t fc = static_cast<std::size_t>(f0);
-        const bool at_object = contacts_.count(f0) > 0 && cluster.hi >= cluster.lo &&
-                               cluster.hi <= value_lo[fc] + kContactBand * value_range[fc];
+        // Per binding, on its own column (pick(object=can) reads dis_hand_can).
+        bool at_object = cluster.hi >= cluster.lo;
+        for (std::size_t b = 0; at_object && b < blo.size(); ++b) {
+          if (bhi[b] < blo[b]) continue;  // binding not shown
+          const int col = slot.columns[b];
+          const std::size_t c = static_cast<std::size_t>(col);
+          at_object = contacts_.count(col) > 0 &&
+                      bhi[b] <= value_lo[c] + kContactBand * value_range[c];
+        }
         fr.in_pre = fr.in_pre && (agree || at_object);
         if (fr.in_pre) start_cluster = Range{cluster.lo - tau / 2, cluster.hi + tau / 2};
       }
