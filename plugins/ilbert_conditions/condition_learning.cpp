@@ -494,8 +494,8 @@ TaskModel ConditionLearning::learn_pass(const std::vector<Demonstration>& demos)
           if (bhi[b] < blo[b]) continue;  // binding not shown
           const int col = slot.columns[b];
           const std::size_t c = static_cast<std::size_t>(col);
-          at_object = contacts_.count(col) > 0 &&
-                      bhi[b] <= value_lo[c] + kContactBand * value_range[c];
+          at_object =
+              contacts_.count(col) > 0 && bhi[b] <= value_lo[c] + kContactBand * value_range[c];
         }
         fr.in_pre = fr.in_pre && (agree || at_object);
         if (fr.in_pre) start_cluster = Range{cluster.lo - tau / 2, cluster.hi + tau / 2};
