@@ -16,13 +16,15 @@ features:
   # The finger distance changes by 8 cm on a grasp. 1 cm: the open hand
   # wobbles by 3 mm and its smoothed tracking noise adds 1 mm, so the trash
   # task's 5 mm leaves an open robot gripper at the edge (docs/tasks.md).
-  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.01}
-  - {name: dis_hand_b, kind: distance, of: [hand.wrist, block_b]}
-  - {name: dis_hand_c, kind: distance, of: [hand.wrist, block_c]}
-  - {name: dis_xy_b_a, kind: distance_xy, of: [block_b, block_a]}
-  - {name: dis_z_b_a, kind: distance_z, of: [block_b, block_a]}
-  - {name: dis_xy_c_b, kind: distance_xy, of: [block_c, block_b]}
-  - {name: dis_z_c_b, kind: distance_z, of: [block_c, block_b]}
+  # Every feature is also the study's classifier input (`use: both`): the
+  # hand and block relations tell the actions apart as the trash task's do.
+  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.01, use: both}
+  - {name: dis_hand_b, kind: distance, of: [hand.wrist, block_b], use: both}
+  - {name: dis_hand_c, kind: distance, of: [hand.wrist, block_c], use: both}
+  - {name: dis_xy_b_a, kind: distance_xy, of: [block_b, block_a], use: both}
+  - {name: dis_z_b_a, kind: distance_z, of: [block_b, block_a], use: both}
+  - {name: dis_xy_c_b, kind: distance_xy, of: [block_c, block_b], use: both}
+  - {name: dis_z_c_b, kind: distance_z, of: [block_c, block_b], use: both}
 
 # Grasp 1 cm above a block's centre; carry it so that its bottom is 1 cm
 # above the block below (B: 3 + 2.5 + 1 + 1 cm above A's centre; C: 2.5 + 2
@@ -98,3 +100,35 @@ scenarios:
     backend:
       start:
         block_b: {position: [0.45, 0.27, 0.025], randomize: {lo: [0.0, 0.0, 0.0], hi: [0.0, 0.0, 0.0]}}
+
+# The paper's study (§4.3) on this task: `ilbert eval study` (docs/study.md).
+# The paper ran it on the trash task only, so there are no reference figures
+# (no `paper:` block) and no reactivity or extension scenario: the tower has
+# no disturbance or unseen-start scenario, so Figures 10 and 11 are not run.
+study:
+  profile: humanlike
+  demos_per_participant: 3
+  segmenter: {plugin: opencv_ml_window, params: {classifier: svm_poly3}}
+  # Users who can be wrong, as in the trash study.
+  teacher_params:
+    confusion_rate: [0, 0.3]
+    wrong_success_rate: [0, 0.3]
+    late_rate: [0, 0.5]
+    info_rate: [0, 0.5]
+    notice_rate: [0, 1]
+  actions: [move_to_b, grasp_b, carry_b_onto_a, release_b,
+            move_to_c, grasp_c, carry_c_onto_b, release_c]
+  # The fallback tree's demonstrator: the humanlike profile without its
+  # imperfections (docs/study.md).
+  fallback:
+    profile: humanlike
+    demo_params:
+      humanlike:
+        participant:
+          pause_rate: 0
+          hesitation_rate: 0
+          overshoot_rate: 0
+          regrasp_rate: 0
+          missed_grasp_rate: 0
+          start_above_first_target: false
+          marginal_opening: false
