@@ -16,15 +16,16 @@ entities:
   hand: [hand.wrist, hand.thumb, hand.index]
 
 features:
-  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.01}
+  # Every condition feature is also the study's classifier input (`use: both`).
+  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.01, use: both}
   - {name: "dis_hand_{object}", kind: distance, of: [hand.wrist, "{object}"],
-     roles: {object: [block, can, ball]}}
+     roles: {object: [block, can, ball]}, use: both}
   # Each object to its own place in the box: one skill's conditions read the
   # same over its bindings.
   - {name: "dis_xy_{object}_spot", kind: distance_xy, of: ["{object}", "{object}_spot"],
-     roles: {object: [block, can, ball]}}
+     roles: {object: [block, can, ball]}, use: both}
   - {name: "dis_z_{object}_spot", kind: distance_z, of: ["{object}", "{object}_spot"],
-     roles: {object: [block, can, ball]}}
+     roles: {object: [block, can, ball]}, use: both}
   - {name: block_in_box, kind: containment, of: [block, box], use: check}
   - {name: can_in_box, kind: containment, of: [can, box], use: check}
   - {name: ball_in_box, kind: containment, of: [ball, box], use: check}
@@ -61,6 +62,9 @@ stages:
       profile: any_order
       profiles:
         any_order: {sequence_choice: alternate}
+      # The humanlike cohort (the study's participants) in the same free
+      # order: each demonstration shows the next one.
+      humanlike: {participant: {sequence_choice: alternate}}
       sequences:
         - name: block_can_ball
           actions: ["reach(object=block)", "pick(object=block)", "place(object=block)", "drop(object=block)", "reach(object=can)", "pick(object=can)", "place(object=can)", "drop(object=can)", "reach(object=ball)", "pick(object=ball)", "place(object=ball)", "drop(object=ball)"]
@@ -119,3 +123,34 @@ scenarios:
     backend:
       start:
         ball: {position: [0.45, 0.62, 0.025], randomize: {lo: [0.0, 0.0, 0.0], hi: [0.0, 0.0, 0.0]}}
+
+# The paper's study (§4.3) on this task: `ilbert eval study` (docs/study.md).
+# The paper ran it on the trash task only, so there are no reference figures
+# (no `paper:` block) and no reactivity or extension scenario: the task has no
+# disturbance or unseen-start scenario, so Figures 10 and 11 are not run.
+study:
+  # In the task's free order (stages.demos.params.humanlike).
+  profile: humanlike
+  demos_per_participant: 3
+  segmenter: {plugin: opencv_ml_window, params: {classifier: svm_poly3}}
+  # Users who can be wrong, as in the trash study.
+  teacher_params:
+    confusion_rate: [0, 0.3]
+    wrong_success_rate: [0, 0.3]
+    late_rate: [0, 0.5]
+    info_rate: [0, 0.5]
+    notice_rate: [0, 1]
+  # The fallback tree's demonstrator: the humanlike profile without its
+  # imperfections (docs/study.md).
+  fallback:
+    profile: humanlike
+    demo_params:
+      humanlike:
+        participant:
+          pause_rate: 0
+          hesitation_rate: 0
+          overshoot_rate: 0
+          regrasp_rate: 0
+          missed_grasp_rate: 0
+          start_above_first_target: false
+          marginal_opening: false

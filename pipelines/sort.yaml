@@ -14,13 +14,14 @@ entities:
   hand: [hand.wrist, hand.thumb, hand.index]
 
 features:
-  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.01}
+  # Every condition feature is also the study's classifier input (`use: both`).
+  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.01, use: both}
   - {name: "dis_hand_{object}", kind: distance, of: [hand.wrist, "{object}"],
-     roles: {object: [cube, can]}}
+     roles: {object: [cube, can]}, use: both}
   - {name: "dis_xy_{object}_{bin}", kind: distance_xy, of: ["{object}", "{bin}"],
-     roles: {object: [cube, can], bin: [bin_a, bin_b]}}
+     roles: {object: [cube, can], bin: [bin_a, bin_b]}, use: both}
   - {name: "dis_z_{object}_{bin}", kind: distance_z, of: ["{object}", "{bin}"],
-     roles: {object: [cube, can], bin: [bin_a, bin_b]}}
+     roles: {object: [cube, can], bin: [bin_a, bin_b]}, use: both}
   - {name: cube_in_bin_a, kind: containment, of: [cube, bin_a], use: check}
   - {name: can_in_bin_b, kind: containment, of: [can, bin_b], use: check}
 
@@ -102,3 +103,38 @@ scenarios:
     backend:
       start:
         can: {position: [0.45, 0.60, 0.04], randomize: {lo: [0.0, 0.0, 0.0], hi: [0.0, 0.0, 0.0]}}
+
+# The paper's study (§4.3) on this task: `ilbert eval study` (docs/study.md).
+# The paper ran it on the trash task only, so there are no reference figures
+# (no `paper:` block) and no reactivity or extension scenario: the task has no
+# disturbance or unseen-start scenario, so Figures 10 and 11 are not run.
+study:
+  profile: humanlike
+  demos_per_participant: 3
+  segmenter: {plugin: opencv_ml_window, params: {classifier: svm_poly3}}
+  # Users who can be wrong, as in the trash study.
+  teacher_params:
+    confusion_rate: [0, 0.3]
+    wrong_success_rate: [0, 0.3]
+    late_rate: [0, 0.5]
+    info_rate: [0, 0.5]
+    notice_rate: [0, 1]
+  # The bindings the task shows (the others, e.g. the cube into bin B, are
+  # no part of it).
+  actions: ["reach(object=cube)", "pick(object=cube)", "place(object=cube,bin=bin_a)",
+            "drop(object=cube,bin=bin_a)", "reach(object=can)", "pick(object=can)",
+            "place(object=can,bin=bin_b)", "drop(object=can,bin=bin_b)"]
+  # The fallback tree's demonstrator: the humanlike profile without its
+  # imperfections (docs/study.md).
+  fallback:
+    profile: humanlike
+    demo_params:
+      humanlike:
+        participant:
+          pause_rate: 0
+          hesitation_rate: 0
+          overshoot_rate: 0
+          regrasp_rate: 0
+          missed_grasp_rate: 0
+          start_above_first_target: false
+          marginal_opening: false
