@@ -223,3 +223,51 @@ study:
           marginal_opening: false
   reactivity: {scenario: reactivity_drop, trials: 1}
   extension: {scenario: lid_on_can}
+  # The paper's figures (Mayr et al., §4.3), of its 20 participants, printed
+  # beside the measured ones (docs/study.md). Copied from the paper as data:
+  # a task the paper did not study has no such block.
+  paper:
+    participants: 20
+    # §4.3.2, Figure 7A.
+    figure7a:
+      segmentation_exact: 10     # correct action sequence in all three demonstrations
+      bt_classifier_labels: 10
+      bt_true_labels: 14         # from the manual labels
+      first_run_own_tree: 10
+      first_run_fallback: 10     # the other 10 ran the fallback tree, done
+      task_done: 20              # both runs, with the user's help
+    # §4.3.3, Table 4: changes per participant over the 9-10 learned trees.
+    changes: {first_pre: 4.67, first_post: 1.89, second_pre: 1.78, second_post: 0.11}
+    # Table 4's totals per action, each [first run, second run].
+    table4:
+      move_to_trash: {pre: [8, 6], post: [5, 0]}
+      grasp_trash: {pre: [7, 3], post: [7, 0]}
+      move_to_trashcan: {pre: [14, 2], post: [2, 1]}
+      release_trash: {pre: [12, 0], post: [5, 0]}
+      goal: {pre: [5, 5], post: [0, 0]}
+    # Table 1 (pre-study, 22 folds), by opencv_ml_window's classifier names.
+    table1:
+      logistic_regression: {acc_train: 0.824, acc_test: 0.800, f1_train: 0.802, f1_test: 0.795, precision: 0.771, recall: 0.871}
+      perceptron: {acc_train: 0.777, acc_test: 0.754, f1_train: 0.775, f1_test: 0.752, precision: 0.735, recall: 0.869}
+      linear_svm: {acc_train: 0.839, acc_test: 0.812, f1_train: 0.811, f1_test: 0.803, precision: 0.779, recall: 0.877}
+      svm_poly3: {acc_train: 0.913, acc_test: 0.849, f1_train: 0.894, f1_test: 0.856, precision: 0.843, recall: 0.897}
+      knn: {acc_train: 0.985, acc_test: 0.751, f1_train: 0.971, f1_test: 0.841, precision: 0.833, recall: 0.864}
+      decision_tree: {acc_train: 1.0, acc_test: 0.666, f1_train: 1.0, f1_test: 0.801, precision: 0.802, recall: 0.821}
+      random_forest: {acc_train: 1.0, acc_test: 0.725, f1_train: 1.0, f1_test: 0.853, precision: 0.856, recall: 0.867}
+      mlp: {acc_train: 0.951, acc_test: 0.797, f1_train: 0.937, f1_test: 0.853, precision: 0.845, recall: 0.883}
+    # Table 2 (§4.3.1): the extended cohort.
+    table2:
+      cohort: >-
+        42 demonstrations (20 of the task as Table 1 shows it, 22 from a start
+        state Table 1 never shows)
+      models:
+        logistic_regression: {acc_train: 0.837, acc_test: 0.813, f1_train: 0.820, f1_test: 0.808, precision: 0.785, recall: 0.882}
+        perceptron: {acc_train: 0.781, acc_test: 0.752, f1_train: 0.792, f1_test: 0.772, precision: 0.752, recall: 0.870}
+        linear_svm: {acc_train: 0.849, acc_test: 0.824, f1_train: 0.828, f1_test: 0.818, precision: 0.796, recall: 0.885}
+        svm_poly3: {acc_train: 0.916, acc_test: 0.853, f1_train: 0.900, f1_test: 0.863, precision: 0.850, recall: 0.901}
+        knn: {acc_train: 0.982, acc_test: 0.766, f1_train: 0.967, f1_test: 0.843, precision: 0.835, recall: 0.867}
+        decision_tree: {acc_train: 1.0, acc_test: 0.683, f1_train: 1.0, f1_test: 0.807, precision: 0.808, recall: 0.821}
+        random_forest: {acc_train: 1.0, acc_test: 0.759, f1_train: 1.0, f1_test: 0.860, precision: 0.861, recall: 0.875}
+        mlp: {acc_train: 0.952, acc_test: 0.813, f1_train: 0.941, f1_test: 0.863, precision: 0.856, recall: 0.887}
+    reactivity: one run shown (Figure 10), done
+    extension: one extension shown (Figure 11), done

@@ -353,6 +353,7 @@ OneStudy run_one_study(const StudyArgs& args, const PluginRegistry& reg, Session
   results.reactivity_scenario = spec.reactivity_scenario;
   results.reactivity_trials = spec.reactivity_scenario.empty() ? 0 : spec.reactivity_trials;
   results.extension_scenario = spec.extension_scenario;
+  results.reference = spec.reference;
   results.shard = shard;
   results.shards = shards;
   const int base_jobs = last - first, ext_jobs = ext_last - ext_first;
@@ -545,11 +546,38 @@ void register_merge(CLI::App& app, Options& opts, std::function<int()>& run) {
   });
 }
 
+void register_tasks(CLI::App& app, Options& opts, std::function<int()>& run) {
+  auto* cmd = eval_command(app)->add_subcommand(
+      "tasks", "One summary row per `eval study` output (a task each): docs/results.md's table");
+  struct Args {
+    std::vector<std::string> dirs;
+    std::string out;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("DIR", a->dirs, "Output folders of `eval study` runs, in the table's order")
+      ->required();
+  cmd->add_option("--out", a->out, "Markdown file to write")->required();
+  cmd->callback([&opts, &run, a] {
+    run = [&opts, a]() -> int {
+      std::vector<StudyResults> runs;
+      for (const auto& d : a->dirs) {
+        const fs::path file = fs::path(d) / "results.json";
+        runs.push_back(parse_study_results(read_text(file), file.string()));
+      }
+      write_file_atomic(a->out, study_tasks_markdown(runs));
+      emit(opts, {{"ok", true}, {"out", a->out}, {"studies", runs.size()}},
+           "eval tasks: " + std::to_string(runs.size()) + " studies -> " + a->out + "\n");
+      return kOk;
+    };
+  });
+}
+
 }  // namespace
 
 void register_eval_study(CLI::App& app, Options& opts, std::function<int()>& run) {
   register_study(app, opts, run);
   register_merge(app, opts, run);
+  register_tasks(app, opts, run);
 }
 
 }  // namespace ilbert::cli

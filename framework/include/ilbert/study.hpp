@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -27,6 +28,30 @@ namespace ilbert {
 /// The study's default robot_observation_noise: the humanlike profile's
 /// object jitter (plugins/tabletop_common/humanlike.yaml, tracking.object).
 inline constexpr double kDefaultRobotObservationNoise = 0.002;
+
+/// The paper's figures for the task (`study.paper`), printed beside the
+/// measured ones. Data of the pipeline, not of the code: only the task the
+/// paper studied has them, and a report prints a paper value only where one
+/// is given here. Counts are of `participants`.
+struct StudyReference {
+  int participants = 0;  // the paper's cohort; 0: no reference figures at all
+  /// Figure 7A's counts by step: segmentation_exact, bt_classifier_labels,
+  /// bt_true_labels, first_run_own_tree, first_run_fallback, task_done.
+  std::map<std::string, int> figure7a;
+  /// Table 4's changes per participant: first_pre, first_post, second_pre,
+  /// second_post.
+  std::map<std::string, double> changes;
+  /// Table 4's totals per action (or `goal`): {pre first, pre second, post
+  /// first, post second}.
+  std::map<std::string, std::vector<int>> table4;
+  /// Tables 1 and 2 per classifier: acc_train, acc_test, f1_train, f1_test,
+  /// precision, recall.
+  std::map<std::string, std::map<std::string, double>> table1, table2;
+  std::string table2_cohort;          // what the paper's Table 2 added
+  std::string reactivity, extension;  // what the paper shows of Figures 10 and 11
+  bool empty() const { return participants == 0; }
+  bool operator==(const StudyReference& o) const;
+};
 
 /// The pipeline's `study:` block (schemas/pipeline.schema.json, docs/results.md).
 struct StudySpec {
@@ -58,6 +83,7 @@ struct StudySpec {
   /// no mistake: the study's profile with its imperfection rates 0).
   std::string fallback_profile;
   YAML::Node fallback_demo_params;
+  StudyReference reference;  // `study.paper`; empty: the paper has no figures for the task
 };
 
 /// Reads and checks the `study:` block. Throws InputError naming the file and
@@ -137,6 +163,7 @@ struct StudyResults {
   std::vector<std::string> actions;     // the task's action set (built)
   double robot_observation_noise = -1;  // < 0: the backend's own
   std::string fallback;                 // the fallback's demonstrator, as one-line YAML
+  StudyReference reference;             // the paper's figures (`study.paper`), if any
   std::vector<std::string> models;
   int reactivity_trials = 0;
   int shard = 1, shards = 1;            // a merge's result is shard 1 of 1
@@ -215,6 +242,9 @@ std::string study_markdown(const StudyResults& results);
 /// `eval study --seeds`: every figure per seed, its mean and range, and the
 /// aims judged on the means (the studies of one pipeline, by seed).
 std::string study_seeds_markdown(const std::vector<StudyResults>& runs);
+/// `eval tasks`: one row per study (a task each), Figure 7A's counts and the
+/// second run's changes, for docs/results.md's per-task summary.
+std::string study_tasks_markdown(const std::vector<StudyResults>& runs);
 /// The plots: Figure 7A bars, Table 4 bars, Figure 10 (reactivity) bars.
 std::string figure7a_svg(const StudyResults& results);
 std::string table4_svg(const StudyResults& results);

@@ -105,55 +105,77 @@ const char* kPaper = "#bbbbbb";
 
 std::string figure7a_svg(const StudyResults& r) {
   const Figure7 f = figure7(r);
-  const double scale = paper::kMainParticipants > 0 && !r.rows.empty()
-                           ? r.rows.size() / static_cast<double>(paper::kMainParticipants)
-                           : 1.0;
+  const StudyReference& ref = r.reference;
   const double nan = std::nan("");
-  return bar_chart("Figure 7A: participants per pipeline step (paper scaled to " +
-                       std::to_string(r.rows.size()) + ")",
+  std::vector<Series> series = {
+      {"measured",
+       kMeasured,
+       {double(f.seg_argmax), double(f.seg_decoded), double(f.bt_classifier_built),
+        double(f.bt_true), double(f.first_own), double(f.first), double(f.second)}}};
+  // The paper's bars only where the study block has its figures.
+  if (!ref.empty()) {
+    const double scale = r.rows.empty() ? 1.0 : r.rows.size() / double(ref.participants);
+    auto bar = [&](const char* step) {
+      auto it = ref.figure7a.find(step);
+      return it == ref.figure7a.end() ? nan : it->second * scale;
+    };
+    series.push_back(
+        {"paper",
+         kPaper,
+         {bar("segmentation_exact"), nan, bar("bt_classifier_labels"), bar("bt_true_labels"),
+          bar("first_run_own_tree"), bar("task_done"), bar("task_done")}});
+  }
+  return bar_chart("Figure 7A: participants per pipeline step" +
+                       (ref.empty() ? std::string()
+                                    : " (paper scaled to " + std::to_string(r.rows.size()) + ")"),
                    "participants",
                    {"segmentation exact (per frame)", "segmentation exact (decoded)",
                     "BT (classifier labels)", "BT (true labels)", "done, first run (own tree)",
                     "done, first run (all)", "done, second run (all)"},
-                   {{"measured",
-                     kMeasured,
-                     {double(f.seg_argmax), double(f.seg_decoded), double(f.bt_classifier_built),
-                      double(f.bt_true), double(f.first_own), double(f.first), double(f.second)}},
-                    {"paper",
-                     kPaper,
-                     {paper::kSegmentationExact * scale, nan, paper::kBtClassifierLabels * scale,
-                      paper::kBtTrueLabels * scale, paper::kBtClassifierLabels * scale,
-                      paper::kTaskDoneWithUser * scale, paper::kTaskDoneWithUser * scale}}},
-                   static_cast<double>(r.rows.size()));
+                   series, static_cast<double>(r.rows.size()));
 }
 
 std::string table4_svg(const StudyResults& r) {
   const ChangeMeans m = change_means(r, true);
   const double nan = std::nan("");
+  std::vector<Series> series = {
+      {"measured",
+       kMeasured,
+       {m.pre[0], m.post[0], m.retries[0], m.pre[1], m.post[1], m.retries[1]}}};
+  if (!r.reference.changes.empty()) {
+    auto bar = [&](const char* key) { return paper_change(r.reference, key).value_or(nan); };
+    series.push_back(
+        {"paper",
+         kPaper,
+         {bar("first_pre"), bar("first_post"), nan, bar("second_pre"), bar("second_post"), nan}});
+  }
   return bar_chart("Table 4: changes per participant, every kind (own trees)",
                    "changes per participant",
                    {"pre, first run", "post, first run", "retries, first run", "pre, second run",
                     "post, second run", "retries, second run"},
-                   {{"measured",
-                     kMeasured,
-                     {m.pre[0], m.post[0], m.retries[0], m.pre[1], m.post[1], m.retries[1]}},
-                    {"paper",
-                     kPaper,
-                     {paper::kFirstRunPre, paper::kFirstRunPost, nan, paper::kSecondRunPre,
-                      paper::kSecondRunPost, nan}}});
+                   series);
 }
 
 std::string figure10_svg(const StudyResults& r) {
   const Trials re = reactivity(r), ext = extension(r);
   const double nan = std::nan("");
+  const StudyReference& ref = r.reference;
+  std::vector<Series> series = {
+      {"measured",
+       kMeasured,
+       {re.ran ? double(re.done) / re.ran : nan, ext.ran ? double(ext.done) / ext.ran : nan}}};
+  // The paper shows each as one run, done (its block's words): a bar of 1.
+  if (!ref.reactivity.empty() || !ref.extension.empty())
+    series.push_back({"paper (one shown run)",
+                      kPaper,
+                      {ref.reactivity.empty() ? nan : 1.0, ref.extension.empty() ? nan : 1.0}});
   return bar_chart(
       "Figure 10 / 11: success rate of the reactivity trials and the extension", "share done",
-      {"reactivity (" + r.reactivity_scenario + ")", "extension (" + r.extension_scenario + ")"},
-      {{"measured",
-        kMeasured,
-        {re.ran ? double(re.done) / re.ran : nan, ext.ran ? double(ext.done) / ext.ran : nan}},
-       {"paper (one shown run)", kPaper, {1.0, 1.0}}},
-      1.0);
+      {"reactivity (" +
+           (r.reactivity_scenario.empty() ? std::string("not run") : r.reactivity_scenario) + ")",
+       "extension (" +
+           (r.extension_scenario.empty() ? std::string("not run") : r.extension_scenario) + ")"},
+      series, 1.0);
 }
 
 }  // namespace ilbert

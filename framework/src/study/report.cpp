@@ -105,25 +105,34 @@ std::map<std::string, Aggregate> aggregate(const StudyResults& r, const std::str
   return out;
 }
 
+/// Tables 1 and 2; the paper's two columns only if `paper` (the block's
+/// table) has figures.
 std::string segmentation_table(const StudyResults& r, const std::string& cohort,
-                               const std::map<std::string, std::vector<double>>& paper) {
+                               const std::map<std::string, std::map<std::string, double>>& paper) {
   const auto agg = aggregate(r, cohort);
+  const bool with_paper = !paper.empty();
   std::ostringstream s;
   s << "| model | acc. train | acc. test | F1 train | F1 test | precision | recall | F1 test "
-       "decoded | decoder gain (F1) | exact seq. per frame (paper's) | exact seq. decoded | paper "
-       "acc. test | paper F1 test |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "decoded | decoder gain (F1) | exact seq. per frame (paper's) | exact seq. decoded |"
+    << (with_paper ? " paper acc. test | paper F1 test |" : "")
+    << "\n|---|---|---|---|---|---|---|---|---|---|---|" << (with_paper ? "---|---|" : "") << "\n";
   for (const auto& model : r.models) {
     auto it = agg.find(model);
     if (it == agg.end()) continue;
     const Aggregate& a = it->second;
     auto p = paper.find(model);
+    auto score = [&](const char* key) {
+      if (p == paper.end()) return std::string("-");
+      auto v = p->second.find(key);
+      return v == p->second.end() ? std::string("-") : f3(v->second);
+    };
     s << "| " << model << " | " << f3(a.train.accuracy) << " | " << f3(a.test.accuracy) << " | "
       << f3(a.train.f1) << " | " << f3(a.test.f1) << " | " << f3(a.test.precision) << " | "
       << f3(a.test.recall) << " | " << f3(a.decoded.f1) << " | "
       << fmt("%+.3f", a.decoded.f1 - a.test.f1) << " | " << a.exact_argmax << "/" << a.demos
-      << " | " << a.exact_decoded << "/" << a.demos << " | "
-      << (p == paper.end() ? "-" : f3(p->second[1])) << " | "
-      << (p == paper.end() ? "-" : f3(p->second[3])) << " |\n";
+      << " | " << a.exact_decoded << "/" << a.demos << " |";
+    if (with_paper) s << " " << score("acc_test") << " | " << score("f1_test") << " |";
+    s << "\n";
   }
   return s.str();
 }
@@ -137,48 +146,57 @@ std::string run_cell(const StudyRunResult& r) {
          std::to_string(r.post) + "/" + std::to_string(r.retries) + ")";
 }
 
-std::vector<std::string> table4_actions(const Table4& t) {
+std::vector<std::string> table4_actions(const Table4& t, const StudyReference& ref) {
   std::set<std::string> seen;
   for (int k = 0; k < 2; ++k) {
     for (const auto* c : {&t.pre[k], &t.post[k]})
       for (const auto& [action, f] : *c) seen.insert(action);
     for (const auto& [action, n] : t.retries[k]) seen.insert(action);
   }
-  for (const auto& [action, v] : paper::kTable4Pre) seen.insert(action);
+  for (const auto& [action, v] : ref.table4) seen.insert(action);
   return {seen.begin(), seen.end()};
 }
 
 void aims(std::ostringstream& s, const StudyResults& r, const Figure7& f, const ChangeMeans& own) {
   const int n = static_cast<int>(r.rows.size());
-  const int aim_true = scaled_aim(paper::kAimBtTrue, n);
-  const int aim_classifier = scaled_aim(paper::kAimBtClassifier, n);
-  const int aim_first = scaled_aim(paper::kAimFirstRunOwnTree, n);
+  const int aim_true = scaled_aim(study_aims::kBtTrue, n);
+  const int aim_classifier = scaled_aim(study_aims::kBtClassifier, n);
+  const int aim_first = scaled_aim(study_aims::kFirstRunOwnTree, n);
   const Trials re = reactivity(r), ext = extension(r);
-  const int aim_re = scaled_aim(paper::kAimReactivity, re.ran);
-  const int aim_ext = scaled_aim(paper::kAimExtension, ext.ran);
+  const int aim_re = scaled_aim(study_aims::kReactivity, re.ran);
+  const int aim_ext = scaled_aim(study_aims::kExtension, ext.ran);
   const double second = own.total(1);
+  const StudyReference& ref = r.reference;
+  // The paper's column only if the block has the paper's figures.
+  auto paper = [&](const std::string& v) {
+    return ref.empty() ? std::string() : (v.empty() ? std::string("-") : v) + " | ";
+  };
+  const auto paper_second = paper_changes(ref, "second_pre", "second_post");
   s << "## The project's aims\n\nOn the paper's protocol (below): *built* needs every action of "
        "the task's action set; each participant's own classifier tree runs; every change "
-       "counted.\n\n| aim | measured | aim | paper | met |\n|---|---|---|---|---|\n"
+       "counted.\n\n| aim | measured | aim | "
+    << (ref.empty() ? "" : "paper | ") << "met |\n|---|---|---|" << (ref.empty() ? "" : "---|")
+    << "---|\n"
     << "| BT built from true labels | " << of(f.bt_true, n) << " | >= " << of(aim_true, n) << " | "
-    << paper::kBtTrueLabels << "/20 | " << yes(f.bt_true >= aim_true) << " |\n"
+    << paper(paper_count(ref, "bt_true_labels")) << yes(f.bt_true >= aim_true) << " |\n"
     << "| BT built from classifier labels | " << of(f.bt_classifier_built, n)
-    << " | >= " << of(aim_classifier, n) << " | " << paper::kBtClassifierLabels << "/20 | "
+    << " | >= " << of(aim_classifier, n) << " | " << paper(paper_count(ref, "bt_classifier_labels"))
     << yes(f.bt_classifier_built >= aim_classifier) << " |\n"
     << "| task done in the first run with the participant's own tree | " << of(f.first_own, n)
-    << " | >= " << of(aim_first, n) << " | " << paper::kBtClassifierLabels << "/20 | "
+    << " | >= " << of(aim_first, n) << " | " << paper(paper_count(ref, "first_run_own_tree"))
     << yes(f.first_own >= aim_first) << " |\n"
     << "| second-run changes per participant, every kind (own trees) | "
-    << (own.n ? f2(second) : std::string("n/a")) << " | <= " << f2(paper::kAimSecondRunChanges)
-    << " | " << f2(paper::kSecondRunPre + paper::kSecondRunPost) << " | "
-    << yes(own.n && second <= paper::kAimSecondRunChanges) << " |\n";
+    << (own.n ? f2(second) : std::string("n/a")) << " | <= " << f2(study_aims::kSecondRunChanges)
+    << " | " << paper(paper_second ? f2(*paper_second) : "")
+    << yes(own.n && second <= study_aims::kSecondRunChanges) << " |\n";
   if (re.ran)
     s << "| reactivity (Figure 10 trials done) | " << of(re.done, re.ran)
-      << " | >= " << of(aim_re, re.ran) << " | 1 run shown | " << yes(re.done >= aim_re) << " |\n";
+      << " | >= " << of(aim_re, re.ran) << " | " << paper(ref.reactivity) << yes(re.done >= aim_re)
+      << " |\n";
   if (ext.ran)
     s << "| extension to the unseen start (Figure 11 done) | " << of(ext.done, ext.ran)
-      << " | >= " << of(aim_ext, ext.ran) << " | 1 run shown | " << yes(ext.done >= aim_ext)
-      << " |\n";
+      << " | >= " << of(aim_ext, ext.ran) << " | " << paper(ref.extension)
+      << yes(ext.done >= aim_ext) << " |\n";
   s << "\nBeside them, not the paper's criteria: BT built from classifier labels holding every "
        "*demonstrated* action (lenient) "
     << of(f.bt_classifier_lenient, n) << ", from true labels " << of(f.bt_true_lenient, n)
@@ -217,12 +235,25 @@ std::string study_markdown(const StudyResults& r) {
   const int n = static_cast<int>(r.rows.size());
   const Figure7 f = figure7(r);
   const ChangeMeans own = change_means(r, true), all = change_means(r, false);
+  const StudyReference& ref = r.reference;
+  const bool with_paper = !ref.empty();
+  // A paper cell (and its column) only if the block has the paper's figures.
+  auto paper = [&](const std::string& v) {
+    return with_paper ? " " + (v.empty() ? std::string("-") : v) + " |" : std::string();
+  };
+  auto blank = [&] { return std::string(with_paper ? " |" : ""); };  // no paper figure here
+  auto paper_f2 = [&](const std::optional<double>& v) { return paper(v ? f2(*v) : ""); };
   std::ostringstream s;
   s << "# The paper's study in simulation: " << r.task << "\n\n"
     << n << " simulated participants (seed " << r.seed << ", profile `" << r.profile
     << "`), classifier `" << r.classifier << "` trained leave-one-participant-out";
   if (!r.scenario.empty()) s << ", runs in scenario `" << r.scenario << "`";
-  s << ". The paper's values are of its 20 participants (§4.3).\n\n"
+  s << ".";
+  if (with_paper)
+    s << " The paper's values are of its " << ref.participants << " participants (§4.3).";
+  else
+    s << " The paper reports no figures for this task: no paper column.";
+  s << "\n\n"
     << "Written by `ilbert eval study " << r.pipeline << " --participants " << r.participants
     << " --seed " << r.seed;
   if (r.extended_participants > 0) s << " --extended " << r.extended_participants;
@@ -234,25 +265,27 @@ std::string study_markdown(const StudyResults& r) {
   protocol(s, r);
 
   s << "## Figure 7A: the pipeline per participant\n\n"
-    << "| step | measured | beside it | paper |\n|---|---|---|---|\n"
+    << "| step | measured | beside it |" << (with_paper ? " paper |" : "") << "\n|---|---|---|"
+    << (with_paper ? "---|" : "") << "\n"
     << "| segmentation exact (all demonstrations), per frame (the paper's) | "
-    << of(f.seg_argmax, n) << " | decoded: " << of(f.seg_decoded, n) << " | "
-    << paper::kSegmentationExact << "/20 |\n"
+    << of(f.seg_argmax, n) << " | decoded: " << of(f.seg_decoded, n) << " |"
+    << paper(paper_count(ref, "segmentation_exact")) << "\n"
     << "| BT built from classifier labels | " << of(f.bt_classifier_built, n)
     << " | lenient: " << of(f.bt_classifier_lenient, n)
-    << "; = the true labels' tree: " << of(f.bt_classifier_same, n) << " | "
-    << paper::kBtClassifierLabels << "/20 |\n"
+    << "; = the true labels' tree: " << of(f.bt_classifier_same, n) << " |"
+    << paper(paper_count(ref, "bt_classifier_labels")) << "\n"
     << "| BT built from true labels | " << of(f.bt_true, n)
-    << " | lenient: " << of(f.bt_true_lenient, n) << " | " << paper::kBtTrueLabels << "/20 |\n"
+    << " | lenient: " << of(f.bt_true_lenient, n) << " |"
+    << paper(paper_count(ref, "bt_true_labels")) << "\n"
     << "| task done in the first run, own tree | " << of(f.first_own, n) << " | of " << f.own
-    << " own trees | " << paper::kBtClassifierLabels << "/20 |\n"
+    << " own trees |" << paper(paper_count(ref, "first_run_own_tree")) << "\n"
     << "| task done in the first run, fallback tree | " << of(f.first_fallback, n) << " | of "
-    << f.fallback << " fallback runs | " << paper::kMainParticipants - paper::kBtClassifierLabels
-    << "/20 |\n"
-    << "| task done in the first run, every tree | " << of(f.first, n) << " | | "
-    << paper::kTaskDoneWithUser << "/20 |\n"
+    << f.fallback << " fallback runs |" << paper(paper_count(ref, "first_run_fallback")) << "\n"
+    << "| task done in the first run, every tree | " << of(f.first, n) << " | |"
+    << paper(paper_count(ref, "task_done")) << "\n"
     << "| task done after refinement (second run), every tree | " << of(f.second, n) << " | own "
-    << "trees: " << of(f.second_own, f.own) << " | " << paper::kTaskDoneWithUser << "/20 |\n\n";
+    << "trees: " << of(f.second_own, f.own) << " |" << paper(paper_count(ref, "task_done"))
+    << "\n\n";
 
   s << "Per participant (runs: done, and pre/post/retries changes of every kind; demos exact: "
        "per frame, decoded):\n\n"
@@ -277,7 +310,7 @@ std::string study_markdown(const StudyResults& r) {
     << "Per-frame scores (the paper's argmax) are means over the folds; beside them the "
        "segmenter's Viterbi decoder (*decoded*); exact seq.: held-out demonstrations whose "
        "action sequence is exactly right, per frame first, decoded beside.\n\n"
-    << segmentation_table(r, "base", paper::kTable1);
+    << segmentation_table(r, "base", ref.table1);
   if (r.extended_participants > 0) {
     // Demonstrations of each cohort, from the study's classifier's folds
     // (every model holds out the same demonstrations).
@@ -290,11 +323,12 @@ std::string study_markdown(const StudyResults& r) {
       << (r.extended_participants == 1 ? " more participant: " : " more participants: ")
       << extended_demos << " demonstrations (" << extended_demos - base_demos
       << " more than Table 1's " << base_demos << "), leave-one-participant-out over all " << total
-      << " (each fold trains on the other " << total - 1 << "). The paper's Table 2 added "
-      << paper::kTable2Cohort
-      << " to Table 1's data (§4.3.1); here the added demonstrations are drawn as the base "
-         "cohort's (the study's profile and start states).\n\n"
-      << segmentation_table(r, "extended", paper::kTable2);
+      << " (each fold trains on the other " << total - 1 << ").";
+    if (!ref.table2_cohort.empty())
+      s << " The paper's Table 2 added " << ref.table2_cohort << " to Table 1's data (§4.3.1).";
+    s << " Here the added demonstrations are drawn as the base cohort's (the study's profile and "
+         "start states).\n\n"
+      << segmentation_table(r, "extended", ref.table2);
   } else
     s << "\nTable 2 (extended cohort): not run (`eval study --extended N` runs it).\n";
 
@@ -304,21 +338,26 @@ std::string study_markdown(const StudyResults& r) {
     << " participants whose own tree ran (the paper excludes the fallback tree's, as here). "
        "Every change counts: pre and post sum the asked-for, followed and propagated range "
        "changes; retries change no range.\n\n"
-    << "| per participant | measured first | paper first | measured second | paper second |\n"
-    << "|---|---|---|---|---|\n"
-    << "| pre-conditions (every kind) | " << f2(own.pre[0]) << " | " << f2(paper::kFirstRunPre)
-    << " | " << f2(own.pre[1]) << " | " << f2(paper::kSecondRunPre) << " |\n"
-    << "| of which followed | " << f2(own.followed[0]) << " | | " << f2(own.followed[1]) << " | |\n"
-    << "| post-conditions (every kind) | " << f2(own.post[0]) << " | " << f2(paper::kFirstRunPost)
-    << " | " << f2(own.post[1]) << " | " << f2(paper::kSecondRunPost) << " |\n"
-    << "| of pre and post, propagated | " << f2(own.propagated[0]) << " | | "
-    << f2(own.propagated[1]) << " | |\n"
-    << "| retries | " << f2(own.retries[0]) << " | | " << f2(own.retries[1]) << " | |\n"
-    << "| every change | " << f2(own.total(0)) << " | "
-    << f2(paper::kFirstRunPre + paper::kFirstRunPost) << " | " << f2(own.total(1)) << " | "
-    << f2(paper::kSecondRunPre + paper::kSecondRunPost) << " |\n"
+    << "| per participant | measured first |" << (with_paper ? " paper first |" : "")
+    << " measured second |" << (with_paper ? " paper second |" : "") << "\n|---|---|"
+    << (with_paper ? "---|---|---|" : "---|") << "\n"
+    << "| pre-conditions (every kind) | " << f2(own.pre[0]) << " |"
+    << paper_f2(paper_change(ref, "first_pre")) << " " << f2(own.pre[1]) << " |"
+    << paper_f2(paper_change(ref, "second_pre")) << "\n"
+    << "| of which followed | " << f2(own.followed[0]) << " |" << blank() << " "
+    << f2(own.followed[1]) << " |" << blank() << "\n"
+    << "| post-conditions (every kind) | " << f2(own.post[0]) << " |"
+    << paper_f2(paper_change(ref, "first_post")) << " " << f2(own.post[1]) << " |"
+    << paper_f2(paper_change(ref, "second_post")) << "\n"
+    << "| of pre and post, propagated | " << f2(own.propagated[0]) << " |" << blank() << " "
+    << f2(own.propagated[1]) << " |" << blank() << "\n"
+    << "| retries | " << f2(own.retries[0]) << " |" << blank() << " " << f2(own.retries[1]) << " |"
+    << blank() << "\n"
+    << "| every change | " << f2(own.total(0)) << " |"
+    << paper_f2(paper_changes(ref, "first_pre", "first_post")) << " " << f2(own.total(1)) << " |"
+    << paper_f2(paper_changes(ref, "second_pre", "second_post")) << "\n"
     << "| all " << all.n << " who ran (fallback included): every change | " << f2(all.total(0))
-    << " | | " << f2(all.total(1)) << " | |\n\n";
+    << " |" << blank() << " " << f2(all.total(1)) << " |" << blank() << "\n\n";
   s << "| condition | action | feature | first: asked | followed | propagated | second: asked | "
        "followed | propagated |\n|---|---|---|---|---|---|---|---|---|\n";
   static const ChangeTable::Cells kNone;
@@ -350,22 +389,25 @@ std::string study_markdown(const StudyResults& r) {
   for (const auto& action : retried)
     s << "| retry | " << action << " | | " << retries_of(0, action) << " | | | "
       << retries_of(1, action) << " | | |\n";
-  s << "\nPer action, every kind, beside the paper's totals (first run / second run):\n\n"
-    << "| action | pre measured | pre paper | post measured | post paper | retries measured "
-       "|\n|---|---|---|---|---|---|\n";
-  for (const auto& action : table4_actions(t)) {
-    auto pp = paper::kTable4Pre.find(action);
-    auto pq = paper::kTable4Post.find(action);
-    auto pair = [](auto it, const auto& map) {
-      return it == map.end()
+  const bool table4_paper = !ref.table4.empty();
+  s << "\nPer action, every kind" << (table4_paper ? ", beside the paper's totals" : "")
+    << " (first run / second run):\n\n"
+    << "| action | pre measured |" << (table4_paper ? " pre paper |" : "") << " post measured |"
+    << (table4_paper ? " post paper |" : "") << " retries measured |\n|---|---|---|---|"
+    << (table4_paper ? "---|---|" : "") << "\n";
+  for (const auto& action : table4_actions(t, ref)) {
+    auto it = ref.table4.find(action);
+    auto pair = [&](int k) {
+      return it == ref.table4.end()
                  ? std::string("-")
-                 : std::to_string(it->second.first) + " / " + std::to_string(it->second.second);
+                 : std::to_string(it->second[k]) + " / " + std::to_string(it->second[k + 1]);
     };
     s << "| " << action << " | " << action_total(t.pre[0], action) << " / "
-      << action_total(t.pre[1], action) << " | " << pair(pp, paper::kTable4Pre) << " | "
-      << action_total(t.post[0], action) << " / " << action_total(t.post[1], action) << " | "
-      << pair(pq, paper::kTable4Post) << " | " << retries_of(0, action) << " / "
-      << retries_of(1, action) << " |\n";
+      << action_total(t.pre[1], action) << " |";
+    if (table4_paper) s << " " << pair(0) << " |";
+    s << " " << action_total(t.post[0], action) << " / " << action_total(t.post[1], action) << " |";
+    if (table4_paper) s << " " << pair(2) << " |";
+    s << " " << retries_of(0, action) << " / " << retries_of(1, action) << " |\n";
   }
 
   s << "\n## The simulated users\n\n"
@@ -399,7 +441,9 @@ std::string study_markdown(const StudyResults& r) {
     const Trials re = reactivity(r);
     s << "Scenario `" << r.reactivity_scenario << "`, " << r.reactivity_trials
       << " trial(s) per participant with the refined tree and no teacher: **" << of(re.done, re.ran)
-      << "** done. The paper shows one such run (Figure 10), done.\n";
+      << "** done.";
+    if (!ref.reactivity.empty()) s << " The paper: " << ref.reactivity << ".";
+    s << "\n";
   }
 
   s << "\n## Figure 11: the tree extended to an unseen start state\n\n";
@@ -411,8 +455,9 @@ std::string study_markdown(const StudyResults& r) {
       << "`: the refined tree run with the teacher, who demonstrates the missing actions: **"
       << of(ext.done, ext.ran) << "** done, " << ext.grown << " tree(s) extended, "
       << (ext.ran ? f2(static_cast<double>(ext.changes) / ext.ran) : std::string("n/a"))
-      << " changes of every kind per participant. The paper shows one extension (Figure 11), "
-         "done.\n";
+      << " changes of every kind per participant.";
+    if (!ref.extension.empty()) s << " The paper: " << ref.extension << ".";
+    s << "\n";
   }
   return s.str();
 }

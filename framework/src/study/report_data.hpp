@@ -4,10 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 
+#include "aims.hpp"
 #include "ilbert/study.hpp"
-#include "paper_figures.hpp"
 
 namespace ilbert::study_report {
 
@@ -114,9 +115,31 @@ inline Trials extension(const StudyResults& r) {
   return t;
 }
 
+/// The paper's figures (`study.paper`): a count of Figure 7A as "k/N", a
+/// change per participant; empty where the block gives none.
+inline std::string paper_count(const StudyReference& ref, const std::string& step) {
+  auto it = ref.figure7a.find(step);
+  if (it == ref.figure7a.end()) return "";
+  return std::to_string(it->second) + "/" + std::to_string(ref.participants);
+}
+
+inline std::optional<double> paper_change(const StudyReference& ref, const std::string& key) {
+  auto it = ref.changes.find(key);
+  if (it == ref.changes.end()) return std::nullopt;
+  return it->second;
+}
+
+/// The sum of the paper's changes `a` and `b` (both given), else none.
+inline std::optional<double> paper_changes(const StudyReference& ref, const std::string& a,
+                                           const std::string& b) {
+  const auto x = paper_change(ref, a), y = paper_change(ref, b);
+  if (!x || !y) return std::nullopt;
+  return *x + *y;
+}
+
 /// An aim of 20 participants scaled to `n`, rounded up.
 inline int scaled_aim(int aim, int n) {
-  return static_cast<int>(std::ceil(aim * n / static_cast<double>(paper::kMainParticipants)));
+  return static_cast<int>(std::ceil(aim * n / static_cast<double>(study_aims::kParticipants)));
 }
 
 }  // namespace ilbert::study_report

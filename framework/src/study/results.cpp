@@ -12,8 +12,9 @@ using nlohmann::json;
 
 namespace {
 
-constexpr int kResultsVersion = 3;  // 2: the users' error model and slips; 3: every change
-                                    // counted, the strict built, the robot's noise
+constexpr int kResultsVersion = 4;  // 2: the users' error model and slips; 3: every change
+                                    // counted, the strict built, the robot's noise; 4: the
+                                    // paper's figures from the study block
 
 json cells_json(const ChangeTable::Cells& c) {
   json j = json::object();
@@ -106,6 +107,35 @@ FrameScoreMeans scores_from(const json& j) {
           j.at("recall").get<double>()};
 }
 
+json reference_json(const StudyReference& r) {
+  json t4 = json::object();
+  for (const auto& [action, v] : r.table4) t4[action] = v;
+  return {{"participants", r.participants},
+          {"figure7a", r.figure7a},
+          {"changes", r.changes},
+          {"table4", t4},
+          {"table1", r.table1},
+          {"table2", r.table2},
+          {"table2_cohort", r.table2_cohort},
+          {"reactivity", r.reactivity},
+          {"extension", r.extension}};
+}
+
+StudyReference reference_from(const json& j) {
+  using Scores = std::map<std::string, std::map<std::string, double>>;
+  StudyReference r;
+  r.participants = j.at("participants").get<int>();
+  r.figure7a = j.at("figure7a").get<std::map<std::string, int>>();
+  r.changes = j.at("changes").get<std::map<std::string, double>>();
+  r.table4 = j.at("table4").get<std::map<std::string, std::vector<int>>>();
+  r.table1 = j.at("table1").get<Scores>();
+  r.table2 = j.at("table2").get<Scores>();
+  r.table2_cohort = j.at("table2_cohort").get<std::string>();
+  r.reactivity = j.at("reactivity").get<std::string>();
+  r.extension = j.at("extension").get<std::string>();
+  return r;
+}
+
 /// Everything but the rows, folds and shard: what shards of one study share.
 json config_json(const StudyResults& r) {
   return {{"pipeline", r.pipeline},
@@ -123,7 +153,8 @@ json config_json(const StudyResults& r) {
           {"scenario", r.scenario},
           {"reactivity_scenario", r.reactivity_scenario},
           {"reactivity_trials", r.reactivity_trials},
-          {"extension_scenario", r.extension_scenario}};
+          {"extension_scenario", r.extension_scenario},
+          {"paper", reference_json(r.reference)}};
 }
 
 int model_rank(const StudyResults& r, const std::string& model) {
@@ -215,6 +246,7 @@ StudyResults parse_study_results(const std::string& text, const std::string& fil
     r.reactivity_scenario = j.at("reactivity_scenario").get<std::string>();
     r.reactivity_trials = j.at("reactivity_trials").get<int>();
     r.extension_scenario = j.at("extension_scenario").get<std::string>();
+    r.reference = reference_from(j.at("paper"));
     r.shard = j.at("shard").get<int>();
     r.shards = j.at("shards").get<int>();
     for (const auto& p : j.at("participants_results")) {

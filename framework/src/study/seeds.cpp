@@ -105,26 +105,26 @@ std::string study_seeds_markdown(const std::vector<StudyResults>& runs) {
       }
     return 0.0;
   };
-  const double of20 = paper::kMainParticipants;
+  const double of20 = study_aims::kParticipants;
   struct Aim {
     std::string figure;
     int aim;  // of 20; < 0: a per-participant mean at most kAimSecondRunChanges
   };
   const std::vector<Aim> aims = {
-      {"BT built from true labels", paper::kAimBtTrue},
-      {"BT built from classifier labels", paper::kAimBtClassifier},
-      {"task done in the first run, own tree", paper::kAimFirstRunOwnTree},
+      {"BT built from true labels", study_aims::kBtTrue},
+      {"BT built from classifier labels", study_aims::kBtClassifier},
+      {"task done in the first run, own tree", study_aims::kFirstRunOwnTree},
       {"second-run changes per participant, every kind (own trees)", -1},
-      {"reactivity trials done", paper::kAimReactivity},
-      {"extension done", paper::kAimExtension}};
+      {"reactivity trials done", study_aims::kReactivity},
+      {"extension done", study_aims::kExtension}};
   s << "\nThe aims on the means over the seeds (shares scaled to 20):\n\n"
     << "| aim | mean | aim | met |\n|---|---|---|---|\n";
   for (const Aim& a : aims) {
     if (a.aim < 0) {
       const double m = mean_of(a.figure, false);
       s << "| " << a.figure << " | " << fmt("%.2f", m)
-        << " | <= " << fmt("%.2f", paper::kAimSecondRunChanges) << " | "
-        << (m <= paper::kAimSecondRunChanges ? "yes" : "no") << " |\n";
+        << " | <= " << fmt("%.2f", study_aims::kSecondRunChanges) << " | "
+        << (m <= study_aims::kSecondRunChanges ? "yes" : "no") << " |\n";
     } else {
       const double m = mean_of(a.figure, true) * of20;
       s << "| " << a.figure << " | " << fmt("%.1f", m) << "/20 | >= " << a.aim << "/20 | "

@@ -28,6 +28,43 @@ void check_study_models(const StudySpec& spec, const PluginRegistry& registry,
   }
 }
 
+namespace {
+
+/// `study.paper`; its keys and types are the schema's.
+StudyReference study_reference(const YAML::Node& n) {
+  StudyReference r;
+  r.participants = n["participants"].as<int>();
+  for (const auto& kv : n["figure7a"]) r.figure7a[kv.first.as<std::string>()] = kv.second.as<int>();
+  for (const auto& kv : n["changes"])
+    r.changes[kv.first.as<std::string>()] = kv.second.as<double>();
+  for (const auto& kv : n["table4"]) {
+    const auto pre = kv.second["pre"], post = kv.second["post"];
+    r.table4[kv.first.as<std::string>()] = {pre[0].as<int>(), pre[1].as<int>(), post[0].as<int>(),
+                                            post[1].as<int>()};
+  }
+  auto scores = [](const YAML::Node& t, std::map<std::string, std::map<std::string, double>>& out) {
+    for (const auto& model : t)
+      for (const auto& kv : model.second)
+        out[model.first.as<std::string>()][kv.first.as<std::string>()] = kv.second.as<double>();
+  };
+  scores(n["table1"], r.table1);
+  if (const auto t2 = n["table2"]) {
+    scores(t2["models"], r.table2);
+    if (t2["cohort"]) r.table2_cohort = t2["cohort"].as<std::string>();
+  }
+  if (n["reactivity"]) r.reactivity = n["reactivity"].as<std::string>();
+  if (n["extension"]) r.extension = n["extension"].as<std::string>();
+  return r;
+}
+
+}  // namespace
+
+bool StudyReference::operator==(const StudyReference& o) const {
+  return participants == o.participants && figure7a == o.figure7a && changes == o.changes &&
+         table4 == o.table4 && table1 == o.table1 && table2 == o.table2 &&
+         table2_cohort == o.table2_cohort && reactivity == o.reactivity && extension == o.extension;
+}
+
 StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
   const std::string file = p.file.string();
   const YAML::Node s = p.root ? p.root["study"] : YAML::Node();
@@ -151,6 +188,7 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
         demos->plugin, merge_yaml(own, spec.fallback_demo_params), file, "study.fallback");
     if (!problems.empty()) throw problems.front();
   }
+  if (const auto ref = s["paper"]) spec.reference = study_reference(ref);
   if (p.classifier_features().empty())
     throw InputError(location_of(s, file),
                      "study: the pipeline declares no classifier features (`use: classifier` or "
