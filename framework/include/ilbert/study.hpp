@@ -42,7 +42,7 @@ struct StudyReference {
   /// second_post.
   std::map<std::string, double> changes;
   /// Table 4's totals per action (or `goal`): {pre first, pre second, post
-  /// first, post second}.
+  /// first, post second}; -1 where the paper gives none.
   std::map<std::string, std::vector<int>> table4;
   /// Tables 1 and 2 per classifier: acc_train, acc_test, f1_train, f1_test,
   /// precision, recall.

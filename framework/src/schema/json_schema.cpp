@@ -389,7 +389,8 @@ std::vector<InputError> JsonSchema::validate(const YAML::Node& doc, const std::s
         d.rfind("Failed to validate against schema associated with property", 0) == 0 ||
         d.rfind("Failed to validate item #", 0) == 0 ||
         d.rfind("Failed to validate against child schema", 0) == 0 ||
-        d.rfind("Failed to validate against schema associated with additional", 0) == 0;
+        d.rfind("Failed to validate against schema associated with additional", 0) == 0 ||
+        d.rfind("Failed to validate against additional properties schema", 0) == 0;
     if (wrapper && errors.size() > 1) continue;
     Located at = follow(doc, errors[i].context);
     std::string key;

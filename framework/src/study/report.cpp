@@ -398,7 +398,7 @@ std::string study_markdown(const StudyResults& r) {
   for (const auto& action : table4_actions(t, ref)) {
     auto it = ref.table4.find(action);
     auto pair = [&](int k) {
-      return it == ref.table4.end()
+      return it == ref.table4.end() || it->second[k] < 0
                  ? std::string("-")
                  : std::to_string(it->second[k]) + " / " + std::to_string(it->second[k + 1]);
     };

@@ -38,9 +38,13 @@ StudyReference study_reference(const YAML::Node& n) {
   for (const auto& kv : n["changes"])
     r.changes[kv.first.as<std::string>()] = kv.second.as<double>();
   for (const auto& kv : n["table4"]) {
-    const auto pre = kv.second["pre"], post = kv.second["post"];
-    r.table4[kv.first.as<std::string>()] = {pre[0].as<int>(), pre[1].as<int>(), post[0].as<int>(),
-                                            post[1].as<int>()};
+    std::vector<int>& row = r.table4[kv.first.as<std::string>()];
+    row.assign(4, -1);  // -1: the paper gives no figure
+    int k = 0;
+    for (const char* side : {"pre", "post"}) {
+      if (const auto v = kv.second[side]) row[k] = v[0].as<int>(), row[k + 1] = v[1].as<int>();
+      k += 2;
+    }
   }
   auto scores = [](const YAML::Node& t, std::map<std::string, std::map<std::string, double>>& out) {
     for (const auto& model : t)

@@ -12,7 +12,8 @@ using namespace study_report;
 std::string study_tasks_markdown(const std::vector<StudyResults>& runs) {
   std::ostringstream s;
   s << "| task | participants | seed | classifier | BT built from classifier labels | BT built "
-       "from true labels | first run done, every tree | second run done, every tree | second-run changes per "
+       "from true labels | first run done, every tree | second run done, every tree | second-run "
+       "changes per "
        "participant (own trees) | reactivity | extension |\n"
     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   auto of = [](int k, int n) { return std::to_string(k) + "/" + std::to_string(n); };
