@@ -103,9 +103,14 @@ bench: build
 # Then the study's own figures (Figure 7A, Table 4, Figures 10-11: the
 # study's classifier only) over the seeds STUDY_SEEDS, each figure's mean and
 # range appended to docs/results.md (about 30 s per seed).
+# Last the per-task summary: one study of each other task with a study block
+# (STUDY_TASKS; STUDY_TASK_PARTICIPANTS each, seed 1, svm_poly3, no Table 2;
+# about 20 s per task), one row per task beside the trash study's seed 1.
 STUDY_MODELS ?=
 STUDY_EXTENDED ?= 14
 STUDY_SEEDS ?= 1..5
+STUDY_TASKS ?= tower sort clear_table
+STUDY_TASK_PARTICIPANTS ?= 20
 results: build
 	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --extended $(STUDY_EXTENDED) --seed 1 $(if $(STUDY_MODELS),--models $(STUDY_MODELS)) --out $(BUILD)/results --force
 	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --models svm_poly3 --seeds $(STUDY_SEEDS) --out $(BUILD)/results_seeds --force
@@ -113,6 +118,10 @@ results: build
 	printf '\n' >> docs/results.md
 	cat $(BUILD)/results_seeds/seeds.md >> docs/results.md
 	mkdir -p docs/results && cp $(BUILD)/results/*.svg docs/results/
+	for t in $(STUDY_TASKS); do $(BUILD)/bin/ilbert eval study pipelines/$$t.yaml --participants $(STUDY_TASK_PARTICIPANTS) --models svm_poly3 --seed 1 --out $(BUILD)/results_tasks/$$t --force || exit 1; done
+	$(BUILD)/bin/ilbert eval tasks $(BUILD)/results $(addprefix $(BUILD)/results_tasks/,$(STUDY_TASKS)) --out $(BUILD)/results_tasks/tasks.md
+	printf '\n' >> docs/results.md
+	cat $(BUILD)/results_tasks/tasks.md >> docs/results.md
 
 install: build
 	cmake --install $(BUILD) --prefix $(PREFIX)

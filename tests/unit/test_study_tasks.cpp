@@ -112,7 +112,8 @@ TEST_CASE("eval study on tower: tower-only tables and no paper column", "[study]
   const std::string tasks = slurp(dir / "tasks.md");
   CHECK(tasks == study_tasks_markdown({res}));
   CHECK(tasks.find("| task | participants | seed | classifier | BT built from classifier labels "
-                   "| BT built from true labels |") == 0);
+                   "| BT built from true labels |") != std::string::npos);
+  CHECK(tasks.rfind("## Every task: one study each\n", 0) == 0);
   CHECK(tasks.find("\n| tower | 3 | 1 | svm_poly3 | ") != std::string::npos);
   CHECK(tasks.find("| not run | not run |\n") != std::string::npos);
   // eval tasks' input errors: exit 2 naming the file.
@@ -150,7 +151,8 @@ TEST_CASE("eval study on trash: the paper's figures are the study block's", "[st
   CHECK(md.find("0.856 |") != std::string::npos);
 }
 
-TEST_CASE("eval study: the paper block's errors name their line and exit 2", "[study][cli][tasks]") {
+TEST_CASE("eval study: the paper block's errors name their line and exit 2",
+          "[study][cli][tasks]") {
   test::TempDir dir("study-paper-errors");
   struct Edit {
     std::string from, to, expected, at;  // `at`: the text on the line the error names
@@ -170,9 +172,9 @@ TEST_CASE("eval study: the paper block's errors name their line and exit 2", "[s
     const std::string file = "paper_edit_" + std::to_string(k) + ".yaml";
     const fs::path copy = edited_copy(dir.path(), "trash_disposal", file, e.from, e.to);
     const int line = line_of(slurp(copy), e.at);
-    const auto r = test::run_cli("eval study " + copy.string() +
-                                 " --participants 2 --models svm_poly3 --out " +
-                                 (dir / "out").string());
+    const auto r =
+        test::run_cli("eval study " + copy.string() +
+                      " --participants 2 --models svm_poly3 --out " + (dir / "out").string());
     INFO(r.err);
     CHECK(r.exit_code == 2);
     CHECK(r.err.find(file + ":" + std::to_string(line) + ":") != std::string::npos);

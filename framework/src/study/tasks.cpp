@@ -11,7 +11,13 @@ using namespace study_report;
 
 std::string study_tasks_markdown(const std::vector<StudyResults>& runs) {
   std::ostringstream s;
-  s << "| task | participants | seed | classifier | BT built from classifier labels | BT built "
+  s << "## Every task: one study each\n\n"
+    << "One `eval study` per task (`eval tasks`), on the paper's protocol: the participant's own "
+       "classifier tree runs (the fallback tree without one), *built* needs every action of the "
+       "task's action set, every change counted. First and second run done count every tree, "
+       "the own trees beside; the changes are per participant whose own tree ran. *not run*: "
+       "the task's study block names no such scenario.\n\n"
+    << "| task | participants | seed | classifier | BT built from classifier labels | BT built "
        "from true labels | first run done, every tree | second run done, every tree | second-run "
        "changes per "
        "participant (own trees) | reactivity | extension |\n"
