@@ -62,9 +62,6 @@ stages:
       profile: any_order
       profiles:
         any_order: {sequence_choice: alternate}
-      # The humanlike cohort (the study's participants) in the same free
-      # order: each demonstration shows the next one.
-      humanlike: {participant: {sequence_choice: alternate}}
       sequences:
         - name: block_can_ball
           actions: ["reach(object=block)", "pick(object=block)", "place(object=block)", "drop(object=block)", "reach(object=can)", "pick(object=can)", "place(object=can)", "drop(object=can)", "reach(object=ball)", "pick(object=ball)", "place(object=ball)", "drop(object=ball)"]
@@ -129,7 +126,10 @@ scenarios:
 # (no `paper:` block) and no reactivity or extension scenario: the task has no
 # disturbance or unseen-start scenario, so Figures 10 and 11 are not run.
 study:
-  # In the task's free order (stages.demos.params.humanlike).
+  # The humanlike cohort as it ships: its `sequence_choice: first` shows
+  # the first order (block, can, ball) in every demonstration; the task's
+  # free order is the careful profile's (any_order), not changed here so
+  # that `run --profile humanlike` stays as docs/tasks.md measured it.
   profile: humanlike
   demos_per_participant: 3
   segmenter: {plugin: opencv_ml_window, params: {classifier: svm_poly3}}
