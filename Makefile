@@ -97,17 +97,18 @@ bench: build
 # docs/results.md and docs/results/*.svg: the paper's study (§4.3) on 20
 # simulated participants, written by `ilbert eval study` (docs/study.md).
 # All eight classifiers of Tables 1 and 2 by default; STUDY_MODELS=a,b picks
-# some. Table 2 extends the cohort by STUDY_EXTENDED participants: 14 x 3
-# demonstrations are the 42 the paper's Table 2 added (§4.3.1); 0 skips it.
+# some. Table 2 extends the cohort by the study block's `extended:` groups
+# (trash: the paper's 20 demonstrations of the task and 22 with the lid on
+# the can, §4.3.1); STUDY_EXTENDED=0 skips it.
 # About 4 min on an idle 2-core machine (docs/performance.md).
 # Then the study's own figures (Figure 7A, Table 4, Figures 10-11: the
 # study's classifier only) over the seeds STUDY_SEEDS, each figure's mean and
 # range appended to docs/results.md (about 30 s per seed).
 STUDY_MODELS ?=
-STUDY_EXTENDED ?= 14
+STUDY_EXTENDED ?= 1
 STUDY_SEEDS ?= 1..5
 results: build
-	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --extended $(STUDY_EXTENDED) --seed 1 $(if $(STUDY_MODELS),--models $(STUDY_MODELS)) --out $(BUILD)/results --force
+	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 $(if $(filter 1,$(STUDY_EXTENDED)),--extended) --seed 1 $(if $(STUDY_MODELS),--models $(STUDY_MODELS)) --out $(BUILD)/results --force
 	$(BUILD)/bin/ilbert eval study pipelines/trash_disposal.yaml --participants 20 --models svm_poly3 --seeds $(STUDY_SEEDS) --out $(BUILD)/results_seeds --force
 	cat $(BUILD)/results/results.md > docs/results.md
 	printf '\n' >> docs/results.md

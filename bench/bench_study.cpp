@@ -1,9 +1,9 @@
 // `ilbert eval study` on the paper's 20 participants (issue 13): the whole
 // study with all eight classifiers in a child process, without Table 2
 // (/20/0, target: under 10 minutes on a 2-core machine) and as `make results`
-// runs it, with Table 2 on the cohort extended by 14 participants (/20/14,
-// target: under 15 minutes). `child_cpu_s` is the study's CPU time (user +
-// system), which a shared machine inflates less than the wall time.
+// runs it, with Table 2 on the cohort extended by the trash study block's 21
+// participants (20 + 22 demonstrations; /20/1, target: under 15 minutes). `child_cpu_s` is the
+// study's CPU time (user + system), which a shared machine inflates less than the wall time.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -25,9 +25,9 @@ void BM_EvalStudy(benchmark::State& state) {
   const auto out = std::filesystem::temp_directory_path() / "ilbert-bench-study";
   const std::string command = std::string(ILBERT_CLI) + " eval study " + ILBERT_SOURCE_DIR +
                               "/pipelines/trash_disposal.yaml --participants " +
-                              std::to_string(state.range(0)) + " --extended " +
-                              std::to_string(state.range(1)) + " --seed 1 --force --out " +
-                              out.string() + " > /dev/null 2>&1";
+                              std::to_string(state.range(0)) +
+                              (state.range(1) > 0 ? " --extended" : "") +
+                              " --seed 1 --force --out " + out.string() + " > /dev/null 2>&1";
   double cpu = 0;
   for (auto _ : state) {
     const double before = child_cpu_seconds();
@@ -49,7 +49,7 @@ void BM_EvalStudy(benchmark::State& state) {
 
 BENCHMARK(BM_EvalStudy)
     ->Args({20, 0})
-    ->Args({20, 14})
+    ->Args({20, 1})
     ->Iterations(1)
     ->UseRealTime()
     ->Unit(benchmark::kSecond);

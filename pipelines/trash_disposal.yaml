@@ -221,5 +221,25 @@ study:
           missed_grasp_rate: 0
           start_above_first_target: false
           marginal_opening: false
+  # Table 2 (§4.3.1, `eval study --extended`): the paper added 20
+  # demonstrations of the task without the lid and 22 with the lid on the can
+  # at the start, shown with the hand wide open from a fixed start. Each group
+  # has participant ids of its own (the demo source's prefix).
+  extended:
+    - description: the task without the lid, the hand wide open, from the fixed start
+      participants: 10
+      demos_per_participant: 2
+      demo_params:
+        participant_prefix: e
+        humanlike: {participant: {marginal_opening: false, start_above_first_target: false}}
+    - description: the lid on the can at the start, set aside first (a start state Table 1 never shows)
+      participants: 11
+      demos_per_participant: 2
+      demo_params:
+        participant_prefix: l
+        humanlike:
+          participant: {sequence_choice: other, marginal_opening: false, start_above_first_target: false}
+  # Figure 10 (§4.3.5): the trash taken out of the gripper while the refined
+  # tree carries it, from start states the tree handles undisturbed.
   reactivity: {scenario: reactivity_drop, trials: 1}
   extension: {scenario: lid_on_can}

@@ -252,7 +252,8 @@ std::string read_text(const fs::path& file) {
 
 struct StudyArgs {
   std::string pipeline, out, shard = "1/1", models, seeds;
-  int participants = 20, threads = 0, extended = 0;
+  int participants = 20, threads = 0;
+  bool extended = false;  // Table 2 on the cohort extended by study.extended
   std::uint64_t seed = 1;
   bool force = false;
 };
@@ -264,17 +265,23 @@ struct OneStudy {
   std::map<std::string, double> train_seconds;
 };
 
+/// The cohort seed of Table 2's group `g` (SplitMix64 of the study's seed
+/// and the group).
+std::uint64_t group_seed(std::uint64_t seed, std::size_t g) {
+  std::uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (g + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return (z ^ (z >> 31)) >> 2;  // a seed the CLI would accept too
+}
+
 /// One study of seed `seed` into `out` (its outputs written).
 OneStudy run_one_study(const StudyArgs& args, const PluginRegistry& reg, Session& session,
                        const Pipeline& pipeline, const StudySpec& spec, std::uint64_t seed,
                        const fs::path& out, Progress& progress, int shard, int shards) {
   const StudyArgs* a = &args;
   const PluginRegistry* registry = &reg;
-  const int extra = a->extended;
   OneStudy one;
   // The whole cohort, in every shard: each fold trains on the others.
-  // A participant's demonstrations depend on the seed and their index
-  // only, so the base cohort is the extended one's first participants.
   StudyJob job;
   // The robot observes with the study's tracking noise.
   const Pipeline run_pipeline = study_run_pipeline(session.pipeline(), spec);
@@ -285,26 +292,55 @@ OneStudy run_one_study(const StudyArgs& args, const PluginRegistry& reg, Session
   job.work = out / "work";
   DemoRequest req;
   req.out_dir = job.work / "cohort";
-  req.participants = a->participants + extra;
+  req.participants = a->participants;
   req.demos_per_participant = spec.demos_per_participant;
   req.seed = seed;
   req.profile = spec.profile;
   session.make_demos(req);
-  std::vector<LabelledDemo> all = load_labelled_demos(session, req.out_dir.string(), progress);
-  job.ids = participant_order(all);
+  job.base = load_labelled_demos(session, req.out_dir.string(), progress);
+  job.ids = participant_order(job.base);
   if (static_cast<int>(job.ids.size()) != req.participants)
     throw LogicError("eval study: the demo source wrote " + std::to_string(job.ids.size()) +
                      " participants, asked for " + std::to_string(req.participants));
-  const auto dirs = find_recordings(req.out_dir);
-  std::set<std::string> base_ids(job.ids.begin(), job.ids.begin() + a->participants);
-  std::vector<fs::path> base_dirs;
-  for (std::size_t k = 0; k < all.size(); ++k)
-    if (base_ids.count(all[k].series.participant)) {
-      job.base.push_back(all[k]);
-      base_dirs.push_back(dirs[k]);
+  job.recordings = find_recordings(req.out_dir);
+  // Table 2: the groups of study.extended after the base cohort, each
+  // demonstrated by its own demonstrators from a seed of its own (the same
+  // seed would redraw the base participants' styles).
+  int extra = 0;
+  if (a->extended) {
+    job.extended = job.base;
+    std::set<std::string> seen(job.ids.begin(), job.ids.end());
+    for (std::size_t g = 0; g < spec.extended.size(); ++g) {
+      const ExtendedGroup& group = spec.extended[g];
+      NoProgress quiet;
+      Session demonstrators(extended_pipeline(session.pipeline(), group), *registry, quiet);
+      DemoRequest more;
+      more.out_dir = job.work / ("cohort_extended_" + std::to_string(g + 1));
+      more.participants = group.participants;
+      more.demos_per_participant = group.demos_per_participant > 0 ? group.demos_per_participant
+                                                                   : spec.demos_per_participant;
+      more.seed = group_seed(seed, g);
+      more.profile = group.profile.empty() ? spec.profile : group.profile;
+      demonstrators.make_demos(more);
+      std::vector<LabelledDemo> demos =
+          load_labelled_demos(session, more.out_dir.string(), progress);
+      const std::vector<std::string> ids = participant_order(demos);
+      if (static_cast<int>(ids.size()) != group.participants)
+        throw LogicError("eval study: the demo source wrote " + std::to_string(ids.size()) +
+                         " participants for study.extended[" + std::to_string(g) + "], asked for " +
+                         std::to_string(group.participants));
+      for (const auto& id : ids)
+        if (!seen.insert(id).second)
+          throw InputError(group.where, "study.extended[" + std::to_string(g) +
+                                            "]: participant id '" + id +
+                                            "' is already one of the cohort's: give the group "
+                                            "ids of its own (the demo source's participant "
+                                            "prefix in demo_params)");
+      job.ids.insert(job.ids.end(), ids.begin(), ids.end());
+      for (auto& d : demos) job.extended.push_back(std::move(d));
+      extra += group.participants;
     }
-  job.recordings = base_dirs;
-  if (extra > 0) job.extended = all;
+  }
   Pipeline seg_pipeline = session.pipeline();
   // Not operator=: a YAML::Node assigned over another writes into the node
   // it shares with the task's pipeline.
@@ -313,6 +349,13 @@ OneStudy run_one_study(const StudyArgs& args, const PluginRegistry& reg, Session
   job.seg_pipeline = &seg_pipeline;
   job.base_data = fold_data(seg_pipeline, job.base);
   if (extra > 0) job.extended_data = fold_data(seg_pipeline, job.extended);
+  std::vector<std::string> results_groups;
+  for (const auto& g : a->extended ? spec.extended : std::vector<ExtendedGroup>{})
+    results_groups.push_back(std::to_string(g.participants) + " x " +
+                             std::to_string(g.demos_per_participant > 0
+                                                ? g.demos_per_participant
+                                                : spec.demos_per_participant) +
+                             ": " + g.description);
   job.classifier_decoded = !(spec.segmenter.params && spec.segmenter.params["decoder"] &&
                              spec.segmenter.params["decoder"].as<std::string>() == "argmax");
 
@@ -328,6 +371,7 @@ OneStudy run_one_study(const StudyArgs& args, const PluginRegistry& reg, Session
   results.seed = seed;
   results.participants = a->participants;
   results.extended_participants = extra;
+  results.extended_groups = results_groups;
   results.profile = spec.profile;
   {
     YAML::Node flow = YAML::Clone(spec.teacher_params);
@@ -425,10 +469,10 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
                   "figure's mean and range over them")
       ->excludes(seed_opt);
   cmd->add_option("--shard", a->shard, "Run participant range K of N (K/N); merge with eval merge");
-  cmd->add_option("--extended", a->extended,
-                  "Also Table 2: leave-one-participant-out on the cohort extended by N "
-                  "participants (the paper's Table 2 added 42 demonstrations: 14 x 3)")
-      ->check(CLI::Range(0, 10000));
+  cmd->add_flag("--extended", a->extended,
+                "Also Table 2: leave-one-participant-out on the cohort extended by the "
+                "participants of the study block's `extended:` groups (trash: the paper's 20 "
+                "demonstrations of the task and 22 with the lid on the can)");
   cmd->add_option("--models", a->models,
                   "Comma-separated classifiers of Tables 1-2 (default: study.models, else the "
                   "paper's eight); the study's classifier is always one");
@@ -460,6 +504,17 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
         NoProgress quiet;
         Session fallback(fallback_pipeline(pipeline, spec), *registry, quiet);
         (void)fallback.demo_source();
+      }
+      if (a->extended) {
+        if (spec.extended.empty())
+          throw InputError(SourceLocation{pipeline.file.string()},
+                           "--extended: the study block has no `extended:` groups (Table 2's "
+                           "added participants; docs/study.md)");
+        for (const auto& g : spec.extended) {
+          NoProgress quiet;
+          Session demonstrators(extended_pipeline(pipeline, g), *registry, quiet);
+          (void)demonstrators.demo_source();
+        }
       }
       std::pair<std::uint64_t, std::uint64_t> seeds{a->seed, a->seed};
       if (!a->seeds.empty()) {
@@ -499,7 +554,7 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
                        {"threads", last.threads},
                        {"seconds", seconds},
                        {"train_seconds", train_seconds}};
-      const int extra = a->extended;
+      const int extra = last.results.extended_participants;
       std::ostringstream h;
       h << "eval study: participants " << last.first + 1 << "-" << last.last << " of "
         << a->participants

@@ -3,6 +3,7 @@
 #include "tabletop_common/sim_backend.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "ilbert/schema.hpp"
 
@@ -208,6 +209,7 @@ void SimTabletop::reset(std::uint64_t seed) {
   active_index_ = -1;
   time_ = 0.0;
   std::fill(fired_.begin(), fired_.end(), 0);
+  happened_.clear();
   std::fill(last_status_.begin(), last_status_.end(), Status::Idle);
   std::fill(started_at_.begin(), started_at_.end(), std::nan(""));
   rehearsing_ = false;
@@ -233,6 +235,7 @@ bool SimTabletop::reset_to(const PoseFrame& objects) {
   time_ = 0.0;
   // A rehearsal replays the person's start: no scripted disturbance.
   std::fill(fired_.begin(), fired_.end(), 1);
+  happened_.clear();
   std::fill(last_status_.begin(), last_status_.end(), Status::Idle);
   std::fill(started_at_.begin(), started_at_.end(), std::nan(""));
   rehearsing_ = true;
@@ -321,19 +324,32 @@ void SimTabletop::fire_due_disturbances() {
 
 void SimTabletop::apply(const Disturbance& d) {
   Scene& s = *scene_;
+  const auto& objects = model_->objects();
+  std::string what;  // for disturbances(); empty = it changed nothing
   switch (d.kind) {
     case Disturbance::Kind::TakeGrasped:
-      if (s.held() >= 0) s.take_held(d.to ? *d.to : s.start_position(s.held()));
+      if (s.held() >= 0) {
+        what = "take_grasped " + objects[s.held()].name;
+        s.take_held(d.to ? *d.to : s.start_position(s.held()));
+      }
       break;
     case Disturbance::Kind::DropGrasped:
+      if (s.held() >= 0) what = "drop_grasped " + objects[s.held()].name;
       s.drop_held();
       break;
     case Disturbance::Kind::Move:
+      what = "move " + objects[d.entity].name;
       s.place(d.entity, d.to ? *d.to : s.start_position(d.entity));
       break;
     case Disturbance::Kind::PlaceOn:
+      what = "place_on " + objects[d.entity].name + " " + objects[d.support].name;
       s.place_on(d.entity, d.support, d.drop_height);
       break;
+  }
+  if (!what.empty()) {
+    char at[32];
+    std::snprintf(at, sizeof at, " at %.2f s", time_);
+    happened_.push_back(what + (d.during.empty() ? "" : " during " + d.during) + at);
   }
   // A disturbance at the start is part of the start state: let it settle.
   if (time_ == 0.0)

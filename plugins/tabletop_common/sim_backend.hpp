@@ -63,6 +63,7 @@ class SimTabletop : public Backend {
   /// with A an object or `hand` (sim_facts.cpp): what a person at the table
   /// sees, from poses and shapes only; no primitive goal enters.
   std::vector<std::string> facts() const override;
+  std::vector<std::string> disturbances() const override { return happened_; }
 
   const Scene& scene() const { return *scene_; }
   Scene& scene() { return *scene_; }
@@ -85,6 +86,7 @@ class SimTabletop : public Backend {
   bool rehearsing_ = false;  // reset_to: a planning copy, exact observations
   std::vector<Disturbance> disturbances_;
   std::vector<char> fired_;
+  std::vector<std::string> happened_;  // disturbances() since the last reset
 
   std::vector<PrimitiveSpec> primitives_;
   std::vector<Status> last_status_;

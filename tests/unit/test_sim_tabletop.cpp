@@ -208,8 +208,12 @@ TEST_CASE("take_grasped during Move-to-Trashcan: trash back at its start, grippe
   REQUIRE(rig.sim.start(carry) == Status::Running);
   for (int k = 0; k < 11; ++k) rig.sim.step(kDt);
   CHECK(rig.sim.scene().held() == rig.object("trash"));  // fires at 0.4 s: tick 12
+  CHECK(rig.sim.disturbances().empty());
   rig.sim.step(kDt);
   CHECK(rig.sim.scene().held() == -1);
+  // What evaluations read to tell a trial that met its disturbance (Figure 10).
+  REQUIRE(rig.sim.disturbances().size() == 1);
+  CHECK(rig.sim.disturbances()[0].rfind("take_grasped trash during move_to_trashcan at ", 0) == 0);
   CHECK((rig.position("trash") - start).norm() < 0.001);
   CHECK(rig.sim.scene().gap() == Approx(rig.model->gripper().stroke));
   // The backend keeps moving until the tree halts it; the tree then re-runs
@@ -220,6 +224,19 @@ TEST_CASE("take_grasped during Move-to-Trashcan: trash back at its start, grippe
   REQUIRE(rig.run("move_to_trashcan").first == Status::Success);
   REQUIRE(rig.run("release_trash").first == Status::Success);
   CHECK(rig.trash_in_can());
+  CHECK(rig.sim.disturbances().size() == 1);  // fired once
+  rig.sim.reset(6);
+  CHECK(rig.sim.disturbances().empty());
+}
+
+TEST_CASE("a take of the held object with nothing held is no disturbance", "[sim][reactivity]") {
+  Rig rig("{disturbances: [{kind: take_grasped, during: move_to_trashcan, after_s: 0.0}]}");
+  rig.sim.reset(6);
+  // Carry without a grasp: the disturbance comes due and finds nothing held.
+  const int carry = rig.action("move_to_trashcan");
+  REQUIRE(rig.sim.start(carry) == Status::Running);
+  for (int k = 0; k < 5; ++k) rig.sim.step(kDt);
+  CHECK(rig.sim.disturbances().empty());
 }
 
 TEST_CASE("observation noise is seeded and unknown names are missing", "[sim]") {

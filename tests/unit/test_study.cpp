@@ -25,15 +25,37 @@ std::string slurp(const fs::path& file) {
   return s.str();
 }
 
-// Three participants and one more for Table 2; two of the eight classifiers
-// (the study's and the fastest) keep the test short.
-const std::string kSmall = " --participants 3 --extended 1 --seed 5 --models decision_tree";
+// Three participants and Table 2; two of the eight classifiers (the study's
+// and the fastest) keep the test short.
+const std::string kSmall = " --participants 3 --extended --seed 5 --models decision_tree";
+
+/// The trash pipeline with Table 2's two groups cut to one participant with
+/// one demonstration each (the lid group keeps its start), once per process.
+std::string small_pipeline() {
+  static test::TempDir dir("study-pipeline");
+  static const std::string path = [] {
+    std::string yaml = test::read_text(trash_pipeline());
+    const auto replace = [&](const std::string& what, const std::string& with) {
+      const auto at = yaml.find(what);
+      REQUIRE(at != std::string::npos);
+      yaml.replace(at, what.size(), with);
+    };
+    replace("world: worlds/", "world: " + (test::source_dir() / "pipelines/worlds").string() + "/");
+    for (const char* n : {"10", "11"})
+      replace(std::string("      participants: ") + n + "\n      demos_per_participant: 2",
+              "      participants: 1\n      demos_per_participant: 1");
+    const fs::path file = dir / "trash_disposal.yaml";
+    test::write_text(file, yaml);
+    return file.string();
+  }();
+  return path;
+}
 
 /// The full run, once per test binary run.
 const fs::path& full_run() {
   static test::TempDir dir("study-full");
   static const bool made = [] {
-    const auto r = test::run_cli("--json eval study " + trash_pipeline() + kSmall + " --out " +
+    const auto r = test::run_cli("--json eval study " + small_pipeline() + kSmall + " --out " +
                                  (dir / "full").string());
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
@@ -51,8 +73,12 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
   const StudyResults r = parse_study_results(slurp(out / "results.json"), "results.json");
   REQUIRE(r.rows.size() == 3);
   CHECK(r.models == std::vector<std::string>{"decision_tree", "svm_poly3"});
-  // Table 1: 2 models x 3 folds; Table 2: 2 models x 4 folds.
-  CHECK(r.folds.size() == 2 * 3 + 2 * 4);
+  // Table 1: 2 models x 3 folds; Table 2: 2 models x 5 folds (a participant
+  // of each of study.extended's groups).
+  CHECK(r.folds.size() == 2 * 3 + 2 * 5);
+  CHECK(r.extended_participants == 2);
+  REQUIRE(r.extended_groups.size() == 2);
+  CHECK(r.extended_groups[1].rfind("1 x 1: the lid on the can at the start", 0) == 0);
   int bt_true = 0, bt_classifier = 0, bt_classifier_built = 0;
   for (const auto& p : r.rows) {
     INFO(p.id << " " << p.bt_true_reason << " / " << p.bt_classifier_reason);
@@ -88,7 +114,7 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
   for (const auto& f : r.folds) {
     CHECK(f.test.f1 > 0.3);
     CHECK(f.test.f1 <= 1.0);
-    CHECK(f.demos == 3);
+    CHECK(f.demos == (f.participant < 3 ? 3 : 1));
   }
   const std::string md = slurp(out / "results.md");
   for (const char* section :
@@ -101,9 +127,10 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
   CHECK(md.find("| BT built from classifier labels | " + std::to_string(bt_classifier_built) +
                 "/3 | >= 3/3 | 10/20 |") != std::string::npos);
   // Table 2 says what its cohort is: the base one and the --extended participants.
-  CHECK(md.find("## Table 2: extended cohort (4 participants)\n\nThe base cohort and 1 more "
-                "participant: 12 demonstrations (3 more than Table 1's 9), "
-                "leave-one-participant-out over all 4") != std::string::npos);
+  CHECK(md.find("## Table 2: extended cohort (5 participants)\n\nThe base cohort and 2 more "
+                "participants: 11 demonstrations (2 more than Table 1's 9), "
+                "leave-one-participant-out over all 5") != std::string::npos);
+  CHECK(md.find("- 1 x 1: the lid on the can at the start") != std::string::npos);
   CHECK(md.find("Table 2 (extended cohort): not run") == std::string::npos);
   CHECK(md.find("the classifier's tree = the true labels' tree " + std::to_string(bt_classifier) +
                 "/3") != std::string::npos);
@@ -138,7 +165,7 @@ TEST_CASE("eval study: shards 1/2 and 2/2 merge into the full run, byte for byte
   test::TempDir dir("study-shards");
   for (const char* shard : {"1/2", "2/2"}) {
     const auto r =
-        test::run_cli("--json eval study " + trash_pipeline() + kSmall + " --shard " + shard +
+        test::run_cli("--json eval study " + small_pipeline() + kSmall + " --shard " + shard +
                       " --threads 1 --out " + (dir / (std::string("shard") + shard[0])).string());
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
@@ -251,7 +278,10 @@ TEST_CASE("eval study: input errors exit 2 with the place", "[study][cli]") {
       {"\n  actions: [move_to_trash,", "\n  actions: [fly_away, move_to_trash,",
        "study.actions: 'fly_away' is not an action"},
       {"          pause_rate: 0\n", "          pause_rate: 0\n          wings: 2\n", "wings"},
-      {"robot_observation_noise: 0.002", "robot_observation_noise: -1", "robot_observation_noise"}};
+      {"robot_observation_noise: 0.002", "robot_observation_noise: -1", "robot_observation_noise"},
+      {"      participants: 10\n", "      participants: 10\n      colour: blue\n", "colour"},
+      {"        participant_prefix: e\n", "        participant_prefix: e\n        wings: 3\n",
+       "study.extended[0]"}};
   for (std::size_t k = 0; k < edits.size(); ++k) {
     const Edit& e = edits[k];
     std::string edited = text;
@@ -268,6 +298,37 @@ TEST_CASE("eval study: input errors exit 2 with the place", "[study][cli]") {
     CHECK(r.exit_code == 2);
     CHECK(r.err.find(copy.filename().string() + ":") != std::string::npos);
     CHECK(r.err.find(e.expected) != std::string::npos);
+  }
+  // Table 2's groups need participant ids apart from the base cohort's.
+  {
+    std::string edited = text;
+    const std::string from = "participant_prefix: e\n";
+    REQUIRE(edited.find(from) != std::string::npos);
+    edited.replace(edited.find(from), from.size(), "participant_prefix: p\n");
+    const fs::path copy = dir / "pipelines" / "study_same_ids.yaml";
+    std::ofstream(copy) << edited;
+    r = test::run_cli("eval study " + copy.string() +
+                      " --participants 2 --extended --models svm_poly3 --out " +
+                      (dir / "e").string());
+    INFO(r.err);
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find("study_same_ids.yaml:") != std::string::npos);
+    CHECK(r.err.find("participant id 'p01' is already one of the cohort's") != std::string::npos);
+  }
+  // --extended needs the block's groups.
+  {
+    std::string edited = text;
+    const auto at = edited.find("  extended:\n");
+    REQUIRE(at != std::string::npos);
+    edited.erase(at, edited.find("  # Figure 10") - at);
+    const fs::path copy = dir / "pipelines" / "study_no_groups.yaml";
+    std::ofstream(copy) << edited;
+    r = test::run_cli("eval study " + copy.string() +
+                      " --participants 2 --extended --models svm_poly3 --out " +
+                      (dir / "f").string());
+    INFO(r.err);
+    CHECK(r.exit_code == 2);
+    CHECK(r.err.find("--extended: the study block has no `extended:` groups") != std::string::npos);
   }
 }
 

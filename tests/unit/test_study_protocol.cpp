@@ -3,8 +3,10 @@
 // not built; the fallback is learned from a person, not from the robot's
 // primitives; every change of a run is counted (propagated ones and retries
 // included); the robot observes with the study's tracking noise.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <set>
 
 #include "ilbert/study.hpp"
 #include "support/test_util.hpp"
@@ -279,4 +281,116 @@ TEST_CASE("the study's robot observes with tracking noise; the block's errors na
   const double d = (a.poses[0].position - b.poses[0].position).norm();
   CHECK(d > 0);
   CHECK(d < 0.05);
+}
+
+TEST_CASE("Figure 10's trials start where the refined tree does the task and meet the disturbance",
+          "[study][reactivity]") {
+  test::TrashSession rig;
+  test::TempDir dir("reactivity");
+  StudySpec spec = study_spec(rig.session.pipeline(), *rig.registry);
+  REQUIRE(spec.reactivity_scenario == "reactivity_drop");
+  spec.extension_scenario.clear();  // not measured here
+  spec.reactivity_trials = 2;
+  const LearnedModel m = rig.learn(dir / "recordings", 1);
+  ParticipantResult out;
+  run_participant(rig.session, spec, m, dir / "p", 7, out);
+  REQUIRE(out.reactivity.size() == 2);
+  const LearnedModel refined =
+      ModelStore::open(dir / "p" / "model", rig.session.pipeline()).model();
+  std::set<std::uint64_t> starts;
+  for (const auto& t : out.reactivity) {
+    INFO("start " << t.start_seed << ", " << t.draws << " drawn");
+    REQUIRE(t.handled);
+    CHECK(t.draws >= 1);
+    CHECK(t.draws <= kReactivityDraws);
+    starts.insert(t.start_seed);
+    // The start it ran from is one the refined tree does the task from ...
+    ExecuteOptions plain;
+    plain.seed = t.start_seed;
+    const ExecutionReport undisturbed = rig.session.execute(refined, plain);
+    CHECK(undisturbed.success);
+    CHECK(undisturbed.disturbances.empty());
+    // ... and the trash is taken out of the gripper while it carries.
+    ExecuteOptions eo;
+    eo.scenario = spec.reactivity_scenario;
+    eo.seed = t.start_seed;
+    const ExecutionReport disturbed = rig.session.execute(refined, eo);
+    REQUIRE(disturbed.disturbances.size() == 1);
+    CHECK(disturbed.disturbances[0].find("during move_to_trashcan") != std::string::npos);
+    CHECK(t.reached);
+    CHECK(t.done == disturbed.success);
+    if (t.done)  // the tree went back for the trash
+      CHECK(std::count(disturbed.actions_started.begin(), disturbed.actions_started.end(),
+                       "move_to_trash") >= 2);
+  }
+  CHECK(starts.size() == 2);  // each trial its own start
+}
+
+TEST_CASE("Figure 10 counts done among the trials that reached the disturbance", "[study]") {
+  StudyResults r;
+  r.task = "t";
+  r.participants = 3;
+  r.reactivity_scenario = "drop";
+  r.reactivity_trials = 1;
+  r.classifier = "svm_poly3";
+  r.models = {"svm_poly3"};
+  for (int k = 0; k < 3; ++k) {
+    ParticipantResult p;
+    p.index = k;
+    p.id = "p0" + std::to_string(k + 1);
+    ReactivityTrial t;
+    t.draws = k == 2 ? kReactivityDraws : 1;
+    t.handled = k < 2;   // p03: no start the tree handles
+    t.reached = k == 0;  // p02: the disturbance never happened
+    t.done = k < 2;      // p02 done, but not a reaction to anything
+    p.reactivity.push_back(t);
+    r.rows.push_back(p);
+  }
+  const std::string md = study_markdown(r);
+  INFO(md);
+  CHECK(md.find("such a start for 2/3 trials, the disturbance reached in 1/3, **1/1** of those "
+                "done") != std::string::npos);
+  CHECK(md.find("| p02 |") != std::string::npos);
+  CHECK(md.find("not reached") != std::string::npos);
+  CHECK(md.find("no start handled") != std::string::npos);
+}
+
+TEST_CASE("Table 2 adds the paper's 20 demonstrations of the task and 22 with the lid on the can",
+          "[study]") {
+  test::TrashSession rig;
+  test::TempDir dir("table2");
+  const StudySpec spec = study_spec(rig.session.pipeline(), *rig.registry);
+  REQUIRE(spec.extended.size() == 2);
+  std::vector<int> demos;
+  for (const auto& g : spec.extended) demos.push_back(g.participants * g.demos_per_participant);
+  CHECK(demos == std::vector<int>{20, 22});  // §4.3.1
+  for (std::size_t g = 0; g < spec.extended.size(); ++g) {
+    NoProgress quiet;
+    Session people(extended_pipeline(rig.session.pipeline(), spec.extended[g]), *rig.registry,
+                   quiet);
+    DemoRequest req;
+    req.out_dir = dir / ("group" + std::to_string(g));
+    req.participants = 1;
+    req.demos_per_participant = 2;
+    req.seed = 3;
+    req.profile = spec.profile;
+    const auto shown = people.prepare_all(people.make_demos(req));
+    REQUIRE(shown.size() == 2);
+    for (const auto& d : shown) {
+      INFO("group " << g << ": " << d.id);
+      std::vector<std::string> seq;
+      for (const auto& s : d.segments) seq.push_back(s.action);
+      // The demonstrator shows the extra actions from the unseen start.
+      const bool lid = std::find(seq.begin(), seq.end(), "move_to_lid") != seq.end();
+      CHECK(lid == (g == 1));
+      CHECK(seq.back() == "release_trash");
+      // Participant ids of the group's own, apart from the base cohort's p01...
+      CHECK(d.id.rfind(g == 0 ? "e" : "l", 0) == 0);
+      // The lid group starts with the lid on the can: the lid close above it.
+      const int f = d.features.index("dis_xy_trashcan_lid");
+      REQUIRE(f >= 0);
+      if (g == 1) CHECK(d.features.values(0, f) < 0.05);
+      if (g == 0) CHECK(d.features.values(0, f) > 0.05);
+    }
+  }
 }

@@ -59,6 +59,14 @@ class Backend : public Plugin {
   /// Never the robot's internals such as where its next move would end.
   /// A real robot knows none and returns an empty list.
   virtual std::vector<std::string> facts() const { return {}; }
+
+  /// What the scenario did to the world since the last reset, in order, one
+  /// line each (e.g. "take_grasped trash during move_to_trashcan at 4.20 s"):
+  /// only the disturbances that changed something (a take of a held object
+  /// when nothing is held is none). Evaluations read it to tell a trial that
+  /// met its disturbance from one that never got there (Figure 10). A real
+  /// robot reports none.
+  virtual std::vector<std::string> disturbances() const { return {}; }
 };
 
 }  // namespace ilbert

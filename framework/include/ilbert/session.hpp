@@ -104,6 +104,8 @@ struct ExecutionReport {
   /// "safety" (fault_kind_name); empty otherwise. The robot was halted.
   std::string fault;
   std::string safety_guard;  // the guard that fired (fault "safety")
+  /// What the scenario did to the world during the run (Backend::disturbances).
+  std::vector<std::string> disturbances;
   std::vector<std::string> feature_names;
   std::vector<double> final_features;
 };

@@ -28,6 +28,18 @@ namespace ilbert {
 /// object jitter (plugins/tabletop_common/humanlike.yaml, tracking.object).
 inline constexpr double kDefaultRobotObservationNoise = 0.002;
 
+/// A group of Table 2's added participants (`study.extended`, §4.3.1).
+struct ExtendedGroup {
+  std::string description;  // what its demonstrations show (the report's words)
+  int participants = 0;
+  int demos_per_participant = 0;  // 0: the study's
+  std::string profile;            // empty: the study's
+  /// Merged over stages.demos.params (e.g. the task's variant with the lid
+  /// on the can at the start; participant ids of their own).
+  YAML::Node demo_params;
+  SourceLocation where;
+};
+
 /// The pipeline's `study:` block (schemas/pipeline.schema.json, docs/results.md).
 struct StudySpec {
   std::string profile;  // demo source profile of the simulated participants
@@ -58,6 +70,9 @@ struct StudySpec {
   /// no mistake: the study's profile with its imperfection rates 0).
   std::string fallback_profile;
   YAML::Node fallback_demo_params;
+  /// Table 2's added participants, in order (`eval study --extended`);
+  /// empty: the pipeline has no Table 2.
+  std::vector<ExtendedGroup> extended;
 };
 
 /// Reads and checks the `study:` block. Throws InputError naming the file and
@@ -102,6 +117,17 @@ struct StudyRunResult {
   std::string failure;
 };
 
+/// A reactivity trial (Figure 10, §4.3.5): the refined tree without a
+/// teacher, from a start state it does the task from when nothing disturbs
+/// it, with the reactivity scenario's disturbance.
+struct ReactivityTrial {
+  std::uint64_t start_seed = 0;  // the start state used (the last one drawn)
+  int draws = 0;                 // start states drawn to find one the tree handles
+  bool handled = false;          // one was found; else the trial did not run
+  bool reached = false;          // the disturbance happened (Backend::disturbances)
+  bool done = false;             // the task done in the disturbed run
+};
+
 struct ParticipantResult {
   int index = 0;  // 0-based in the cohort
   std::string id;
@@ -121,7 +147,7 @@ struct ParticipantResult {
   /// labels), "fallback" or "none".
   std::string model_used;
   StudyRunResult first, second;
-  std::vector<bool> reactivity;  // per trial: the task done without a teacher
+  std::vector<ReactivityTrial> reactivity;
   StudyRunResult extension;
   bool segmentation_exact() const { return demos > 0 && demos_exact == demos; }
 };
@@ -132,6 +158,8 @@ struct StudyResults {
   std::string task;
   std::uint64_t seed = 1;
   int participants = 0, extended_participants = 0;
+  /// Table 2's groups: "N x D: DESCRIPTION" each (participants x demonstrations).
+  std::vector<std::string> extended_groups;
   std::string profile, classifier, scenario, reactivity_scenario, extension_scenario;
   std::string teacher_params;           // the study's teacher_params, as one-line YAML
   std::vector<std::string> actions;     // the task's action set (built)
@@ -162,6 +190,9 @@ Pipeline study_run_pipeline(const Pipeline& pipeline, const StudySpec& spec);
 /// The fallback demonstrator's pipeline: spec.fallback_demo_params merged
 /// over stages.demos.params.
 Pipeline fallback_pipeline(const Pipeline& pipeline, const StudySpec& spec);
+/// An extended group's demonstrators: its demo_params merged over
+/// stages.demos.params.
+Pipeline extended_pipeline(const Pipeline& pipeline, const ExtendedGroup& group);
 
 /// A tree learned for Figure 7A: `model` is set if it is built (Alg. 1 and
 /// Alg. 2 returned a tree holding every demonstrated action and every action
@@ -188,6 +219,10 @@ BuiltTree fallback_tree(const Pipeline& pipeline, const PluginRegistry& registry
 /// then). `model_used` says which: "classifier", "fallback" or "none".
 std::optional<LearnedModel> tree_to_run(BuiltTree own, const std::function<BuiltTree()>& fallback,
                                         std::string& model_used);
+
+/// Start states drawn per reactivity trial to find one the refined tree does
+/// the task from undisturbed (the paper disturbs a tree that is carrying).
+inline constexpr int kReactivityDraws = 5;
 
 /// A participant's runs of `model` (learned or fallback) in `dir`: the first
 /// run refined by the teacher, the second run of the refined model from

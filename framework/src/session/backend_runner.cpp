@@ -199,6 +199,7 @@ void ExecutionWorld::finish(ExecutionReport& report, Status status, std::vector<
     ok = ok && pipeline.execution.success[i].range.contains(check_values[i]);
   report.check = ok;  // vacuously true without a declared check
   report.success = status == Status::Success && report.check;
+  report.disturbances = backend.disturbances();
 }
 
 std::string describe_failure(const TreeExecutor& ex, const TickReport& r,

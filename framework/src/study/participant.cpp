@@ -85,6 +85,14 @@ Pipeline fallback_pipeline(const Pipeline& p, const StudySpec& spec) {
   return with_stage_params(p, "demos", merge_yaml(YAML::Clone(own), spec.fallback_demo_params));
 }
 
+Pipeline extended_pipeline(const Pipeline& p, const ExtendedGroup& group) {
+  const StageSpec* demos = p.stage("demos");
+  if (!demos || !group.demo_params) return p;
+  const YAML::Node own =
+      demos->params && demos->params.IsMap() ? demos->params : YAML::Node(YAML::NodeType::Map);
+  return with_stage_params(p, "demos", merge_yaml(YAML::Clone(own), group.demo_params));
+}
+
 BuiltTree build_tree(Session& session, const std::vector<Demonstration>& demos,
                      const std::vector<std::string>& task_actions,
                      const std::set<std::string>& demonstrated) {
@@ -146,13 +154,31 @@ void run_participant(Session& session, const StudySpec& spec, const LearnedModel
   out.first = refined(session, spec, folder, spec.scenario, user, user);
   out.second = refined(session, spec, folder, spec.scenario, user, user + kSecondOffset);
   if (!spec.reactivity_scenario.empty()) {
-    // Figure 10: the refined tree reacts by itself; no teacher.
+    // Figure 10: the refined tree reacts by itself, no teacher. The paper
+    // disturbs a tree that is carrying, so each trial starts where the
+    // refined tree does the task undisturbed (a start outside what it
+    // handles measures the start, not the reaction).
     const LearnedModel refined_model = ModelStore::open(folder, session.pipeline()).model();
     for (int k = 0; k < spec.reactivity_trials; ++k) {
-      ExecuteOptions eo;
-      eo.scenario = spec.reactivity_scenario;
-      eo.seed = user + kReactivityOffset + static_cast<std::uint64_t>(k);
-      out.reactivity.push_back(session.execute(refined_model, eo).success);
+      ReactivityTrial trial;
+      for (int j = 0; j < kReactivityDraws && !trial.handled; ++j) {
+        ExecuteOptions plain;
+        plain.scenario = spec.scenario;
+        plain.seed =
+            user + kReactivityOffset + static_cast<std::uint64_t>(k * kReactivityDraws + j);
+        ++trial.draws;
+        trial.start_seed = plain.seed;
+        trial.handled = session.execute(refined_model, plain).success;
+      }
+      if (trial.handled) {
+        ExecuteOptions eo;
+        eo.scenario = spec.reactivity_scenario;
+        eo.seed = trial.start_seed;
+        const ExecutionReport disturbed = session.execute(refined_model, eo);
+        trial.reached = !disturbed.disturbances.empty();
+        trial.done = disturbed.success;
+      }
+      out.reactivity.push_back(trial);
     }
   }
   if (!spec.extension_scenario.empty()) {

@@ -137,6 +137,21 @@ std::string run_cell(const StudyRunResult& r) {
          std::to_string(r.post) + "/" + std::to_string(r.retries) + ")";
 }
 
+/// A participant's reactivity trials: done or FAILED after the disturbance,
+/// "not reached" (the disturbance never happened), "no start handled".
+std::string reactivity_cell(const ParticipantResult& p) {
+  if (p.reactivity.empty()) return "-";
+  std::string out;
+  for (const auto& t : p.reactivity) {
+    if (!out.empty()) out += ", ";
+    out += !t.handled   ? "no start handled"
+           : !t.reached ? "not reached"
+           : t.done     ? "done"
+                        : "FAILED";
+  }
+  return out;
+}
+
 std::vector<std::string> table4_actions(const Table4& t) {
   std::set<std::string> seen;
   for (int k = 0; k < 2; ++k) {
@@ -173,8 +188,9 @@ void aims(std::ostringstream& s, const StudyResults& r, const Figure7& f, const 
     << " | " << f2(paper::kSecondRunPre + paper::kSecondRunPost) << " | "
     << yes(own.n && second <= paper::kAimSecondRunChanges) << " |\n";
   if (re.ran)
-    s << "| reactivity (Figure 10 trials done) | " << of(re.done, re.ran)
-      << " | >= " << of(aim_re, re.ran) << " | 1 run shown | " << yes(re.done >= aim_re) << " |\n";
+    s << "| reactivity (Figure 10: done of the trials that reached the disturbance) | "
+      << of(re.done, re.ran) << " | >= " << of(aim_re, re.ran) << " | 1 run shown | "
+      << yes(re.done >= aim_re) << " |\n";
   if (ext.ran)
     s << "| extension to the unseen start (Figure 11 done) | " << of(ext.done, ext.ran)
       << " | >= " << of(aim_ext, ext.ran) << " | 1 run shown | " << yes(ext.done >= aim_ext)
@@ -259,8 +275,6 @@ std::string study_markdown(const StudyResults& r) {
     << "| participant | demos exact | BT classifier | BT true labels | tree run | first run | "
        "second run | reactivity | extension |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& p : r.rows) {
-    int ok = 0;
-    for (bool b : p.reactivity) ok += b;
     s << "| " << p.id << " | " << p.demos_exact_argmax << ", " << p.demos_exact_decoded << " of "
       << p.demos << " | "
       << (p.bt_classifier         ? std::string("yes, the true labels' tree")
@@ -268,8 +282,7 @@ std::string study_markdown(const StudyResults& r) {
                                   : "no: " + p.bt_classifier_reason)
       << " | " << (p.bt_true ? std::string("yes") : "no: " + p.bt_true_reason) << " | "
       << p.model_used << " | " << run_cell(p.first) << " | " << run_cell(p.second) << " | "
-      << (p.reactivity.empty() ? std::string("-") : of(ok, static_cast<int>(p.reactivity.size())))
-      << " | " << run_cell(p.extension) << " |\n";
+      << reactivity_cell(p) << " | " << run_cell(p.extension) << " |\n";
   }
 
   s << "\n## Table 1: classifiers, leave-one-participant-out, base cohort (" << r.participants
@@ -290,13 +303,12 @@ std::string study_markdown(const StudyResults& r) {
       << (r.extended_participants == 1 ? " more participant: " : " more participants: ")
       << extended_demos << " demonstrations (" << extended_demos - base_demos
       << " more than Table 1's " << base_demos << "), leave-one-participant-out over all " << total
-      << " (each fold trains on the other " << total - 1 << "). The paper's Table 2 added "
-      << paper::kTable2Cohort
-      << " to Table 1's data (§4.3.1); here the added demonstrations are drawn as the base "
-         "cohort's (the study's profile and start states).\n\n"
-      << segmentation_table(r, "extended", paper::kTable2);
+      << " (each fold trains on the other " << total - 1
+      << "). The added participants (`study.extended`; participants x demonstrations):\n\n";
+    for (const auto& g : r.extended_groups) s << "- " << g << "\n";
+    s << "\n" << segmentation_table(r, "extended", paper::kTable2);
   } else
-    s << "\nTable 2 (extended cohort): not run (`eval study --extended N` runs it).\n";
+    s << "\nTable 2 (extended cohort): not run (`eval study --extended` runs it).\n";
 
   const Table4 t = table4(r);
   s << "\n## Table 4: condition changes, first and second run\n\n"
@@ -398,8 +410,13 @@ std::string study_markdown(const StudyResults& r) {
   } else {
     const Trials re = reactivity(r);
     s << "Scenario `" << r.reactivity_scenario << "`, " << r.reactivity_trials
-      << " trial(s) per participant with the refined tree and no teacher: **" << of(re.done, re.ran)
-      << "** done. The paper shows one such run (Figure 10), done.\n";
+      << " trial(s) per participant with the refined tree and no teacher, each from a start "
+         "state the refined tree does the task from undisturbed (up to "
+      << kReactivityDraws << " drawn per trial): such a start for " << of(re.handled, re.trials)
+      << " trials, the disturbance reached in " << of(re.ran, re.trials) << ", **"
+      << of(re.done, re.ran)
+      << "** of those done. The paper shows one such run (Figure 10): the trash taken out of "
+         "the gripper while the tree carries it, done.\n";
   }
 
   s << "\n## Figure 11: the tree extended to an unseen start state\n\n";

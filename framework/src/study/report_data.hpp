@@ -87,17 +87,22 @@ inline Figure7 figure7(const StudyResults& r) {
   return f;
 }
 
-/// Figure 10 and 11: trials done of trials run.
+/// Figure 10 and 11: trials done of trials run. Figure 10's `ran` counts the
+/// trials that reached the disturbance (the paper's figure), of `trials`, of
+/// which `handled` found a start the refined tree does the task from.
 struct Trials {
   int ran = 0, done = 0, grown = 0, changes = 0;
+  int trials = 0, handled = 0;
 };
 
 inline Trials reactivity(const StudyResults& r) {
   Trials t;
   for (const auto& p : r.rows)
-    for (bool b : p.reactivity) {
-      ++t.ran;
-      t.done += b;
+    for (const auto& trial : p.reactivity) {
+      ++t.trials;
+      t.handled += trial.handled;
+      t.ran += trial.reached;
+      t.done += trial.reached && trial.done;
     }
   return t;
 }

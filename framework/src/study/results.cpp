@@ -12,7 +12,9 @@ using nlohmann::json;
 
 namespace {
 
-constexpr int kResultsVersion = 3;  // 2: the users' error model and slips; 3: every change
+constexpr int kResultsVersion = 4;  // 2: the users' error model and slips; 3: every change;
+                                    // 4: reactivity trials with their start and disturbance,
+                                    // Table 2's groups
                                     // counted, the strict built, the robot's noise
 
 json cells_json(const ChangeTable::Cells& c) {
@@ -113,6 +115,7 @@ json config_json(const StudyResults& r) {
           {"seed", r.seed},
           {"participants", r.participants},
           {"extended_participants", r.extended_participants},
+          {"extended_groups", r.extended_groups},
           {"profile", r.profile},
           {"teacher_params", r.teacher_params},
           {"actions", r.actions},
@@ -154,7 +157,12 @@ std::string study_results_json(const StudyResults& r) {
   json rows = json::array();
   for (const auto& p : r.rows) {
     json reactivity = json::array();
-    for (bool b : p.reactivity) reactivity.push_back(b);
+    for (const auto& t : p.reactivity)
+      reactivity.push_back({{"start_seed", t.start_seed},
+                            {"draws", t.draws},
+                            {"handled", t.handled},
+                            {"reached", t.reached},
+                            {"done", t.done}});
     rows.push_back({{"index", p.index},
                     {"id", p.id},
                     {"demos", p.demos},
@@ -204,6 +212,7 @@ StudyResults parse_study_results(const std::string& text, const std::string& fil
     r.seed = j.at("seed").get<std::uint64_t>();
     r.participants = j.at("participants").get<int>();
     r.extended_participants = j.at("extended_participants").get<int>();
+    r.extended_groups = j.at("extended_groups").get<std::vector<std::string>>();
     r.profile = j.at("profile").get<std::string>();
     r.teacher_params = j.at("teacher_params").get<std::string>();
     r.actions = j.at("actions").get<std::vector<std::string>>();
@@ -235,7 +244,15 @@ StudyResults parse_study_results(const std::string& text, const std::string& fil
       row.model_used = p.at("model_used").get<std::string>();
       row.first = run_from(p.at("first"));
       row.second = run_from(p.at("second"));
-      for (const auto& b : p.at("reactivity")) row.reactivity.push_back(b.get<bool>());
+      for (const auto& t : p.at("reactivity")) {
+        ReactivityTrial trial;
+        trial.start_seed = t.at("start_seed").get<std::uint64_t>();
+        trial.draws = t.at("draws").get<int>();
+        trial.handled = t.at("handled").get<bool>();
+        trial.reached = t.at("reached").get<bool>();
+        trial.done = t.at("done").get<bool>();
+        row.reactivity.push_back(trial);
+      }
       row.extension = run_from(p.at("extension"));
       r.rows.push_back(std::move(row));
     }

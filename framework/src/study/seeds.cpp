@@ -49,7 +49,11 @@ std::vector<Figure> figures() {
        [](const StudyResults& r) { return change_means(r, true).propagated[1]; }, nullptr},
       {"second-run retries per participant (own trees)",
        [](const StudyResults& r) { return change_means(r, true).retries[1]; }, nullptr},
-      {"reactivity trials done", [](const StudyResults& r) { return double(reactivity(r).done); },
+      {"reactivity trials that reached the disturbance",
+       [](const StudyResults& r) { return double(reactivity(r).ran); },
+       [](const StudyResults& r) { return reactivity(r).trials; }},
+      {"reactivity trials done (of those that reached it)",
+       [](const StudyResults& r) { return double(reactivity(r).done); },
        [](const StudyResults& r) { return reactivity(r).ran; }},
       {"extension done", [](const StudyResults& r) { return double(extension(r).done); },
        [](const StudyResults& r) { return extension(r).ran; }},
@@ -115,7 +119,7 @@ std::string study_seeds_markdown(const std::vector<StudyResults>& runs) {
       {"BT built from classifier labels", paper::kAimBtClassifier},
       {"task done in the first run, own tree", paper::kAimFirstRunOwnTree},
       {"second-run changes per participant, every kind (own trees)", -1},
-      {"reactivity trials done", paper::kAimReactivity},
+      {"reactivity trials done (of those that reached it)", paper::kAimReactivity},
       {"extension done", paper::kAimExtension}};
   s << "\nThe aims on the means over the seeds (shares scaled to 20):\n\n"
     << "| aim | mean | aim | met |\n|---|---|---|---|\n";

@@ -151,6 +151,31 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
         demos->plugin, merge_yaml(own, spec.fallback_demo_params), file, "study.fallback");
     if (!problems.empty()) throw problems.front();
   }
+  // Table 2's added participants: each group's demo params checked as its
+  // demonstrators will see them.
+  if (const auto ext = s["extended"]) {
+    const StageSpec* demos = p.stage("demos");
+    if (!demos)
+      throw InputError(location_of(ext, file), "study.extended: the pipeline has no stages.demos");
+    for (std::size_t g = 0; g < ext.size(); ++g) {
+      const YAML::Node n = ext[g];
+      const std::string where = "study.extended[" + std::to_string(g) + "]";
+      ExtendedGroup group;
+      group.where = location_of(n, file);
+      group.description = n["description"].as<std::string>();
+      group.participants = n["participants"].as<int>();
+      if (n["demos_per_participant"])
+        group.demos_per_participant = n["demos_per_participant"].as<int>();
+      if (n["profile"]) group.profile = n["profile"].as<std::string>();
+      group.demo_params =
+          n["demo_params"] ? YAML::Clone(n["demo_params"]) : YAML::Node(YAML::NodeType::Map);
+      const YAML::Node own = demos->params ? demos->params : YAML::Node(YAML::NodeType::Map);
+      const auto problems =
+          registry.check_params(demos->plugin, merge_yaml(own, group.demo_params), file, where);
+      if (!problems.empty()) throw problems.front();
+      spec.extended.push_back(std::move(group));
+    }
+  }
   if (p.classifier_features().empty())
     throw InputError(location_of(s, file),
                      "study: the pipeline declares no classifier features (`use: classifier` or "
