@@ -8,7 +8,8 @@
 // called for them). It can be wrong like the paper's participants (§4.3.3):
 // a per-participant error model (error_model.hpp) mixes up two actions, says
 // "yes, it succeeded" when it did not, answers late, asks what an action
-// does, and may notice a slip of its own at the next question and undo it.
+// does, and may notice a slip of its own at the next question, when the
+// scene shows it (no progress since), and undo it.
 #include <algorithm>
 #include <set>
 
@@ -79,8 +80,14 @@ class SimulatedTeacher : public Teacher {
       return a;
     }
     Answer a;
-    // A slip of the previous answer, noticed now: take it back first.
-    if (last_slip_ && errors_.draw(errors_.notice_rate)) {
+    // A slip of the previous answer, noticed now: take it back first. A
+    // person notices it only by what it did: the scene has not moved on
+    // from where they slipped (the step then right is still to do, or an
+    // earlier one is). A slip that did no visible harm goes unnoticed. A
+    // contradiction (above) puts both answers in front of them instead.
+    const bool visible =
+        last_slip_ && (truth == last_slip_action_ || before(truth, last_slip_action_));
+    if (visible && errors_.draw(errors_.notice_rate)) {
       last_slip_ = false;
       errors_.learned(last_slip_action_);
       a.undo_previous = true;
@@ -261,7 +268,7 @@ ILBERT_REGISTER_PLUGIN(SimulatedTeacher, "simulated_teacher", "1.0.0", R"json({
     "late_rate": {"$ref": "#/definitions/rate", "description": "Probability that an answer comes late (the robot waits while the world goes on).", "default": 0},
     "late_s": {"description": "Seconds a late answer takes: [lo, hi], drawn per late answer.", "type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 2, "maxItems": 2, "default": [2, 10]},
     "info_rate": {"$ref": "#/definitions/rate", "description": "Probability of asking what the action does before answering a question about it (the answer after reading it is careful).", "default": 0},
-    "notice_rate": {"$ref": "#/definitions/rate", "description": "Probability that the user notices a slip of their previous answer at the next question and undoes it.", "default": 0},
+    "notice_rate": {"$ref": "#/definitions/rate", "description": "Probability that the user notices a slip of their previous answer at the next question and undoes it, if its consequence is visible: the step that was right when they slipped (or an earlier one) is still to do.", "default": 0},
     "demonstrations": {"description": "Demonstrations given when asked for the missing actions.", "type": "integer", "minimum": 1, "default": 3},
     "vary_scene": {"description": "Between extra demonstrations the user sets the scene up anew: the first starts where the robot is stuck, the others keep only the entities named by the facts that called for the shown actions (and the hand if something is held). false: all start where the robot is stuck.", "type": "boolean", "default": true},
     "profile": {"description": "Demo-source profile of the user's extra demonstrations.", "type": "string", "default": "careful"},

@@ -407,3 +407,37 @@ TEST_CASE("when the new answer stands the earlier one's change is undone", "[ref
   REQUIRE(after != r.records.end());
   CHECK(after->resolution == "adapt_post");
 }
+
+TEST_CASE("the simulated user notices a slip only when the scene shows it", "[refinement]") {
+  // The confused user of §4.3.3 (move_to_trash and move_to_trashcan mixed
+  // up) who notices every slip they can see.
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session session(
+      load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", registry.get()),
+      *registry, quiet);
+  const YAML::Node users = YAML::Load("{confusion_rate: 1.0, notice_rate: 1.0}");
+  Question slip;
+  slip.kind = Question::Kind::ConfirmNextAction;
+  slip.action = "move_to_trash";
+  slip.text = "Is move_to_trash the right next step?";
+  Question next;
+  next.kind = Question::Kind::ConfirmNextAction;
+  next.action = "move_to_trashcan";
+  next.text = "Is move_to_trashcan the right next step?";
+  TeacherContext start;  // nothing held: Move-to-Trash is the right step
+  TeacherContext carrying;
+  carrying.view.facts = {"held:trash"};  // moved on: Move-to-Trashcan is
+  {
+    auto user = session.make_teacher("", "", 1, users);
+    CHECK_FALSE(user->ask(slip, start).yes);  // the slip: "no"
+    // The robot is where it was: what the slip did is plain to see.
+    CHECK(user->ask(next, start).undo_previous);
+  }
+  {
+    auto user = session.make_teacher("", "", 1, users);
+    CHECK_FALSE(user->ask(slip, start).yes);
+    // The scene moved on past the step they slipped on: nothing to see.
+    CHECK_FALSE(user->ask(next, carrying).undo_previous);
+  }
+}
