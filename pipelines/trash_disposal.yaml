@@ -221,6 +221,26 @@ study:
           missed_grasp_rate: 0
           start_above_first_target: false
           marginal_opening: false
+  # Table 2 (§4.3.1, `eval study --extended`): the paper added 20
+  # demonstrations of the task without the lid and 22 with the lid on the can
+  # at the start, shown with the hand wide open from a fixed start. Each group
+  # has participant ids of its own (the demo source's prefix).
+  extended:
+    - description: the task without the lid, the hand wide open, from the fixed start
+      participants: 10
+      demos_per_participant: 2
+      demo_params:
+        participant_prefix: e
+        humanlike: {participant: {marginal_opening: false, start_above_first_target: false}}
+    - description: the lid on the can at the start, set aside first (a start state Table 1 never shows)
+      participants: 11
+      demos_per_participant: 2
+      demo_params:
+        participant_prefix: l
+        humanlike:
+          participant: {sequence_choice: other, marginal_opening: false, start_above_first_target: false}
+  # Figure 10 (§4.3.5): the trash taken out of the gripper while the refined
+  # tree carries it, from start states the tree handles undisturbed.
   reactivity: {scenario: reactivity_drop, trials: 1}
   extension: {scenario: lid_on_can}
   # The paper's figures (Mayr et al., §4.3), of its 20 participants, printed
@@ -258,8 +278,8 @@ study:
     # Table 2 (§4.3.1): the extended cohort.
     table2:
       cohort: >-
-        42 demonstrations (20 of the task as Table 1 shows it, 22 from a start
-        state Table 1 never shows)
+        20 demonstrations of the task without the lid and 22 with the lid
+        placed on the trashcan at the start
       models:
         logistic_regression: {acc_train: 0.837, acc_test: 0.813, f1_train: 0.820, f1_test: 0.808, precision: 0.785, recall: 0.882}
         perceptron: {acc_train: 0.781, acc_test: 0.752, f1_train: 0.792, f1_test: 0.772, precision: 0.752, recall: 0.870}
