@@ -70,6 +70,12 @@ enum class OutKind {
 void prepare_out_dir(const std::filesystem::path& dir, OutKind kind, bool force,
                      const std::string& command);
 
+/// The checks of prepare_out_dir without the removal: whether `dir` holds an
+/// earlier output that `force` allows replacing. `learn` replaces it in one
+/// step later (replace_folder), so a refused or killed learn keeps it.
+bool check_out_dir(const std::filesystem::path& dir, OutKind kind, bool force,
+                   const std::string& command);
+
 /// Prints the --json summary (one object on stdout) or the human text.
 void emit(const Options& o, const nlohmann::json& summary, const std::string& human);
 

@@ -192,12 +192,15 @@ void register_learn(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_flag("--wait", a->wait, "Wait for another command changing the model folder");
   cmd->callback([&opts, &run, a] {
     run = [&opts, a]() -> int {
-      confine_writes({a->out});
+      confine_writes({a->out, staging_folder(a->out)});  // the new model is written beside
       auto registry = load_registry(opts);
       TerminalProgress progress(opts);
       Session session(load_pipeline(a->pipeline, registry.get()), *registry, progress);
       FolderLock lock(a->out, a->wait);
-      prepare_out_dir(a->out, OutKind::Model, a->force, "learn");
+      // The old model stays until the new one is swapped in whole: a learn
+      // refused, failed or killed on the way keeps it with its history.
+      check_out_dir(a->out, OutKind::Model, a->force, "learn");
+      sweep_staging(a->out);  // of a learn killed before its swap; the lock is ours
       auto recordings = find_recordings(a->demos);
       if (static_cast<int>(recordings.size()) < session.pipeline().demos_per_participant)
         throw InputError(SourceLocation{a->demos},
@@ -205,8 +208,15 @@ void register_learn(CLI::App& app, Options& opts, std::function<int()>& run) {
                              " demonstrations; the pipeline asks for at least " +
                              std::to_string(session.pipeline().demos_per_participant) +
                              " (demonstrations.per_participant)");
-      LearnedModel m = learn_or_keep_conditions(session, session.prepare_all(recordings), a->out);
-      save_model(m, a->out);
+      LearnedModel m;
+      try {
+        m = session.learn(session.prepare_all(recordings));
+      } catch (const UnplannedError& e) {
+        replace_folder(a->out, lock, [&](const fs::path& s) { save_conditions(e.model(), s); });
+        throw PlanningError(std::string(e.what()) + "; the learned conditions are in " +
+                            (fs::path(a->out) / "conditions.yaml").string());
+      }
+      replace_folder(a->out, lock, [&](const fs::path& s) { save_model(m, s); });
       nlohmann::json j = model_summary(m);
       j["ok"] = true;
       j["model"] = a->out;

@@ -18,8 +18,14 @@ namespace {
 bool model_entry(const fs::directory_entry& e) {
   const std::string name = e.path().filename().string();
   if (e.is_directory()) return name == "extra_demos";  // the teacher's recordings
-  static constexpr std::array<std::string_view, 6> kFiles = {
-      "conditions.yaml", "bt.xml", "bt.dot", "bt.svg", "history.jsonl", ".lock"};  // FolderLock
+  static constexpr std::array<std::string_view, 7> kFiles = {
+      "conditions.yaml",
+      "bt.xml",
+      "bt.dot",
+      "bt.svg",
+      "history.jsonl",
+      "history.jsonl.torn",  // the torn record ModelStore::open cut off
+      ".lock"};              // FolderLock
   return std::any_of(kFiles.begin(), kFiles.end(), [&](std::string_view f) {
     return name == f || name.rfind(std::string(f) + ".tmp-", 0) == 0;
   });
@@ -57,28 +63,43 @@ bool owned_by(const fs::directory_entry& e, OutKind kind) {
 
 }  // namespace
 
-void prepare_out_dir(const fs::path& dir, OutKind kind, bool force, const std::string& command) {
+namespace {
+
+/// What of `dir` the command would replace; every check of check_out_dir.
+std::vector<fs::directory_entry> replaced_entries(const fs::path& dir, OutKind kind, bool force,
+                                                  const std::string& command) {
   std::error_code ec;
-  if (!fs::exists(dir, ec)) return;
+  if (!fs::exists(dir, ec)) return {};
   if (!fs::is_directory(dir, ec))
     throw InputError(SourceLocation{dir.string()}, "--out must be a folder, this is a file");
   std::vector<fs::directory_entry> entries;
   for (const auto& e : fs::directory_iterator(dir, ec))
     if (e.path().filename() != ".lock") entries.push_back(e);  // held by this command (FolderLock)
   if (ec) throw InputError(SourceLocation{dir.string()}, "cannot read the folder: " + ec.message());
-  if (entries.empty()) return;
+  if (entries.empty()) return {};
   if (!force)
     throw InputError(SourceLocation{dir.string()},
                      "--out is not empty (an earlier `ilbert " + command +
                          "`?); pass --force to replace what it wrote, or choose a new folder");
-  // Check everything before removing anything.
   std::sort(entries.begin(), entries.end());
   for (const auto& e : entries)
     if (!owned_by(e, kind))
       throw InputError(SourceLocation{e.path().string()},
                        "not written by `ilbert " + command +
                            "`: --force removes only what the command writes; nothing was removed");
-  for (const auto& e : entries) {
+  return entries;
+}
+
+}  // namespace
+
+bool check_out_dir(const fs::path& dir, OutKind kind, bool force, const std::string& command) {
+  return !replaced_entries(dir, kind, force, command).empty();
+}
+
+void prepare_out_dir(const fs::path& dir, OutKind kind, bool force, const std::string& command) {
+  // Everything is checked before anything is removed.
+  std::error_code ec;
+  for (const auto& e : replaced_entries(dir, kind, force, command)) {
     fs::remove_all(e.path(), ec);
     if (ec) throw InputError(SourceLocation{e.path().string()}, "cannot remove: " + ec.message());
   }

@@ -5,7 +5,6 @@
 #include <optional>
 #include <set>
 
-#include "core/fault.hpp"
 #include "http_error.hpp"
 #include "ilbert/error.hpp"
 #include "ilbert/files.hpp"
@@ -251,37 +250,13 @@ json WebSession::learn() {
   return snapshot;
 }
 
-fs::path WebSession::staging_dir() const {
-  // Beside the folder itself (through a link to it): one file system.
-  const fs::path dir = fs::canonical(model_dir_);
-  return dir.parent_path() /
-         ("." + dir.filename().string() + ".learn-" + std::to_string(::getpid()));
-}
-
-void WebSession::sweep_staging() const {
-  // Left by a server killed during a learn (this folder's lock is ours now,
-  // so no other process is writing one).
-  const fs::path mine = staging_dir();
-  const std::string prefix =
-      mine.filename().string().substr(0, mine.filename().string().rfind('-') + 1);
-  std::error_code ec;
-  std::vector<fs::path> stale;
-  for (const auto& e : fs::directory_iterator(mine.parent_path(), ec))
-    if (e.path().filename().string().rfind(prefix, 0) == 0) stale.push_back(e.path());
-  for (const auto& p : stale) fs::remove_all(p, ec);
-}
-
 void WebSession::replace_model(const LearnedModel& m) {
   // The new model is written whole into a sibling folder, with everything
   // of the folder that is not the old model (the demonstrations) linked in,
   // and the two folders are swapped in one rename: a kill at any point
-  // leaves the old model with its history, or the new one without.
-  const fs::path staging = staging_dir();
-  std::error_code ec;
-  fs::remove_all(staging, ec);
-  std::optional<FolderLock> staged;
-  try {
-    staged.emplace(staging, false);
+  // leaves the old model with its history, or the new one without. A
+  // failure before the swap keeps the old model in use.
+  replace_folder(model_dir_, lock_, [&](const fs::path& staging) {
     save_model(m, staging);
     static const std::set<std::string> kOldModel = {
         "conditions.yaml",    "bt.xml", "bt.dot",     "bt.svg", "history.jsonl",
@@ -293,32 +268,8 @@ void WebSession::replace_model(const LearnedModel& m) {
                fs::copy_options::recursive | fs::copy_options::create_hard_links |
                    fs::copy_options::copy_symlinks);
     }
-  } catch (const fs::filesystem_error& e) {
-    staged.reset();
-    fs::remove_all(staging, ec);
-    throw EnvironmentError(SourceLocation{staging.string()},
-                           std::string("learn: cannot prepare the new model folder: ") +
-                               e.code().message() + "; nothing was changed");
-  } catch (...) {
-    staged.reset();
-    fs::remove_all(staging, ec);
-    throw;
-  }
-  fault_point("learn-staged");
-  try {
-    exchange_folders(staging, fs::canonical(model_dir_));
-  } catch (...) {  // the old model stays as it was
-    staged.reset();
-    fs::remove_all(staging, ec);
-    throw;
-  }
+  });
   store_.reset();
-  staged->moved_to(model_dir_);
-  lock_.moved_to(staging);
-  std::swap(lock_, *staged);  // ours is the new folder's lock; the old one goes
-  staged.reset();
-  fault_point("learn-swapped");
-  fs::remove_all(staging, ec);
   demo_cache_.clear();
 }
 

@@ -125,7 +125,7 @@ WebSession::WebSession(Session& session, fs::path model_dir, EventHub& hub, Fold
       lock_(std::move(lock)) {
   period_s_ = 1.0 / session_.pipeline().execution.tick_hz;
   std::error_code ec;
-  sweep_staging();
+  sweep_staging(model_dir_);  // left by a server killed during a learn; the lock is ours
   // A demonstration Start made and no Stop added (the server was stopped).
   std::vector<fs::path> unfinished;
   if (fs::is_directory(demos_dir(), ec))

@@ -86,10 +86,9 @@ class WebSession {
   /// A demonstration between Start and Stop (marked kPendingMark).
   static bool pending(const std::filesystem::path& demo_dir);
   void drop_pending_demo();
-  /// Learn: the new model into staging_dir(), then the folders swapped.
+  /// Learn: the new model into a staging folder, then the folders swapped
+  /// (replace_folder).
   void replace_model(const LearnedModel& m);
-  std::filesystem::path staging_dir() const;
-  void sweep_staging() const;
   static constexpr const char* kPendingMark = ".recording";
   std::vector<std::string> recordings_on_disk() const;
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace ilbert {
@@ -44,5 +45,25 @@ class FolderLock {
 /// both old or both swapped. Throws EnvironmentError if the file system
 /// cannot (nothing is changed then).
 void exchange_folders(const std::filesystem::path& a, const std::filesystem::path& b);
+
+/// The staging folder beside `dir` where this process writes the contents
+/// replacing it: `.NAME.learn-PID`, on the same file system (through a link
+/// to `dir`, beside its target).
+std::filesystem::path staging_folder(const std::filesystem::path& dir);
+
+/// Removes the staging folders a killed process left beside `dir`. Call it
+/// holding `dir`'s lock: no other process is writing one then.
+void sweep_staging(const std::filesystem::path& dir);
+
+/// Replaces the contents of `dir`, whose lock `lock` holds, in one step:
+/// `fill` writes the new contents into staging_folder(dir) (locked too), the
+/// two folders are swapped (exchange_folders), `lock` moves to the new
+/// folder's lock file and the old contents are removed. A kill at any point
+/// leaves the old contents or the new ones, never a mix or neither (fault
+/// points `learn-staged`, `learn-swapped`). A failure before the swap
+/// removes the staging folder and leaves `dir` as it was: a filesystem_error
+/// becomes an EnvironmentError naming the staging folder.
+void replace_folder(const std::filesystem::path& dir, FolderLock& lock,
+                    const std::function<void(const std::filesystem::path& staging)>& fill);
 
 }  // namespace ilbert

@@ -9,8 +9,11 @@
 #include <cerrno>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <set>
+#include <vector>
 
+#include "fault.hpp"
 #include "ilbert/error.hpp"
 
 namespace ilbert {
@@ -142,6 +145,61 @@ void exchange_folders(const fs::path& a, const fs::path& b) {
                                "); nothing was changed");
   fsync_path(a.parent_path());
   if (b.parent_path() != a.parent_path()) fsync_path(b.parent_path());
+}
+
+fs::path staging_folder(const fs::path& dir) {
+  // Beside the folder itself, not beside a link to it: one file system.
+  // The folder need not exist yet (a command confines its writes first).
+  const fs::path real = fs::weakly_canonical(fs::absolute(dir)).lexically_normal();
+  return real.parent_path() /
+         ("." + real.filename().string() + ".learn-" + std::to_string(::getpid()));
+}
+
+void sweep_staging(const fs::path& dir) {
+  const fs::path mine = staging_folder(dir);
+  const std::string name = mine.filename().string();
+  const std::string prefix = name.substr(0, name.rfind('-') + 1);
+  std::error_code ec;
+  std::vector<fs::path> stale;
+  for (const auto& e : fs::directory_iterator(mine.parent_path(), ec))
+    if (e.path().filename().string().rfind(prefix, 0) == 0) stale.push_back(e.path());
+  for (const auto& p : stale) fs::remove_all(p, ec);
+}
+
+void replace_folder(const fs::path& dir, FolderLock& lock,
+                    const std::function<void(const fs::path& staging)>& fill) {
+  const fs::path staging = staging_folder(dir);
+  std::error_code ec;
+  fs::remove_all(staging, ec);
+  std::optional<FolderLock> staged;
+  try {
+    staged.emplace(staging, false);
+    fill(staging);
+  } catch (const fs::filesystem_error& e) {
+    staged.reset();
+    fs::remove_all(staging, ec);
+    throw EnvironmentError(SourceLocation{staging.string()},
+                           std::string("cannot prepare the new model folder: ") +
+                               e.code().message() + "; nothing was changed");
+  } catch (...) {
+    staged.reset();
+    fs::remove_all(staging, ec);
+    throw;
+  }
+  fault_point("learn-staged");
+  try {
+    exchange_folders(staging, fs::canonical(dir));
+  } catch (...) {  // the old contents stay as they were
+    staged.reset();
+    fs::remove_all(staging, ec);
+    throw;
+  }
+  staged->moved_to(dir);
+  lock.moved_to(staging);
+  std::swap(lock, *staged);  // `lock` is the new folder's; the old one goes with its folder
+  staged.reset();
+  fault_point("learn-swapped");
+  fs::remove_all(staging, ec);
 }
 
 }  // namespace ilbert
