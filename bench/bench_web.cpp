@@ -1,10 +1,15 @@
 // The web server under load (`make bench`, issue 26): GET /api/state while
-// 200 pages hold (or try to open) event streams and 30 clients send one
-// byte and then nothing. Target: every answer well within 100 ms. The
-// streams beyond ServeOptions::max_streams are refused at once (503); the
-// slow clients are dropped after the read timeout.
+// 200 pages hold (or try to open) event streams, 30 clients send one byte
+// and then nothing, 30 trickle their headers a byte a second and four send
+// 100 MB chunked bodies. Targets: every answer well within 100 ms; the
+// process's peak memory (max_rss_mb) under 100 MB. The streams beyond
+// ServeOptions::max_streams are refused at once (503), the silent clients
+// dropped after the read timeout, the uploads refused after 64 KiB (413).
 #include <benchmark/benchmark.h>
 #include <stdlib.h>
+#include <sys/resource.h>
+
+#include <atomic>
 
 #include <condition_variable>
 #include <memory>
@@ -59,6 +64,30 @@ void BM_WebStateUnderLoad(benchmark::State& state) {
     held.push_back(std::make_unique<test::Socket>(port));
     held.back()->send("G");
   }
+  std::vector<std::unique_ptr<test::Socket>> trickling;
+  for (int i = 0; i < 30; ++i) {
+    trickling.push_back(std::make_unique<test::Socket>(port));
+    trickling.back()->send("GET /api/state HTTP/1.1\r\nX-Slow: ");
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // cpp-httplib's backlog is 5
+  }
+  std::atomic<bool> done{false};
+  std::thread trickle([&] {
+    while (!done) {
+      for (auto& s : trickling) s->send("a");
+      for (int i = 0; i < 10 && !done; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  // Four 100 MB chunked uploads, each sent until the server hangs up.
+  std::vector<std::thread> uploads;
+  for (int i = 0; i < 4; ++i)
+    uploads.emplace_back([port] {
+      test::Socket s(port);
+      s.send("POST /api/pause HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
+             "\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n");
+      const std::string chunk = "10000\r\n" + std::string(0x10000, ' ') + "\r\n";
+      for (std::size_t sent = 0; sent < (100u << 20) && s.send(chunk);) sent += chunk.size();
+    });
   double worst = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -68,9 +97,16 @@ void BM_WebStateUnderLoad(benchmark::State& state) {
     worst = std::max(worst, ms);
     if (a.status != 200) state.SkipWithError("GET /api/state failed");
   }
+  done = true;
+  trickle.join();
+  for (auto& u : uploads) u.join();
+  rusage usage{};
+  ::getrusage(RUSAGE_SELF, &usage);
   state.counters["streams_open"] = streams;
   state.counters["worst_ms"] = worst;
+  state.counters["max_rss_mb"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
   held.clear();
+  trickling.clear();
   web::stop_serving();
   server.join();
   std::filesystem::remove_all(dir);

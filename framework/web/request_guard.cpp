@@ -124,6 +124,12 @@ std::optional<Refusal> check_request(const GuardConfig& c, const httplib::Reques
   if (req.has_header("Transfer-Encoding") &&
       lower(req.get_header_value("Transfer-Encoding")) != "chunked")
     return Refusal{400, "Transfer-Encoding other than chunked"};
+  // A read has no body: one would be read before its route, unbounded in
+  // time (the POST routes bound theirs, web_server.cpp).
+  if ((req.method == "GET" || req.method == "HEAD") &&
+      (req.has_header("Transfer-Encoding") ||
+       (req.has_header("Content-Length") && req.get_header_value("Content-Length") != "0")))
+    return Refusal{400, "a " + req.method + " request carries no body"};
 
   if (c.token_for_reads) {
     std::string given = header_token(req);

@@ -11,7 +11,8 @@
 //     never answered;
 //   - bound beyond loopback, every request carries the token (also as
 //     ?token= or the cookie that one sets);
-//   - Content-Length is a decimal number within the body limit.
+//   - Content-Length is a decimal number within the body limit, and a GET or
+//     HEAD carries no body.
 #pragma once
 
 #include <httplib.h>

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <fstream>
 #include <mutex>
@@ -63,30 +64,50 @@ httplib::Server::Handler api(F fn) {
   };
 }
 
+struct BodyLimits {
+  std::size_t max_bytes;
+  int max_seconds;
+};
+
 /// A route that changes something: its JSON body read as it arrives, never
-/// beyond `max_body` bytes (a chunked body too), then `fn(body)`.
+/// beyond `max_bytes` (a chunked body too) nor `max_seconds`, then `fn(body)`.
 template <class F>
-httplib::Server::HandlerWithContentReader api_post(std::size_t max_body, F fn) {
+httplib::Server::HandlerWithContentReader api_post(BodyLimits limits, F fn) {
   auto handler = api(fn);
-  return [handler, max_body](const httplib::Request& req, httplib::Response& res,
-                             const httplib::ContentReader& read) {
+  return [handler, limits](const httplib::Request& req, httplib::Response& res,
+                           const httplib::ContentReader& read) {
     std::string body;
-    bool too_big = false;
+    bool too_big = false, too_slow = false;
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(limits.max_seconds);
     const bool whole = read([&](const char* data, std::size_t n) {
-      if (body.size() + n > max_body) {
+      if (body.size() + n > limits.max_bytes) {
         too_big = true;
+        return false;
+      }
+      // Checked as each piece arrives: a client that sends nothing at all is
+      // dropped by the read timeout.
+      if (std::chrono::steady_clock::now() > deadline) {
+        too_slow = true;
         return false;
       }
       body.append(data, n);
       return true;
     });
-    if (too_big || !whole) {
+    if (too_big || too_slow || !whole) {
       res.set_header("Connection", "close");
-      send_json(
-          res,
-          {{"error", too_big ? "the request body is over " + std::to_string(max_body) + " bytes"
-                             : std::string("the request body could not be read")}},
-          too_big ? 413 : 400);
+      if (too_big)
+        send_json(res,
+                  {{"error", "the request body is over " + std::to_string(limits.max_bytes) +
+                                 " bytes"}},
+                  413);
+      else if (too_slow)
+        send_json(res,
+                  {{"error", "the request body did not arrive within " +
+                                 std::to_string(limits.max_seconds) + " s"}},
+                  408);
+      else
+        send_json(res, {{"error", "the request body could not be read"}}, 400);
       return;
     }
     httplib::Request with_body = req;
@@ -205,7 +226,7 @@ void serve(Session& session, ServeOptions o) {
     return httplib::Server::HandlerResponse::Unhandled;
   });
 
-  const std::size_t max_body = o.max_body;
+  const BodyLimits max_body{o.max_body, o.request_timeout_s};
   svr.Get("/api/state", api([&](const httplib::Request&) { return web.state(); }));
   svr.Get("/api/model", api([&](const httplib::Request&) { return web.model(); }));
   svr.Get("/api/demos", api([&](const httplib::Request&) { return web.demos(); }));

@@ -26,6 +26,9 @@ struct ServeOptions {
   std::size_t max_streams = 32;      // open event streams; more get 503
   std::size_t max_threads = 128;     // connections served at once
   int read_timeout_s = 5;            // a client that sends nothing for this long is dropped
+  /// A request body must arrive whole within this: one trickled in a byte at
+  /// a time, each within read_timeout_s, would hold a thread for hours.
+  int request_timeout_s = 10;
   /// Called once listening, with the address to open (token included).
   std::function<void(const std::string& url, const std::string& token)> on_listening;
 };

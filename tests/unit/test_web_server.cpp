@@ -2,6 +2,7 @@
 // who may send a change, which Host names are answered, body limits, event
 // stream and thread bounds, and the model folder's lock. The same from a
 // page of another origin in a real browser: tests/web/security.test.mjs.
+#include <atomic>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <memory>
@@ -211,6 +212,53 @@ TEST_CASE("serve: event streams are capped and the API answers beside them and s
     if (!reopened) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   CHECK(reopened);
+}
+
+TEST_CASE("serve: trickling clients do not hold the API; a trickled body meets a deadline",
+          "[web]") {
+  test::TempDir dir("web-trickle");
+  test::WebServer server(dir / "model", [](web::ServeOptions& o) {
+    o.read_timeout_s = 5;
+    o.request_timeout_s = 2;
+  });
+  const int port = server.port();
+  const std::string host = "Host: 127.0.0.1:" + std::to_string(port) + "\r\n";
+  // 30 clients trickling their headers and 30 their bodies, a byte each
+  // 300 ms: always within the read timeout, never done.
+  std::vector<std::unique_ptr<test::Socket>> headers, bodies;
+  for (int i = 0; i < 30; ++i) {
+    headers.push_back(std::make_unique<test::Socket>(port));
+    REQUIRE(headers.back()->send("GET /api/state HTTP/1.1\r\n" + host + "X-Slow: "));
+    bodies.push_back(std::make_unique<test::Socket>(port));
+    REQUIRE(bodies.back()->send("POST /api/pause HTTP/1.1\r\n" + host +
+                                "X-Ilbert-Token: " + server.token() +
+                                "\r\nContent-Type: application/json\r\nContent-Length: 60000"
+                                "\r\n\r\n"));
+    // Paced: the server's accept queue is short (cpp-httplib listens with a backlog of 5).
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::atomic<bool> done{false};
+  std::thread trickle([&] {
+    while (!done) {
+      for (auto& s : headers) s->send("a");
+      for (auto& s : bodies) s->send(" ");
+      for (auto& s : bodies) s->send(" ");
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    }
+  });
+  for (int i = 0; i < 5; ++i) CHECK(http(port, "GET", "/api/state").status == 200);
+  // Each trickled body is refused at the deadline, not read on for hours.
+  for (auto& s : bodies) {
+    const auto a = test::parse_answer(s->receive(6000));
+    CHECK(a.status == 408);
+    CHECK(error_of(a) == "the request body did not arrive within 2 s");
+  }
+  done = true;
+  trickle.join();
+  // A read with a body is refused before the body is read.
+  auto a = http(port, "GET", "/api/state", {{"Content-Length", "10"}}, "0123456789");
+  CHECK(a.status == 400);
+  CHECK(error_of(a) == "a GET request carries no body");
 }
 
 TEST_CASE("serve: an unknown demonstration profile is refused at Start", "[web]") {
