@@ -223,6 +223,7 @@ void Session::plan(LearnedModel& m, const std::vector<Demonstration>& demos, Bac
       tree = planner().build(model);
     } catch (const PlanningError& e) {
       if (!first_error) first_error = e.what();
+      spdlog::info("dry run: G in the order {} cannot be planned: {}", order.name, e.what());
       continue;
     }
     DryRunReport run;
@@ -231,6 +232,9 @@ void Session::plan(LearnedModel& m, const std::vector<Demonstration>& demos, Bac
       trial.model = model;
       trial.tree = tree;
       run = dry_run(trial, demos, pipeline_, world(), *backend, pipeline_.execution.max_ticks);
+      spdlog::info("dry run: G in the order {} reaches the goal from {} of {} starts{}", order.name,
+                   run.reached, run.starts,
+                   run.failures.empty() ? "" : " (" + run.failures.front() + ")");
     }
     if (!planned || run.reached > best.reached) {
       planned = true;
