@@ -271,7 +271,7 @@ std::string study_markdown(const StudyResults& r) {
   s << "\n\n"
     << "Written by `ilbert eval study " << r.pipeline << " --participants " << r.participants
     << " --seed " << r.seed;
-  if (r.extended_participants > 0) s << " --extended " << r.extended_participants;
+  if (r.extended_participants > 0) s << " --extended";
   s << " --models ";
   for (std::size_t k = 0; k < r.models.size(); ++k) s << (k ? "," : "") << r.models[k];
   s << "` (or its shards merged by `ilbert eval merge`); the plots are figure7a.svg, "
