@@ -132,7 +132,7 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
                 "leave-one-participant-out over all 5") != std::string::npos);
   CHECK(md.find("- 1 x 1: the lid on the can at the start") != std::string::npos);
   // The report's command line runs again as written (--extended is a flag).
-  CHECK(md.find(" --seed 5 --extended --models decision_tree`") != std::string::npos);
+  CHECK(md.find(" --seed 5 --extended --models decision_tree,svm_poly3`") != std::string::npos);
   CHECK(md.find("Table 2 (extended cohort): not run") == std::string::npos);
   CHECK(md.find("the classifier's tree = the true labels' tree " + std::to_string(bt_classifier) +
                 "/3") != std::string::npos);
