@@ -27,7 +27,7 @@ TempDir::~TempDir() {
 }
 
 std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
+  std::ifstream in(p, std::ios::binary);
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();

@@ -14,15 +14,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 int frames_of(const fs::path& recording) {
-  std::istringstream meta(slurp(recording / "meta.yaml"));
+  std::istringstream meta(test::read_text(recording / "meta.yaml"));
   for (std::string line; std::getline(meta, line);)
     if (line.rfind("frames:", 0) == 0) return std::stoi(line.substr(7));
   return 0;
@@ -33,7 +26,7 @@ int frames_of(const fs::path& recording) {
 // the grasp `grasp` frames into the carry's lift, the release `release`
 // frames into the hand's way back.
 void shift_labels(const fs::path& recording, int grasp, int release) {
-  std::istringstream in(slurp(recording / "labels.csv"));
+  std::istringstream in(test::read_text(recording / "labels.csv"));
   std::string line, out;
   std::getline(in, line);
   out = line + "\n";
@@ -84,7 +77,7 @@ TEST_CASE(
                                    (own / "model").string());
       INFO(r.err);
       REQUIRE(r.exit_code == 0);
-      const std::string bt = slurp(own / "model" / "bt.xml");
+      const std::string bt = test::read_text(own / "model" / "bt.xml");
       for (const char* action :
            {"<move_to_trash/>", "<grasp_trash/>", "<move_to_trashcan/>", "<release_trash/>"})
         CHECK(bt.find(action) != std::string::npos);

@@ -19,19 +19,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // tower.yaml with `rehearse: false` beside the shipped world.
 fs::path tower_without_rehearsal(const test::TempDir& dir) {
   const fs::path src = test::source_dir() / "pipelines";
   fs::create_directories(dir / "worlds");
   fs::copy_file(src / "worlds" / "tabletop_tower.yaml", dir / "worlds" / "tabletop_tower.yaml");
-  std::string text = slurp(src / "tower.yaml");
+  std::string text = test::read_text(src / "tower.yaml");
   const std::string at = "execution:\n";
   const auto pos = text.find(at);
   REQUIRE(pos != std::string::npos);
@@ -113,7 +106,8 @@ TEST_CASE("learning from people's demonstrations adapts the ranges to the robot'
   REQUIRE(without.exit_code == 0);
   const auto k = nlohmann::json::parse(without.out);
   CHECK(k["rehearsal"]["adapted"].empty());
-  CHECK(slurp(dir / "with" / "conditions.yaml") != slurp(dir / "without" / "conditions.yaml"));
+  CHECK(test::read_text(dir / "with" / "conditions.yaml") !=
+        test::read_text(dir / "without" / "conditions.yaml"));
 }
 
 TEST_CASE("the dialogue never repeats an exchange that changed nothing more than twice",
@@ -134,7 +128,7 @@ TEST_CASE("the dialogue never repeats an exchange that changed nothing more than
     const fs::path history = dir / "model" / "history.jsonl";
     if (!fs::exists(history)) continue;
     std::map<std::string, int> repeats;
-    std::istringstream lines(slurp(history));
+    std::istringstream lines(test::read_text(history));
     for (std::string line; std::getline(lines, line);) {
       const auto rec = nlohmann::json::parse(line);
       if (rec["resolution"] == "undo") continue;

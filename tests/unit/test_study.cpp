@@ -18,13 +18,6 @@ std::string trash_pipeline() {
   return (test::source_dir() / "pipelines" / "trash_disposal.yaml").string();
 }
 
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Three participants and Table 2; two of the eight classifiers (the study's
 // and the fastest) keep the test short.
 const std::string kSmall = " --participants 3 --extended --seed 5 --models decision_tree";
@@ -70,7 +63,7 @@ const fs::path& full_run() {
 
 TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[study][cli]") {
   const fs::path& out = full_run();
-  const StudyResults r = parse_study_results(slurp(out / "results.json"), "results.json");
+  const StudyResults r = parse_study_results(test::read_text(out / "results.json"), "results.json");
   REQUIRE(r.rows.size() == 3);
   CHECK(r.models == std::vector<std::string>{"decision_tree", "svm_poly3"});
   // Table 1: 2 models x 3 folds; Table 2: 2 models x 5 folds (a participant
@@ -116,7 +109,7 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
     CHECK(f.test.f1 <= 1.0);
     CHECK(f.demos == (f.participant < 3 ? 3 : 1));
   }
-  const std::string md = slurp(out / "results.md");
+  const std::string md = test::read_text(out / "results.md");
   for (const char* section :
        {"## The project's aims", "## Figure 7A", "## Table 1", "## Table 2", "## Table 4",
         "## Figure 10", "## Figure 11", "| BT built from true labels | "})
@@ -156,7 +149,7 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
   CHECK(md.find("| svm_poly3 | ") != std::string::npos);
   CHECK(md.find("0.856 |") != std::string::npos);  // the paper's F1 of svm_poly3 (Table 1)
   for (const char* svg : {"figure7a.svg", "table4.svg", "figure10.svg"}) {
-    const std::string s = slurp(out / svg);
+    const std::string s = test::read_text(out / svg);
     CHECK(s.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0) == 0);
     CHECK(s.find("<rect") != std::string::npos);
     CHECK(s.find("paper") != std::string::npos);
@@ -173,7 +166,7 @@ TEST_CASE("eval study: shards 1/2 and 2/2 merge into the full run, byte for byte
     REQUIRE(r.exit_code == 0);
   }
   const StudyResults one =
-      parse_study_results(slurp(dir / "shard1" / "results.json"), "shard1/results.json");
+      parse_study_results(test::read_text(dir / "shard1" / "results.json"), "shard1/results.json");
   CHECK(one.rows.size() == 2);  // participants 1-2 of 3
   CHECK(one.shard == 1);
   const std::string shards = (dir / "shard1").string() + " " + (dir / "shard2").string();
@@ -193,7 +186,7 @@ TEST_CASE("eval study: shards 1/2 and 2/2 merge into the full run, byte for byte
   for (const char* file :
        {"results.json", "results.md", "figure7a.svg", "table4.svg", "figure10.svg"}) {
     INFO(file);
-    CHECK(slurp(dir / "merged" / file) == slurp(full_run() / file));
+    CHECK(test::read_text(dir / "merged" / file) == test::read_text(full_run() / file));
   }
 }
 
@@ -233,7 +226,7 @@ TEST_CASE("eval study's users: the study's error model over the teacher's, its p
   CHECK(run.info_requests == asking.info_requests);  // what eval refinement reports
 
   // The small cohort's report names the error model and counts the slips.
-  const std::string md = slurp(full_run() / "results.md");
+  const std::string md = test::read_text(full_run() / "results.md");
   CHECK(md.find("## The simulated users") != std::string::npos);
   CHECK(md.find("confusion_rate: [0, 0.3]") != std::string::npos);
   CHECK(md.find("profile: humanlike") != std::string::npos);
@@ -267,7 +260,7 @@ TEST_CASE("eval study: input errors exit 2 with the place", "[study][cli]") {
 
   // A study block with an unknown key, a wrong teacher param, and one naming
   // a missing scenario.
-  const std::string text = slurp(trash_pipeline());
+  const std::string text = test::read_text(trash_pipeline());
   struct Edit {
     std::string from, to, expected;
   };
@@ -346,11 +339,11 @@ TEST_CASE("eval study --seeds: one study per seed, every figure's mean and range
   std::vector<StudyResults> runs;
   for (int seed : {5, 6}) {
     const fs::path d = dir / "out" / ("seed_" + std::to_string(seed));
-    runs.push_back(parse_study_results(slurp(d / "results.json"), "results.json"));
+    runs.push_back(parse_study_results(test::read_text(d / "results.json"), "results.json"));
     CHECK(runs.back().seed == static_cast<std::uint64_t>(seed));
     CHECK(fs::exists(d / "results.md"));
   }
-  const std::string md = slurp(dir / "out" / "seeds.md");
+  const std::string md = test::read_text(dir / "out" / "seeds.md");
   CHECK(md == study_seeds_markdown(runs));
   CHECK(md.find("## Over 2 seeds (5 to 6)") != std::string::npos);
   CHECK(md.find("| figure | seed 5 | seed 6 | mean | range |") != std::string::npos);

@@ -19,20 +19,13 @@ std::string pipeline(const std::string& name) {
   return (test::source_dir() / "pipelines" / (name + ".yaml")).string();
 }
 
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Three participants, one cheap classifier: a few seconds per task.
 const std::string kTiny = " --participants 3 --models svm_poly3 --seed 1 --threads 1";
 
 /// A copy of `name`.yaml (its worlds beside it) with `from` replaced by `to`.
 fs::path edited_copy(const fs::path& dir, const std::string& name, const std::string& file,
                      const std::string& from, const std::string& to) {
-  std::string text = slurp(pipeline(name));
+  std::string text = test::read_text(pipeline(name));
   REQUIRE(text.find(from) != std::string::npos);
   text.replace(text.find(from), from.size(), to);
   const fs::path copy = dir / "pipelines" / file;
@@ -59,14 +52,14 @@ TEST_CASE("eval study on tower: tower-only tables and no paper column", "[study]
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   const StudyResults res =
-      parse_study_results(slurp(dir / "tower" / "results.json"), "results.json");
+      parse_study_results(test::read_text(dir / "tower" / "results.json"), "results.json");
   CHECK(res.task == "tower");
   CHECK(res.reference.empty());
   CHECK(res.rows.size() == 3);
   CHECK(res.actions == std::vector<std::string>{"move_to_b", "grasp_b", "carry_b_onto_a",
                                                 "release_b", "move_to_c", "grasp_c",
                                                 "carry_c_onto_b", "release_c"});
-  const std::string md = slurp(dir / "tower" / "results.md");
+  const std::string md = test::read_text(dir / "tower" / "results.md");
   CHECK(md.find("# The paper's study in simulation: tower") != std::string::npos);
   CHECK(md.find("(move_to_b, grasp_b, carry_b_onto_a, release_b, move_to_c, grasp_c, "
                 "carry_c_onto_b, release_c)") != std::string::npos);
@@ -102,14 +95,14 @@ TEST_CASE("eval study on tower: tower-only tables and no paper column", "[study]
   CHECK(md.find("## Figure 11: the tree extended to an unseen start state\n\nNot run") !=
         std::string::npos);
   for (const char* svg : {"figure7a.svg", "table4.svg", "figure10.svg"})
-    CHECK(slurp(dir / "tower" / svg).find("paper") == std::string::npos);
+    CHECK(test::read_text(dir / "tower" / svg).find("paper") == std::string::npos);
 
   // eval tasks: one row per study, in the order given.
   const auto t = test::run_cli("eval tasks " + (dir / "tower").string() + " --out " +
                                (dir / "tasks.md").string());
   INFO(t.err);
   REQUIRE(t.exit_code == 0);
-  const std::string tasks = slurp(dir / "tasks.md");
+  const std::string tasks = test::read_text(dir / "tasks.md");
   CHECK(tasks == study_tasks_markdown({res}));
   CHECK(tasks.find("| task | participants | seed | classifier | BT built from classifier labels "
                    "| BT built from true labels |") != std::string::npos);
@@ -133,12 +126,12 @@ TEST_CASE("eval study on trash: the paper's figures are the study block's", "[st
                                (dir / "out").string());
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
-  const StudyResults res = parse_study_results(slurp(dir / "out" / "results.json"), "x");
+  const StudyResults res = parse_study_results(test::read_text(dir / "out" / "results.json"), "x");
   CHECK(res.reference.participants == 20);
   CHECK(res.reference.figure7a.at("bt_true_labels") == 13);
   CHECK(res.reference.table4.at("move_to_trashcan") == std::vector<int>{14, 2, 2, 1});
   CHECK(res.reference.table1.at("svm_poly3").at("f1_test") == Approx(0.856));
-  const std::string md = slurp(dir / "out" / "results.md");
+  const std::string md = test::read_text(dir / "out" / "results.md");
   CHECK(md.find("| BT built from true labels | ") != std::string::npos);
   CHECK(md.find(" | lenient: ") != std::string::npos);
   CHECK(md.find(" | 13/20 |\n") != std::string::npos);
@@ -171,7 +164,7 @@ TEST_CASE("eval study: the paper block's errors name their line and exit 2",
     const Edit& e = edits[k];
     const std::string file = "paper_edit_" + std::to_string(k) + ".yaml";
     const fs::path copy = edited_copy(dir.path(), "trash_disposal", file, e.from, e.to);
-    const int line = line_of(slurp(copy), e.at);
+    const int line = line_of(test::read_text(copy), e.at);
     const auto r =
         test::run_cli("eval study " + copy.string() +
                       " --participants 2 --models svm_poly3 --out " + (dir / "out").string());

@@ -21,13 +21,6 @@ using namespace ilbert;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 /// A confirmed change: the first action's first pre-condition widened by `by`.
 void widen(ModelStore& store, double by) {
   ActionModel& a = store.model().model.actions.at(0);
@@ -58,7 +51,7 @@ TEST_CASE("a torn last history record is cut off on open, kept aside, and append
     widen(store, 0.01);
     widen(store, 0.02);
   }
-  const std::string whole = slurp(hist);
+  const std::string whole = test::read_text(hist);
   fs::copy(dir / "model", dir / "two_changes", fs::copy_options::recursive);
   for (const std::string torn : {std::string("{\"revision\": 3, \"failure\": \"pre_con"),
                                  std::string("{\"revision\": 3}"), std::string("not json\n")}) {
@@ -70,10 +63,10 @@ TEST_CASE("a torn last history record is cut off on open, kept aside, and append
       FolderLock lock(dir / "model", false);  // as execute and serve hold it
       ModelStore store = ModelStore::open(dir / "model", p);
       CHECK(store.history().size() == 2);
-      CHECK(slurp(hist) == whole);
+      CHECK(test::read_text(hist) == whole);
       std::string kept = torn;
       if (kept.back() != '\n') kept += '\n';
-      CHECK(slurp(dir / "model" / "history.jsonl.torn") == kept);
+      CHECK(test::read_text(dir / "model" / "history.jsonl.torn") == kept);
       widen(store, 0.03);  // onto a clean line
     }
     ModelStore again = ModelStore::open(dir / "model", p);
@@ -96,14 +89,14 @@ TEST_CASE("a torn history record of a folder another process holds is read aroun
   }
   const fs::path hist = dir / "model" / "history.jsonl";
   std::ofstream(hist, std::ios::app | std::ios::binary) << "{\"revision\": 2, \"fai";
-  const std::string torn = slurp(hist);
+  const std::string torn = test::read_text(hist);
   // Another writer holds the folder (its own open file description).
   const int fd = ::open((dir / "model" / ".lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   REQUIRE(fd >= 0);
   REQUIRE(::flock(fd, LOCK_EX) == 0);
   const ModelStore store = ModelStore::open(dir / "model", p);
   CHECK(store.history().size() == 1);
-  CHECK(slurp(hist) == torn);
+  CHECK(test::read_text(hist) == torn);
   CHECK(!fs::exists(dir / "model" / "history.jsonl.torn"));
   ::close(fd);
   // Once it is done, the next opener repairs.
@@ -122,7 +115,7 @@ TEST_CASE("a history record with a wrong side, revision or bound is refused at i
     widen(store, 0.01);
   }
   const fs::path hist = dir / "model" / "history.jsonl";
-  const std::string good = slurp(hist);
+  const std::string good = test::read_text(hist);
   REQUIRE(good.find("\"side\":\"pre\"") != std::string::npos);
   const auto with = [&](const std::string& what, const std::string& instead) {
     std::string line = good;

@@ -12,13 +12,6 @@ using ilbert::test::run_cli;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 void spit(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
 /// Every line of `text` after the header, transformed.
@@ -51,7 +44,7 @@ TEST_CASE("learn refuses demonstrations it cannot learn from, naming the recordi
   const std::vector<Case> cases = {
       {"all-NaN poses", "has no valid pose",
        [](const fs::path& r) {
-         spit(r / "poses.csv", map_rows(slurp(r / "poses.csv"), [](std::string l) {
+         spit(r / "poses.csv", map_rows(ilbert::test::read_text(r / "poses.csv"), [](std::string l) {
                 std::stringstream ss(l);
                 std::string frame, entity;
                 std::getline(ss, frame, ',');
@@ -62,13 +55,13 @@ TEST_CASE("learn refuses demonstrations it cannot learn from, naming the recordi
       {"an infinite pose", "outside +-1000",
        [](const fs::path& r) {
          spit(r / "poses.csv",
-              std::regex_replace(slurp(r / "poses.csv"), std::regex("\n(5,[^,]+),[^,]+,"),
+              std::regex_replace(ilbert::test::read_text(r / "poses.csv"), std::regex("\n(5,[^,]+),[^,]+,"),
                                  "\n$1,inf,", std::regex_constants::format_first_only));
        }},
       {"a 1e308 pose", "outside +-1000",
        [](const fs::path& r) {
          spit(r / "poses.csv",
-              std::regex_replace(slurp(r / "poses.csv"), std::regex("\n(5,[^,]+),[^,]+,"),
+              std::regex_replace(ilbert::test::read_text(r / "poses.csv"), std::regex("\n(5,[^,]+),[^,]+,"),
                                  "\n$1,1e308,", std::regex_constants::format_first_only));
        }},
       {"a folder in place of poses.csv", "is a directory",
@@ -78,23 +71,23 @@ TEST_CASE("learn refuses demonstrations it cannot learn from, naming the recordi
        }},
       {"a duplicated frame row", "given twice",
        [](const fs::path& r) {
-         const std::string text = slurp(r / "poses.csv");
+         const std::string text = ilbert::test::read_text(r / "poses.csv");
          const auto second = text.find('\n') + 1;
          const std::string row = text.substr(second, text.find('\n', second) - second + 1);
          spit(r / "poses.csv", text + row);
        }},
       {"a one-frame demonstration", "a demonstration needs at least",
        [](const fs::path& r) {
-         spit(r / "meta.yaml", std::regex_replace(slurp(r / "meta.yaml"),
+         spit(r / "meta.yaml", std::regex_replace(ilbert::test::read_text(r / "meta.yaml"),
                                                   std::regex("frames: [0-9]+"), "frames: 1"));
-         spit(r / "poses.csv", map_rows(slurp(r / "poses.csv"), [](std::string l) {
+         spit(r / "poses.csv", map_rows(ilbert::test::read_text(r / "poses.csv"), [](std::string l) {
                 return l.rfind("0,", 0) == 0 ? l : std::string();
               }));
          spit(r / "labels.csv", "first,last,action\n0,0,move_to_trash\n");
        }},
       {"a recording of another task", "a recording of task 'sorting'",
        [](const fs::path& r) {
-         spit(r / "meta.yaml", std::regex_replace(slurp(r / "meta.yaml"),
+         spit(r / "meta.yaml", std::regex_replace(ilbert::test::read_text(r / "meta.yaml"),
                                                   std::regex("task: [a-z_]+"), "task: sorting"));
        }},
       {"fewer demonstrations than the pipeline asks for", "asks for at least 3",
