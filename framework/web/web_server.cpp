@@ -97,10 +97,10 @@ httplib::Server::HandlerWithContentReader api_post(BodyLimits limits, F fn) {
     if (too_big || too_slow || !whole) {
       res.set_header("Connection", "close");
       if (too_big)
-        send_json(res,
-                  {{"error", "the request body is over " + std::to_string(limits.max_bytes) +
-                                 " bytes"}},
-                  413);
+        send_json(
+            res,
+            {{"error", "the request body is over " + std::to_string(limits.max_bytes) + " bytes"}},
+            413);
       else if (too_slow)
         send_json(res,
                   {{"error", "the request body did not arrive within " +
