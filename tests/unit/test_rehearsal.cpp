@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "ilbert/features.hpp"
+#include "ilbert/refinement.hpp"
 #include "ilbert/rehearsal.hpp"
 #include "ilbert/world.hpp"
 #include "support/test_util.hpp"
@@ -185,6 +186,14 @@ TEST_CASE("no range may widen beyond what the world's workspace makes plausible"
   CHECK(dd.hi == Approx(extent.norm()));
   CHECK(dd.hi < 5.0);  // a pose 25 m away is no distance of this task
   CHECK_FALSE(dd.contains(25.0));
+  // Refinement (Alg. 3) stays inside it: such a value widens nothing (it
+  // widened a range to 27 m); a plausible one still does.
+  Range r{0.1, 0.3};
+  CHECK_FALSE(adapt_range(r, 25.0, 0.1, dd));
+  CHECK(r == Range{0.1, 0.3});
+  CHECK_FALSE(adapt_range(r, -0.5, 0.1, dd));
+  CHECK(adapt_range(r, 0.5, 0.1, dd));
+  CHECK(r.hi == Approx(0.55));
   FeatureSpec z;
   z.name = "dis_z_trash_trashcan";
   z.kind = "distance_z";

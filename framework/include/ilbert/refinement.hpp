@@ -129,7 +129,9 @@ void sync_tree_ranges(BehaviorTree& tree, const TaskModel& model);
 /// Alg. 3: widens `r` to include `value` with margin epsilon * |value| beyond
 /// it (the paper's (1 -/+ epsilon) * value for positive values, mirrored for
 /// negative ones), the margin cut at the feature's `domain` (feature_domain:
-/// a containment of 1 widens to 1, not 1.1). Returns true if `r` changed.
+/// a containment of 1 widens to 1, not 1.1). A value outside `domain` (a
+/// distance beyond the world's workspace) or NaN changes nothing. Returns
+/// true if `r` changed.
 bool adapt_range(Range& r, double value, double epsilon, const Range& domain = {});
 
 struct RefineOptions {

@@ -250,7 +250,9 @@ std::vector<std::string> history_lines(const fs::path& dir, const std::string& t
 }  // namespace
 
 bool adapt_range(Range& r, double v, double epsilon, const Range& domain) {
-  if (std::isnan(v)) return false;
+  // A value the feature cannot take (a pose 25 m away on a table a metre
+  // wide, which the backend did not catch) widens nothing.
+  if (std::isnan(v) || !domain.contains(v)) return false;
   // Alg. 3: c- = (1 - eps) v, c+ = (1 + eps) v; written as v -/+ eps |v| so a
   // negative value (a signed height difference) is included too.
   const double margin = epsilon * std::abs(v);

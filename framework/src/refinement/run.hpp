@@ -105,9 +105,7 @@ struct Refiner::Run {
       if (!chosen(c)) continue;
       Range before = c.range;
       // A value the world's workspace makes implausible (a pose 25 m away
-      // that the backend did not catch) never widens a range.
-      const Range& domain = domains.at(static_cast<std::size_t>(c.feature));
-      if (!std::isnan(values[c.feature]) && !domain.contains(values[c.feature])) continue;
+      // that the backend did not catch) never widens a range: adapt_range.
       if (adapt_range(c.range, values[c.feature],
                       on_approach ? margin_for(c) : self.options_.epsilon,
                       domains.at(static_cast<std::size_t>(c.feature)))) {
