@@ -353,6 +353,14 @@ TEST_CASE("a robot session has one owner; other clients are refused until its by
   }
   CHECK(robot_side.halts == 0);  // the other client's halt did nothing
   CHECK(owner.ask("status", {{"action", "grab"}})["status"] == "running");
+  // The owner's own step is bounded: a dt of 1e308 s (or negative) jumps no clock.
+  for (const double dt : {1e308, 10.5, -1.0}) {
+    INFO(dt);
+    const json r = owner.ask("step", {{"dt", dt}});
+    REQUIRE(r.contains("error"));
+    CHECK(r["error"].get<std::string>().find("request_step") != std::string::npos);
+  }
+  CHECK_FALSE(owner.ask("step", {{"dt", 10.0}}).contains("error"));
   REQUIRE_FALSE(owner.ask("bye").contains("error"));
   CHECK(robot_side.halts == 1);  // the bye halted the running action
   // Free again: a non-hello is still refused, a hello takes the session.
