@@ -1,7 +1,12 @@
 #include "web_server.hpp"
 
 #include <httplib.h>
+#include <netdb.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
 
 #include <atomic>
 #include <chrono>
@@ -143,6 +148,40 @@ std::optional<fs::path> asset_file(const fs::path& root, const std::string& url_
   if (file.string().compare(0, r.size(), r) != 0) return std::nullopt;
   if (!fs::is_regular_file(file, ec)) return std::nullopt;
   return file;
+}
+
+/// Why `host:port` cannot be listened on, asked of the kernel with a socket
+/// of our own (the library keeps its errno): in use or denied is the
+/// environment (exit 3), an address of another machine bad input (exit 2).
+[[noreturn]] void cannot_listen(const std::string& host, int port) {
+  const std::string what =
+      "serve: cannot listen on " + host + (port > 0 ? ":" + std::to_string(port) : "");
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+  addrinfo* found = nullptr;
+  if (::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &found) != 0)
+    throw InputError(what + " (not an address of this machine)");
+  int err = 0;
+  for (const addrinfo* a = found; a; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+    if (fd < 0) {
+      err = errno;
+      continue;
+    }
+    int yes = 1;
+    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    const bool ok = ::bind(fd, a->ai_addr, a->ai_addrlen) == 0 && ::listen(fd, 1) == 0;
+    err = ok ? 0 : errno;
+    ::close(fd);
+    if (ok || err == EADDRINUSE || err == EACCES) break;
+  }
+  ::freeaddrinfo(found);
+  if (err == EADDRINUSE) throw EnvironmentError(what + ": the port is in use");
+  if (err == EACCES || err == EPERM) throw EnvironmentError(what + ": permission denied");
+  if (err == EADDRNOTAVAIL) throw InputError(what + " (not an address of this machine)");
+  throw InputError(what + " (in use, or not an address of this machine)");
 }
 
 }  // namespace
@@ -362,10 +401,9 @@ void serve(Session& session, ServeOptions o) {
   int port = o.port;
   if (port == 0) {
     port = svr.bind_to_any_port(o.host);
-    if (port < 0) throw InputError("serve: cannot listen on " + o.host);
+    if (port < 0) cannot_listen(o.host, 0);
   } else if (!svr.bind_to_port(o.host, port)) {
-    throw InputError("serve: cannot listen on " + o.host + ":" + std::to_string(port) +
-                     " (in use, or not an address of this machine)");
+    cannot_listen(o.host, port);
   }
   guard.port = port;
   const std::string host =

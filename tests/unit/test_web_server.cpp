@@ -2,6 +2,7 @@
 // who may send a change, which Host names are answered, body limits, event
 // stream and thread bounds, and the model folder's lock. The same from a
 // page of another origin in a real browser: tests/web/security.test.mjs.
+#include <algorithm>
 #include <atomic>
 #include <catch2/catch.hpp>
 #include <chrono>
@@ -297,4 +298,29 @@ TEST_CASE("serve holds the model folder: execute and a second serve on it exit 3
   r = test::run_cli("serve " + pipeline + " --port 0 --model " + (dir / "model").string());
   CHECK(r.exit_code == 3);
   CHECK_THAT(r.err, Catch::Contains("is changing this model folder; stop that one first"));
+}
+
+TEST_CASE("serve: a port in use is the environment (exit 3), another machine's address bad input",
+          "[web][cli]") {
+  test::TempDir dir("web-listen");
+  const std::string pipeline = (test::source_dir() / "pipelines/trash_disposal.yaml").string();
+  test::WebServer server(dir / "model");
+  REQUIRE(server.port() > 0);
+  // `timeout`: a server that did listen would never exit.
+  auto r = test::run_cli("serve " + pipeline + " --model " + (dir / "other").string() + " --port " +
+                             std::to_string(server.port()),
+                         "timeout 20");
+  INFO(r.err);
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.err, Catch::Contains("cannot listen on 127.0.0.1:" + std::to_string(server.port()) +
+                                    ": the port is in use"));
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  r = test::run_cli("serve " + pipeline + " --model " + (dir / "third").string() +
+                        " --host 10.254.254.254 --port 0",
+                    "timeout 20");
+  INFO(r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Catch::Contains("cannot listen on 10.254.254.254 (not an address of this "
+                                    "machine)"));
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
 }

@@ -1,9 +1,10 @@
 // The server's rules (issues 14 and 26): two browsers answering the same
 // question (the second gets 409, the answer is applied once), a page of
 // another origin that cannot change anything (403 / blocked by the
-// browser), a token when exposed beyond loopback (a wrong one gets 401), no
-// file outside the asset folder (404), strict JSON (400) and a request size
-// limit (413).
+// browser), nor a sandboxed frame (Origin: null), a DNS-rebound name that
+// reads nothing (403), a token when exposed beyond loopback (a wrong one
+// gets 401), no file outside the asset folder (404), strict JSON (400) and a
+// request size limit (413).
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import http from 'node:http';
@@ -135,10 +136,10 @@ test('only the asset folder is served; requests are checked strictly', { timeout
     });
     assert.equal(big.status, 413, 'a body over the limit');
 
-    // A port in use: one line naming it, exit code 2.
+    // A port in use: one line naming it, exit code 3 (the environment).
     const second = spawnSync(CLI, ['serve', PIPELINE, '--model', tempDir('second'), '--port', String(server.port)], { encoding: 'utf8', timeout: 20000 });
-    assert.equal(second.status, 2, second.stderr);
-    assert.match(second.stderr, new RegExp(`cannot listen on 127\\.0\\.0\\.1:${server.port}`));
+    assert.equal(second.status, 3, second.stderr);
+    assert.match(second.stderr, new RegExp(`cannot listen on 127\\.0\\.0\\.1:${server.port}: the port is in use`));
   } finally {
     await server.stop();
   }
@@ -268,6 +269,75 @@ test('a page of another origin cannot change anything; the real page still can',
     const until = Date.now() + 60000;
     while (fs.statSync(modelFile).ino === before && Date.now() < until) await page.waitForTimeout(200);
     assert.notEqual(fs.statSync(modelFile).ino, before, 'learned from the page');
+  } finally {
+    await browser.close();
+    await new Promise((r) => other.close(r));
+    await server.stop();
+  }
+});
+
+// A sandboxed frame of another site: its requests carry `Origin: null`.
+const NULL_ORIGIN_PAGE = (target) => `<!doctype html><html><body>
+<iframe id="frame" sandbox="allow-scripts" srcdoc="<script>
+(async () => {
+  const results = {};
+  const attempt = async (name, route, body) => {
+    try {
+      const r = await fetch('${target}' + route, { method: 'POST', headers: { 'Content-Type': 'text/plain' }, body });
+      results[name] = 'answered ' + r.status;
+    } catch (e) { results[name] = 'blocked'; }
+  };
+  await attempt('run', '/api/run', '{&quot;scenario&quot;:&quot;lid_on_can&quot;,&quot;seed&quot;:1}');
+  await attempt('undo', '/api/undo', '{}');
+  await attempt('remove', '/api/demos/remove', '{&quot;id&quot;:&quot;demo_1&quot;}');
+  await attempt('learn', '/api/learn', '{}');
+  parent.postMessage(results, '*');
+})();
+</script>"></iframe>
+<script>
+window.attack = () => new Promise((resolve) => window.addEventListener('message', (e) => resolve(e.data)));
+</script></body></html>`;
+
+test('Origin null and a DNS-rebound name: no change, no read', { timeout: 180000 }, async () => {
+  const server = await learnedServer('null-origin');
+  const modelFile = path.join(server.modelDir, 'conditions.yaml');
+  const before = fs.statSync(modelFile).ino;
+  const other = http.createServer((req, res) => {
+    res.writeHead(200, { 'Content-Type': 'text/html' });
+    res.end(NULL_ORIGIN_PAGE(server.base));
+  });
+  await new Promise((r) => other.listen(0, '127.0.0.1', r));
+  // rebind.test resolves to this machine, as a rebound attacker's name does.
+  const browser = await launchBrowser(['--host-resolver-rules=MAP rebind.test 127.0.0.1']);
+  try {
+    const page = browser.page;
+    // The server sees `Origin: null` and refuses (403); the frame cannot read the answer.
+    const seen = [];
+    page.on('request', (r) => { if (r.url().startsWith(server.base + '/api/')) seen.push(r.allHeaders().then((h) => h.origin)); });
+    await page.goto(`http://127.0.0.1:${other.address().port}/`);
+    const results = await page.evaluate(() => window.attack());
+    for (const name of ['run', 'undo', 'remove', 'learn'])
+      assert.equal(results[name], 'blocked', `${name}: ${results[name]}`);
+    const origins = await Promise.all(seen);
+    assert.ok(origins.length >= 4 && origins.every((o) => o === 'null'), `origins sent: ${origins.join(', ')}`);
+    await page.waitForTimeout(500);
+    const state = await (await fetch(`${server.base}/api/state`)).json();
+    assert.equal(state.run.running, false, 'no run was started');
+    assert.equal(state.run.last, null);
+    assert.deepEqual(state.demos.map((d) => d.id), ['demo_1', 'demo_2', 'demo_3'], 'no demonstration removed');
+    assert.equal(fs.statSync(modelFile).ino, before, 'the model was not learned anew');
+
+    // Under the rebound name the browser reaches the server, which answers
+    // nothing but 403: not the state, the history, the pages or the stream.
+    const rebound = `http://rebind.test:${server.port}`;
+    for (const route of ['/api/state', '/api/history', '/api/events', '/']) {
+      const r = await page.goto(rebound + route);
+      assert.equal(r.status(), 403, `${route} under rebind.test`);
+      assert.match(await r.text(), /refused: Host 'rebind\.test:\d+' is not this server/);
+    }
+    // The same browser under the server's own name reads it.
+    const own = await page.goto(`${server.base}/api/state`);
+    assert.equal(own.status(), 200);
   } finally {
     await browser.close();
     await new Promise((r) => other.close(r));
