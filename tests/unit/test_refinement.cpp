@@ -301,6 +301,13 @@ TEST_CASE("kill -9 during refinement never loses a confirmed change nor leaves a
     CHECK(after.model().model.actions == expected.model.actions);
     CHECK(after.model().tree.same_shape(expected.tree));
     killed_with_history += !after.history().empty();
+    // The next change lands on a clean line (a record torn by the kill was
+    // cut off), and the folder opens with it.
+    if (!after.history().empty()) {
+      const std::size_t n = after.history().size();
+      CHECK(after.undo_last());
+      CHECK(ModelStore::open(dir / "model", rig.session.pipeline()).history().size() == n + 1);
+    }
   }
   CHECK(killed >= 5);
   CHECK(killed_with_history > 0);  // some kills did land mid-refinement

@@ -150,3 +150,41 @@ TEST_CASE("a history record with a wrong side, revision or bound is refused at i
     }
   }
 }
+
+TEST_CASE("kill -9 inside the history append of an undo leaves a folder that takes the next one",
+          "[refinement][history][crash]") {
+  test::TrashSession trash;
+  test::TempDir dir("torn-undo");
+  const Pipeline& p = trash.session.pipeline();
+  save_model(trash.learn(dir / "demos", 3), dir / "model");
+  {
+    ModelStore store = ModelStore::open(dir / "model", p);
+    widen(store, 0.01);
+    widen(store, 0.02);
+  }
+  const fs::path hist = dir / "model" / "history.jsonl";
+  const std::string whole = slurp(hist);
+  const LearnedModel two = load_model(dir / "model", p);
+  const std::string undo = "execute " +
+                           (test::source_dir() / "pipelines/trash_disposal.yaml").string() +
+                           " --model " + (dir / "model").string() + " --undo";
+  // Killed half-way through the undo's record (ILBERT_KILL_AT, core/fault.hpp).
+  auto r = test::run_cli(undo, "ILBERT_KILL_AT=append:1");
+  CHECK(r.exit_code != 0);
+  CHECK(slurp(hist).size() > whole.size());  // the torn half of the record
+  {
+    const ModelStore store = ModelStore::open(dir / "model", p);
+    CHECK(store.history().size() == 2);  // never confirmed: cut off
+    CHECK(store.model().model.actions == two.model.actions);
+    CHECK(slurp(hist) == whole);
+    CHECK(fs::exists(dir / "model" / "history.jsonl.torn"));
+  }
+  // The undo again, onto a clean line, and the folder opens one change back.
+  r = test::run_cli(undo);
+  INFO(r.err);
+  CHECK(r.exit_code == 0);
+  const ModelStore after = ModelStore::open(dir / "model", p);
+  CHECK(after.history().size() == 3);
+  CHECK(after.model().model.actions.at(0).pre.at(0).range.hi ==
+        Approx(two.model.actions.at(0).pre.at(0).range.hi - 0.02));
+}
