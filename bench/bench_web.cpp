@@ -4,7 +4,8 @@
 // 100 MB chunked bodies. Targets: every answer well within 100 ms; the
 // process's peak memory (max_rss_mb) under 100 MB. The streams beyond
 // ServeOptions::max_streams are refused at once (503), the silent clients
-// dropped after the read timeout, the uploads refused after 64 KiB (413).
+// dropped after the read timeout, the uploads (with the page's token)
+// refused after 64 KiB (413; uploads_413 counts them, 4 of 4).
 #include <benchmark/benchmark.h>
 #include <stdlib.h>
 #include <sys/resource.h>
@@ -41,8 +42,10 @@ void BM_WebStateUnderLoad(benchmark::State& state) {
   std::mutex mu;
   std::condition_variable cv;
   int port = 0;
-  o.on_listening = [&](const std::string& url, const std::string&) {
+  std::string token;
+  o.on_listening = [&](const std::string& url, const std::string& t) {
     std::lock_guard lock(mu);
+    token = t;
     port = std::stoi(url.substr(url.rfind(':') + 1));
     cv.notify_all();
   };
@@ -78,15 +81,22 @@ void BM_WebStateUnderLoad(benchmark::State& state) {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
   });
-  // Four 100 MB chunked uploads, each sent until the server hangs up.
+  // Four 100 MB chunked uploads with the page's token (so the body limit,
+  // not the guard, refuses them), each sent until the server hangs up.
+  std::atomic<int> refused_413{0};
   std::vector<std::thread> uploads;
   for (int i = 0; i < 4; ++i)
-    uploads.emplace_back([port] {
+    uploads.emplace_back([port, &token, &refused_413] {
       test::Socket s(port);
       s.send("POST /api/pause HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
+             "\r\nX-Ilbert-Token: " + token +
              "\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n");
+      std::string answer;
+      std::thread reader([&] { answer = s.receive(20000); });
       const std::string chunk = "10000\r\n" + std::string(0x10000, ' ') + "\r\n";
       for (std::size_t sent = 0; sent < (100u << 20) && s.send(chunk);) sent += chunk.size();
+      reader.join();
+      refused_413 += test::parse_answer(answer).status == 413;
     });
   double worst = 0;
   for (auto _ : state) {
@@ -103,6 +113,7 @@ void BM_WebStateUnderLoad(benchmark::State& state) {
   rusage usage{};
   ::getrusage(RUSAGE_SELF, &usage);
   state.counters["streams_open"] = streams;
+  state.counters["uploads_413"] = refused_413.load();
   state.counters["worst_ms"] = worst;
   state.counters["max_rss_mb"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
   held.clear();
