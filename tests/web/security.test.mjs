@@ -276,8 +276,9 @@ test('a page of another origin cannot change anything; the real page still can',
   }
 });
 
-// A sandboxed frame of another site: its requests carry `Origin: null`.
-const NULL_ORIGIN_PAGE = (target) => `<!doctype html><html><body>
+// A sandboxed frame of another site: its requests carry `Origin: null` (it
+// first posts to its own site's /probe, which records the Origin it got).
+const NULL_ORIGIN_PAGE = (target, probe) => `<!doctype html><html><body>
 <iframe id="frame" sandbox="allow-scripts" srcdoc="<script>
 (async () => {
   const results = {};
@@ -287,6 +288,7 @@ const NULL_ORIGIN_PAGE = (target) => `<!doctype html><html><body>
       results[name] = 'answered ' + r.status;
     } catch (e) { results[name] = 'blocked'; }
   };
+  try { await fetch('${probe}/probe', { method: 'POST', headers: { 'Content-Type': 'text/plain' }, body: '{}' }); } catch (e) {}
   await attempt('run', '/api/run', '{&quot;scenario&quot;:&quot;lid_on_can&quot;,&quot;seed&quot;:1}');
   await attempt('undo', '/api/undo', '{}');
   await attempt('remove', '/api/demos/remove', '{&quot;id&quot;:&quot;demo_1&quot;}');
@@ -302,24 +304,28 @@ test('Origin null and a DNS-rebound name: no change, no read', { timeout: 180000
   const server = await learnedServer('null-origin');
   const modelFile = path.join(server.modelDir, 'conditions.yaml');
   const before = fs.statSync(modelFile).ino;
+  const origins = [];
   const other = http.createServer((req, res) => {
+    if (req.url === '/probe') {
+      origins.push(req.headers.origin);
+      res.writeHead(200, { 'Access-Control-Allow-Origin': '*' });
+      return res.end();
+    }
     res.writeHead(200, { 'Content-Type': 'text/html' });
-    res.end(NULL_ORIGIN_PAGE(server.base));
+    res.end(NULL_ORIGIN_PAGE(server.base, `http://127.0.0.1:${other.address().port}`));
   });
   await new Promise((r) => other.listen(0, '127.0.0.1', r));
   // rebind.test resolves to this machine, as a rebound attacker's name does.
   const browser = await launchBrowser(['--host-resolver-rules=MAP rebind.test 127.0.0.1']);
   try {
     const page = browser.page;
-    // The server sees `Origin: null` and refuses (403); the frame cannot read the answer.
-    const seen = [];
-    page.on('request', (r) => { if (r.url().startsWith(server.base + '/api/')) seen.push(r.allHeaders().then((h) => h.origin)); });
+    // The frame's requests carry `Origin: null`, which the server refuses
+    // (403, test_web_server.cpp); the frame cannot read the answer.
     await page.goto(`http://127.0.0.1:${other.address().port}/`);
     const results = await page.evaluate(() => window.attack());
     for (const name of ['run', 'undo', 'remove', 'learn'])
       assert.equal(results[name], 'blocked', `${name}: ${results[name]}`);
-    const origins = await Promise.all(seen);
-    assert.ok(origins.length >= 4 && origins.every((o) => o === 'null'), `origins sent: ${origins.join(', ')}`);
+    assert.deepEqual(origins, ['null'], 'the frame sends Origin: null');
     await page.waitForTimeout(500);
     const state = await (await fetch(`${server.base}/api/state`)).json();
     assert.equal(state.run.running, false, 'no run was started');

@@ -56,15 +56,16 @@ export function startServer(modelDir, extra = [], pipeline = PIPELINE) {
   });
 }
 
-/// One browser with its own fresh profile folder, at the tablet size.
-export async function launchBrowser() {
+/// One browser with its own fresh profile folder, at the tablet size;
+/// `extraArgs` are more Chromium switches (a host resolver rule).
+export async function launchBrowser(extraArgs = []) {
   const profile = tempDir('chromium');
   const context = await chromium.launchPersistentContext(profile, {
     executablePath: CHROMIUM,
     headless: true,
     viewport: { width: 1024, height: 768 },
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+      '--disable-background-networking', '--disable-component-update', '--disable-sync', ...extraArgs],
   });
   const page = context.pages()[0] || (await context.newPage());
   page.on('pageerror', (e) => { throw e; });
