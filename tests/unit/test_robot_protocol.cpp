@@ -284,9 +284,11 @@ TEST_CASE("'idle' for a running action is a backend fault with a halt", "[net_ba
 
 TEST_CASE("a malformed net_backend address is refused when configured, before connecting",
           "[net_backend][protocol]") {
-  for (const char* bad :
-       {"tcp://127.0.0.1:99999", "tcp://127.0.0.1:0", "tcp://robot", "tcp://:5555", "tcp://*:5555",
-        "udp://robot:5555", "robot:5555", "ipc://"}) {
+  for (const std::string bad :
+       {std::string("tcp://127.0.0.1:99999"), std::string("tcp://127.0.0.1:0"),
+        std::string("tcp://robot"), std::string("tcp://:5555"), std::string("tcp://*:5555"),
+        std::string("tcp://robot:55a5"), std::string("udp://robot:5555"), std::string("robot:5555"),
+        std::string("ipc://"), "ipc:///" + std::string(120, 'a')}) {
     INFO(bad);
     try {
       client(bad);
