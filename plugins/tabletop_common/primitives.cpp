@@ -88,8 +88,12 @@ PrimitiveSpec parse_primitive(const ActionSpec& action, const YAML::Node& overri
   // clones, and clones lose them); then what the overrides add.
   std::vector<InputError> errors = schema_of(spec.kind).validate(own, file);
   if (errors.empty()) errors = schema_of(spec.kind).validate(params, file);
-  for (auto& e : errors)  // name the action: schema paths are relative to its params
-    e = InputError(e.where(), "action '" + action.name + "' params: " + e.message());
+  for (auto& e : errors) {  // name the action: schema paths are relative to its params
+    std::string message = e.message();
+    if (message.rfind("document: ", 0) == 0) message.erase(0, 10);  // the params themselves
+    e = InputError(e.where().line > 0 ? e.where() : action.where,
+                   "action '" + action.name + "' params: " + message);
+  }
   if (!errors.empty()) {
     if (errors.size() == 1) throw errors.front();
     throw InputErrors(std::move(errors));

@@ -176,6 +176,19 @@ TEST_CASE("unknown names in demo sequences, set-up steps, scenarios are reported
   CHECK(r.exit_code == 2);
   CHECK(r.err.find(place(file, text, "lidd")) != std::string::npos);
   CHECK(lines(r.err) == 1);
+  // A key of a scenario's action override that its primitive does not take:
+  // at the key, in our words (it was "FILE: ... params: document: unknown
+  // key", without a line: the merge of the override made the key anew).
+  text = base;
+  replace(text, "        move_to_trash: {offset: [0.0, 0.0, 0.16]}",
+          "        move_to_trash: {ofset: [0.0, 0.0, 0.16]}");
+  test::write_text(file, text);
+  r = test::run_cli("validate " + file.string());
+  INFO(r.err);
+  CHECK(r.err.find(place(file, text, "ofset") +
+                   "action 'move_to_trash' params: unknown key 'ofset'") != std::string::npos);
+  CHECK(r.err.find("document") == std::string::npos);
+  CHECK(lines(r.err) == 1);
 }
 
 TEST_CASE("a value of the wrong type in conditions.yaml is named, not 'bad conversion'",

@@ -454,7 +454,10 @@ YAML::Node merge_yaml(const YAML::Node& base, const YAML::Node& overrides) {
   for (const auto& kv : overrides) {
     const std::string key = kv.first.as<std::string>();
     const YAML::Node& view = out;
-    out[key] = view[key] ? merge_yaml(view[key], kv.second) : clone_with_marks(kv.second);
+    if (view[key])
+      out[key] = merge_yaml(view[key], kv.second);
+    else  // keyed by a copy of the override's own key node: an error about it has its place
+      out[clone_with_marks(kv.first)] = clone_with_marks(kv.second);
   }
   return out;
 }
