@@ -71,7 +71,7 @@ void BM_WebStateUnderLoad(benchmark::State& state) {
   for (int i = 0; i < 30; ++i) {
     trickling.push_back(std::make_unique<test::Socket>(port));
     trickling.back()->send("GET /api/state HTTP/1.1\r\nX-Slow: ");
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // cpp-httplib's backlog is 5
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // one after another
   }
   std::atomic<bool> done{false};
   std::thread trickle([&] {

@@ -1,12 +1,8 @@
 #include "web_server.hpp"
 
 #include <httplib.h>
-#include <netdb.h>
 #include <spdlog/spdlog.h>
-#include <sys/socket.h>
 #include <unistd.h>
-
-#include <cerrno>
 
 #include <atomic>
 #include <chrono>
@@ -17,6 +13,7 @@
 #include <thread>
 
 #include "event_hub.hpp"
+#include "front_door.hpp"
 #include "http_error.hpp"
 #include "ilbert/error.hpp"
 #include "ilbert/folder_lock.hpp"
@@ -148,40 +145,6 @@ std::optional<fs::path> asset_file(const fs::path& root, const std::string& url_
   if (file.string().compare(0, r.size(), r) != 0) return std::nullopt;
   if (!fs::is_regular_file(file, ec)) return std::nullopt;
   return file;
-}
-
-/// Why `host:port` cannot be listened on, asked of the kernel with a socket
-/// of our own (the library keeps its errno): in use or denied is the
-/// environment (exit 3), an address of another machine bad input (exit 2).
-[[noreturn]] void cannot_listen(const std::string& host, int port) {
-  const std::string what =
-      "serve: cannot listen on " + host + (port > 0 ? ":" + std::to_string(port) : "");
-  addrinfo hints{};
-  hints.ai_family = AF_UNSPEC;
-  hints.ai_socktype = SOCK_STREAM;
-  hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
-  addrinfo* found = nullptr;
-  if (::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &found) != 0)
-    throw InputError(what + " (not an address of this machine)");
-  int err = 0;
-  for (const addrinfo* a = found; a; a = a->ai_next) {
-    const int fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
-    if (fd < 0) {
-      err = errno;
-      continue;
-    }
-    int yes = 1;
-    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
-    const bool ok = ::bind(fd, a->ai_addr, a->ai_addrlen) == 0 && ::listen(fd, 1) == 0;
-    err = ok ? 0 : errno;
-    ::close(fd);
-    if (ok || err == EADDRINUSE || err == EACCES) break;
-  }
-  ::freeaddrinfo(found);
-  if (err == EADDRINUSE) throw EnvironmentError(what + ": the port is in use");
-  if (err == EACCES || err == EPERM) throw EnvironmentError(what + ": permission denied");
-  if (err == EADDRNOTAVAIL) throw InputError(what + " (not an address of this machine)");
-  throw InputError(what + " (in use, or not an address of this machine)");
 }
 
 }  // namespace
@@ -398,13 +361,31 @@ void serve(Session& session, ServeOptions o) {
         send_json(res, {{"error", "internal error"}}, 500);
       });
 
-  int port = o.port;
-  if (port == 0) {
-    port = svr.bind_to_any_port(o.host);
-    if (port < 0) cannot_listen(o.host, 0);
-  } else if (!svr.bind_to_port(o.host, port)) {
-    cannot_listen(o.host, port);
+  // The address the pages use is the front door's (front_door.hpp): it
+  // reads each request's head within bounds, then relays the connection to
+  // the library on a loopback port of its own.
+  int port = 0;
+  const int public_fd = listen_on(o.host, o.port, port);
+  const int inner_port = svr.bind_to_any_port("127.0.0.1");
+  if (inner_port < 0) {
+    ::close(public_fd);
+    throw EnvironmentError("serve: cannot listen on a loopback port behind " + o.host + ":" +
+                           std::to_string(port));
   }
+  FrontDoorOptions door_options;
+  door_options.read_timeout_s = o.read_timeout_s;
+  door_options.head_timeout_s = o.request_timeout_s;
+  door_options.max_connections = max_threads;
+  FrontDoor door(public_fd, inner_port, door_options);
+  std::thread door_thread([&door] { door.run(); });
+  struct DoorCloser {  // however serve() ends
+    FrontDoor& door;
+    std::thread& thread;
+    ~DoorCloser() {
+      door.stop();
+      if (thread.joinable()) thread.join();
+    }
+  } door_closer{door, door_thread};
   guard.port = port;
   const std::string host =
       o.host.find(':') != std::string::npos && o.host.front() != '[' ? "[" + o.host + "]" : o.host;
@@ -420,6 +401,7 @@ void serve(Session& session, ServeOptions o) {
     stop_cv.wait(lock, [&] { return stop_asked || listen_done; });
     while (!listen_done) {
       lock.unlock();
+      door.stop();     // no new connections; the relayed ones end
       hub.shutdown();  // the event streams end first: the server waits for its threads
       svr.stop();
       lock.lock();

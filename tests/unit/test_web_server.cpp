@@ -166,6 +166,55 @@ TEST_CASE("serve: bodies are bounded and read strictly", "[web]") {
   CHECK(http(port, "POST", "/api/pause", headers, "", false).status == 413);
 }
 
+TEST_CASE("serve: the request line and headers are bounded in size and in time", "[web]") {
+  test::TempDir dir("web-head");
+  test::WebServer server(dir / "model", [](web::ServeOptions& o) { o.request_timeout_s = 2; });
+  const int port = server.port();
+  const std::string host = "Host: 127.0.0.1:" + std::to_string(port) + "\r\n";
+  // Header lines at full speed (they grew the server by 1.4 GB in 8 s):
+  // refused once the head passes 16 KiB, and nothing more is read.
+  {
+    test::Socket s(port);
+    REQUIRE(s.send("GET /api/state HTTP/1.1\r\n" + host));
+    std::string lines;
+    for (int i = 0; i < 1000; ++i)
+      lines += "X-Flood-" + std::to_string(i) + ": " + std::string(200, 'b') + "\r\n";
+    std::string answer;
+    std::thread reader([&] { answer = s.receive(20000); });
+    std::size_t sent = 0;
+    while (sent < (40u << 20) && s.send(lines)) sent += lines.size();
+    reader.join();
+    const auto a = test::parse_answer(answer);
+    CHECK(sent < (16u << 20));  // what the socket buffers took before the server hung up
+    CHECK(a.status == 431);
+    CHECK(error_of(a) == "the request line and headers are over 16384 bytes");
+  }
+  // A request line as long: the same.
+  auto a = http(port, "GET", "/api/state?" + std::string(20000, 'q'));
+  CHECK(a.status == 431);
+  // Many headers within the bound are served.
+  std::map<std::string, std::string> many;
+  for (int i = 0; i < 100; ++i) many["X-Small-" + std::to_string(i)] = std::string(50, 's');
+  CHECK(http(port, "GET", "/api/state", many).status == 200);
+  // A head trickled in a byte at a time, each within the read timeout, meets
+  // the request deadline (2 s here).
+  {
+    test::Socket s(port);
+    REQUIRE(s.send("GET /api/state HTTP/1.1\r\n" + host + "X-Slow: "));
+    const auto t0 = std::chrono::steady_clock::now();
+    std::string answer;
+    while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(6)) {
+      if (!s.send("a")) break;
+      answer += s.receive(300);
+      if (!answer.empty() || s.closed()) break;
+    }
+    a = test::parse_answer(answer + s.receive(1000));
+    CHECK(a.status == 408);
+    CHECK(error_of(a) == "the request line and headers did not arrive within 2 s");
+    CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(3500));
+  }
+}
+
 TEST_CASE("serve: event streams are capped and the API answers beside them and slow clients",
           "[web]") {
   test::TempDir dir("web-streams");
@@ -235,7 +284,7 @@ TEST_CASE("serve: trickling clients do not hold the API; a trickled body meets a
                                 "X-Ilbert-Token: " + server.token() +
                                 "\r\nContent-Type: application/json\r\nContent-Length: 60000"
                                 "\r\n\r\n"));
-    // Paced: the server's accept queue is short (cpp-httplib listens with a backlog of 5).
+    // Paced, as clients come one after another (the front door listens with a backlog of 128).
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   std::atomic<bool> done{false};

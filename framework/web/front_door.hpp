@@ -1,0 +1,57 @@
+// The web server's front door (docs/web.md, Security): `ilbert serve`
+// accepts each connection itself and reads its request line and headers
+// within bounds that cpp-httplib 0.11 does not keep (it stores any number
+// of header lines: one client sending them at full speed grew the server
+// by 1.4 GB in 8 s) -- at most FrontDoorOptions::max_head bytes, all of
+// them within head_timeout_s, none missing for read_timeout_s -- and only
+// then relays the connection, bytes as they are, to cpp-httplib listening
+// on a loopback port of its own.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstddef>
+#include <mutex>
+#include <string>
+
+namespace ilbert::web {
+
+struct FrontDoorOptions {
+  std::size_t max_head = 16 * 1024;   // request line and headers, bytes; more: 431
+  int read_timeout_s = 5;             // nothing for this long before the head is whole: dropped
+  int head_timeout_s = 10;            // the whole head within this; later: 408
+  int write_timeout_s = 10;           // a client that takes nothing of the answer this long: closed
+  std::size_t max_connections = 128;  // relayed at once; more are closed at once
+};
+
+/// A listening TCP socket on `host`:`port` (0: any free port), its port in
+/// `bound_port`. A port in use or denied is an EnvironmentError (exit 3), a
+/// host that is not an address of this machine an InputError (exit 2).
+int listen_on(const std::string& host, int port, int& bound_port);
+
+class FrontDoor {
+ public:
+  /// Takes `listen_fd` (closed by the destructor); relays to 127.0.0.1:`inner_port`.
+  FrontDoor(int listen_fd, int inner_port, FrontDoorOptions options);
+  ~FrontDoor();
+  FrontDoor(const FrontDoor&) = delete;
+  FrontDoor& operator=(const FrontDoor&) = delete;
+
+  /// Accepts until stop(), then waits for every relayed connection to end.
+  void run();
+  /// Ends run() and every connection within about 100 ms; any thread.
+  void stop();
+
+ private:
+  void serve_connection(int client);
+
+  const int listen_fd_;
+  const int inner_port_;
+  const FrontDoorOptions options_;
+  std::atomic<bool> stop_{false};
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::size_t active_ = 0;  // connections being served (each on its own thread)
+};
+
+}  // namespace ilbert::web
