@@ -100,7 +100,11 @@ std::string address_problem(const std::string& address, bool bind) {
       return "the ipc path of '" + address + "' is longer than 107 bytes (a Unix socket's limit)";
     return "";
   }
-  if (transport == "inproc") return rest.empty() ? "'" + address + "' names nothing" : "";
+  if (transport ==
+      "inproc")  // ZeroMQ's in-process transport: nothing in another process reaches it
+    return "'" + address +
+           "' is reachable only inside this process; the robot side is another (tcp://HOST:PORT "
+           "or ipc://PATH)";
   if (transport != "tcp")
     return "unknown transport '" + transport + "' in '" + address +
            "' (tcp://HOST:PORT or ipc://PATH)";
@@ -241,7 +245,7 @@ std::string Socket::bind(const std::string& address) {
     // Not this machine's address, or one ZeroMQ cannot parse: the input.
     // In use, denied, out of descriptors: the environment, now.
     if (e == EINVAL || e == EPROTONOSUPPORT || e == ENOCOMPATPROTO || e == ENODEV ||
-        e == EADDRNOTAVAIL || e == ENAMETOOLONG)
+        e == EADDRNOTAVAIL || e == ENAMETOOLONG || e == ENOENT || e == ENOTDIR)
       throw InputError(what);
     throw EnvironmentError(what);
   }

@@ -288,7 +288,7 @@ TEST_CASE("a malformed net_backend address is refused when configured, before co
        {std::string("tcp://127.0.0.1:99999"), std::string("tcp://127.0.0.1:0"),
         std::string("tcp://robot"), std::string("tcp://:5555"), std::string("tcp://*:5555"),
         std::string("tcp://robot:55a5"), std::string("udp://robot:5555"), std::string("robot:5555"),
-        std::string("ipc://"), "ipc:///" + std::string(120, 'a')}) {
+        std::string("ipc://"), "ipc:///" + std::string(120, 'a'), std::string("inproc://robot")}) {
     INFO(bad);
     try {
       client(bad);
@@ -417,10 +417,12 @@ TEST_CASE("large messages of another client do not starve the owner's watchdog",
 TEST_CASE("a bad --bind is bad input, a port in use the environment; never an internal error",
           "[serve_backend][cli]") {
   const std::string pipeline = (test::source_dir() / "pipelines/trash_disposal.yaml").string();
-  for (const char* bad : {"tcp://127.0.0.1:99999", "tcp://127.0.0.1", "udp://127.0.0.1:5555",
-                          "127.0.0.1:5555", "tcp://10.254.254.254:5555"}) {
+  for (const char* bad :
+       {"tcp://127.0.0.1:99999", "tcp://127.0.0.1", "udp://127.0.0.1:5555", "127.0.0.1:5555",
+        "tcp://10.254.254.254:5555", "inproc://robot", "ipc:///no/such/folder/robot.sock"}) {
     INFO(bad);
-    const auto r = test::run_cli("serve-backend " + pipeline + " --bind " + bad);
+    // `timeout`: a server that did bind would serve on.
+    const auto r = test::run_cli("serve-backend " + pipeline + " --bind " + bad, "timeout 20");
     CHECK(r.exit_code == 2);
     CHECK(r.err.find("internal error") == std::string::npos);
     CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);  // one line
