@@ -19,21 +19,19 @@ namespace ilbert::web {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr int kSliceMs = 100;                   // how often a waiting connection looks at stop
+constexpr int kSliceMs = 100;                 // how often a waiting connection looks at stop
 constexpr std::size_t kBuffered = 64 * 1024;  // per direction, before reading pauses
 constexpr std::size_t kReadChunk = 16 * 1024;
 
 /// A one-line JSON refusal, then the connection is wound down: our side
 /// shut, what the client still sends read and dropped for a moment (so the
 /// answer is not lost to a reset), closed by the caller.
-void refuse(int fd, int status, const char* reason, const std::string& error,
-            bool linger = true) {
+void refuse(int fd, int status, const char* reason, const std::string& error, bool linger = true) {
   const std::string body = "{\"error\":\"" + error + "\"}";
-  const std::string text = "HTTP/1.1 " + std::to_string(status) + " " + reason +
-                           "\r\nContent-Type: application/json\r\nContent-Length: " +
-                           std::to_string(body.size()) +
-                           "\r\nX-Content-Type-Options: nosniff\r\nConnection: close\r\n\r\n" +
-                           body;
+  const std::string text =
+      "HTTP/1.1 " + std::to_string(status) + " " + reason +
+      "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+      "\r\nX-Content-Type-Options: nosniff\r\nConnection: close\r\n\r\n" + body;
   std::size_t at = 0;
   const auto until = Clock::now() + std::chrono::seconds(1);
   while (at < text.size() && Clock::now() < until) {
@@ -59,7 +57,7 @@ void refuse(int fd, int status, const char* reason, const std::string& error,
   }
 }
 
-/// Moves what `from` has for `to` out of `buffer`; false if `to` is gone.
+/// Sends `to` what of `buffer` it takes now (and drops that part); false if `to` is gone.
 bool flush(int to, std::string& buffer) {
   while (!buffer.empty()) {
     const ssize_t n = ::send(to, buffer.data(), buffer.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -114,9 +112,9 @@ int listen_on(const std::string& host, int port, int& bound_port) {
       sockaddr_storage at{};
       socklen_t len = sizeof at;
       ::getsockname(fd, reinterpret_cast<sockaddr*>(&at), &len);
-      bound_port = ntohs(at.ss_family == AF_INET6
-                             ? reinterpret_cast<const sockaddr_in6*>(&at)->sin6_port
-                             : reinterpret_cast<const sockaddr_in*>(&at)->sin_port);
+      bound_port =
+          ntohs(at.ss_family == AF_INET6 ? reinterpret_cast<const sockaddr_in6*>(&at)->sin6_port
+                                         : reinterpret_cast<const sockaddr_in*>(&at)->sin_port);
       ::freeaddrinfo(found);
       return fd;
     }
@@ -210,9 +208,9 @@ void FrontDoor::serve_connection(int client) {
     last = Clock::now();
     end = head.find("\r\n\r\n", from);
     if ((end == std::string::npos ? head.size() : end + 4) > options_.max_head) {
-      refuse(client, 431, "Request Header Fields Too Large",
-             "the request line and headers are over " + std::to_string(options_.max_head) +
-                 " bytes");
+      refuse(
+          client, 431, "Request Header Fields Too Large",
+          "the request line and headers are over " + std::to_string(options_.max_head) + " bytes");
       return;
     }
   }
