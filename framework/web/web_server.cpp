@@ -2,6 +2,7 @@
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -12,6 +13,7 @@
 #include <thread>
 
 #include "event_hub.hpp"
+#include "front_door.hpp"
 #include "http_error.hpp"
 #include "ilbert/error.hpp"
 #include "ilbert/folder_lock.hpp"
@@ -359,14 +361,31 @@ void serve(Session& session, ServeOptions o) {
         send_json(res, {{"error", "internal error"}}, 500);
       });
 
-  int port = o.port;
-  if (port == 0) {
-    port = svr.bind_to_any_port(o.host);
-    if (port < 0) throw InputError("serve: cannot listen on " + o.host);
-  } else if (!svr.bind_to_port(o.host, port)) {
-    throw InputError("serve: cannot listen on " + o.host + ":" + std::to_string(port) +
-                     " (in use, or not an address of this machine)");
+  // The address the pages use is the front door's (front_door.hpp): it
+  // reads each request's head within bounds, then relays the connection to
+  // the library on a loopback port of its own.
+  int port = 0;
+  const int public_fd = listen_on(o.host, o.port, port);
+  const int inner_port = svr.bind_to_any_port("127.0.0.1");
+  if (inner_port < 0) {
+    ::close(public_fd);
+    throw EnvironmentError("serve: cannot listen on a loopback port behind " + o.host + ":" +
+                           std::to_string(port));
   }
+  FrontDoorOptions door_options;
+  door_options.read_timeout_s = o.read_timeout_s;
+  door_options.head_timeout_s = o.request_timeout_s;
+  door_options.max_connections = max_threads;
+  FrontDoor door(public_fd, inner_port, door_options);
+  std::thread door_thread([&door] { door.run(); });
+  struct DoorCloser {  // however serve() ends
+    FrontDoor& door;
+    std::thread& thread;
+    ~DoorCloser() {
+      door.stop();
+      if (thread.joinable()) thread.join();
+    }
+  } door_closer{door, door_thread};
   guard.port = port;
   const std::string host =
       o.host.find(':') != std::string::npos && o.host.front() != '[' ? "[" + o.host + "]" : o.host;
@@ -382,6 +401,7 @@ void serve(Session& session, ServeOptions o) {
     stop_cv.wait(lock, [&] { return stop_asked || listen_done; });
     while (!listen_done) {
       lock.unlock();
+      door.stop();     // no new connections; the relayed ones end
       hub.shutdown();  // the event streams end first: the server waits for its threads
       svr.stop();
       lock.lock();

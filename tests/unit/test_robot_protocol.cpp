@@ -284,9 +284,11 @@ TEST_CASE("'idle' for a running action is a backend fault with a halt", "[net_ba
 
 TEST_CASE("a malformed net_backend address is refused when configured, before connecting",
           "[net_backend][protocol]") {
-  for (const char* bad :
-       {"tcp://127.0.0.1:99999", "tcp://127.0.0.1:0", "tcp://robot", "tcp://:5555", "tcp://*:5555",
-        "udp://robot:5555", "robot:5555", "ipc://"}) {
+  for (const std::string bad :
+       {std::string("tcp://127.0.0.1:99999"), std::string("tcp://127.0.0.1:0"),
+        std::string("tcp://robot"), std::string("tcp://:5555"), std::string("tcp://*:5555"),
+        std::string("tcp://robot:55a5"), std::string("udp://robot:5555"), std::string("robot:5555"),
+        std::string("ipc://"), "ipc:///" + std::string(120, 'a'), std::string("inproc://robot")}) {
     INFO(bad);
     try {
       client(bad);
@@ -353,6 +355,14 @@ TEST_CASE("a robot session has one owner; other clients are refused until its by
   }
   CHECK(robot_side.halts == 0);  // the other client's halt did nothing
   CHECK(owner.ask("status", {{"action", "grab"}})["status"] == "running");
+  // The owner's own step is bounded: a dt of 1e308 s (or negative) jumps no clock.
+  for (const double dt : {1e308, 10.5, -1.0}) {
+    INFO(dt);
+    const json r = owner.ask("step", {{"dt", dt}});
+    REQUIRE(r.contains("error"));
+    CHECK(r["error"].get<std::string>().find("request_step") != std::string::npos);
+  }
+  CHECK_FALSE(owner.ask("step", {{"dt", 10.0}}).contains("error"));
   REQUIRE_FALSE(owner.ask("bye").contains("error"));
   CHECK(robot_side.halts == 1);  // the bye halted the running action
   // Free again: a non-hello is still refused, a hello takes the session.
@@ -407,10 +417,12 @@ TEST_CASE("large messages of another client do not starve the owner's watchdog",
 TEST_CASE("a bad --bind is bad input, a port in use the environment; never an internal error",
           "[serve_backend][cli]") {
   const std::string pipeline = (test::source_dir() / "pipelines/trash_disposal.yaml").string();
-  for (const char* bad : {"tcp://127.0.0.1:99999", "tcp://127.0.0.1", "udp://127.0.0.1:5555",
-                          "127.0.0.1:5555", "tcp://10.254.254.254:5555"}) {
+  for (const char* bad :
+       {"tcp://127.0.0.1:99999", "tcp://127.0.0.1", "udp://127.0.0.1:5555", "127.0.0.1:5555",
+        "tcp://10.254.254.254:5555", "inproc://robot", "ipc:///no/such/folder/robot.sock"}) {
     INFO(bad);
-    const auto r = test::run_cli("serve-backend " + pipeline + " --bind " + bad);
+    // `timeout`: a server that did bind would serve on.
+    const auto r = test::run_cli("serve-backend " + pipeline + " --bind " + bad, "timeout 20");
     CHECK(r.exit_code == 2);
     CHECK(r.err.find("internal error") == std::string::npos);
     CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);  // one line
