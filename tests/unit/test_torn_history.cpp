@@ -156,7 +156,7 @@ TEST_CASE("kill -9 inside the history append of an undo leaves a folder that tak
     widen(store, 0.02);
   }
   const fs::path hist = dir / "model" / "history.jsonl";
-  const std::string whole = slurp(hist);
+  const std::string whole = test::read_text(hist);
   const LearnedModel two = load_model(dir / "model", p);
   const std::string undo = "execute " +
                            (test::source_dir() / "pipelines/trash_disposal.yaml").string() +
@@ -164,12 +164,12 @@ TEST_CASE("kill -9 inside the history append of an undo leaves a folder that tak
   // Killed half-way through the undo's record (ILBERT_KILL_AT, core/fault.hpp).
   auto r = test::run_cli(undo, "ILBERT_KILL_AT=append:1");
   CHECK(r.exit_code != 0);
-  CHECK(slurp(hist).size() > whole.size());  // the torn half of the record
+  CHECK(test::read_text(hist).size() > whole.size());  // the torn half of the record
   {
     const ModelStore store = ModelStore::open(dir / "model", p);
     CHECK(store.history().size() == 2);  // never confirmed: cut off
     CHECK(store.model().model.actions == two.model.actions);
-    CHECK(slurp(hist) == whole);
+    CHECK(test::read_text(hist) == whole);
     CHECK(fs::exists(dir / "model" / "history.jsonl.torn"));
   }
   // The undo again, onto a clean line, and the folder opens one change back.

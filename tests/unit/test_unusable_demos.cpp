@@ -44,7 +44,8 @@ TEST_CASE("learn refuses demonstrations it cannot learn from, naming the recordi
   const std::vector<Case> cases = {
       {"all-NaN poses", "has no valid pose",
        [](const fs::path& r) {
-         spit(r / "poses.csv", map_rows(ilbert::test::read_text(r / "poses.csv"), [](std::string l) {
+         spit(r / "poses.csv",
+              map_rows(ilbert::test::read_text(r / "poses.csv"), [](std::string l) {
                 std::stringstream ss(l);
                 std::string frame, entity;
                 std::getline(ss, frame, ',');
@@ -54,15 +55,15 @@ TEST_CASE("learn refuses demonstrations it cannot learn from, naming the recordi
        }},
       {"an infinite pose", "outside +-1000",
        [](const fs::path& r) {
-         spit(r / "poses.csv",
-              std::regex_replace(ilbert::test::read_text(r / "poses.csv"), std::regex("\n(5,[^,]+),[^,]+,"),
-                                 "\n$1,inf,", std::regex_constants::format_first_only));
+         spit(r / "poses.csv", std::regex_replace(ilbert::test::read_text(r / "poses.csv"),
+                                                  std::regex("\n(5,[^,]+),[^,]+,"), "\n$1,inf,",
+                                                  std::regex_constants::format_first_only));
        }},
       {"a 1e308 pose", "outside +-1000",
        [](const fs::path& r) {
-         spit(r / "poses.csv",
-              std::regex_replace(ilbert::test::read_text(r / "poses.csv"), std::regex("\n(5,[^,]+),[^,]+,"),
-                                 "\n$1,1e308,", std::regex_constants::format_first_only));
+         spit(r / "poses.csv", std::regex_replace(ilbert::test::read_text(r / "poses.csv"),
+                                                  std::regex("\n(5,[^,]+),[^,]+,"), "\n$1,1e308,",
+                                                  std::regex_constants::format_first_only));
        }},
       {"a folder in place of poses.csv", "is a directory",
        [](const fs::path& r) {
@@ -80,9 +81,9 @@ TEST_CASE("learn refuses demonstrations it cannot learn from, naming the recordi
        [](const fs::path& r) {
          spit(r / "meta.yaml", std::regex_replace(ilbert::test::read_text(r / "meta.yaml"),
                                                   std::regex("frames: [0-9]+"), "frames: 1"));
-         spit(r / "poses.csv", map_rows(ilbert::test::read_text(r / "poses.csv"), [](std::string l) {
-                return l.rfind("0,", 0) == 0 ? l : std::string();
-              }));
+         spit(r / "poses.csv",
+              map_rows(ilbert::test::read_text(r / "poses.csv"),
+                       [](std::string l) { return l.rfind("0,", 0) == 0 ? l : std::string(); }));
          spit(r / "labels.csv", "first,last,action\n0,0,move_to_trash\n");
        }},
       {"a recording of another task", "a recording of task 'sorting'",
