@@ -23,9 +23,13 @@ struct ServeOptions {
   /// makes one if empty.
   std::string token;
   std::size_t max_body = 64 * 1024;  // bytes; larger requests get 413
-  std::size_t max_streams = 32;      // open event streams; more get 503
-  std::size_t max_threads = 128;     // connections served at once
-  int read_timeout_s = 5;            // a client that sends nothing for this long is dropped
+  /// Open event streams (a page each); more get 503. Each holds a thread of
+  /// the front door and one of the library's while its page is open: 200
+  /// pages on one robot stay live, and the API keeps max_threads -
+  /// max_streams connections beside them.
+  std::size_t max_streams = 256;
+  std::size_t max_threads = 320;  // connections served at once
+  int read_timeout_s = 5;         // a client that sends nothing for this long is dropped
   /// A request body must arrive whole within this: one trickled in a byte at
   /// a time, each within read_timeout_s, would hold a thread for hours.
   int request_timeout_s = 10;

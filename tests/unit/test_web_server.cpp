@@ -215,10 +215,30 @@ TEST_CASE("serve: the request line and headers are bounded in size and in time",
   }
 }
 
+TEST_CASE("serve: 200 pages keep their event streams open with the defaults", "[web]") {
+  test::TempDir dir("web-streams-200");
+  test::WebServer server(dir / "model");
+  const int port = server.port();
+  const std::string get_events =
+      "GET /api/events HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\n\r\n";
+  std::vector<std::unique_ptr<test::Socket>> streams;
+  int open = 0;
+  for (int i = 0; i < 200; ++i) {
+    streams.push_back(std::make_unique<test::Socket>(port));
+    REQUIRE(streams.back()->send(get_events));
+    open += test::parse_answer(streams.back()->receive(10000, 12)).status == 200;
+  }
+  CHECK(open == 200);
+  for (int i = 0; i < 5; ++i) CHECK(http(port, "GET", "/api/state").status == 200);
+}
+
 TEST_CASE("serve: event streams are capped and the API answers beside them and slow clients",
           "[web]") {
   test::TempDir dir("web-streams");
-  test::WebServer server(dir / "model", [](web::ServeOptions& o) { o.read_timeout_s = 2; });
+  test::WebServer server(dir / "model", [](web::ServeOptions& o) {
+    o.read_timeout_s = 2;
+    o.max_streams = 32;  // the cap, met by 200 pages
+  });
   const int port = server.port();
   const std::string get_events =
       "GET /api/events HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\n\r\n";
@@ -231,7 +251,7 @@ TEST_CASE("serve: event streams are capped and the API answers beside them and s
     open += a.status == 200;
     refused += a.status == 503;
   }
-  CHECK(open == 32);  // ServeOptions::max_streams
+  CHECK(open == 32);  // the server's max_streams
   CHECK(refused == 168);
   // 30 clients that send one byte and then nothing.
   std::vector<std::unique_ptr<test::Socket>> slow;
