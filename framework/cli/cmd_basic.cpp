@@ -23,6 +23,7 @@ void register_commands(CLI::App& app, Options& opts, std::function<int()>& run) 
   register_segmentation(app, opts, run);
   register_eval_refinement(app, opts, run);
   register_eval_study(app, opts, run);
+  register_eval_results(app, opts, run);
   register_serve_backend(app, opts, run);
   register_record(app, opts, run);
   register_serve(app, opts, run);

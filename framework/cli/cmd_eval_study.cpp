@@ -1,4 +1,5 @@
-// ilbert eval study | eval merge: the paper's study (§4.3) in simulation.
+// ilbert eval study: the paper's study (§4.3) in simulation (its outputs read
+// back: cmd_eval_results.cpp).
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -12,44 +13,13 @@
 #include "ilbert/files.hpp"
 #include "ilbert/study.hpp"
 #include "segmentation_eval.hpp"
+#include "study_outputs.hpp"
 
 namespace ilbert::cli {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-// What `eval study` writes into --out; --force removes these and nothing else.
-// (with --seeds: seeds.md and a folder seed_S of these per seed).
-const std::vector<std::string> kOutputs = {
-    "results.md", "results.json", "figure7a.svg", "table4.svg", "figure10.svg", "work", "seeds.md"};
-
-bool study_output(const std::string& name) {
-  if (std::find(kOutputs.begin(), kOutputs.end(), name) != kOutputs.end()) return true;
-  return name.size() > 5 && name.rfind("seed_", 0) == 0 &&
-         name.find_first_not_of("0123456789", 5) == std::string::npos;
-}
-
-void prepare_study_out(const fs::path& dir, bool force) {
-  std::error_code ec;
-  if (!fs::exists(dir, ec)) return;
-  if (!fs::is_directory(dir, ec))
-    throw InputError(SourceLocation{dir.string()}, "--out must be a folder, this is a file");
-  std::vector<fs::path> entries;
-  for (const auto& e : fs::directory_iterator(dir, ec)) entries.push_back(e.path());
-  if (entries.empty()) return;
-  if (!force)
-    throw InputError(SourceLocation{dir.string()},
-                     "--out is not empty (an earlier `ilbert eval study`?); pass --force to "
-                     "replace what it wrote, or choose a new folder");
-  std::sort(entries.begin(), entries.end());
-  for (const auto& e : entries)
-    if (!study_output(e.filename().string()))
-      throw InputError(SourceLocation{e.string()},
-                       "not written by `ilbert eval study`: --force removes only what it writes; "
-                       "nothing was removed");
-  for (const auto& e : entries) fs::remove_all(e);
-}
 
 /// "K/N" with 1 <= K <= N.
 std::pair<int, int> parse_shard(const std::string& s) {
@@ -231,23 +201,6 @@ void parallel_for(int count, int threads, Progress& progress, const std::string&
   worker();
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
-}
-
-void write_outputs(const StudyResults& r, const fs::path& out) {
-  fs::create_directories(out);
-  write_file_atomic(out / "results.json", study_results_json(r));
-  write_file_atomic(out / "results.md", study_markdown(r));
-  write_file_atomic(out / "figure7a.svg", figure7a_svg(r));
-  write_file_atomic(out / "table4.svg", table4_svg(r));
-  write_file_atomic(out / "figure10.svg", figure10_svg(r));
-}
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(SourceLocation{file.string()}, "cannot read (no results.json here?)");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 struct StudyArgs {
@@ -569,70 +522,10 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
   });
 }
 
-void register_merge(CLI::App& app, Options& opts, std::function<int()>& run) {
-  auto* cmd = eval_command(app)->add_subcommand(
-      "merge", "Merge the outputs of `eval study --shard` runs into those of one full run");
-  struct Args {
-    std::vector<std::string> dirs;
-    std::string out;
-    bool force = false;
-  };
-  auto a = std::make_shared<Args>();
-  cmd->add_option("DIR", a->dirs, "Output folders of the shards")->required();
-  cmd->add_option("--out", a->out, "Output folder")->required();
-  cmd->add_flag("--force", a->force, "Replace an earlier merge's outputs in --out");
-  cmd->callback([&opts, &run, a] {
-    run = [&opts, a]() -> int {
-      std::vector<StudyResults> parts;
-      std::vector<std::string> files;
-      for (const auto& d : a->dirs) {
-        const fs::path file = fs::path(d) / "results.json";
-        files.push_back(file.string());
-        parts.push_back(parse_study_results(read_text(file), file.string()));
-      }
-      const StudyResults merged = merge_study_results(std::move(parts), files);
-      prepare_study_out(a->out, a->force);
-      write_outputs(merged, a->out);
-      emit(opts, {{"ok", true}, {"out", a->out}, {"participants", merged.rows.size()}},
-           "eval merge: " + std::to_string(merged.rows.size()) + " participants -> " +
-               (fs::path(a->out) / "results.md").string() + "\n");
-      return kOk;
-    };
-  });
-}
-
-void register_tasks(CLI::App& app, Options& opts, std::function<int()>& run) {
-  auto* cmd = eval_command(app)->add_subcommand(
-      "tasks", "One summary row per `eval study` output (a task each): docs/results.md's table");
-  struct Args {
-    std::vector<std::string> dirs;
-    std::string out;
-  };
-  auto a = std::make_shared<Args>();
-  cmd->add_option("DIR", a->dirs, "Output folders of `eval study` runs, in the table's order")
-      ->required();
-  cmd->add_option("--out", a->out, "Markdown file to write")->required();
-  cmd->callback([&opts, &run, a] {
-    run = [&opts, a]() -> int {
-      std::vector<StudyResults> runs;
-      for (const auto& d : a->dirs) {
-        const fs::path file = fs::path(d) / "results.json";
-        runs.push_back(parse_study_results(read_text(file), file.string()));
-      }
-      write_file_atomic(a->out, study_tasks_markdown(runs));
-      emit(opts, {{"ok", true}, {"out", a->out}, {"studies", runs.size()}},
-           "eval tasks: " + std::to_string(runs.size()) + " studies -> " + a->out + "\n");
-      return kOk;
-    };
-  });
-}
-
 }  // namespace
 
 void register_eval_study(CLI::App& app, Options& opts, std::function<int()>& run) {
   register_study(app, opts, run);
-  register_merge(app, opts, run);
-  register_tasks(app, opts, run);
 }
 
 }  // namespace ilbert::cli

@@ -21,6 +21,7 @@ void register_extract(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_segmentation(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_eval_refinement(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_eval_study(CLI::App& app, Options& opts, std::function<int()>& run);
+void register_eval_results(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_record(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& run);
 void register_serve(CLI::App& app, Options& opts, std::function<int()>& run);
