@@ -425,8 +425,8 @@ void register_study(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_option("--shard", a->shard, "Run participant range K of N (K/N); merge with eval merge");
   cmd->add_flag("--extended", a->extended,
                 "Also Table 2: leave-one-participant-out on the cohort extended by the "
-                "participants of the study block's `extended:` groups (trash: the paper's 20 "
-                "demonstrations of the task and 22 with the lid on the can)");
+                "participants of the study block's `extended:` groups (each group's "
+                "description says what its demonstrations show)");
   cmd->add_option("--models", a->models,
                   "Comma-separated classifiers of Tables 1-2 (default: study.models, else the "
                   "paper's eight); the study's classifier is always one");
