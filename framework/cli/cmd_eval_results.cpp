@@ -28,9 +28,8 @@ void register_merge(CLI::App& app, Options& opts, std::function<int()>& run) {
       std::vector<StudyResults> parts;
       std::vector<std::string> files;
       for (const auto& d : a->dirs) {
-        const fs::path file = fs::path(d) / "results.json";
-        files.push_back(file.string());
-        parts.push_back(parse_study_results(read_results_json(file), file.string()));
+        files.push_back((fs::path(d) / "results.json").string());
+        parts.push_back(read_study_results(d));
       }
       const StudyResults merged = merge_study_results(std::move(parts), files);
       prepare_study_out(a->out, a->force);
@@ -57,10 +56,7 @@ void register_tasks(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->callback([&opts, &run, a] {
     run = [&opts, a]() -> int {
       std::vector<StudyResults> runs;
-      for (const auto& d : a->dirs) {
-        const fs::path file = fs::path(d) / "results.json";
-        runs.push_back(parse_study_results(read_results_json(file), file.string()));
-      }
+      for (const auto& d : a->dirs) runs.push_back(read_study_results(d));
       write_file_atomic(a->out, study_tasks_markdown(runs));
       emit(opts, {{"ok", true}, {"out", a->out}, {"studies", runs.size()}},
            "eval tasks: " + std::to_string(runs.size()) + " studies -> " + a->out + "\n");

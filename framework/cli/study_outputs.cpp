@@ -58,12 +58,13 @@ void write_outputs(const StudyResults& r, const fs::path& out) {
   write_file_atomic(out / "figure10.svg", figure10_svg(r));
 }
 
-std::string read_results_json(const fs::path& file) {
+StudyResults read_study_results(const fs::path& dir) {
+  const fs::path file = dir / "results.json";
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(SourceLocation{file.string()}, "cannot read (no results.json here?)");
   std::ostringstream s;
   s << in.rdbuf();
-  return s.str();
+  return parse_study_results(s.str(), file.string());
 }
 
 }  // namespace ilbert::cli

@@ -18,7 +18,8 @@ void prepare_study_out(const std::filesystem::path& dir, bool force);
 /// results.json, results.md and the plots of `r` into `out`, each atomically.
 void write_outputs(const StudyResults& r, const std::filesystem::path& out);
 
-/// The text of a study's results.json; InputError naming it if unreadable.
-std::string read_results_json(const std::filesystem::path& file);
+/// The results.json in `dir`, parsed; InputError naming it if it is
+/// unreadable or not a study's.
+StudyResults read_study_results(const std::filesystem::path& dir);
 
 }  // namespace ilbert::cli

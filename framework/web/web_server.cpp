@@ -228,55 +228,55 @@ void serve(Session& session, ServeOptions o) {
     return httplib::Server::HandlerResponse::Unhandled;
   });
 
-  const BodyLimits max_body{o.max_body, o.request_timeout_s};
+  const BodyLimits body_limits{o.max_body, o.request_timeout_s};
   svr.Get("/api/state", api([&](const httplib::Request&) { return web.state(); }));
   svr.Get("/api/model", api([&](const httplib::Request&) { return web.model(); }));
   svr.Get("/api/demos", api([&](const httplib::Request&) { return web.demos(); }));
   svr.Get("/api/recordings",
           api([&](const httplib::Request&) { return web.available_recordings(); }));
   svr.Get("/api/history", api([&](const httplib::Request&) { return web.history(); }));
-  svr.Post("/api/demos/add", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/demos/add", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"recording"});
              b.require("recording");
              return web.add_recording(*b.text("recording", 1000));
            }));
-  svr.Post("/api/demos/start", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/demos/start", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"profile"});
              return web.start_demo(b.text("profile").value_or(""));
            }));
-  svr.Post("/api/demos/stop", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/demos/stop", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {});
              return web.stop_demo();
            }));
-  svr.Post("/api/demos/remove", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/demos/remove", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"id"});
              b.require("id");
              return web.remove_demo(*b.text("id"));
            }));
-  svr.Post("/api/learn", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/learn", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {});
              return web.learn();
            }));
-  svr.Post("/api/run", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/run", api_post(body_limits, [&](const httplib::Request& req) {
              return web.run(run_request(JsonBody(req.body, {"scenario", "seed", "speed"})));
            }));
-  svr.Post("/api/reset", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/reset", api_post(body_limits, [&](const httplib::Request& req) {
              return web.reset(run_request(JsonBody(req.body, {"scenario", "seed", "speed"})));
            }));
-  svr.Post("/api/pause", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/pause", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"paused"});
              b.require("paused");
              return web.pause(*b.boolean("paused"));
            }));
-  svr.Post("/api/stop", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/stop", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {});
              return web.stop();
            }));
-  svr.Post("/api/undo", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/undo", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {});
              return web.undo();
            }));
-  svr.Post("/api/answer", api_post(max_body, [&](const httplib::Request& req) {
+  svr.Post("/api/answer", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"id", "yes", "action", "show", "keep", "profile"});
              b.require("id");
              DialogueReply r;

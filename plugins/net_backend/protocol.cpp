@@ -100,8 +100,8 @@ std::string address_problem(const std::string& address, bool bind) {
       return "the ipc path of '" + address + "' is longer than 107 bytes (a Unix socket's limit)";
     return "";
   }
-  if (transport ==
-      "inproc")  // ZeroMQ's in-process transport: nothing in another process reaches it
+  // ZeroMQ's in-process transport: nothing in another process reaches it.
+  if (transport == "inproc")
     return "'" + address +
            "' is reachable only inside this process; the robot side is another (tcp://HOST:PORT "
            "or ipc://PATH)";

@@ -61,6 +61,16 @@ Pipeline with_stage_params(const Pipeline& p, const std::string& role, const YAM
   return out;
 }
 
+/// `p` with `overrides` merged over stages.demos.params (a demonstrator of
+/// its own: the fallback's, an extended group's).
+Pipeline with_demo_params(const Pipeline& p, const YAML::Node& overrides) {
+  const StageSpec* demos = p.stage("demos");
+  if (!demos) return p;
+  const YAML::Node own =
+      demos->params && demos->params.IsMap() ? demos->params : YAML::Node(YAML::NodeType::Map);
+  return with_stage_params(p, "demos", merge_yaml(YAML::Clone(own), overrides));
+}
+
 std::string first_line(const std::string& s) {
   const std::string line = s.substr(0, s.find('\n'));
   return line.size() > 160 ? line.substr(0, 157) + "..." : line;
@@ -78,19 +88,11 @@ Pipeline study_run_pipeline(const Pipeline& p, const StudySpec& spec) {
 }
 
 Pipeline fallback_pipeline(const Pipeline& p, const StudySpec& spec) {
-  const StageSpec* demos = p.stage("demos");
-  if (!demos) return p;
-  const YAML::Node own =
-      demos->params && demos->params.IsMap() ? demos->params : YAML::Node(YAML::NodeType::Map);
-  return with_stage_params(p, "demos", merge_yaml(YAML::Clone(own), spec.fallback_demo_params));
+  return with_demo_params(p, spec.fallback_demo_params);
 }
 
 Pipeline extended_pipeline(const Pipeline& p, const ExtendedGroup& group) {
-  const StageSpec* demos = p.stage("demos");
-  if (!demos || !group.demo_params) return p;
-  const YAML::Node own =
-      demos->params && demos->params.IsMap() ? demos->params : YAML::Node(YAML::NodeType::Map);
-  return with_stage_params(p, "demos", merge_yaml(YAML::Clone(own), group.demo_params));
+  return with_demo_params(p, group.demo_params);
 }
 
 BuiltTree build_tree(Session& session, const std::vector<Demonstration>& demos,

@@ -30,6 +30,19 @@ void check_study_models(const StudySpec& spec, const PluginRegistry& registry,
 
 namespace {
 
+/// `overrides` merged over stages.demos.params, checked as the demonstrator
+/// they configure (the fallback's, an extended group's) will see them.
+void check_demo_params(const Pipeline& p, const PluginRegistry& registry,
+                       const YAML::Node& overrides, const YAML::Node& at, const std::string& file,
+                       const std::string& where) {
+  const StageSpec* demos = p.stage("demos");
+  if (!demos) throw InputError(location_of(at, file), where + ": the pipeline has no stages.demos");
+  const YAML::Node own = demos->params ? demos->params : YAML::Node(YAML::NodeType::Map);
+  const auto problems =
+      registry.check_params(demos->plugin, merge_yaml(own, overrides), file, where);
+  if (!problems.empty()) throw problems.front();
+}
+
 /// `study.paper`; its keys and types are the schema's.
 StudyReference study_reference(const YAML::Node& n) {
   StudyReference r;
@@ -184,21 +197,12 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
   if (const auto fb = s["fallback"]) {
     if (fb["profile"]) spec.fallback_profile = fb["profile"].as<std::string>();
     if (fb["demo_params"]) spec.fallback_demo_params = YAML::Clone(fb["demo_params"]);
-    const StageSpec* demos = p.stage("demos");
-    if (!demos)
-      throw InputError(location_of(fb, file), "study.fallback: the pipeline has no stages.demos");
-    const YAML::Node own = demos->params ? demos->params : YAML::Node(YAML::NodeType::Map);
-    const auto problems = registry.check_params(
-        demos->plugin, merge_yaml(own, spec.fallback_demo_params), file, "study.fallback");
-    if (!problems.empty()) throw problems.front();
+    check_demo_params(p, registry, spec.fallback_demo_params, fb, file, "study.fallback");
   }
   if (const auto ref = s["paper"]) spec.reference = study_reference(ref);
   // Table 2's added participants: each group's demo params checked as its
   // demonstrators will see them.
   if (const auto ext = s["extended"]) {
-    const StageSpec* demos = p.stage("demos");
-    if (!demos)
-      throw InputError(location_of(ext, file), "study.extended: the pipeline has no stages.demos");
     for (std::size_t g = 0; g < ext.size(); ++g) {
       const YAML::Node n = ext[g];
       const std::string where = "study.extended[" + std::to_string(g) + "]";
@@ -211,10 +215,7 @@ StudySpec study_spec(const Pipeline& p, const PluginRegistry& registry) {
       if (n["profile"]) group.profile = n["profile"].as<std::string>();
       group.demo_params =
           n["demo_params"] ? YAML::Clone(n["demo_params"]) : YAML::Node(YAML::NodeType::Map);
-      const YAML::Node own = demos->params ? demos->params : YAML::Node(YAML::NodeType::Map);
-      const auto problems =
-          registry.check_params(demos->plugin, merge_yaml(own, group.demo_params), file, where);
-      if (!problems.empty()) throw problems.front();
+      check_demo_params(p, registry, group.demo_params, n, file, where);
       spec.extended.push_back(std::move(group));
     }
   }
