@@ -54,6 +54,20 @@ bool achieves(const BehaviorTree& t, NodeId x, int feature, const Range& r) {
   return false;
 }
 
+// Every demonstration that shows both actions shows `a` (first) before `b`
+// (first), and one does.
+bool shown_before(const TaskModel& m, const std::string& a, const std::string& b) {
+  bool any = false;
+  for (const auto& seq : m.sequences) {
+    const auto ia = std::find(seq.begin(), seq.end(), a);
+    const auto ib = std::find(seq.begin(), seq.end(), b);
+    if (ia == seq.end() || ib == seq.end()) continue;
+    if (ib < ia) return false;
+    any = true;
+  }
+  return any;
+}
+
 std::string guard_owner(const BehaviorTree& t, NodeId guard) {
   const BtNode& n = t.node(guard);
   const BtNode& last = t.node(n.children.back());
@@ -371,7 +385,24 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
           rank = std::min(rank, 2);
       }
     }
-    ranked.emplace_back(rank, a);
+    // Past the next writer, what the achiever has to do with the action it
+    // serves comes first: the features both are conditioned on, the failed
+    // one aside (the grasp of the ball for the ball's place, not the
+    // block's, though both close the hand). What the demonstrations showed
+    // before the action is no guide where the tree handles the objects in
+    // another order than they did.
+    int shared = 0;
+    if (last.kind == NodeKind::Action) {
+      const ActionModel& served = m.actions.at(static_cast<std::size_t>(last.action));
+      const ActionModel& cand = m.actions[static_cast<std::size_t>(a)];
+      for (int g = 0; g < static_cast<int>(m.features.size()); ++g) {
+        if (g == feature) continue;
+        const bool in_served = find_condition(served.pre, g) || find_condition(served.post, g);
+        const bool in_cand = find_condition(cand.pre, g) || find_condition(cand.post, g);
+        shared += in_served && in_cand;
+      }
+    }
+    ranked.emplace_back(rank == 0 ? -1000 : rank - 10 * shared, a);
   }
   if (ranked.empty()) {
     // Each changer with why it does not count where its range would.
@@ -400,10 +431,24 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
     return true;
   }
   std::stable_sort(ranked.begin(), ranked.end());
+  const int chosen = ranked.front().second;
   const NodeId seq = achievers_of(t, f.guard);
-  const NodeId sub = make_subtree(t, m, ranked.front().second, cn.condition, f.guard);
+  const NodeId sub = make_subtree(t, m, chosen, cn.condition, f.guard);
   auto& kids = t.node(seq).children;
-  kids.insert(kids.end() - 1, sub);
+  // In front of the first achiever already there that every demonstration
+  // showing both runs after this one (the reach before the grasp, though the
+  // grasp's condition failed first), else last before the guard.
+  auto at = kids.end() - 1;
+  for (auto k = kids.begin(); k != kids.end() - 1; ++k) {
+    const int other = subtree_action(t, *k);
+    if (other >= 0 && other != chosen &&
+        shown_before(m, m.actions[static_cast<std::size_t>(chosen)].name,
+                     m.actions[static_cast<std::size_t>(other)].name)) {
+      at = k;
+      break;
+    }
+  }
+  kids.insert(at, sub);
   ++stats_.expansions;
   return true;
 }

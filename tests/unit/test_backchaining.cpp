@@ -449,3 +449,44 @@ TEST_CASE("an achiever's post side holds what the action keeps that its guard ne
   }
   CHECK(found);
 }
+
+TEST_CASE("achievers run in the demonstrations' order, not in the order their conditions failed",
+          "[backchaining][order_free]") {
+  // put's guard checks the fingers (feature 0) before the hand (feature 1),
+  // and a person's grasp is not conditioned on the hand at the object (the
+  // humanlike learner leaves it out when the hand's stops vary): the grasp is
+  // planned first, the reach second, but every demonstration reaches first.
+  TaskModel m;
+  m.features = {"fingers", "hand", "at"};
+  const Range open{0.9, 1.0}, closed{0.0, 0.1}, near{0.0, 0.1}, far{0.5, 1.0}, placed{0.9, 1.0};
+  m.actions = {ActionModel{"grasp", {{0, open}}, {{0, closed}}},
+               ActionModel{"reach", {{0, Range{0.0, 1.0}}}, {{1, near}}},
+               ActionModel{"put", {{0, closed}, {1, near}}, {{2, placed}}}};
+  m.starts = {{{0, open}, {1, far}, {2, Range{0.0, 0.1}}}};
+  m.goal = {{2, placed}};
+  m.sequences = {{"reach", "grasp", "put"}};
+  const BehaviorTree t = Backchainer().build(m);
+  CHECK(achievers_before(t, "put") == std::vector<std::string>{"reach", "grasp"});
+  ModelWorld world(m, middle_of(m.starts[0], 3));
+  CHECK(run(t, world) == Status::Success);
+  CHECK(world.started == m.sequences.front());
+}
+
+TEST_CASE("an achiever conditioned on what its action is about comes before another object's",
+          "[backchaining][order_free]") {
+  // Both grasps close the hand; nothing the demonstrations showed singles
+  // one out (neither is shown before put_b). The one for put_b is the one
+  // conditioned on the hand at b, as put_b is.
+  TaskModel m;
+  m.features = {"fingers", "hand_a", "hand_b", "b_at"};
+  const Range open{0.9, 1.0}, closed{0.0, 0.1}, near{0.0, 0.1}, far{0.5, 1.0}, placed{0.9, 1.0};
+  m.actions = {ActionModel{"grasp_a", {{0, open}, {1, near}}, {{0, closed}}},
+               ActionModel{"grasp_b", {{0, open}, {2, near}}, {{0, closed}}},
+               ActionModel{"put_b", {{0, closed}, {2, near}}, {{3, placed}}}};
+  m.starts = {{{0, open}, {1, far}, {2, near}, {3, Range{0.0, 0.1}}}};
+  m.goal = {{3, placed}};
+  m.sequences = {{"put_b"}};
+  const BehaviorTree t = Backchainer().build(m);
+  CHECK(achievers_before(t, "put_b") == std::vector<std::string>{"grasp_b"});
+  CHECK(count_actions(t, "grasp_a") == 0);
+}
