@@ -228,6 +228,40 @@ TaskModel ConditionLearning::learn_pass(const std::vector<Demonstration>& demos)
                        params_.consistent_min_tau *
                            tau_for(model.features[static_cast<std::size_t>(f0)]) / sc)) &&
           fr.metrics.m3 < params_.m3_max;
+      // A feature every binding reads in the same column (the finger
+      // distance) changes to each binding's own value: the hand closes onto
+      // the cube's width, the ball's, the can's. Pooled, one binding's end
+      // (a wide object held) lies among another's starts, and within one
+      // binding a hand opened only a little beyond the object in one
+      // demonstration starts below where a wider-opened one ended: start and
+      // end values overlap and the grasp would get no post-condition. So the
+      // change also counts when every occurrence of every binding moves the
+      // feature the same way, each by more than the tracking noise (3 noise
+      // deviations) and the consistent change's minimum.
+      const bool role_free =
+          std::all_of(slot.columns.begin(), slot.columns.end(), [&](int c) { return c == f0; });
+      if (!fr.consistent && role_free && group.actions.size() > 1 &&
+          params_.relevance == Relevance::PaperOrConsistent && fr.metrics.m3 < params_.m3_max) {
+        const double least =
+            std::max(params_.consistent_min_change * sc, 3 * noise_[static_cast<std::size_t>(f0)]);
+        const auto d = static_cast<std::size_t>(std::max(params_.delta, 1));
+        int shown = 0, up = 0, down = 0, occurrences = 0;
+        for (const auto& ob : raw_of) {
+          if (ob.empty()) continue;
+          ++shown;
+          for (const auto& o : remove_outliers(ob, valid_of(f0), 0.0, 100.0)) {
+            if (o.size() < 2 * d) continue;
+            ++occurrences;
+            const double change =
+                (std::accumulate(o.end() - static_cast<long>(d), o.end(), 0.0) -
+                 std::accumulate(o.begin(), o.begin() + static_cast<long>(d), 0.0)) /
+                static_cast<double>(d);
+            if (change > least) ++up;
+            if (change < -least) ++down;
+          }
+        }
+        fr.consistent = shown > 1 && occurrences > 1 && (up == occurrences || down == occurrences);
+      }
       fr.relevant =
           fr.paper || (params_.relevance == Relevance::PaperOrConsistent && fr.consistent);
       std::optional<Range> start_cluster;
@@ -322,8 +356,6 @@ TaskModel ConditionLearning::learn_pass(const std::vector<Demonstration>& demos)
       // measured). Where they overlap, they are one state seen
       // through noise (the open hand before each reach), and one pooled
       // range keeps the start states S(d) inside every binding's guard.
-      const bool role_free =
-          std::all_of(slot.columns.begin(), slot.columns.end(), [&](int c) { return c == f0; });
       std::vector<Range> pbs(bound.size(), pre_w);
       std::vector<std::optional<Range>> qbs(bound.size(), post_w);
       std::vector<Range> own;  // the shown bindings' eq. 7 ranges, for the test

@@ -123,3 +123,47 @@ TEST_CASE("bt.xml writes a binding as ports and reads it back", "[bt_xml][skills
   const std::string missing = std::string(xml).replace(xml.find(" object=\"cube_b\""), 16, "");
   CHECK_THROWS_WITH(from_btcpp_xml(missing, "bt.xml"), Catch::Contains("needs port object"));
 }
+
+TEST_CASE("a grasp closing onto each object's own width is learned though starts and ends overlap",
+          "[conditions][skills]") {
+  using namespace conditions;
+  // One finger distance for both bindings. A person opens the hand only a
+  // little beyond the object, by a different amount each time: the wide
+  // object's ends (0.063) lie above the thin one's starts (0.050) and above
+  // one of its own starts (0.0585), so neither the pooled nor a binding's
+  // start and end clusters are apart, and the change (m1 about 0.2) is
+  // below eq. 6's threshold. Every single grasp closes the hand, though.
+  const double thin[3][2] = {{0.053, 0.044}, {0.050, 0.044}, {0.057, 0.038}};
+  const double wide[3][2] = {{0.0585, 0.051}, {0.075, 0.063}, {0.071, 0.050}};
+  auto demo = [&](int k) {
+    Demonstration d;
+    d.id = "d" + std::to_string(k + 1);
+    d.features.names = {"fingers"};
+    d.features.values.resize(60, 1);
+    for (int r = 0; r < 60; ++r) {
+      const double(&g)[2] = r < 30 ? thin[k] : wide[k];
+      const double s = (r % 30) / 29.0;
+      d.features.values(r, 0) = g[0] + (g[1] - g[0]) * s * s * (3 - 2 * s) + 0.0002 * std::sin(r);
+    }
+    d.segments = {{"grasp(object=thin)", 0, 29}, {"grasp(object=wide)", 30, 59}};
+    return d;
+  };
+  LearnerParams p;
+  p.goal = GoalMode::LastAction;
+  p.goal_at_start = GoalAtStart::Warn;
+  ConditionLearning l(p);
+  l.set_roles({{"grasp(object=thin)", "grasp", {{"object", "thin"}}},
+               {"grasp(object=wide)", "grasp", {{"object", "wide"}}}},
+              {});
+  const TaskModel m = l.learn({demo(0), demo(1), demo(2)});
+  REQUIRE(l.report().size() == 1);
+  REQUIRE(l.report()[0].features.size() == 1);
+  CHECK_FALSE(l.report()[0].features[0].paper);
+  CHECK(l.report()[0].features[0].consistent);
+  for (const char* name : {"grasp(object=thin)", "grasp(object=wide)"}) {
+    const ActionModel* a = m.find_action(name);
+    REQUIRE(a);
+    REQUIRE(a->post.size() == 1);
+    CHECK(a->post[0].feature == 0);
+  }
+}
