@@ -3,7 +3,6 @@
 #include "commands.hpp"
 #include "ilbert/files.hpp"
 #include "ilbert/study.hpp"
-#include "study_outputs.hpp"
 
 namespace ilbert::cli {
 
@@ -33,7 +32,7 @@ void register_merge(CLI::App& app, Options& opts, std::function<int()>& run) {
       }
       const StudyResults merged = merge_study_results(std::move(parts), files);
       prepare_study_out(a->out, a->force);
-      write_outputs(merged, a->out);
+      write_study_outputs(merged, a->out);
       emit(opts, {{"ok", true}, {"out", a->out}, {"participants", merged.rows.size()}},
            "eval merge: " + std::to_string(merged.rows.size()) + " participants -> " +
                (fs::path(a->out) / "results.md").string() + "\n");

@@ -1,12 +1,13 @@
-// ilbert train-segmenter | eval segmentation
+// ilbert train-segmenter | eval segmentation (ilbert/segmentation_eval.hpp)
 #include <chrono>
 #include <set>
 #include <sstream>
 
 #include "commands.hpp"
 #include "ilbert/files.hpp"
+#include "ilbert/segmentation_eval.hpp"
 #include "ilbert/session.hpp"
-#include "segmentation_eval.hpp"
+#include "ilbert/study.hpp"
 
 namespace ilbert::cli {
 
@@ -14,10 +15,34 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The Table 1 models of opencv_ml_window, in the paper's order.
-const std::vector<std::string> kAllModels = {"logistic_regression", "perceptron", "linear_svm",
-                                             "svm_poly3",           "knn",        "decision_tree",
-                                             "random_forest",       "mlp"};
+nlohmann::json scores_json(const FrameScores& s) {
+  return {{"accuracy", s.accuracy}, {"f1", s.f1}, {"precision", s.precision}, {"recall", s.recall}};
+}
+
+nlohmann::json evaluation_json(const Evaluation& e) {
+  nlohmann::json models = nlohmann::json::array();
+  for (const auto& m : e.models)
+    models.push_back(
+        {{"model", m.model},
+         {"train", scores_json(m.train)},
+         {"test", scores_json(m.test)},
+         {"test_decoded", scores_json(m.test_decoded)},
+         {"sequence_exact", {{"argmax", m.exact_argmax}, {"decoded", m.exact_decoded}}},
+         {"participants_exact",
+          {{"argmax", m.participants_argmax}, {"decoded", m.participants_decoded}}},
+         // What the decoder adds over the paper's per-frame argmax.
+         {"decoder_gain",
+          {{"f1", m.test_decoded.f1 - m.test.f1},
+           {"sequence_exact", m.exact_decoded - m.exact_argmax},
+           {"participants_exact", m.participants_decoded - m.participants_argmax}}},
+         {"train_seconds_per_fold", m.train_seconds},
+         {"confusion", {{"argmax", m.confusion_argmax}, {"decoded", m.confusion_decoded}}}});
+  return {{"participants", e.participants},
+          {"demonstrations", e.demonstrations},
+          {"frames", e.frames},
+          {"classes", e.classes},
+          {"models", models}};
+}
 
 std::vector<std::string> split_list(const std::string& s) {
   std::vector<std::string> out;
@@ -114,7 +139,7 @@ void register_eval_segmentation(CLI::App& app, Options& opts, std::function<int(
       Session session(load_pipeline(a->pipeline, registry.get()), *registry, progress);
       const auto demos = load_labelled_demos(session, a->demos, progress);
       EvalOptions eo;
-      eo.models = a->models.empty() ? kAllModels : split_list(a->models);
+      eo.models = a->models.empty() ? table1_models() : split_list(a->models);
       eo.train_demos = a->train_demos;
       eo.scratch = fs::temp_directory_path() /
                    ("ilbert-eval-" +
@@ -122,7 +147,7 @@ void register_eval_segmentation(CLI::App& app, Options& opts, std::function<int(
       Evaluation e = evaluate_segmentation(session.pipeline(), *registry, demos, eo, progress);
       std::error_code ec;
       fs::remove_all(eo.scratch, ec);
-      nlohmann::json j = to_json(e);
+      nlohmann::json j = evaluation_json(e);
       j["ok"] = true;
       std::string human = to_markdown(e);
       if (!a->svg.empty()) {

@@ -225,6 +225,19 @@ class Refiner {
   RefineOptions options_;
 };
 
+/// One execution of a model folder (`ilbert execute` and `run`): refined by
+/// a teacher if there is one (`teacher`, else stages.teacher) and
+/// `no_teacher` is not set, else without help.
+struct ModelExecution {
+  bool refined = false;         // with a teacher: `refinement` holds the report
+  RefinementReport refinement;  // refinement.execution is the run either way
+  int revision = 0;             // the model's revision after the run
+  bool success() const { return refinement.execution.success; }
+};
+ModelExecution execute_model_folder(Session& session, const std::filesystem::path& model_dir,
+                                    const std::string& teacher, bool no_teacher,
+                                    const ExecuteOptions& options);
+
 /// The paper's refinement study (§4.3, Table 4) on simulated users: for
 /// each seed, the pipeline's demonstrations (cohort seed = seed), learning, a
 /// first execution in the scenario from start seed `seed` refined by the

@@ -176,4 +176,12 @@ class Session {
 /// Throws InputErrors if there were any.
 void validate_with_plugins(const Pipeline& pipeline, const PluginRegistry& registry);
 
+/// session.learn(demos); when no tree can be planned from the learned
+/// conditions (UnplannedError), `keep` is given them to write into `dir`
+/// (save_conditions, for inspection) and a PlanningError says they are in
+/// `dir`/conditions.yaml.
+LearnedModel learn_or_keep_conditions(Session& session, const std::vector<Demonstration>& demos,
+                                      const std::filesystem::path& dir,
+                                      const std::function<void(const LearnedModel&)>& keep);
+
 }  // namespace ilbert

@@ -20,6 +20,7 @@
 
 #include "ilbert/pipeline.hpp"
 #include "ilbert/plugin_registry.hpp"
+#include "ilbert/progress.hpp"
 #include "ilbert/refinement.hpp"
 #include "ilbert/session.hpp"
 
@@ -261,6 +262,76 @@ void run_participant(Session& session, const StudySpec& spec, const LearnedModel
 
 /// Participants [first, last) of range `shard` (1-based) of `shards` of `n`.
 std::pair<int, int> shard_range(int n, int shard, int shards);
+
+/// How `eval study` runs its studies (one per seed).
+struct CohortOptions {
+  std::string pipeline_arg;   // the pipeline as the user named it (results.pipeline)
+  int participants = 20;      // of the base cohort
+  bool extended = false;      // Table 2 on the cohort extended by study.extended
+  int threads = 0;            // worker threads; 0: the machine's cores
+  int shard = 1, shards = 1;  // participant range `shard` (1-based) of `shards`
+  /// Seeds first_seed..last_seed; per_seed: each study into out/seed_S and
+  /// seeds.md over them, else the one study into out itself.
+  std::uint64_t first_seed = 1, last_seed = 1;
+  bool per_seed = false;
+};
+
+/// What one study (one seed, one shard) ran.
+struct CohortRun {
+  StudyResults results;
+  int first = 0, last = 0;  // the shard's base participants [first, last)
+  int base_jobs = 0, ext_jobs = 0, threads = 1;
+  /// Training time per model over every fold (not in results.json, which
+  /// holds nothing that differs between two runs of one seed).
+  std::map<std::string, double> train_seconds;
+};
+
+/// --models: the classifiers of Tables 1-2 instead of the block's, the
+/// study's classifier added if missing; empty: the block's. Throws InputError
+/// naming `where` for a value the segmenter does not take.
+void set_study_models(StudySpec& spec, const std::vector<std::string>& models,
+                      const PluginRegistry& registry, const std::string& where);
+
+/// Configures the fallback's demonstrator and, with `extended`, each group's
+/// now, so a wrong trait is an input error before the cohort runs. Throws
+/// InputError (also for `extended` without study.extended groups).
+void check_study_demonstrators(const Pipeline& pipeline, const PluginRegistry& registry,
+                               const StudySpec& spec, bool extended);
+
+/// One study of seed `seed` into `out` (results.json, results.md and the
+/// plots written there; the cohort's recordings and models under out/work).
+/// `session` is of the task's pipeline.
+CohortRun run_cohort_study(Session& session, const PluginRegistry& registry, const StudySpec& spec,
+                           const CohortOptions& options, std::uint64_t seed,
+                           const std::filesystem::path& out, Progress& progress);
+
+/// Every seed of `options` (run_cohort_study each), and seeds.md if per_seed.
+std::vector<CohortRun> run_cohort_studies(Session& session, const PluginRegistry& registry,
+                                          const StudySpec& spec, const CohortOptions& options,
+                                          const std::filesystem::path& out, Progress& progress);
+
+/// Checks --out before a study writes there: absent or empty, or with
+/// `force` holding only what `eval study` writes (which is then removed).
+/// Throws InputError naming the folder or the entry otherwise.
+void prepare_study_out(const std::filesystem::path& dir, bool force);
+
+/// results.json, results.md and the plots of `r` into `out`, each atomically.
+void write_study_outputs(const StudyResults& r, const std::filesystem::path& out);
+
+/// The results.json in `dir`, parsed; InputError naming it if it is
+/// unreadable or not a study's.
+StudyResults read_study_results(const std::filesystem::path& dir);
+
+/// `eval refinement`'s scenarios: `requested`, or every scenario of the
+/// pipeline if none; InputError for one the pipeline does not declare.
+std::vector<std::string> refinement_scenarios(const Pipeline& pipeline,
+                                              const std::vector<std::string>& requested);
+/// `eval refinement --study-users`: the study block's teacher_params (its
+/// error model) without `profile`. InputError if the block has none.
+YAML::Node study_users_error_model(const Pipeline& pipeline, const PluginRegistry& registry);
+/// `eval refinement`'s report: per scenario the runs' means, what the users'
+/// slips cost, and Table 4's changes per action and feature.
+std::string refinement_study_markdown(const std::vector<StudyResult>& results);
 
 /// results.json: everything the merge and the report need, deterministic for
 /// a seed (no timing).

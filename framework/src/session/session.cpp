@@ -270,6 +270,18 @@ UnplannedError::UnplannedError(const std::string& what, LearnedModel model)
     : PlanningError(what), model_(std::make_shared<const LearnedModel>(std::move(model))) {}
 UnplannedError::~UnplannedError() = default;
 
+LearnedModel learn_or_keep_conditions(Session& session, const std::vector<Demonstration>& demos,
+                                      const std::filesystem::path& dir,
+                                      const std::function<void(const LearnedModel&)>& keep) {
+  try {
+    return session.learn(demos);
+  } catch (const UnplannedError& e) {
+    keep(e.model());
+    throw PlanningError(std::string(e.what()) + "; the learned conditions are in " +
+                        (dir / "conditions.yaml").string());
+  }
+}
+
 ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions& options) {
   auto backend = make_backend(options.scenario);
   const long max_ticks = options.max_ticks > 0 ? options.max_ticks : pipeline_.execution.max_ticks;

@@ -6,7 +6,7 @@
 // whose params take the overrides can be evaluated.
 #pragma once
 
-#include <nlohmann/json.hpp>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -16,7 +16,7 @@
 #include "ilbert/segmenter.hpp"
 #include "ilbert/session.hpp"
 
-namespace ilbert::cli {
+namespace ilbert {
 
 /// A labelled recording's classifier features.
 struct LabelledDemo {
@@ -72,40 +72,15 @@ struct Evaluation {
   std::vector<ModelEvaluation> models;
 };
 
-/// What every fold shares: the classes (actions + idle), the participants in
-/// order of appearance, each demonstration's true frame labels and sequence.
-struct FoldData {
-  std::vector<std::string> classes;
-  int idle = 0;
-  std::vector<std::string> participants;
-  std::vector<std::vector<int>> truth;
-  std::vector<std::vector<std::string>> truth_sequence;
-};
-FoldData fold_data(const Pipeline& pipeline, const std::vector<LabelledDemo>& demos);
-
-/// One leave-one-participant-out fold: `model` trained on every participant
-/// but `held_out` (through `model_file`, removed after), scored on theirs.
-struct FoldEvaluation {
-  Confusion train, test, decoded;  // train: the first train_demos per training participant
-  int demos = 0, exact_argmax = 0, exact_decoded = 0;  // held-out demonstrations
-  double train_seconds = 0;
-  std::vector<size_t> held_out;                     // indices into the demos
-  std::vector<Segmentation> by_argmax, by_decoder;  // per held-out demonstration
-};
-FoldEvaluation evaluate_fold(const Pipeline& pipeline, const PluginRegistry& registry,
-                             const std::vector<LabelledDemo>& demos, const FoldData& data,
-                             const std::string& model, const std::string& held_out, int train_demos,
-                             const std::filesystem::path& model_file);
-
 Evaluation evaluate_segmentation(const Pipeline& pipeline, const PluginRegistry& registry,
                                  const std::vector<LabelledDemo>& demos, const EvalOptions& options,
                                  Progress& progress);
 
-nlohmann::json to_json(const Evaluation& e);
-/// The paper's table with the sequence columns, as Markdown.
+/// The paper's table with the sequence columns, as Markdown (`eval
+/// segmentation`'s report).
 std::string to_markdown(const Evaluation& e);
 /// Row-normalised confusion matrix (the paper's Figure 9A) as SVG.
 std::string confusion_svg(const Confusion& c, const std::vector<std::string>& classes,
                           const std::string& title);
 
-}  // namespace ilbert::cli
+}  // namespace ilbert

@@ -1,5 +1,7 @@
 // Leave-one-participant-out cross-validation of the segmenter (paper §4.3.1).
-#include "segmentation_eval.hpp"
+#include "ilbert/segmentation_eval.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -8,9 +10,10 @@
 #include <set>
 #include <sstream>
 
+#include "folds.hpp"
 #include "ilbert/features.hpp"
 
-namespace ilbert::cli {
+namespace ilbert {
 
 namespace fs = std::filesystem;
 
@@ -143,10 +146,6 @@ void divide(FrameScores& s, double n) {
   s.f1 /= n;
   s.precision /= n;
   s.recall /= n;
-}
-
-nlohmann::json scores_json(const FrameScores& s) {
-  return {{"accuracy", s.accuracy}, {"f1", s.f1}, {"precision", s.precision}, {"recall", s.recall}};
 }
 
 }  // namespace
@@ -283,31 +282,6 @@ Evaluation evaluate_segmentation(const Pipeline& p, const PluginRegistry& regist
   return e;
 }
 
-nlohmann::json to_json(const Evaluation& e) {
-  nlohmann::json models = nlohmann::json::array();
-  for (const auto& m : e.models)
-    models.push_back(
-        {{"model", m.model},
-         {"train", scores_json(m.train)},
-         {"test", scores_json(m.test)},
-         {"test_decoded", scores_json(m.test_decoded)},
-         {"sequence_exact", {{"argmax", m.exact_argmax}, {"decoded", m.exact_decoded}}},
-         {"participants_exact",
-          {{"argmax", m.participants_argmax}, {"decoded", m.participants_decoded}}},
-         // What the decoder adds over the paper's per-frame argmax.
-         {"decoder_gain",
-          {{"f1", m.test_decoded.f1 - m.test.f1},
-           {"sequence_exact", m.exact_decoded - m.exact_argmax},
-           {"participants_exact", m.participants_decoded - m.participants_argmax}}},
-         {"train_seconds_per_fold", m.train_seconds},
-         {"confusion", {{"argmax", m.confusion_argmax}, {"decoded", m.confusion_decoded}}}});
-  return {{"participants", e.participants},
-          {"demonstrations", e.demonstrations},
-          {"frames", e.frames},
-          {"classes", e.classes},
-          {"models", models}};
-}
-
 std::string to_markdown(const Evaluation& e) {
   std::ostringstream s;
   s << "Leave-one-participant-out over " << e.participants << " participants, " << e.demonstrations
@@ -370,4 +344,4 @@ std::string confusion_svg(const Confusion& c, const std::vector<std::string>& cl
   return s.str();
 }
 
-}  // namespace ilbert::cli
+}  // namespace ilbert

@@ -1,6 +1,7 @@
-// What `eval study` writes, shared by eval study and eval merge
-// (study_outputs.hpp).
-#include "study_outputs.hpp"
+// What `eval study` writes into its --out folder, shared by eval study and
+// eval merge (which writes the same outputs) and read back by eval merge and
+// eval tasks (ilbert/study.hpp).
+#include "ilbert/study.hpp"
 
 #include <algorithm>
 #include <fstream>
@@ -9,7 +10,7 @@
 #include "ilbert/error.hpp"
 #include "ilbert/files.hpp"
 
-namespace ilbert::cli {
+namespace ilbert {
 
 namespace fs = std::filesystem;
 
@@ -49,7 +50,7 @@ void prepare_study_out(const fs::path& dir, bool force) {
   for (const auto& e : entries) fs::remove_all(e);
 }
 
-void write_outputs(const StudyResults& r, const fs::path& out) {
+void write_study_outputs(const StudyResults& r, const fs::path& out) {
   fs::create_directories(out);
   write_file_atomic(out / "results.json", study_results_json(r));
   write_file_atomic(out / "results.md", study_markdown(r));
@@ -67,4 +68,4 @@ StudyResults read_study_results(const fs::path& dir) {
   return parse_study_results(s.str(), file.string());
 }
 
-}  // namespace ilbert::cli
+}  // namespace ilbert
