@@ -156,6 +156,56 @@ TEST_CASE("eval study: every figure of the small cohort, beside the paper's", "[
   }
 }
 
+TEST_CASE("the study library runs the small cohort without the CLI, as eval study does",
+          "[study]") {
+  // ilbert/study.hpp alone: what a test, the web interface or another front
+  // end calls. The same study as full_run's command line, so the figures
+  // must be its own, byte for byte.
+  test::TempDir dir("study-library");
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  const Pipeline pipeline = load_pipeline(small_pipeline(), registry.get());
+  StudySpec spec = study_spec(pipeline, *registry);
+  set_study_models(spec, {"decision_tree"}, *registry, "models");
+  CHECK(spec.models == std::vector<std::string>{"decision_tree", "svm_poly3"});
+  check_study_demonstrators(pipeline, *registry, spec, true);
+  CohortOptions options;
+  options.pipeline_arg = small_pipeline();
+  options.participants = 3;
+  options.extended = true;
+  options.first_seed = options.last_seed = 5;
+  Session session(pipeline, *registry, quiet);
+  const std::vector<CohortRun> runs =
+      run_cohort_studies(session, *registry, spec, options, dir / "out", quiet);
+  REQUIRE(runs.size() == 1);
+  const CohortRun& run = runs.front();
+  CHECK(run.first == 0);
+  CHECK(run.last == 3);
+  CHECK(run.ext_jobs == 5);
+  CHECK(run.train_seconds.count("svm_poly3") == 1);
+  const StudyResults& r = run.results;
+  REQUIRE(r.rows.size() == 3);
+  CHECK(r.folds.size() == 2 * 3 + 2 * 5);
+  for (const auto& f : r.folds) {
+    CHECK(f.test.f1 > 0.3);
+    CHECK(f.test.f1 <= 1.0);
+  }
+  int ran = 0;
+  for (const auto& p : r.rows) {
+    CHECK(p.demos == 3);
+    CHECK(p.model_used != "none");
+    ran += p.first.ran && p.second.ran;
+  }
+  CHECK(ran == 3);
+  // What it wrote is what the CLI wrote for the same study.
+  for (const char* file : {"results.json", "results.md", "figure7a.svg", "table4.svg"})
+    CHECK(test::read_text(dir / "out" / file) == test::read_text(full_run() / file));
+  CHECK(read_study_results(dir / "out").rows.size() == 3);
+  // --force's check: a folder holding something else is refused.
+  test::write_text(dir / "out" / "mine.txt", "x");
+  CHECK_THROWS_AS(prepare_study_out(dir / "out", true), InputError);
+}
+
 TEST_CASE("eval study: shards 1/2 and 2/2 merge into the full run, byte for byte", "[study][cli]") {
   test::TempDir dir("study-shards");
   for (const char* shard : {"1/2", "2/2"}) {
