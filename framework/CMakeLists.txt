@@ -37,12 +37,13 @@ endif()
 set_target_properties(ilbert_kernel PROPERTIES EXPORT_NAME kernel)
 
 add_subdirectory(web)
+add_subdirectory(robot)
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(ilbert_cli ${cli_sources})
 set_target_properties(ilbert_cli PROPERTIES OUTPUT_NAME ilbert)
 target_compile_definitions(ilbert_cli PRIVATE ILBERT_VERSION_STRING="${PROJECT_VERSION}")
-target_link_libraries(ilbert_cli PRIVATE ilbert_kernel ilbert_web CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)
+target_link_libraries(ilbert_cli PRIVATE ilbert_kernel ilbert_web ilbert_robot CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json)
 
 install(TARGETS ilbert_kernel EXPORT ilbertTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

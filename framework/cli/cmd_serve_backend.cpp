@@ -1,17 +1,15 @@
 // ilbert serve-backend: the pipeline's own backend (e.g. the tabletop
 // simulator) as the robot-side process of the robot protocol, so a pipeline
 // whose stages.backend is net_backend runs against it from another process.
-// The server is net_backend's (plugins/net_backend/robot_server.hpp); this
-// file parses the arguments and makes the backend per client hello.
+// The server is the framework's robot library's (ilbert/robot_server.hpp);
+// this file parses the arguments and makes the backend per client hello.
 #include <atomic>
 #include <csignal>
 #include <iostream>
 
 #include "commands.hpp"
+#include "ilbert/robot_server.hpp"
 #include "ilbert/session.hpp"
-#ifdef ILBERT_WITH_NET_BACKEND
-#include "net_backend/robot_server.hpp"
-#endif
 
 namespace ilbert::cli {
 
@@ -40,10 +38,6 @@ void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& 
                   "Another client may take the session once its owner is silent this long");
   cmd->callback([&opts, &run, a] {
     run = [&opts, a]() -> int {
-#ifndef ILBERT_WITH_NET_BACKEND
-      (void)opts;
-      throw InputError("serve-backend: this ilbert was built without the net_backend plugin");
-#else
       // Before anything loads: ZeroMQ would bind tcp://127.0.0.1:99999 as
       // port 34463.
       if (const std::string problem = net::address_problem(a->bind, true); !problem.empty())
@@ -94,7 +88,6 @@ void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& 
         std::cout << "listening on " << endpoint << std::endl;
       server.serve(g_stop);
       return kOk;
-#endif
     };
   });
 }

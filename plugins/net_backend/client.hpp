@@ -13,7 +13,7 @@
 #include <Eigen/Geometry>
 
 #include "ilbert/backend.hpp"
-#include "net_backend/protocol.hpp"
+#include "ilbert/robot_protocol.hpp"
 
 namespace ilbert::net {
 

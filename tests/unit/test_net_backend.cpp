@@ -15,7 +15,7 @@
 #include <thread>
 
 #include "ilbert/refinement.hpp"
-#include "net_backend/protocol.hpp"
+#include "ilbert/robot_protocol.hpp"
 #include "support/robot_process.hpp"
 #include "support/test_util.hpp"
 #include "support/trash_session.hpp"

@@ -15,10 +15,10 @@
 #include <random>
 #include <thread>
 
+#include "ilbert/robot_protocol.hpp"
+#include "ilbert/robot_server.hpp"
 #include "ilbert/world.hpp"
 #include "net_backend/client.hpp"
-#include "net_backend/protocol.hpp"
-#include "net_backend/robot_server.hpp"
 #include "support/test_util.hpp"
 
 using namespace ilbert;

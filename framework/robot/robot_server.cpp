@@ -1,4 +1,4 @@
-#include "net_backend/robot_server.hpp"
+#include "ilbert/robot_server.hpp"
 
 #include <spdlog/spdlog.h>
 #include <zmq.h>

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "ilbert/backend.hpp"
-#include "net_backend/protocol.hpp"
+#include "ilbert/robot_protocol.hpp"
 
 namespace ilbert::net {
 

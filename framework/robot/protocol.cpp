@@ -1,4 +1,4 @@
-#include "net_backend/protocol.hpp"
+#include "ilbert/robot_protocol.hpp"
 
 #include <zmq.h>
 
