@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ilbert/pipeline.hpp"
+#include "support/svg_check.hpp"
 #include "support/test_util.hpp"
 
 using namespace ilbert;
@@ -79,6 +80,15 @@ TEST_CASE("every pipeline in pipelines/ validates and runs end to end", "[pipeli
         if (std::string(teacher).empty()) CHECK(j.contains("questions"));
         CHECK((r.exit_code == 0) == (e["tree_status"] == "SUCCESS" && e["success"] == true));
         CHECK(fs::exists(dir.path() / "model" / "bt.xml"));
+        // The picture of its tree fits a page: 1:3 to 3:1, no label over another.
+        const auto drawing =
+            test::measure_tree_svg(test::read_text(dir.path() / "model" / "bt.svg"));
+        INFO("bt.svg " << drawing.width << " x " << drawing.height << ": "
+                       << (drawing.problems.empty() ? "" : drawing.problems.front()));
+        CHECK(drawing.boxes > 0);
+        CHECK(drawing.problems.empty());
+        CHECK(drawing.aspect() >= 1.0 / 3);
+        CHECK(drawing.aspect() <= 3.0);
       }
   }
 }

@@ -9,6 +9,7 @@
 #include "ilbert/bt_export.hpp"
 #include "ilbert/error.hpp"
 #include "ilbert_conditions/condition_learning.hpp"
+#include "support/svg_check.hpp"
 #include "support/trash_features.hpp"
 
 using namespace ilbert;
@@ -177,7 +178,7 @@ TEST_CASE("DOT and SVG drawings contain every node and edge", "[bt_xml]") {
 
   const std::string svg = to_svg(t, l.model.features, l.actions);
   CHECK(svg.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0) == 0);
-  CHECK(count(svg, "<line ") == t.size() - 1);
+  CHECK(count(svg, "<polyline ") == t.size() - 1);
   CHECK(count(svg, "<ellipse ") + count(svg, "<rect ") == t.size());
   CHECK(count(svg, "<text ") == t.size());
   CHECK(svg.find("move_to_trashcan</text>") != std::string::npos);
@@ -195,6 +196,50 @@ TEST_CASE("DOT and SVG drawings contain every node and edge", "[bt_xml]") {
   };
   CHECK(text_x("-&gt;") == Approx(0.5 * (text_x("a") + text_x("b"))));
   CHECK(text_x("b") - text_x("a") >= 40);
+}
+
+TEST_CASE("the SVG drawing keeps a page's proportions and no label overlaps", "[bt_xml]") {
+  // The learned trash tree (some 50 nodes; 20:1 as a plain tidy tree).
+  const Learned l = learned_trash();
+  const BehaviorTree t = l.tree.compacted();
+  REQUIRE(t.size() > 40);
+  const test::TreeDrawing d = test::measure_tree_svg(to_svg(t, l.model.features, l.actions));
+  INFO(d.width << " x " << d.height << "; " << (d.problems.empty() ? "" : d.problems.front()));
+  CHECK(d.boxes == static_cast<int>(t.size()));
+  CHECK(d.edges == static_cast<int>(t.size()) - 1);
+  CHECK(d.problems.empty());
+  CHECK(d.aspect() >= 1.0 / 3);
+  CHECK(d.aspect() <= 3.0);
+  // Wider and deeper than any learned one: 30 fallbacks of long conditions
+  // under one sequence, and a chain 12 deep.
+  BehaviorTree wide;
+  std::vector<NodeId> subtrees;
+  for (int k = 0; k < 30; ++k) {
+    std::vector<NodeId> kids;
+    for (int c = 0; c < 3; ++c)
+      kids.push_back(wide.add_condition(Condition{c, Range{-0.125, 0.0625 * k}}, ""));
+    kids.push_back(wide.add_action(k % 4, ""));
+    subtrees.push_back(wide.add_control(NodeKind::Fallback, kids));
+  }
+  NodeId chain = wide.add_control(NodeKind::Sequence, subtrees);
+  for (int k = 0; k < 12; ++k) chain = wide.add_control(NodeKind::Sequence, {chain});
+  wide.root = chain;
+  const std::vector<std::string> features = {"distance_hand_trash", "distance_trash_trashcan",
+                                             "fingers"};
+  const test::TreeDrawing w =
+      test::measure_tree_svg(to_svg(wide, features, {"move", "grasp", "carry", "release"}));
+  INFO(w.width << " x " << w.height << "; " << (w.problems.empty() ? "" : w.problems.front()));
+  CHECK(w.boxes == static_cast<int>(wide.size()));
+  CHECK(w.problems.empty());
+  CHECK(w.aspect() >= 1.0 / 3);
+  CHECK(w.aspect() <= 3.0);
+  // The check sees an overlap.
+  const std::string two =
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"200\" height=\"100\">"
+      "<rect x=\"10\" y=\"10\" width=\"60\" height=\"28\"/><text x=\"40\" "
+      "y=\"24\">a</text><rect x=\"50\" y=\"20\" width=\"60\" height=\"28\"/>"
+      "<text x=\"80\" y=\"34\">b</text></svg>";
+  CHECK(test::measure_tree_svg(two).problems.size() == 1);
 }
 
 TEST_CASE("import refuses NaN and inverted ranges and nesting beyond its bound", "[bt_xml]") {

@@ -8,6 +8,7 @@
 
 #include "ilbert/files.hpp"
 #include "ilbert/session.hpp"
+#include "support/svg_check.hpp"
 #include "support/test_util.hpp"
 
 using namespace ilbert;
@@ -53,6 +54,12 @@ TEST_CASE(
   CHECK(j["ok"] == j["execution"]["success"]);
   CHECK(j["actions"] ==
         nlohmann::json({"move_to_trash", "grasp_trash", "move_to_trashcan", "release_trash"}));
+  // Its tree's picture fits a page (as every shipped pipeline's: test_all_pipelines).
+  const auto drawing = test::measure_tree_svg(test::read_text(dir / "run" / "model" / "bt.svg"));
+  INFO("bt.svg " << drawing.width << " x " << drawing.height);
+  CHECK(drawing.problems.empty());
+  CHECK(drawing.aspect() >= 1.0 / 3);
+  CHECK(drawing.aspect() <= 3.0);
   // The learned model, as learned, for btcpp_equivalence_rgbd (a ctest fixture).
   const fs::path keep = fs::path(ILBERT_BINARY_DIR) / "test-output" / "rgbd_run" / "model";
   fs::remove_all(keep);
