@@ -88,6 +88,9 @@ void BM_TickChain(benchmark::State& state) {
   ex.tick(features.data(), runner);  // first action started, now steady state
   for (auto _ : state) benchmark::DoNotOptimize(ex.tick(features.data(), runner));
   state.counters["nodes"] = static_cast<double>(t.nodes.size());
+  // What a tick walks: the steady state's nodes ticked, a small share of the
+  // tree (the reactive fallbacks stop at the first satisfied post-condition).
+  state.counters["visited"] = static_cast<double>(ex.last_tick().visited);
 }
 BENCHMARK(BM_TickChain)
     ->Unit(benchmark::kNanosecond)

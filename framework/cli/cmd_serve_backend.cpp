@@ -60,12 +60,7 @@ void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& 
       // in (errors at the client's place), bound to the client's actions.
       auto factory = [&](const YAML::Node& robot, const std::vector<ActionSpec>& actions,
                          const SourceLocation& where) -> std::shared_ptr<Backend> {
-        PluginContext ctx;
-        ctx.pipeline = &pipeline;
-        ctx.role = "backend";
-        ctx.base_dir = pipeline.dir;
-        ctx.where = stage->params_where;
-        ctx.where.file = pipeline.file.string();
+        PluginContext ctx = stage_context(pipeline, "backend", stage);
         if (!where.file.empty() && robot.IsMap() && robot.size() > 0) ctx.where = where;
         std::shared_ptr<Backend> backend =
             registry->create<Backend>(stage->plugin, merge_yaml(stage->params, robot), ctx);

@@ -124,6 +124,25 @@ TEST_CASE("Fallback tries children in order and resumes at the running one", "[b
   CHECK(ex.status(a0) == Status::Idle);  // reset after the root completed
 }
 
+TEST_CASE("The tick report counts the nodes a tick visits", "[bt]") {
+  // ? (post-condition, -> (pre-condition, action)): satisfied, the tick
+  // stops at the post-condition; not, it walks to the action.
+  BehaviorTree t;
+  NodeId post = t.add_condition(cond(0, 0.9, 1.0), "f");
+  NodeId pre = t.add_condition(cond(1, 0.0, 1.0), "g");
+  NodeId act = t.add_action(0, "a");
+  t.root = t.add_control(NodeKind::ReactiveFallback,
+                         {post, t.add_control(NodeKind::Sequence, {pre, act})});
+  ScriptedRunner r;
+  r.scripts[0] = {5, Status::Success, {}};
+  TreeExecutor ex(t, 2);
+  std::vector<double> done{0.95, 0.5}, todo{0.0, 0.5};
+  ex.tick(done.data(), r);
+  CHECK(ex.last_tick().visited == 2);
+  ex.tick(todo.data(), r);
+  CHECK(ex.last_tick().visited == 5);
+}
+
 TEST_CASE("Inverter swaps Success and Failure and passes Running", "[bt]") {
   BehaviorTree t;
   NodeId c = t.add_condition(cond(0, 0.0, 1.0), "x");

@@ -185,6 +185,9 @@ struct TickReport {
   NodeId succeeded_node = -1;
   /// Actions halted during the tick (node ids), in order.
   std::vector<NodeId> halted;
+  /// Nodes ticked during the tick (a node ticked twice counts twice): what a
+  /// tick costs, a few percent of a learned tree's nodes (docs/performance.md).
+  long visited = 0;
 };
 
 /// Ticks a BehaviorTree against a flat feature vector (indexed by

@@ -52,6 +52,12 @@ struct PluginContext {
   SourceLocation where;                // of its params, for the plugin's own errors
 };
 
+/// The context of the plugin filling `role` in `pipeline`: relative params
+/// resolve against the pipeline's folder, errors point at the stage's params
+/// (`stage`; null: the pipeline file).
+PluginContext stage_context(const Pipeline& pipeline, const std::string& role,
+                            const StageSpec* stage);
+
 class Plugin {
  public:
   virtual ~Plugin() = default;

@@ -89,6 +89,7 @@ Status TreeExecutor::tick(const double* features, ActionRunner& runner) {
   report_.succeeded_action = -1;
   report_.succeeded_node = -1;
   report_.halted.clear();
+  report_.visited = 0;
 
   Status s = tick_node(tree_.root);
   if (s == Status::Success || s == Status::Failure) halt_node(tree_.root);  // tickOnce resets
@@ -134,6 +135,7 @@ Status TreeExecutor::tick_node(std::int32_t n) {
   const auto i = static_cast<std::size_t>(n);
   const Compiled& c = nodes_[i];
   const std::int32_t* child = child_ids_.data() + c.first_child;
+  ++report_.visited;
   Status result = Status::Failure;
   switch (c.kind) {
     case NodeKind::RangeCondition: {

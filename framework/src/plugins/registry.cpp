@@ -236,4 +236,15 @@ PluginPtr<Plugin> PluginRegistry::create_plugin(const std::string& name, PluginK
   return p;
 }
 
+PluginContext stage_context(const Pipeline& pipeline, const std::string& role,
+                            const StageSpec* stage) {
+  PluginContext ctx;
+  ctx.pipeline = &pipeline;
+  ctx.role = role;
+  ctx.base_dir = pipeline.dir;
+  ctx.where = stage ? stage->params_where : SourceLocation{};
+  ctx.where.file = pipeline.file.string();
+  return ctx;
+}
+
 }  // namespace ilbert

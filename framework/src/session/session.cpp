@@ -30,14 +30,8 @@ PluginPtr<T> Session::make(const std::string& role, const YAML::Node* overrides)
   if (!stage)
     throw InputError(SourceLocation{pipeline_.file.string()},
                      "the pipeline declares no stages." + role + " (needed here)");
-  PluginContext ctx;
-  ctx.pipeline = &pipeline_;
-  ctx.role = role;
-  ctx.base_dir = pipeline_.dir;
-  ctx.where = stage->params_where;
   YAML::Node params = overrides ? merge_yaml(stage->params, *overrides) : stage->params;
-  ctx.where.file = pipeline_.file.string();
-  return registry_.create<T>(stage->plugin, params, ctx);
+  return registry_.create<T>(stage->plugin, params, stage_context(pipeline_, role, stage));
 }
 
 DemoSource& Session::demo_source() {
@@ -103,13 +97,7 @@ PluginPtr<Teacher> Session::make_teacher(const std::string& name, const std::str
       params = merge_yaml(params, with_seed);
     }
   }
-  PluginContext ctx;
-  ctx.pipeline = &pipeline_;
-  ctx.role = "teacher";
-  ctx.base_dir = pipeline_.dir;
-  ctx.where = stage ? stage->params_where : SourceLocation{pipeline_.file.string()};
-  ctx.where.file = pipeline_.file.string();
-  return registry_.create<Teacher>(plugin, params, ctx);
+  return registry_.create<Teacher>(plugin, params, stage_context(pipeline_, "teacher", stage));
 }
 
 std::vector<fs::path> Session::make_demos(const DemoRequest& request) {

@@ -181,6 +181,16 @@ void parallel_for(int count, int threads, Progress& progress, const std::string&
   if (failure) std::rethrow_exception(failure);
 }
 
+/// `node` in YAML's flow style, on one line (results.json's copies of the
+/// block's params).
+std::string one_line_yaml(const YAML::Node& node) {
+  YAML::Node flow = YAML::Clone(node);
+  flow.SetStyle(YAML::EmitterStyle::Flow);
+  YAML::Emitter e;
+  e << flow;
+  return e.c_str();
+}
+
 /// The cohort seed of Table 2's group `g` (SplitMix64 of the study's seed
 /// and the group).
 std::uint64_t group_seed(std::uint64_t seed, std::size_t g) {
@@ -291,13 +301,7 @@ CohortRun run_cohort_study(Session& session, const PluginRegistry& reg, const St
   results.extended_participants = extra;
   results.extended_groups = results_groups;
   results.profile = spec.profile;
-  {
-    YAML::Node flow = YAML::Clone(spec.teacher_params);
-    flow.SetStyle(YAML::EmitterStyle::Flow);
-    YAML::Emitter users;
-    users << flow;
-    results.teacher_params = users.c_str();
-  }
+  results.teacher_params = one_line_yaml(spec.teacher_params);
   results.classifier = spec.classifier;
   results.actions = spec.actions;
   results.robot_observation_noise = spec.robot_observation_noise;
@@ -305,10 +309,7 @@ CohortRun run_cohort_study(Session& session, const PluginRegistry& reg, const St
     YAML::Node fb(YAML::NodeType::Map);
     fb["profile"] = spec.fallback_profile;
     fb["demo_params"] = YAML::Clone(spec.fallback_demo_params);
-    fb.SetStyle(YAML::EmitterStyle::Flow);
-    YAML::Emitter e;
-    e << fb;
-    results.fallback = e.c_str();
+    results.fallback = one_line_yaml(fb);
   }
   results.models = spec.models;
   results.scenario = spec.scenario;

@@ -57,12 +57,7 @@ PluginPtr<Segmenter> make_trainable_segmenter(const Pipeline& p, const PluginReg
   const StageSpec* stage = p.stage("segmenter");
   if (!stage)
     throw InputError(SourceLocation{p.file.string()}, "the pipeline declares no stages.segmenter");
-  PluginContext ctx;
-  ctx.pipeline = &p;
-  ctx.role = "segmenter";
-  ctx.base_dir = p.dir;
-  ctx.where = stage->params_where;
-  ctx.where.file = p.file.string();
+  const PluginContext ctx = stage_context(p, "segmenter", stage);
   // Only the overrides the plugin takes: a segmenter without a `classifier`
   // param should fail as "not trainable", not on an unknown key.
   YAML::Node taken;
