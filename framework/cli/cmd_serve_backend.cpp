@@ -1,17 +1,15 @@
 // ilbert serve-backend: the pipeline's own backend (e.g. the tabletop
 // simulator) as the robot-side process of the robot protocol, so a pipeline
 // whose stages.backend is net_backend runs against it from another process.
-// The server is net_backend's (plugins/net_backend/robot_server.hpp); this
-// file parses the arguments and makes the backend per client hello.
+// The server is the framework's robot library's (ilbert/robot_server.hpp);
+// this file parses the arguments and makes the backend per client hello.
 #include <atomic>
 #include <csignal>
 #include <iostream>
 
 #include "commands.hpp"
+#include "ilbert/robot_server.hpp"
 #include "ilbert/session.hpp"
-#ifdef ILBERT_WITH_NET_BACKEND
-#include "net_backend/robot_server.hpp"
-#endif
 
 namespace ilbert::cli {
 
@@ -40,10 +38,6 @@ void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& 
                   "Another client may take the session once its owner is silent this long");
   cmd->callback([&opts, &run, a] {
     run = [&opts, a]() -> int {
-#ifndef ILBERT_WITH_NET_BACKEND
-      (void)opts;
-      throw InputError("serve-backend: this ilbert was built without the net_backend plugin");
-#else
       // Before anything loads: ZeroMQ would bind tcp://127.0.0.1:99999 as
       // port 34463.
       if (const std::string problem = net::address_problem(a->bind, true); !problem.empty())
@@ -66,12 +60,7 @@ void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& 
       // in (errors at the client's place), bound to the client's actions.
       auto factory = [&](const YAML::Node& robot, const std::vector<ActionSpec>& actions,
                          const SourceLocation& where) -> std::shared_ptr<Backend> {
-        PluginContext ctx;
-        ctx.pipeline = &pipeline;
-        ctx.role = "backend";
-        ctx.base_dir = pipeline.dir;
-        ctx.where = stage->params_where;
-        ctx.where.file = pipeline.file.string();
+        PluginContext ctx = stage_context(pipeline, "backend", stage);
         if (!where.file.empty() && robot.IsMap() && robot.size() > 0) ctx.where = where;
         std::shared_ptr<Backend> backend =
             registry->create<Backend>(stage->plugin, merge_yaml(stage->params, robot), ctx);
@@ -94,7 +83,6 @@ void register_serve_backend(CLI::App& app, Options& opts, std::function<int()>& 
         std::cout << "listening on " << endpoint << std::endl;
       server.serve(g_stop);
       return kOk;
-#endif
     };
   });
 }
