@@ -391,13 +391,23 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
     // block's, though both close the hand). What the demonstrations showed
     // before the action is no guide where the tree handles the objects in
     // another order than they did.
+    // Not an achiever that needs what the served action brings about (the
+    // release of C for the move to C, though both are about C): it runs
+    // after that action, not before.
     int shared = 0;
-    if (last.kind == NodeKind::Action) {
-      const ActionModel& served = m.actions.at(static_cast<std::size_t>(last.action));
-      const ActionModel& cand = m.actions[static_cast<std::size_t>(a)];
+    const ActionModel* served = last.kind == NodeKind::Action
+                                    ? &m.actions.at(static_cast<std::size_t>(last.action))
+                                    : nullptr;
+    const ActionModel& cand = m.actions[static_cast<std::size_t>(a)];
+    const bool after_served =
+        served && std::any_of(served->post.begin(), served->post.end(), [&](const Condition& c) {
+          const Condition* need = find_condition(cand.pre, c.feature);
+          return need && need->range.overlaps(c.range);
+        });
+    if (served && !after_served) {
       for (int g = 0; g < static_cast<int>(m.features.size()); ++g) {
         if (g == feature) continue;
-        const bool in_served = find_condition(served.pre, g) || find_condition(served.post, g);
+        const bool in_served = find_condition(served->pre, g) || find_condition(served->post, g);
         const bool in_cand = find_condition(cand.pre, g) || find_condition(cand.post, g);
         shared += in_served && in_cand;
       }

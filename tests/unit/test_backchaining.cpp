@@ -490,3 +490,23 @@ TEST_CASE("an achiever conditioned on what its action is about comes before anot
   CHECK(achievers_before(t, "put_b") == std::vector<std::string>{"grasp_b"});
   CHECK(count_actions(t, "grasp_a") == 0);
 }
+
+TEST_CASE("an achiever that needs what its action brings about is not ranked as being about it",
+          "[backchaining][order_free]") {
+  // Both releases open the hand for move_to_c. release_c shares the hand's
+  // distance to C with move_to_c, but it needs the hand at C, which is what
+  // move_to_c brings about: it comes after move_to_c, never for it.
+  TaskModel m;
+  m.features = {"fingers", "hand_b", "hand_c"};
+  const Range open{0.9, 1.0}, closed{0.0, 0.1}, near{0.0, 0.1}, far{0.5, 1.0};
+  m.actions = {ActionModel{"release_b", {{0, closed}, {1, near}}, {{0, open}}},
+               ActionModel{"release_c", {{0, closed}, {2, near}}, {{0, open}}},
+               ActionModel{"move_to_c", {{0, open}, {2, far}}, {{2, near}}}};
+  m.starts = {{{0, closed}, {1, near}, {2, far}}};
+  m.goal = {{2, near}};
+  m.sequences = {{"move_to_c"}};
+  const BehaviorTree t = Backchainer().build(m);
+  CHECK(achievers_before(t, "move_to_c") == std::vector<std::string>{"release_b"});
+  ModelWorld world(m, middle_of(m.starts[0], 3));
+  CHECK(run(t, world) == Status::Success);
+}
