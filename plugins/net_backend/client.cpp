@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <zmq.h>
 
+#include <charconv>
 #include <cmath>
 #include <optional>
 
@@ -37,7 +38,7 @@ NetBackend::~NetBackend() {
   // also after a fault, as far as the peer still listens.
   if (socket_ && session_) {
     try {
-      request_quietly("bye", json::object(), halt_timeout_ms_);
+      request_quietly("bye", "", halt_timeout_ms_);
     } catch (const std::exception&) {
     }
   }
@@ -67,7 +68,12 @@ void NetBackend::configure(const YAML::Node& params, const PluginContext& contex
   }
 }
 
-void NetBackend::bind_actions(const std::vector<ActionSpec>& actions) { actions_ = actions; }
+void NetBackend::bind_actions(const std::vector<ActionSpec>& actions) {
+  actions_ = actions;
+  // Written once: a tick's requests are then a few appends.
+  action_fields_.clear();
+  for (const auto& a : actions_) action_fields_.push_back("\"action\":" + json(a.name).dump());
+}
 
 const std::string& NetBackend::action_name(int action) const {
   if (action < 0 || action >= static_cast<int>(actions_.size()))
@@ -75,18 +81,26 @@ const std::string& NetBackend::action_name(int action) const {
   return actions_[action].name;
 }
 
-std::optional<json> NetBackend::request_quietly(const std::string& op, json payload,
-                                                int timeout_ms) const {
-  payload["ilbert_robot"] = kProtocolVersion;
-  payload["id"] = next_id_++;
-  payload["op"] = op;
+std::string NetBackend::request_text(const char* op, long id, std::string_view fields) const {
+  std::string text = "{\"ilbert_robot\":" + std::to_string(kProtocolVersion) +
+                     ",\"id\":" + std::to_string(id) + ",\"op\":\"" + op + "\"";
+  if (!fields.empty()) text.append(",").append(fields);
+  text += '}';
+  return text;
+}
+
+std::optional<Reply> NetBackend::request_quietly(const char* op, std::string_view fields,
+                                                 int timeout_ms) const {
   std::string reply;
-  if (!socket_->send(payload.dump(), timeout_ms) || !socket_->receive(reply, timeout_ms))
+  if (!socket_->send(request_text(op, next_id_++, fields), timeout_ms) ||
+      !socket_->receive(reply, timeout_ms))
     return std::nullopt;
   try {
-    return parse_json(reply);
+    return read_reply(reply, ReplyKind::Time);
   } catch (const ProtocolError& e) {
-    return json{{"error", std::string("garbage: ") + e.what()}};
+    Reply garbage;
+    garbage.error = std::string("garbage: ") + e.what();
+    return garbage;
   }
 }
 
@@ -95,16 +109,17 @@ void NetBackend::fault(const std::string& what) const {
   std::string halted;
   if (active_ >= 0 && socket_) {
     const std::string name = actions_[active_].name;
+    const std::string fields = action_fields_[active_];
     active_ = -1;
-    std::optional<json> reply;
+    std::optional<Reply> reply;
     try {
-      reply = request_quietly("halt", {{"action", name}}, halt_timeout_ms_);
+      reply = request_quietly("halt", fields, halt_timeout_ms_);
     } catch (const std::exception&) {
     }
     if (!reply)
       halted = "; halt of " + name + " not confirmed (no reply)";
-    else if (reply->contains("error"))
-      halted = "; halt of " + name + " failed: " + reply->value("error", std::string("?"));
+    else if (reply->error)
+      halted = "; halt of " + name + " failed: " + *reply->error;
     else
       halted = "; " + name + " halted";
   }
@@ -112,8 +127,8 @@ void NetBackend::fault(const std::string& what) const {
                        "net_backend " + address_ + ": " + what + halted);
 }
 
-json NetBackend::call(const std::string& op, json payload, const std::string& reply_def,
-                      int timeout_ms) const {
+Reply NetBackend::call(const char* op, std::string_view fields, ReplyKind kind, int timeout_ms,
+                       const std::string& halted) const {
   if (faulted_) fault("the robot side failed earlier in this run");
   if (!socket_) {
     auto socket = std::make_unique<Socket>(ZMQ_REQ);
@@ -127,36 +142,30 @@ json NetBackend::call(const std::string& op, json payload, const std::string& re
     socket_ = std::move(socket);
   }
   const long id = next_id_++;
-  payload["ilbert_robot"] = kProtocolVersion;
-  payload["id"] = id;
-  payload["op"] = op;
-  if (!socket_->send(payload.dump(), timeout_ms))
-    fault("could not send '" + op + "' within " + std::to_string(timeout_ms) + " ms");
+  if (!socket_->send(request_text(op, id, fields), timeout_ms))
+    fault(std::string("could not send '") + op + "' within " + std::to_string(timeout_ms) + " ms");
   std::string text;
   if (!socket_->receive(text, timeout_ms))
-    fault("no reply to '" + op + "' (request " + std::to_string(id) + ") within " +
+    fault(std::string("no reply to '") + op + "' (request " + std::to_string(id) + ") within " +
           std::to_string(timeout_ms) + " ms");
-  json msg;
+  Reply msg;
   try {
-    msg = parse_json(text);  // bounded nesting, before anything recurses
-    check_text(text, {msg.contains("error") ? "reply_error" : reply_def});
+    msg = read_reply(text, kind);  // bounded size and nesting, every field checked as read
   } catch (const ProtocolError& e) {
-    fault("garbage in reply to '" + op + "': " + e.what());
+    fault(std::string("garbage in reply to '") + op + "': " + e.what());
   }
-  if (msg["id"].get<long>() != id)
-    fault("reply to request " + std::to_string(msg["id"].get<long>()) + " where " +
-          std::to_string(id) + " was due");
-  if (msg.contains("error")) {
-    const std::string error = msg["error"].get<std::string>();
-    if (op == "hello") {  // the robot side rejected our params or actions: bad input
-      SourceLocation w = msg.contains("where") ? where_from_json(msg["where"]) : where_;
-      throw InputError(w, "robot side at " + address_ + ": " + error);
+  if (msg.id != id)
+    fault("reply to request " + std::to_string(msg.id) + " where " + std::to_string(id) +
+          " was due");
+  if (msg.error) {
+    const std::string& error = *msg.error;
+    if (std::string_view(op) == "hello") {  // the robot side rejected our params or actions
+      throw InputError(msg.where ? *msg.where : where_, "robot side at " + address_ + ": " + error);
     }
-    if (op == "halt")
-      fault("halt of " + payload["action"].get<std::string>() + " failed: " + error);
-    fault("the robot side failed '" + op + "': " + error);
+    if (!halted.empty()) fault("halt of " + halted + " failed: " + error);
+    fault(std::string("the robot side failed '") + op + "': " + error);
   }
-  const double t = msg.value("time", time_);
+  const double t = msg.time.value_or(time_);
   if (t + 1e-9 < time_)
     fault("the robot clock went back from " + std::to_string(time_) + " to " + std::to_string(t));
   time_ = t;
@@ -177,8 +186,11 @@ void NetBackend::ensure_session() const {
                 {"actions", actions},
                 {"robot", robot_ && robot_.IsMap() ? from_yaml(robot_) : json::object()},
                 {"where", where_to_json(where_)}};
-  const json reply = call("hello", hello, "reply_hello", hello_timeout_ms_);
-  spdlog::info("net_backend: {} serves {}", address_, reply["backend"].get<std::string>());
+  // The members of the object, without its braces.
+  const std::string text = hello.dump();
+  const Reply reply = call("hello", std::string_view(text).substr(1, text.size() - 2),
+                           ReplyKind::Hello, hello_timeout_ms_);
+  spdlog::info("net_backend: {} serves {}", address_, reply.backend);
   session_ = true;
 }
 
@@ -186,37 +198,42 @@ void NetBackend::reset(std::uint64_t seed) {
   ensure_session();
   active_ = -1;
   time_ = 0.0;  // a new episode may restart the robot's clock
-  call("reset", {{"seed", seed}}, "reply_time", request_timeout_ms_);
+  call("reset", "\"seed\":" + std::to_string(seed), ReplyKind::Time, request_timeout_ms_);
 }
 
 PoseFrame NetBackend::observe(const std::vector<std::string>& entities) const {
   ensure_session();
-  const json reply =
-      call("observe", {{"entities", entities}}, "reply_observe", request_timeout_ms_);
-  const json& poses = reply["poses"];
-  const json& stamps = reply["stamps"];
-  if (poses.size() != entities.size() || stamps.size() != entities.size())
-    fault("observe answered " + std::to_string(poses.size()) + " poses and " +
-          std::to_string(stamps.size()) + " stamps for " + std::to_string(entities.size()) +
+  if (entities != observed_) {  // a tick asks for the same entities every time
+    observed_ = entities;
+    observe_fields_ = "\"entities\":" + json(entities).dump();
+  }
+  const Reply reply = call("observe", observe_fields_, ReplyKind::Observe, request_timeout_ms_);
+  if (reply.poses.size() != entities.size() || reply.stamps.size() != entities.size())
+    fault("observe answered " + std::to_string(reply.poses.size()) + " poses and " +
+          std::to_string(reply.stamps.size()) + " stamps for " + std::to_string(entities.size()) +
           " entities");
   PoseFrame frame;
   frame.entities = entities;
+  frame.poses.reserve(entities.size());
   for (size_t i = 0; i < entities.size(); ++i) {
-    Pose p = pose_from_json(poses[i]);
-    if (!poses[i].is_null()) {
+    Pose p;
+    if (const auto& v = reply.poses[i]) {
+      const auto& x = *v;
+      p.position = Eigen::Vector3d(x[0], x[1], x[2]);
+      p.orientation = Eigen::Quaterniond(x[6], x[3], x[4], x[5]);
       const double n = p.orientation.norm();
       if (std::abs(n - 1.0) > 1e-3)
         fault("pose of " + entities[i] + " has a quaternion of norm " + std::to_string(n));
       if (workspace_ && !workspace_->contains(p.position)) {
-        const auto v = [](const Eigen::Vector3d& x) {
+        const auto v3 = [](const Eigen::Vector3d& x) {
           return "(" + format_double(x.x()) + ", " + format_double(x.y()) + ", " +
                  format_double(x.z()) + ")";
         };
-        fault("pose of " + entities[i] + " at " + v(p.position) +
-              " is outside the world's workspace " + v(workspace_->min()) + " to " +
-              v(workspace_->max()));
+        fault("pose of " + entities[i] + " at " + v3(p.position) +
+              " is outside the world's workspace " + v3(workspace_->min()) + " to " +
+              v3(workspace_->max()));
       }
-      const double age = time_ - stamps[i].get<double>();
+      const double age = time_ - reply.stamps[i];
       if (age > max_pose_age_)
         fault("stale pose of " + entities[i] + ": measured " + std::to_string(age) +
               " s ago (max_pose_age_s " + std::to_string(max_pose_age_) + ")");
@@ -230,8 +247,8 @@ Status NetBackend::start(int action) {
   ensure_session();
   const std::string& name = action_name(action);
   active_ = action;
-  const json reply = call("start", {{"action", name}}, "reply_status", request_timeout_ms_);
-  const Status s = parse_status(reply["status"].get<std::string>());
+  const Status s =
+      call("start", action_fields_[action], ReplyKind::Status, request_timeout_ms_).status;
   if (s == Status::Idle) fault("the robot side answered 'idle' to the start of " + name);
   if (s != Status::Running) active_ = -1;
   return s;
@@ -239,8 +256,8 @@ Status NetBackend::start(int action) {
 
 Status NetBackend::update(int action) {
   const std::string& name = action_name(action);
-  const json reply = call("status", {{"action", name}}, "reply_status", request_timeout_ms_);
-  const Status s = parse_status(reply["status"].get<std::string>());
+  const Status s =
+      call("status", action_fields_[action], ReplyKind::Status, request_timeout_ms_).status;
   // The action was started: `idle` means the robot side lost it (restarted,
   // or another session replaced ours). The robot may still move: halt.
   if (s == Status::Idle) {
@@ -255,14 +272,26 @@ void NetBackend::halt(int action) {
   const std::string& name = action_name(action);
   if (active_ == action) active_ = -1;
   if (faulted_) return;  // fault() already sent the halt the peer could still take
-  call("halt", {{"action", name}}, "reply_time", request_timeout_ms_);
+  call("halt", action_fields_[action], ReplyKind::Time, request_timeout_ms_, name);
 }
 
-void NetBackend::step(double dt) { call("step", {{"dt", dt}}, "reply_time", request_timeout_ms_); }
+void NetBackend::step(double dt) {
+  // Shortest text that reads back as the same double; a NaN or infinity is
+  // written null, which the robot side refuses (as JSON encoders write it).
+  char buf[64] = "\"dt\":";
+  const std::size_t head = std::char_traits<char>::length(buf);
+  std::string_view fields;
+  if (std::isfinite(dt)) {
+    const auto r = std::to_chars(buf + head, buf + sizeof buf, dt);
+    fields = std::string_view(buf, static_cast<std::size_t>(r.ptr - buf));
+  } else {
+    fields = "\"dt\":null";
+  }
+  call("step", fields, ReplyKind::Time, request_timeout_ms_);
+}
 
 std::vector<std::string> NetBackend::facts() const {
-  const json reply = call("facts", json::object(), "reply_facts", request_timeout_ms_);
-  return reply["facts"].get<std::vector<std::string>>();
+  return call("facts", "", ReplyKind::Facts, request_timeout_ms_).facts;
 }
 
 }  // namespace ilbert::net

@@ -14,6 +14,7 @@
 
 #include "ilbert/backend.hpp"
 #include "net_backend/protocol.hpp"
+#include "net_backend/reply_reader.hpp"
 
 namespace ilbert::net {
 
@@ -36,16 +37,20 @@ class NetBackend : public Backend {
   std::vector<std::string> facts() const override;
 
  private:
-  /// One request/reply: `payload` gets the envelope; the reply is validated
-  /// against reply_<reply>. Any failure is a fault (see fault()).
-  nlohmann::json call(const std::string& op, nlohmann::json payload, const std::string& reply,
-                      int timeout_ms) const;
+  /// One request/reply: `fields` are the request's own members, written
+  /// out ("\"dt\":0.033"); the reply is read as a reply of `kind`
+  /// (read_reply). Any failure is a fault (see fault()); `halted` names the
+  /// action a halt request stops, for its error.
+  Reply call(const char* op, std::string_view fields, ReplyKind kind, int timeout_ms,
+             const std::string& halted = {}) const;
   /// Connects and says hello (binding the actions) on first use.
   void ensure_session() const;
-  /// A request outside call() (the halt after a fault, the bye): its parsed
-  /// reply ({"error": ...} for garbage), or nullopt without one in time.
-  std::optional<nlohmann::json> request_quietly(const std::string& op, nlohmann::json payload,
-                                                int timeout_ms) const;
+  /// A request outside call() (the halt after a fault, the bye): its reply
+  /// (`error` set for garbage), or nullopt without one in time.
+  std::optional<Reply> request_quietly(const char* op, std::string_view fields,
+                                       int timeout_ms) const;
+  /// The request's text: the envelope with `id`, then `fields`.
+  std::string request_text(const char* op, long id, std::string_view fields) const;
   /// Halts the running action if the peer still answers, then throws.
   [[noreturn]] void fault(const std::string& what) const;
   const std::string& action_name(int action) const;
@@ -60,6 +65,9 @@ class NetBackend : public Backend {
   std::string task_;
   std::vector<std::string> entities_;
   std::vector<ActionSpec> actions_;
+  std::vector<std::string> action_fields_;        // per action: "\"action\":\"NAME\""
+  mutable std::string observe_fields_;            // the last observe's entities, written out
+  mutable std::vector<std::string> observed_;     // ... and as they were asked for
   std::optional<Eigen::AlignedBox3d> workspace_;  // the world's, if the pipeline has one
 
   mutable std::unique_ptr<Socket> socket_;

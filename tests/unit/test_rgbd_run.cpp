@@ -1,10 +1,15 @@
 // `ilbert run pipelines/trash_disposal_rgbd.yaml` end to end (issue: RGB-D
 // extraction): the demonstrations are rendered RGB-D recordings, the poses
 // are extracted from their frames by aruco_rgbd, and the tree learned from
-// them disposes of the trash. Slow (rendering and extracting some 1200
-// 1280x720 frames): its own ctest entry, hidden from the unit run.
+// them disposes of the trash. Fewer, smaller frames than the shipped
+// pipeline films (960x540 at 15 fps, some 600 frames instead of 1200 at
+// 1280x720: 38 s instead of 164): every stage and every file of the run is
+// the same, and extraction at full resolution is test_aruco_rgbd.cpp's.
+// Still the slowest case: its own ctest entry, hidden from the unit run.
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
+
+#include <yaml-cpp/yaml.h>
 
 #include "ilbert/files.hpp"
 #include "ilbert/session.hpp"
@@ -38,7 +43,17 @@ TEST_CASE(
     "puts the trash into the can, and with the teacher ends in SUCCESS",
     "[.][rgbd_run]") {
   test::TempDir dir("rgbd-run");
-  const std::string rgbd = (test::source_dir() / "pipelines/trash_disposal_rgbd.yaml").string();
+  // The shipped pipeline, its camera at 3/4 of its 1280x720 and its
+  // demonstrators filmed at 15 fps.
+  YAML::Node p =
+      YAML::LoadFile((test::source_dir() / "pipelines/trash_disposal_rgbd.yaml").string());
+  p["world"] = (test::source_dir() / "pipelines/worlds/tabletop_trash.yaml").string();
+  p["stages"]["demos"]["params"]["camera"]["scale"] = 0.75;
+  p["stages"]["demos"]["params"]["demonstrator"]["fps"] = 15;
+  YAML::Emitter out;
+  out << p;
+  test::write_text(dir / "rgbd.yaml", out.c_str());
+  const std::string rgbd = (dir / "rgbd.yaml").string();
   const auto run =
       test::run_cli("--json run " + rgbd + " --out " + (dir / "run").string() + " --no-teacher");
   INFO(run.err);
