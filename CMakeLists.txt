@@ -70,6 +70,11 @@ if(ILBERT_BUILD_TESTS)
   add_subdirectory(tests/conformance)
 endif()
 add_subdirectory(plugins)
+# What `ilbert` needs to run every shipped pipeline, and nothing of the
+# tests: the CLI and every in-tree plugin (`make demo` builds only this).
+get_property(ilbert_plugin_targets GLOBAL PROPERTY ILBERT_PLUGIN_TARGETS)
+add_custom_target(ilbert_runtime)
+add_dependencies(ilbert_runtime ilbert_cli ${ilbert_plugin_targets})
 if(ILBERT_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()

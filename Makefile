@@ -1,6 +1,7 @@
 # Thin wrapper over CMake. On a fresh Debian 12 machine:
-#   make demo   - installs what is missing, builds, runs the trash-disposal task end to end
-#   make test   - installs what is missing, builds, checks formatting, runs the whole suite
+#   make demo     - installs what is missing, builds the CLI and plugins, runs the trash-disposal task end to end
+#   make test     - installs what is missing, builds, checks formatting, runs the whole suite
+#   make sanitize - the unit suite again under ASan+UBSan (the second step before sending a change)
 BUILD   ?= build
 SAN_BUILD ?= build-sanitize
 FUZZ_BUILD ?= build-fuzz
@@ -62,15 +63,17 @@ configure: setup
 build: configure
 	cmake --build $(BUILD) -j$(JOBS)
 
-demo: build
+# The demo needs the CLI and the plugins (ilbert_runtime), none of the tests.
+demo: configure
+	cmake --build $(BUILD) -j$(JOBS) --target ilbert_runtime
 	$(BUILD)/bin/ilbert run pipelines/trash_disposal.yaml --out out/demo --force
 
 test: btcpp build format-check web-setup
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
-	@$(MAKE) --no-print-directory sanitize
 
 # The unit suite built with ASan and UBSan at -O1 in its own folder; any
-# finding fails it (docs/reliability.md). Part of `test`. The hidden RGB-D
+# finding fails it (docs/reliability.md). Its own step after `test` (CI runs
+# both, .ci/run): a second build and the unit suite at -O1. The hidden RGB-D
 # end-to-end run (rendering and tracking some 1200 frames, no parser the rest
 # of the suite does not reach) stays in the plain build. OpenBLAS (OpenCV's
 # LAPACK) starts no thread pool: likely what once crashed LeakSanitizer's

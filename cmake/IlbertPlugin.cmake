@@ -22,6 +22,7 @@ function(ilbert_add_plugin NAME)
       LIBRARY_OUTPUT_DIRECTORY ${ILBERT_PLUGIN_OUTPUT_DIR}
       INSTALL_RPATH "$ORIGIN/../..")  # LIBDIR/ilbert/plugins -> LIBDIR
     install(TARGETS ilbert_plugin_${NAME} LIBRARY DESTINATION ${ILBERT_PLUGIN_INSTALL_DIR})
+    set_property(GLOBAL APPEND PROPERTY ILBERT_PLUGIN_TARGETS ilbert_plugin_${NAME})
   else()
     target_link_libraries(ilbert_plugin_${NAME} PRIVATE ilbert::kernel ${ARG_LIBRARIES})
   endif()

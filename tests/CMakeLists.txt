@@ -19,10 +19,27 @@ target_compile_definitions(ilbert_unit_tests PRIVATE
   ILBERT_CLI="$<TARGET_FILE:ilbert_cli>"
   ILBERT_PLUGIN_DIR="${ILBERT_PLUGIN_OUTPUT_DIR}")
 add_dependencies(ilbert_unit_tests ilbert_cli)
-add_test(NAME unit COMMAND ilbert_unit_tests --order rand --rng-seed 1)
-set_tests_properties(unit PROPERTIES TIMEOUT 1200)
+# Two entries of about a minute each, so ctest -j2 runs the unit suite on
+# both cores: `unit_end_to_end` the files whose cases drive the CLI through
+# whole runs, studies and servers (Catch2's -# tags every case with its file),
+# `unit` every other file (a new one lands there). One process each, cases in
+# a fixed random order.
+set(ilbert_end_to_end_files test_camera_rgbd test_study test_study_tasks test_refinement
+  test_web_server test_all_pipelines test_net_backend test_segmentation_cli)
+set(ilbert_end_to_end_in "")
+set(ilbert_end_to_end_out "~[.]")  # exclusions alone would match the hidden cases
+foreach(f ${ilbert_end_to_end_files})
+  if(ilbert_end_to_end_in)
+    string(APPEND ilbert_end_to_end_in ",")
+  endif()
+  string(APPEND ilbert_end_to_end_in "[#${f}]")
+  string(APPEND ilbert_end_to_end_out "~[#${f}]")
+endforeach()
+add_test(NAME unit COMMAND ilbert_unit_tests "-#" "${ilbert_end_to_end_out}" --order rand --rng-seed 1)
+add_test(NAME unit_end_to_end COMMAND ilbert_unit_tests "-#" "${ilbert_end_to_end_in}" --order rand --rng-seed 1)
+set_tests_properties(unit unit_end_to_end PROPERTIES TIMEOUT 1200)
 # `ilbert run pipelines/trash_disposal_rgbd.yaml` renders and extracts some
-# 1200 frames: its own entry (hidden tag), so ctest -j runs it beside the rest.
+# 600 frames: its own entry (hidden tag), so ctest -j runs it beside the rest.
 add_test(NAME rgbd_run COMMAND ilbert_unit_tests "[rgbd_run]")
 set_tests_properties(rgbd_run PROPERTIES TIMEOUT 1200 COST 1000  # start it first
   FIXTURES_SETUP rgbd_model)  # leaves its model in test-output/rgbd_run for btcpp_equivalence_rgbd
