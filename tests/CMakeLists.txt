@@ -25,7 +25,7 @@ add_dependencies(ilbert_unit_tests ilbert_cli)
 # `unit` every other file (a new one lands there). One process each, cases in
 # a fixed random order.
 set(ilbert_end_to_end_files test_camera_rgbd test_study test_study_tasks test_refinement
-  test_web_server test_all_pipelines test_net_backend test_segmentation_cli)
+  test_web_server test_all_pipelines test_net_backend)
 set(ilbert_end_to_end_in "")
 set(ilbert_end_to_end_out "~[.]")  # exclusions alone would match the hidden cases
 foreach(f ${ilbert_end_to_end_files})

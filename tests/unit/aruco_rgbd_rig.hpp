@@ -23,15 +23,13 @@ struct RgbdClip {
 
 class RgbdRig {
  public:
-  /// `scale`: of the Kinect's 1280x720; `fps`: the demonstrations' frame rate.
-  explicit RgbdRig(const std::filesystem::path& source_dir, double scale = 1.0, double fps = 30) {
+  explicit RgbdRig(const std::filesystem::path& source_dir, double scale = 1.0) {
     pipeline = load_pipeline(source_dir / "pipelines/trash_disposal_rgbd.yaml", nullptr);
     world = World::load(pipeline.world);
-    YAML::Node demo_params =
-        YAML::Load("{tracking: {hand_noise: 0, object_noise: 0, dropout_probability: 0}}");
-    demo_params["fps"] = fps;
     demos.configure_with(
-        rgbd::with_all_defaults(tabletop::kSyntheticDemosSchema, demo_params),
+        rgbd::with_all_defaults(
+            tabletop::kSyntheticDemosSchema,
+            YAML::Load("{tracking: {hand_noise: 0, object_noise: 0, dropout_probability: 0}}")),
         tabletop::SceneModel::from_world(world), pipeline,
         SourceLocation{pipeline.file.string(), 1, 1});
     const StageSpec* stage = pipeline.stage("extractor");

@@ -17,17 +17,14 @@ namespace fs = std::filesystem;
 TEST_CASE("ilbert record writes a recording from a video file that extract and learn accept",
           "[camera_rgbd]") {
   test::TempDir dir("record");
-  // 640x360 at 15 fps (some 200 frames): a fast test of what the camera's
-  // resolution and frame rate do not change.
-  const double fps = 15;
-  const test::RgbdRig rig(test::source_dir(), 0.5, fps);
+  const test::RgbdRig rig(test::source_dir(), 0.5);  // 640x360: a fast test
   Recording demo = rig.demonstration(1);
   demo.save(dir / "truth");  // its labels.csv: the take's annotation
 
   // The renderer's frames as a video file and a depth image sequence.
   const rgbd::RgbdRenderer renderer(rig.world, rig.markers, rig.camera, rgbd::RenderSettings{});
   cv::VideoWriter video((dir / "take.avi").string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
-                        fps, cv::Size(rig.camera.width, rig.camera.height));
+                        30.0, cv::Size(rig.camera.width, rig.camera.height));
   REQUIRE(video.isOpened());
   video.set(cv::VIDEOWRITER_PROP_QUALITY, 100);
   fs::create_directories(dir / "depth");
@@ -63,7 +60,6 @@ TEST_CASE("ilbert record writes a recording from a video file that extract and l
   demos["params"]["depth"] = "depth/%06d.png";
   demos["params"]["labels"] = "truth/labels.csv";
   demos["params"]["camera"] = cam;
-  demos["params"]["fps"] = fps;
   p["stages"]["demos"] = demos;
   p["demonstrations"]["per_participant"] = 1;  // one take recorded here; learn asks for as many
   YAML::Emitter out;
