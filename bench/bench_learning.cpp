@@ -88,13 +88,6 @@ void BM_TickChain(benchmark::State& state) {
   ex.tick(features.data(), runner);  // first action started, now steady state
   for (auto _ : state) benchmark::DoNotOptimize(ex.tick(features.data(), runner));
   state.counters["nodes"] = static_cast<double>(t.nodes.size());
-  // The nodes a tick visits: those with a status after it (a reactive tick
-  // stops at the first failing condition, so most of a large tree is never
-  // reached). Time per node visited is the runtime's cost figure.
-  std::size_t visited = 0;
-  for (NodeId id = 0; id < static_cast<NodeId>(t.nodes.size()); ++id)
-    visited += ex.status(id) != Status::Idle;
-  state.counters["visited"] = static_cast<double>(visited);
 }
 BENCHMARK(BM_TickChain)
     ->Unit(benchmark::kNanosecond)

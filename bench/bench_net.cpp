@@ -260,6 +260,21 @@ void BM_BareZmqRoundTrips(benchmark::State& state) {
 }
 BENCHMARK(BM_BareZmqRoundTrips)->Arg(0)->Arg(1)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
+/// The client's own work in a tick without the sockets: the three recorded
+/// replies read by net_backend's reply reader.
+void BM_ReadTickReplies(benchmark::State& state) {
+  const TickTexts texts = tick_texts(false);
+  const net::ReplyKind kinds[3] = {net::ReplyKind::Observe, net::ReplyKind::Status,
+                                   net::ReplyKind::Time};
+  for (auto _ : state)
+    for (int i = 0; i < 3; ++i) {
+      net::Reply r = net::read_reply(texts.replies[i], kinds[i]);
+      benchmark::DoNotOptimize(r.poses.data());
+    }
+  state.SetLabel("observe + status + step replies");
+}
+BENCHMARK(BM_ReadTickReplies)->Unit(benchmark::kMicrosecond);
+
 /// A net_backend tick and the three bare round trips of the same texts,
 /// alternated: `ratio` is tick over bare (wall), `client_cpu_us` the
 /// client thread's CPU per tick, `bare_cpu_us` the same for the bare trips.
