@@ -88,6 +88,8 @@ void BM_TickChain(benchmark::State& state) {
   ex.tick(features.data(), runner);  // first action started, now steady state
   for (auto _ : state) benchmark::DoNotOptimize(ex.tick(features.data(), runner));
   state.counters["nodes"] = static_cast<double>(t.nodes.size());
+  // The nodes one tick visits (the runtime's cost grows with these).
+  state.counters["visited"] = static_cast<double>(ex.last_tick().visited);
 }
 BENCHMARK(BM_TickChain)
     ->Unit(benchmark::kNanosecond)

@@ -65,8 +65,10 @@ TEST_CASE("Sequence resumes at its running child; ReactiveSequence re-checks ear
     t.root = t.add_control(NodeKind::Sequence, {c, a});
     TreeExecutor ex(t, 1);
     REQUIRE(ex.tick(f.data(), r) == Status::Running);
+    CHECK(ex.last_tick().visited == 3);  // the sequence, its condition, its action
     f[0] = 5.0;  // condition would now fail, but Sequence does not look again
     REQUIRE(ex.tick(f.data(), r) == Status::Running);
+    CHECK(ex.last_tick().visited == 2);  // resumed at the action
     REQUIRE(ex.tick(f.data(), r) == Status::Success);
     CHECK(r.log == std::vector<std::string>{"start 0", "update 0", "update 0"});
   }
@@ -78,6 +80,7 @@ TEST_CASE("Sequence resumes at its running child; ReactiveSequence re-checks ear
     CHECK(ex.status(a) == Status::Running);
     f[0] = 5.0;
     REQUIRE(ex.tick(f.data(), r) == Status::Failure);
+    CHECK(ex.last_tick().visited == 2);  // stopped at the failing condition
     CHECK(r.log == std::vector<std::string>{"start 0", "halt 0"});
     CHECK(ex.last_tick().halted == std::vector<NodeId>{a});
     CHECK(ex.last_tick().failed_condition == c);

@@ -185,6 +185,10 @@ struct TickReport {
   NodeId succeeded_node = -1;
   /// Actions halted during the tick (node ids), in order.
   std::vector<NodeId> halted;
+  /// Nodes ticked during the tick, each time it was ticked: what a tick
+  /// costs grows with this, not with the tree's size (a reactive tick stops
+  /// at the first condition that fails).
+  long visited = 0;
 };
 
 /// Ticks a BehaviorTree against a flat feature vector (indexed by

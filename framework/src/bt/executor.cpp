@@ -89,6 +89,7 @@ Status TreeExecutor::tick(const double* features, ActionRunner& runner) {
   report_.succeeded_action = -1;
   report_.succeeded_node = -1;
   report_.halted.clear();
+  report_.visited = 0;
 
   Status s = tick_node(tree_.root);
   if (s == Status::Success || s == Status::Failure) halt_node(tree_.root);  // tickOnce resets
@@ -131,6 +132,7 @@ void TreeExecutor::halt_children_except(std::int32_t n, std::int32_t keep) {
 }
 
 Status TreeExecutor::tick_node(std::int32_t n) {
+  ++report_.visited;
   const auto i = static_cast<std::size_t>(n);
   const Compiled& c = nodes_[i];
   const std::int32_t* child = child_ids_.data() + c.first_child;
