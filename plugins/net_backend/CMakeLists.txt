@@ -5,7 +5,7 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 
-add_library(net_backend_core STATIC client.cpp)
+add_library(net_backend_core STATIC client.cpp reply_reader.cpp)
 target_include_directories(net_backend_core PUBLIC ${PROJECT_SOURCE_DIR}/plugins)
 target_link_libraries(net_backend_core PUBLIC ilbert_kernel ilbert_robot PRIVATE PkgConfig::ZMQ nlohmann_json::nlohmann_json spdlog::spdlog)
 set_target_properties(net_backend_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -132,6 +132,7 @@ void TreeExecutor::halt_children_except(std::int32_t n, std::int32_t keep) {
 }
 
 Status TreeExecutor::tick_node(std::int32_t n) {
+  ++report_.visited;
   const auto i = static_cast<std::size_t>(n);
   const Compiled& c = nodes_[i];
   const std::int32_t* child = child_ids_.data() + c.first_child;
