@@ -8,6 +8,20 @@ namespace ilbert::btcpp {
 
 namespace {
 
+/// Marks the two node types as ilbert_btcpp's in the factory's manifests, so
+/// a second register_nodes can tell them from someone else's.
+constexpr const char* kMarker = "ilbert_btcpp";
+BT::KeyValueVector marker() { return {{kMarker, "1"}}; }
+
+bool ours(const BT::BehaviorTreeFactory& factory, const std::string& id) {
+  const auto it = factory.manifests().find(id);
+  if (it == factory.manifests().end()) return false;
+  for (const auto& kv : it->second.metadata)
+    if (kv.first == kMarker) return true;
+  throw BT::LogicError("ilbert::btcpp::register_nodes: the factory has a node type '", id,
+                       "' that is not ilbert_btcpp's; ilbert's trees need theirs");
+}
+
 /// The values of the last RequestFeatures, shared by a factory's nodes.
 struct Snapshot {
   std::shared_ptr<FeatureSource> source;
@@ -22,6 +36,7 @@ class RequestFeatures : public BT::SyncActionNode {
                   std::shared_ptr<Snapshot> snapshot)
       : BT::SyncActionNode(name, config), snapshot_(std::move(snapshot)) {}
   static BT::PortsList providedPorts() { return {}; }
+  static BT::KeyValueVector metadata() { return marker(); }
 
   BT::NodeStatus tick() override {
     snapshot_->values.assign(snapshot_->names.size(), std::nan(""));
@@ -67,6 +82,7 @@ class RangeCondition : public BT::ConditionNode {
             BT::InputPort<double>("lo", "lower bound (inclusive)"),
             BT::InputPort<double>("hi", "upper bound (inclusive)")};
   }
+  static BT::KeyValueVector metadata() { return marker(); }
 
   BT::NodeStatus tick() override {
     if (!snapshot_->requested)
@@ -87,6 +103,10 @@ class RangeCondition : public BT::ConditionNode {
 
 void register_nodes(BT::BehaviorTreeFactory& factory, std::shared_ptr<FeatureSource> source) {
   if (!source) throw BT::LogicError("ilbert::btcpp::register_nodes: no feature source");
+  // Again on the same factory: the new source replaces the old one for the
+  // trees created from now on (a tree holds its nodes' snapshot).
+  for (const char* id : {"RequestFeatures", "RangeCondition"})
+    if (ours(factory, id)) factory.unregisterBuilder(id);
   auto snapshot = std::make_shared<Snapshot>();
   snapshot->names = source->names();
   snapshot->source = std::move(source);
