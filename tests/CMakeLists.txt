@@ -37,6 +37,7 @@ set_tests_properties(out_of_tree_plugin PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 # into a local prefix first (cmake/build_btcpp.sh); without it, skipped.
 if(ILBERT_HAVE_BTCPP)
   add_executable(ilbert_btcpp_tests unit/main.cpp btcpp/btcpp_rig.cpp btcpp/test_equivalence.cpp btcpp/test_roundtrip.cpp btcpp/test_edited.cpp
+    btcpp/test_adapter.cpp btcpp/test_subtrees.cpp
     support/test_util.cpp)
   target_include_directories(ilbert_btcpp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/btcpp)
   target_link_libraries(ilbert_btcpp_tests PRIVATE ilbert_kernel ilbert_btcpp Catch2::Catch2 spdlog::spdlog)
@@ -51,6 +52,11 @@ if(ILBERT_HAVE_BTCPP)
   # The RGB-D pipeline's tree is the one rgbd_run learned from rendered frames.
   add_test(NAME btcpp_equivalence_rgbd COMMAND ilbert_btcpp_tests "[btcpp_rgbd]")
   set_tests_properties(btcpp_equivalence_rgbd PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED rgbd_model)
+  # docs/btcpp.md's example built against the installed package and run on
+  # four learned trees (its own folder under test-output, so ccache hits).
+  add_test(NAME btcpp_doc_example
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/btcpp/doc_example.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(btcpp_doc_example PROPERTIES TIMEOUT 600)
 else()
   add_test(NAME btcpp_equivalence COMMAND ${CMAKE_COMMAND} -E echo
     "SKIPPED: BehaviorTree.CPP 4 is not installed (make test builds it from its release tarball when that is present; see docs/btcpp.md)")

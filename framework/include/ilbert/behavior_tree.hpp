@@ -86,6 +86,18 @@ struct BtNode {
   /// Where an imported node came from when it is not the main tree: the
   /// <SubTree> it was inlined from ("SubTree ID at bt.xml:LINE"), for messages.
   std::string origin;
+  /// Where an imported node's element is in its file (line 0: not read from
+  /// one), for messages about it after the import (bind_names). Not part of
+  /// the node's identity: the same tree read from two files is equal.
+  struct ReadAt {
+    int line = 0, column = 0;
+    bool operator==(const ReadAt&) const { return true; }
+  } read_at;
+  /// Non-empty: this node is the root of a <SubTree ID="subtree"> of the file
+  /// it was read from (the user's split, Groot2's "create subtree"). The
+  /// import inlines it; to_btcpp_xml writes it back as that SubTree, so an
+  /// edit of a node inside (refinement) stays inside.
+  std::string subtree;
 
   bool operator==(const BtNode&) const = default;
 };

@@ -24,7 +24,7 @@
 namespace ilbert {
 
 /// Bumped whenever a public interface or value type changes layout.
-inline constexpr std::uint32_t kAbiVersion = 4;
+inline constexpr std::uint32_t kAbiVersion = 5;  // 5: BtNode::read_at, BtNode::subtree
 
 enum class PluginKind {
   DemoSource,

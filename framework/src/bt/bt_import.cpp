@@ -325,6 +325,9 @@ NodeId Importer::inline_subtree(const XmlElement& e, const Entries& bb) {
   const NodeId root =
       build(body, inner, "SubTree " + *id + " at " + file_ + ":" + std::to_string(e.line));
   expanding_.pop_back();
+  // Remembered, so the tree is written back with the user's split
+  // (to_btcpp_xml); a SubTree that is just another SubTree keeps the inner.
+  if (BtNode& r = tree_.node(root); r.subtree.empty()) r.subtree = *id;
   return root;
 }
 
@@ -337,6 +340,7 @@ NodeId Importer::build(const XmlElement& e, const Entries& bb, const std::string
     kind = *id_attr;
   BtNode n;
   n.origin = origin;
+  n.read_at = {e.line, e.column};
   // BT.CPP names an unnamed instance after its type (WriteTreeToXML writes
   // name="RangeCondition"): that is no name.
   if (const std::string* name = e.attr("name"); name && *name != kind) n.name = *name;
@@ -451,24 +455,55 @@ BehaviorTree from_btcpp_xml(std::string_view text, const std::string& file, bool
   return Importer(file).run(text, as_written);
 }
 
+namespace {
+
+/// A skill binding's name split: "place(object=cube,bin=bin_a)" -> "place"
+/// and its role=value items sorted; nullopt for a plain action's name.
+std::optional<std::pair<std::string, std::vector<std::string>>> split_binding(
+    const std::string& name) {
+  const auto open = name.find('(');
+  if (open == std::string::npos || name.back() != ')') return std::nullopt;
+  std::vector<std::string> items;
+  std::string rest = name.substr(open + 1, name.size() - open - 2);
+  while (!rest.empty()) {
+    const auto comma = rest.find(',');
+    items.push_back(rest.substr(0, comma));
+    rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+  }
+  std::sort(items.begin(), items.end());
+  return std::make_pair(name.substr(0, open), items);
+}
+
+}  // namespace
+
 void bind_names(BehaviorTree& tree, const std::vector<std::string>& feature_names,
                 const std::vector<std::string>& action_names, const std::string& file) {
   auto from = [&](const BtNode& n) { return n.origin.empty() ? "" : " (" + n.origin + ")"; };
+  auto at = [&](const BtNode& n) {
+    return SourceLocation{file, n.read_at.line, n.read_at.column};
+  };
   for (BtNode& n : tree.nodes) {
     if (n.kind == NodeKind::RangeCondition) {
       auto it = std::find(feature_names.begin(), feature_names.end(), n.feature);
       if (it == feature_names.end())
-        throw InputError(SourceLocation{file, 0, 0}, "the tree uses feature '" + n.feature + "'" +
-                                                         from(n) +
-                                                         ", which the pipeline does not declare");
+        throw InputError(at(n), "the tree uses feature '" + n.feature + "'" + from(n) +
+                                    ", which the pipeline does not declare");
       n.condition.feature = static_cast<int>(it - feature_names.begin());
     } else if (n.kind == NodeKind::Action) {
       auto it = std::find(action_names.begin(), action_names.end(), n.action_name);
+      // A skill's binding by its roles' names, in any order: BT.CPP keeps a
+      // node's ports in a hash map and WriteTreeToXML writes them sorted,
+      // place(bin=bin_a,object=cube) for the pipeline's
+      // place(object=cube,bin=bin_a).
       if (it == action_names.end())
-        throw InputError(SourceLocation{file, 0, 0}, "the tree uses action '" + n.action_name +
-                                                         "'" + from(n) +
-                                                         ", which the pipeline does not declare");
+        if (const auto wanted = split_binding(n.action_name))
+          it = std::find_if(action_names.begin(), action_names.end(),
+                            [&](const std::string& a) { return split_binding(a) == wanted; });
+      if (it == action_names.end())
+        throw InputError(at(n), "the tree uses action '" + n.action_name + "'" + from(n) +
+                                    ", which the pipeline does not declare");
       n.action = static_cast<int>(it - action_names.begin());
+      n.action_name = *it;
     }
   }
 }

@@ -179,53 +179,81 @@ std::string to_btcpp_xml(const BehaviorTree& planned, const std::vector<std::str
                        "'");
   }
 
+  // The main tree, then one <BehaviorTree> per SubTree the import kept
+  // (BtNode::subtree): a node marked so is written as <SubTree ID=../> and
+  // its subtree as that tree. Two instances of one ID that no longer agree
+  // (refinement edited one) get IDs of their own: ID, ID_2, ...
+  std::vector<std::pair<std::string, std::string>> bodies;  // tree ID, its XML
+  auto body = [&](auto&& self, NodeId top) -> std::string {
+    std::string xml;
+    // Iterative pre-order with explicit close tags, one element per line.
+    struct Item {
+      NodeId id;
+      int depth;
+      bool close;
+    };
+    std::vector<Item> stack{{top, 2, false}};
+    while (!stack.empty()) {
+      const Item it = stack.back();
+      stack.pop_back();
+      const BtNode& n = tree.node(it.id);
+      const std::string indent(static_cast<std::size_t>(2 * it.depth), ' ');
+      if (it.id != top && !n.subtree.empty() && !it.close) {
+        const std::string inner = self(self, it.id);
+        std::string id = n.subtree;
+        for (int k = 2;; ++k) {
+          auto same = std::find_if(bodies.begin(), bodies.end(),
+                                   [&](const auto& b) { return b.first == id; });
+          if (id != tree.id && same == bodies.end()) {
+            bodies.emplace_back(id, inner);
+            break;
+          }
+          if (same != bodies.end() && same->second == inner) break;
+          id = n.subtree + "_" + std::to_string(k);
+        }
+        xml += indent + "<SubTree ID=\"" + escape(id) + "\"/>\n";
+        continue;
+      }
+      std::string tag =
+          n.kind == NodeKind::Action ? action_name(n, action_names) : node_kind_name(n.kind);
+      std::string ports;
+      if (n.kind == NodeKind::Action)
+        if (const auto b = split_bound(tag)) {
+          tag = b->id;
+          for (const auto& [k, v] : b->ports) ports += " " + k + "=\"" + escape(v) + "\"";
+        }
+      if (it.close) {
+        xml += indent + "</" + tag + ">\n";
+        continue;
+      }
+      std::string attrs;
+      if (!n.name.empty()) attrs += " name=\"" + escape(n.name) + "\"";
+      attrs += ports;
+      if (!n.description.empty()) attrs += " _description=\"" + escape(n.description) + "\"";
+      if (const char* port = decorator_port(n.kind))
+        attrs += std::string(" ") + port + "=\"" + std::to_string(n.param) + "\"";
+      if (n.kind == NodeKind::RangeCondition)
+        attrs += " feature=\"" + escape(feature_name(n, feature_names)) + "\" lo=\"" +
+                 format_double(n.condition.range.lo) + "\" hi=\"" +
+                 format_double(n.condition.range.hi) + "\"";
+      if (n.children.empty()) {
+        xml += indent + "<" + tag + attrs + "/>\n";
+        continue;
+      }
+      xml += indent + "<" + tag + attrs + ">\n";
+      stack.push_back({it.id, it.depth, true});
+      for (auto c = n.children.rbegin(); c != n.children.rend(); ++c)
+        stack.push_back({*c, it.depth + 1, false});
+    }
+    return xml;
+  };
+  const std::string main_body = body(body, tree.root);
+
   std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
   out += "<root BTCPP_format=\"4\" main_tree_to_execute=\"" + tree.id + "\">\n";
-  out += "  <BehaviorTree ID=\"" + tree.id + "\">\n";
-  // Iterative pre-order with explicit close tags, one element per line.
-  struct Item {
-    NodeId id;
-    int depth;
-    bool close;
-  };
-  std::vector<Item> stack{{tree.root, 2, false}};
-  while (!stack.empty()) {
-    const Item it = stack.back();
-    stack.pop_back();
-    const BtNode& n = tree.node(it.id);
-    const std::string indent(static_cast<std::size_t>(2 * it.depth), ' ');
-    std::string tag =
-        n.kind == NodeKind::Action ? action_name(n, action_names) : node_kind_name(n.kind);
-    std::string ports;
-    if (n.kind == NodeKind::Action)
-      if (const auto b = split_bound(tag)) {
-        tag = b->id;
-        for (const auto& [k, v] : b->ports) ports += " " + k + "=\"" + escape(v) + "\"";
-      }
-    if (it.close) {
-      out += indent + "</" + tag + ">\n";
-      continue;
-    }
-    std::string attrs;
-    if (!n.name.empty()) attrs += " name=\"" + escape(n.name) + "\"";
-    attrs += ports;
-    if (!n.description.empty()) attrs += " _description=\"" + escape(n.description) + "\"";
-    if (const char* port = decorator_port(n.kind))
-      attrs += std::string(" ") + port + "=\"" + std::to_string(n.param) + "\"";
-    if (n.kind == NodeKind::RangeCondition)
-      attrs += " feature=\"" + escape(feature_name(n, feature_names)) + "\" lo=\"" +
-               format_double(n.condition.range.lo) + "\" hi=\"" +
-               format_double(n.condition.range.hi) + "\"";
-    if (n.children.empty()) {
-      out += indent + "<" + tag + attrs + "/>\n";
-      continue;
-    }
-    out += indent + "<" + tag + attrs + ">\n";
-    stack.push_back({it.id, it.depth, true});
-    for (auto c = n.children.rbegin(); c != n.children.rend(); ++c)
-      stack.push_back({*c, it.depth + 1, false});
-  }
-  out += "  </BehaviorTree>\n";
+  out += "  <BehaviorTree ID=\"" + tree.id + "\">\n" + main_body + "  </BehaviorTree>\n";
+  for (const auto& [id, xml] : bodies)
+    out += "  <BehaviorTree ID=\"" + escape(id) + "\">\n" + xml + "  </BehaviorTree>\n";
   out += "  <TreeNodesModel>\n";
   out += "    <Condition ID=\"RangeCondition\">\n";
   out +=
