@@ -55,9 +55,9 @@ TEST_CASE("register_nodes again rebinds the source; someone else's RangeConditio
   CHECK(second.tickExactlyOnce() == BT::NodeStatus::SUCCESS);
 
   BT::BehaviorTreeFactory other;
-  other.registerSimpleCondition(
-      "RangeCondition", [](BT::TreeNode&) { return BT::NodeStatus::SUCCESS; },
-      {BT::InputPort<std::string>("feature")});
+  other.registerSimpleCondition("RangeCondition",
+                                [](BT::TreeNode&) { return BT::NodeStatus::SUCCESS; },
+                                {BT::InputPort<std::string>("feature")});
   CHECK_THROWS_WITH(bt::register_nodes(other, std::make_shared<Fixed>(0.5)),
                     Catch::Contains("not ilbert_btcpp's"));
 }
@@ -84,8 +84,8 @@ TEST_CASE("a skill node names its binding in the roles' order, whatever the port
     <Sequence><place bin="bin_a" object="cube"/><place object="can" bin="bin_b"/></Sequence>
     </BehaviorTree></root>)");
   CHECK(tree.tickExactlyOnce() == BT::NodeStatus::SUCCESS);
-  CHECK(log == std::vector<std::string>{"place(object=cube,bin=bin_a)",
-                                        "place(object=can,bin=bin_b)"});
+  CHECK(log ==
+        std::vector<std::string>{"place(object=cube,bin=bin_a)", "place(object=can,bin=bin_b)"});
   // A port no role has is BT.CPP's error at creation; so is a role missing at the tick.
   CHECK_THROWS(factory.createTreeFromText(R"(<root BTCPP_format="4"><BehaviorTree ID="T">
     <place object="cube" lid="x"/></BehaviorTree></root>)"));

@@ -123,7 +123,8 @@ TEST_CASE("an action or feature the pipeline lacks is named at its line and colu
   INFO(msg);
   CHECK(msg.find("edited.xml:" + std::to_string(line_of(bad_action, bin)) + ":") !=
         std::string::npos);
-  CHECK(std::regex_search(msg, std::regex("edited\\.xml:\\d+:\\d+: the tree uses action 'place\\(")));
+  CHECK(
+      std::regex_search(msg, std::regex("edited\\.xml:\\d+:\\d+: the tree uses action 'place\\(")));
   const auto feature = written.find("feature=\"");
   REQUIRE(feature != std::string::npos);
   std::string bad_feature = written;

@@ -36,8 +36,8 @@ std::string into_subtree(const std::string& xml, const std::string& open, const 
   REQUIRE(end != std::string::npos);
   const auto after = xml.find('\n', end + 1);
   const std::string element = xml.substr(line_start, after - line_start + 1);
-  std::string out = xml.substr(0, line_start) + indent + "<SubTree ID=\"" + id + "\"/>\n" +
-                    xml.substr(after + 1);
+  std::string out =
+      xml.substr(0, line_start) + indent + "<SubTree ID=\"" + id + "\"/>\n" + xml.substr(after + 1);
   const auto trees_end = out.find("  <TreeNodesModel>");
   out.insert(trees_end, "  <BehaviorTree ID=\"" + id + "\">\n" + element + "  </BehaviorTree>\n");
   return out;
@@ -62,19 +62,16 @@ TEST_CASE("a SubTree of the user's survives two refinements and BT.CPP loads the
   const LearnedModel learned = *test::learn_for_btcpp(session, dir.path());
   const fs::path model = dir / "model";
   save_model(learned, model);
-  const std::string edited = into_subtree(read(model / "bt.xml"),
-                                          "<ReactiveFallback name=\"move_to_trash\">",
-                                          "MoveToTrash");
-  {
-    std::ofstream(model / "bt.xml") << edited;
-  }
+  const std::string edited = into_subtree(
+      read(model / "bt.xml"), "<ReactiveFallback name=\"move_to_trash\">", "MoveToTrash");
+  { std::ofstream(model / "bt.xml") << edited; }
   const std::string before = tree_text(edited, "MoveToTrash");
   REQUIRE(before.find("<move_to_trash/>") != std::string::npos);
 
   for (const std::string seed : {"1", "2"}) {
-    const auto r = test::run_cli("execute " + pipeline.string() +
-                                 " --scenario pregrasp_above --seed " + seed + " --model " +
-                                 model.string());
+    const auto r =
+        test::run_cli("execute " + pipeline.string() + " --scenario pregrasp_above --seed " + seed +
+                      " --model " + model.string());
     INFO(r.out << r.err);
     REQUIRE(r.exit_code == 0);
   }

@@ -359,3 +359,30 @@ TEST_CASE("action indices come from the pipeline's list, never TreeNodesModel's 
     CHECK(out.find("<Action ID=\"release\"/>") < out.find("<Action ID=\"grasp\"/>"));
   }
 }
+
+TEST_CASE("a Timeout that runs out and a Retry out of attempts are reported as the cause",
+          "[bt][decorators]") {
+  Runner r;
+  r.duration[0] = 10;
+  TreeExecutor timeout(decorated(NodeKind::Timeout, 100), 1, 20.0);
+  ticks(timeout, r, 2);
+  CHECK(timeout.last_tick().failed_decorators.empty());
+  ticks(timeout, r, 1);  // the third tick: the Timeout halts a0 and fails
+  REQUIRE(timeout.last_tick().failed_decorators.size() == 1);
+  CHECK(describe_decorator_failure(timeout.tree(), timeout.last_tick().failed_decorators[0]) ==
+        "the Timeout (100 ms) around a0 ran out");
+  ticks(timeout, r, 1);  // started again: not a failure of its own
+  CHECK(timeout.last_tick().failed_decorators.empty());
+
+  r.duration[0] = 0;
+  r.outcome[0] = S::Failure;
+  TreeExecutor retry(decorated(NodeKind::RetryUntilSuccessful, 2), 1);
+  CHECK(ticks(retry, r, 2) == std::vector<S>{S::Running, S::Failure});
+  REQUIRE(retry.last_tick().failed_decorators.size() == 1);
+  CHECK(describe_decorator_failure(retry.tree(), retry.last_tick().failed_decorators[0]) ==
+        "the RetryUntilSuccessful (2 attempts) around a0 ran out of attempts");
+  // A child that fails on its own inside a Timeout: not the decorator's doing.
+  TreeExecutor quick(decorated(NodeKind::Timeout, 100), 1, 20.0);
+  CHECK(ticks(quick, r, 1) == std::vector<S>{S::Failure});
+  CHECK(quick.last_tick().failed_decorators.empty());
+}

@@ -112,3 +112,32 @@ TEST_CASE("a hand-edited tree runs, is refined, keeps its edit and is recorded a
     CHECK(ranges(undone) == ranges(edited));  // as imported
   }
 }
+
+TEST_CASE("a Timeout the user made too tight is named in the dialogue and the summary",
+          "[edited_trees][cli]") {
+  // decorated.xml with move_to_trashcan in a 450 ms Timeout: the carry takes
+  // longer, so the Timeout halts it again and again and the tree goes back.
+  const fs::path data = test::source_dir() / "tests/data/edited_trees";
+  const std::string pipeline = (test::source_dir() / "pipelines/trash_disposal.yaml").string();
+  test::TempDir dir("tight-timeout");
+  const fs::path model = dir / "model";
+  fs::create_directories(model);
+  fs::copy_file(data / "trash/conditions.yaml", model / "conditions.yaml");
+  std::string xml = read(data / "decorated.xml");
+  const std::string carry =
+      "<Repeat num_cycles=\"1\">\n"
+      "                    <SequenceWithMemory>\n"
+      "                      <move_to_trashcan/>\n"
+      "                    </SequenceWithMemory>\n"
+      "                  </Repeat>";
+  const auto at = xml.find(carry);
+  REQUIRE(at != std::string::npos);
+  xml.replace(at, carry.size(), "<Timeout msec=\"450\"><move_to_trashcan/></Timeout>");
+  { std::ofstream(model / "bt.xml") << xml; }
+  const auto r = test::run_cli("-v execute " + pipeline + " --model " + model.string());
+  INFO(r.out << r.err);
+  const std::string named = "the Timeout (450 ms) around move_to_trashcan ran out";
+  CHECK_THAT(r.err, Catch::Contains("Q: Before this, " + named));
+  CHECK_THAT(r.out, Catch::Contains("why: " + named));
+  CHECK_THAT(r.out, Catch::Contains("a decorator of the tree, not a learned condition"));
+}

@@ -8,10 +8,9 @@ namespace ilbert::btcpp {
 SkillAction::SkillAction(const std::string& name, const BT::NodeConfig& config)
     : BT::StatefulActionNode(name, config) {
   const BT::TreeNodeManifest* m = config.manifest;
-  const auto it =
-      m ? std::find_if(m->metadata.begin(), m->metadata.end(),
-                       [](const auto& kv) { return kv.first == kRolesKey; })
-        : BT::KeyValueVector::const_iterator{};
+  const auto it = m ? std::find_if(m->metadata.begin(), m->metadata.end(),
+                                   [](const auto& kv) { return kv.first == kRolesKey; })
+                    : BT::KeyValueVector::const_iterator{};
   if (!m || it == m->metadata.end())
     throw BT::LogicError("SkillAction '", name,
                          "': its node type was not registered with "

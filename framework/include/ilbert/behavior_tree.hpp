@@ -197,7 +197,17 @@ struct TickReport {
   NodeId succeeded_node = -1;
   /// Actions halted during the tick (node ids), in order.
   std::vector<NodeId> halted;
+  /// Decorators that failed by their own doing during the tick: a Timeout
+  /// that ran out (its child halted), a RetryUntilSuccessful out of
+  /// attempts. What a user added to bt.xml, named in the dialogue and the
+  /// run's summary (describe_decorator_failure).
+  std::vector<NodeId> failed_decorators;
 };
+
+/// "the Timeout (450 ms) around move_to_trashcan ran out" or "the
+/// RetryUntilSuccessful (3 attempts) around grasp_trash ran out of
+/// attempts"; the action is the first below the node.
+std::string describe_decorator_failure(const BehaviorTree& tree, NodeId decorator);
 
 /// Ticks a BehaviorTree against a flat feature vector (indexed by
 /// Condition::feature). The tree is copied and compiled into a compact form;

@@ -294,4 +294,23 @@ std::vector<ConditionContext> classify_conditions(const BehaviorTree& tree) {
   return ctx;
 }
 
+std::string describe_decorator_failure(const BehaviorTree& tree, NodeId decorator) {
+  const BtNode& d = tree.node(decorator);
+  std::string around;
+  std::vector<NodeId> todo{decorator};
+  while (!todo.empty() && around.empty()) {  // the first action below it, in tick order
+    const BtNode& n = tree.node(todo.back());
+    todo.pop_back();
+    if (n.kind == NodeKind::Action) around = n.action_name;
+    for (auto c = n.children.rbegin(); c != n.children.rend(); ++c) todo.push_back(*c);
+  }
+  if (around.empty()) around = d.name.empty() ? "its child" : d.name;
+  std::string out = "the " + std::string(node_kind_name(d.kind));
+  if (d.kind == NodeKind::Timeout)
+    out += " (" + std::to_string(d.param) + " ms) around " + around + " ran out";
+  else
+    out += " (" + std::to_string(d.param) + " attempts) around " + around + " ran out of attempts";
+  return out;
+}
+
 }  // namespace ilbert

@@ -479,9 +479,7 @@ std::optional<std::pair<std::string, std::vector<std::string>>> split_binding(
 void bind_names(BehaviorTree& tree, const std::vector<std::string>& feature_names,
                 const std::vector<std::string>& action_names, const std::string& file) {
   auto from = [&](const BtNode& n) { return n.origin.empty() ? "" : " (" + n.origin + ")"; };
-  auto at = [&](const BtNode& n) {
-    return SourceLocation{file, n.read_at.line, n.read_at.column};
-  };
+  auto at = [&](const BtNode& n) { return SourceLocation{file, n.read_at.line, n.read_at.column}; };
   for (BtNode& n : tree.nodes) {
     if (n.kind == NodeKind::RangeCondition) {
       auto it = std::find(feature_names.begin(), feature_names.end(), n.feature);

@@ -89,6 +89,7 @@ Status TreeExecutor::tick(const double* features, ActionRunner& runner) {
   report_.succeeded_action = -1;
   report_.succeeded_node = -1;
   report_.halted.clear();
+  report_.failed_decorators.clear();
 
   Status s = tick_node(tree_.root);
   if (s == Status::Success || s == Status::Failure) halt_node(tree_.root);  // tickOnce resets
@@ -220,6 +221,7 @@ Status TreeExecutor::tick_node(std::int32_t n) {
       }
       count = 0;
       result = retry ? Status::Failure : Status::Success;
+      if (retry) report_.failed_decorators.push_back(n);
       break;
     }
     case NodeKind::Timeout: {
@@ -233,6 +235,7 @@ Status TreeExecutor::tick_node(std::int32_t n) {
         halt_node(child[0]);
         started = -1;
         result = Status::Failure;
+        report_.failed_decorators.push_back(n);
         break;
       }
       const Status s = tick_node(child[0]);

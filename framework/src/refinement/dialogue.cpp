@@ -119,6 +119,10 @@ bool Refiner::Run::new_answer_stands(const refine::Said& e, const refine::Said& 
 }
 
 Answer Refiner::Run::ask(Question q, RefinementRecord& rec) {
+  if (!decorator_note.empty()) {  // the dialogue's first question says it
+    q.text = decorator_note + q.text;
+    decorator_note.clear();
+  }
   q.feature_names = model.model.features;
   q.feature_values = values;
   for (int round = 0;; ++round) {

@@ -217,6 +217,8 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
       run.world->check_safety();  // before the tree: a guard halts whatever the tree would do
       status = run.executor->tick(run.values.data(), *run.runner);
       last = run.executor->last_tick();
+      run.decorators.add(last, run.executor->tree());
+      run.all_decorators.add(last, run.executor->tree());
       const int was_running = running;
       running = last.running_action;
       if (run.tick > 0 && (was_running >= 0 || running >= 0))
@@ -261,6 +263,12 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
         bool fixed = true;
         try {
           run.livelock_note.clear();
+          run.decorator_note.clear();
+          if (!run.decorators.empty())
+            run.decorator_note =
+                "Before this, " + run.decorators.describe() +
+                ": a decorator in bt.xml, which I do not change; if it is too tight, edit it. ";
+          run.decorators.clear();
           if (breaks) {
             const auto& back = run.turns.last();
             run.livelock_note = "I keep going back to " +
@@ -304,6 +312,10 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
     run.report.execution.failure = "out of ticks (" + std::to_string(max_ticks) + ")";
   else if (!run.report.execution.success)
     run.report.execution.failure = "the tree reached its goal but the success check failed";
+  if (!run.report.execution.failure.empty() && !run.all_decorators.empty())
+    run.report.execution.failure = run.all_decorators.describe() +
+                                   " (a decorator of the tree, not a learned condition); then " +
+                                   run.report.execution.failure;
   return std::move(run.report);
 }
 

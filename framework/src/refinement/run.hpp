@@ -211,6 +211,11 @@ struct Refiner::Run {
   /// Said before the failure's first question when the failure is the guard
   /// a livelock breaks on (TakingTurns::breaks).
   std::string livelock_note;
+  /// The user's decorators that failed since the last dialogue (a tight
+  /// Timeout, an exhausted Retry): named before the next dialogue's first
+  /// question, and in the summary of a run that fails.
+  DecoratorFailures decorators, all_decorators;
+  std::string decorator_note;  // said before the next question asked
 
   /// "The task is finished": the checks at the top of the tree (the goal G
   /// and the post-conditions of the root's Fallbacks, Alg. 3) accept the

@@ -236,6 +236,7 @@ ExecutionReport tick_tree(const Pipeline& pipeline, const World* world_file,
   long failing = 0;
   Status status = Status::Running;
   TickReport last;
+  DecoratorFailures decorators;
   try {
     start();
     world.started();
@@ -244,6 +245,7 @@ ExecutionReport tick_tree(const Pipeline& pipeline, const World* world_file,
       world.check_safety();  // before the tree: a guard halts whatever the tree would do
       status = executor.tick(values.data(), runner);
       last = executor.last_tick();
+      decorators.add(last, executor.tree());
       if (hooks && hooks->on_step) hooks->on_step(backend);
       if (hooks && hooks->on_tick) hooks->on_tick(last, values);
       ++report.ticks;
@@ -265,6 +267,9 @@ ExecutionReport tick_tree(const Pipeline& pipeline, const World* world_file,
         "out of ticks (" + std::to_string(max_ticks) + ") with an action still running";
   else if (!report.success)
     report.failure = "the tree reached its goal but the success check failed";
+  if (!report.failure.empty() && !decorators.empty())
+    report.failure = decorators.describe() +
+                     " (a decorator of the tree, not a learned condition); then " + report.failure;
   return report;
 }
 

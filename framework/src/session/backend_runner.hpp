@@ -2,6 +2,7 @@
 // refinement engine (internal to the kernel).
 #pragma once
 
+#include <algorithm>
 #include <functional>
 #include <string>
 #include <vector>
@@ -106,5 +107,37 @@ ExecutionReport tick_tree(const Pipeline& pipeline, const World* world, const Le
 /// "pre-condition of move_to_trash dis_hand_trash in [lo, hi] failed: value v".
 std::string describe_failure(const TreeExecutor& ex, const TickReport& r,
                              const std::vector<double>& f, const TaskModel& model);
+
+/// The failures of decorators a user added (TickReport::failed_decorators)
+/// since the last clear(): a tight Timeout or an exhausted Retry is the
+/// cause a failure's message names first, not only the state it left.
+class DecoratorFailures {
+ public:
+  /// `tree`: the one `r` was ticked on (described now: a refinement may
+  /// renumber its nodes later).
+  void add(const TickReport& r, const BehaviorTree& tree) {
+    for (NodeId d : r.failed_decorators) {
+      const std::string what = describe_decorator_failure(tree, d);
+      auto it =
+          std::find_if(seen_.begin(), seen_.end(), [&](const auto& s) { return s.first == what; });
+      if (it == seen_.end())
+        seen_.emplace_back(what, 1);
+      else
+        ++it->second;
+    }
+  }
+  bool empty() const { return seen_.empty(); }
+  void clear() { seen_.clear(); }
+  /// "the Timeout (450 ms) around move_to_trashcan ran out (3 times)", joined by "; ".
+  std::string describe() const {
+    std::string out;
+    for (const auto& [what, n] : seen_)
+      out += (out.empty() ? "" : "; ") + what + (n > 1 ? " (" + std::to_string(n) + " times)" : "");
+    return out;
+  }
+
+ private:
+  std::vector<std::pair<std::string, int>> seen_;  // in the order they first failed
+};
 
 }  // namespace ilbert

@@ -6,6 +6,7 @@
 //   BT::BehaviorTreeFactory factory;
 //   ilbert::btcpp::register_nodes(factory, features);
 //   factory.registerNodeType<MoveToTrash>("move_to_trash");  // your actions
+//   ilbert::btcpp::register_skill<Pick>(factory, "pick", {"object"});  // skills (skill.hpp)
 //   auto tree = factory.createTreeFromFile("model/bt.xml");
 //   while (tree.tickExactlyOnce() == BT::NodeStatus::RUNNING) ...
 //
@@ -35,14 +36,19 @@ class FeatureSource {
   virtual std::vector<std::string> names() const = 0;
   /// Fills `values` (resized to names().size()) with the current values;
   /// called by RequestFeatures on every root tick. Throwing aborts the tick
-  /// (BT.CPP propagates the exception out of tickOnce).
+  /// (BT.CPP propagates it out of tickOnce as a BT::NodeExecutionError).
   virtual void request(std::vector<double>& values) = 0;
 };
 
 /// Registers "RangeCondition" and "RequestFeatures" with `factory`, both
 /// reading `source`. A RangeCondition whose feature the source does not name
 /// throws BT::RuntimeError at tree creation, naming the feature and the known
-/// ones; one ticked before any RequestFeatures throws BT::LogicError.
+/// ones; one ticked before any RequestFeatures throws BT::LogicError, which
+/// BT.CPP 4.10 wraps: the application's tickOnce() sees a
+/// BT::NodeExecutionError naming the node (so does an exception of request()).
+/// Called again on the same factory, the new source replaces the old one for
+/// the trees created from then on (a tree keeps its own); a RangeCondition or
+/// RequestFeatures the factory has of someone else's is a BT::LogicError.
 void register_nodes(BT::BehaviorTreeFactory& factory, std::shared_ptr<FeatureSource> source);
 
 }  // namespace ilbert::btcpp

@@ -65,8 +65,8 @@ void register_skill(BT::BehaviorTreeFactory& factory, const std::string& skill,
                 "register_skill: T needs a constructor (name, config, args...)");
   std::string joined;
   for (const auto& r : roles) joined += (joined.empty() ? "" : ",") + r;
-  BT::TreeNodeManifest manifest{BT::NodeType::ACTION, skill, role_ports(roles),
-                                {{SkillAction::kRolesKey, joined}}};
+  BT::TreeNodeManifest manifest{
+      BT::NodeType::ACTION, skill, role_ports(roles), {{SkillAction::kRolesKey, joined}}};
   if (manifest.ports.size() != roles.size() || roles.empty())
     throw BT::LogicError("register_skill(", skill, "): the roles (", joined,
                          ") must be one or more distinct names");
