@@ -5,7 +5,8 @@
 # (find_package(ilbert_btcpp 1), nothing of the ilbert build on its paths),
 # and run on the trees `ilbert run` learns of four shipped pipelines: each
 # must end in SUCCESS in the example's tiny world. Then the package from the
-# build tree and add_subdirectory(framework/btcpp) must configure too.
+# build tree, add_subdirectory(framework/btcpp) and framework/btcpp alone
+# must configure too.
 # Usage: doc_example.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build=$(cd "$1" && pwd)
@@ -60,4 +61,7 @@ endif()
 CMAKE
 cmake -S "$work/sub" -B "$work/sub-build" -Dbehaviortree_cpp_DIR="$btcpp_dir" \
   > "$work/configure-sub.log" || { cat "$work/configure-sub.log"; exit 1; }
+# framework/btcpp configured alone (cmake -S framework/btcpp).
+cmake -S "$src/framework/btcpp" -B "$work/alone-build" -Dbehaviortree_cpp_DIR="$btcpp_dir" \
+  > "$work/configure-alone.log" || { cat "$work/configure-alone.log"; exit 1; }
 echo "docs/btcpp.md's example: built against the installed package, SUCCESS on 4 trees"

@@ -78,7 +78,12 @@ TEST_CASE("a SubTree of the user's survives two refinements and BT.CPP loads the
   const std::string after = read(model / "bt.xml");
   INFO(after);
   // Refined (the history has changes past the import), split as the user split it.
-  CHECK(read(model / "history.jsonl").find("\"changes\":[{") != std::string::npos);
+  const std::string history = read(model / "history.jsonl");
+  CHECK(history.find("\"changes\":[{") != std::string::npos);
+  // Imported once: the second run read back what the first wrote as ilbert's.
+  const auto imported = history.find("\"failure\":\"imported\"");
+  CHECK(imported != std::string::npos);
+  CHECK(history.find("\"failure\":\"imported\"", imported + 1) == std::string::npos);
   CHECK(after.find("<SubTree ID=\"MoveToTrash\"/>") != std::string::npos);
   const std::string inside = tree_text(after, "MoveToTrash");
   CHECK(inside.find("<move_to_trash/>") != std::string::npos);

@@ -32,7 +32,8 @@ TEST_CASE("a model folder mixing two models' files is refused naming both", "[mo
         test::run_cli("execute " + pipeline + " --no-teacher --model " + (tmp / "mixed").string());
     CHECK(r.exit_code == 2);
     CHECK_THAT(r.err, Catch::Contains((tmp / "mixed" / "bt.xml").string() +
-                                      ": belongs to other conditions than " +
+                                      ":2:1: the revision comment belongs to other "
+                                      "conditions than " +
                                       (tmp / "mixed" / "conditions.yaml").string()));
   }
   // Each model by itself loads.

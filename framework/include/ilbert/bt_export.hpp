@@ -2,7 +2,8 @@
 // opens it), Graphviz DOT and a self-laid-out SVG.
 //
 // The XML follows the brief's "BehaviorTree.CPP 4 XML" rules: <root
-// BTCPP_format="4" main_tree_to_execute=ID>, one <BehaviorTree ID>, custom
+// BTCPP_format="4" main_tree_to_execute=ID>, one <BehaviorTree ID> (and one
+// per SubTree an imported tree had, BtNode::subtree), custom
 // leaves in the compact form (<RangeCondition feature=".." lo=".." hi=".."/>,
 // <move_to_trash/>), a <TreeNodesModel> declaring RangeCondition (ports
 // feature, lo, hi), RequestFeatures and every action, one element per line.
@@ -23,8 +24,12 @@
 
 namespace ilbert {
 
-/// The tree as BT.CPP 4 XML. Feature names come from feature_names[feature]
-/// (or the node's `feature` when the index is out of range), action names
+/// The tree as BT.CPP 4 XML. A node with `subtree` set (below the root) is
+/// written as <SubTree ID=subtree/> and its subtree as <BehaviorTree
+/// ID=subtree> after the main tree; instances of one ID whose subtrees
+/// differ get IDs of their own (ID_2, ...). Feature names come from
+/// feature_names[feature] (or the node's `feature` when the index is out of
+/// range), action names
 /// from action_names[action] (or the node's `action_name`). The
 /// TreeNodesModel declares every name of action_names in order (so import
 /// restores the indices), then any other action used. Throws LogicError if
@@ -52,7 +57,9 @@ std::string to_btcpp_xml(const BehaviorTree& tree, const std::vector<std::string
 /// BtNode::description, an instance name equal to its type is no name, and
 /// BT.CPP's built-in node models in TreeNodesModel are not actions. A
 /// pre/post-condition script (_skipIf, _while, ...) is an InputError naming
-/// it. Action and feature indices are left -1: bind_names sets them by name,
+/// it. A <SubTree> is inlined, its root marked with its ID (BtNode::subtree),
+/// every node with its element's line and column (BtNode::read_at). Action
+/// and feature indices are left -1: bind_names sets them by name,
 /// so nothing depends on the order of TreeNodesModel. A root
 /// ReactiveSequence(RequestFeatures, Sequence(rest...)) becomes the planner's
 /// Sequence(RequestFeatures, rest...) (files written before the wrapping
@@ -65,8 +72,10 @@ BehaviorTree from_btcpp_xml(std::string_view text, const std::string& file,
                             bool as_written = false);
 
 /// Sets every RangeCondition's feature index and every Action's index from
-/// its name. Throws InputError (naming `file` and the unknown name) if a
-/// name is not in the lists.
+/// its name; a skill's binding matches by role name in any order
+/// (place(bin=b,object=o) is the pipeline's place(object=o,bin=b), and takes
+/// that name). Throws InputError (at the node's file:line:column, naming the
+/// unknown name) if a name is not in the lists.
 void bind_names(BehaviorTree& tree, const std::vector<std::string>& feature_names,
                 const std::vector<std::string>& action_names, const std::string& file);
 

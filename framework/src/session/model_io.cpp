@@ -1,4 +1,5 @@
 // The learned model folder: conditions.yaml, bt.xml, bt.dot, bt.svg.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -226,11 +227,15 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
     if (std::sscanf(xml.c_str() + at + kStamp.size(), "%ld conditions %16[0-9a-f]", &tree_rev,
                     hash) == 2 &&
         (tree_rev > m.revision || (tree_rev == m.revision && hash != content_hash(read_file(cf)))))
-      throw InputError(SourceLocation{xf.string()},
-                       "belongs to other conditions than " + file + " (tree revision " +
-                           std::to_string(tree_rev) + ", conditions revision " +
-                           std::to_string(m.revision) +
-                           "): a mixed model folder, learn it again or restore both files");
+      throw InputError(
+          SourceLocation{
+              xf.string(), 1 + static_cast<int>(std::count(xml.begin(), xml.begin() + at, '\n')),
+              static_cast<int>(
+                  at - (xml.rfind('\n', at) == std::string::npos ? 0 : xml.rfind('\n', at) + 1)) +
+                  1},
+          "the revision comment belongs to other conditions than " + file + " (tree revision " +
+              std::to_string(tree_rev) + ", conditions revision " + std::to_string(m.revision) +
+              "): a mixed model folder, learn it again or restore both files");
   }
   m.tree = from_btcpp_xml(xml, xf.string());
   std::vector<std::string> names;

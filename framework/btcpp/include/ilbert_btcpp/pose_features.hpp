@@ -11,7 +11,8 @@
 // Each definition is one line of the pipeline's `features:` (name, kind,
 // of: [a, b]); a templated one (`roles:`) is one definition per binding
 // (dis_hand_block, dis_hand_can, ...). The library reads no YAML: the
-// application lists the features its trees use.
+// application lists the features its trees use (a `clamp:` of the pipeline's
+// is not applied; none of the shipped condition features has one).
 #pragma once
 
 #include <array>
