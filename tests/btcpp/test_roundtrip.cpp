@@ -38,6 +38,48 @@ bool has_unsorted_roles(const LearnedModel& model) {
 
 }  // namespace
 
+namespace {
+
+/// `model` exported, loaded in BT.CPP, written back plain and with metadata,
+/// imported: the same tree, the same actions, the same behaviour.
+void check_round_trip(Session& session, const LearnedModel& model) {
+  const std::string exported = test::exported_xml(model);
+  std::vector<std::string> scenarios{""};
+  for (const auto& s : session.pipeline().scenarios) scenarios.push_back(s.name);
+  for (const bool metadata : {false, true}) {
+    INFO((metadata ? "with metadata" : "plain"));
+    const std::string written = test::written_by_btcpp(model, exported, metadata);
+    if (metadata) CHECK(written.find("_uid") != std::string::npos);
+    const LearnedModel back = test::with_tree(model, written);
+    CHECK(test::tree_shape(back.tree, back.tree.root) ==
+          test::tree_shape(model.tree, model.tree.root));
+    // The same actions bound, by the pipeline's names.
+    for (NodeId id : back.tree.preorder())
+      if (back.tree.node(id).kind == NodeKind::Action)
+        CHECK(back.tree.node(id).action_name ==
+              model.model.actions.at(back.tree.node(id).action).name);
+    for (const auto& scenario : scenarios) {
+      INFO("scenario '" << scenario << "'");
+      const auto sequence = test::recorded_features(session, model, scenario, 4);
+      const auto a = test::tick_ilbert(model, sequence);
+      const auto b = test::tick_ilbert(back, sequence);
+      CHECK(a.status == b.status);
+      CHECK(a.events == b.events);
+    }
+    // And BT.CPP ticks what it wrote as it ticked the original. With
+    // metadata it cannot: 4.10 writes its SubTree model with a port
+    // `_autoremap` that its own parser refuses (ilbert ignores that model).
+    const auto sequence = test::recorded_features(session, model, "", 4);
+    if (metadata)
+      CHECK_THROWS_WITH(test::tick_btcpp(model, written, sequence), Catch::Contains("_autoremap"));
+    else
+      CHECK(test::tick_btcpp(model, written, sequence).events ==
+            test::tick_btcpp(model, exported, sequence).events);
+  }
+}
+
+}  // namespace
+
 TEST_CASE("a tree BT.CPP wrote back imports as the same tree with the same behaviour",
           "[btcpp][roundtrip]") {
   auto registry = PluginRegistry::discover();
@@ -52,46 +94,24 @@ TEST_CASE("a tree BT.CPP wrote back imports as the same tree with the same behav
       WARN(file.filename().string() << ": " << test::why_skipped(session));
       continue;
     }
-    const LearnedModel& model = *learned;
-    const std::string exported = test::exported_xml(model);
-    std::vector<std::string> scenarios{""};
-    for (const auto& s : session.pipeline().scenarios) scenarios.push_back(s.name);
-    for (const bool metadata : {false, true}) {
-      INFO((metadata ? "with metadata" : "plain"));
-      const std::string written = test::written_by_btcpp(model, exported, metadata);
-      if (metadata) CHECK(written.find("_uid") != std::string::npos);
-      const LearnedModel back = test::with_tree(model, written);
-      CHECK(test::tree_shape(back.tree, back.tree.root) ==
-            test::tree_shape(model.tree, model.tree.root));
-      // The same actions bound, by the pipeline's names.
-      for (NodeId id : back.tree.preorder())
-        if (back.tree.node(id).kind == NodeKind::Action)
-          CHECK(back.tree.node(id).action_name ==
-                model.model.actions.at(back.tree.node(id).action).name);
-      for (const auto& scenario : scenarios) {
-        INFO("scenario '" << scenario << "'");
-        const auto sequence = test::recorded_features(session, model, scenario, 4);
-        const auto a = test::tick_ilbert(model, sequence);
-        const auto b = test::tick_ilbert(back, sequence);
-        CHECK(a.status == b.status);
-        CHECK(a.events == b.events);
-      }
-      // And BT.CPP ticks what it wrote as it ticked the original. With
-      // metadata it cannot: 4.10 writes its SubTree model with a port
-      // `_autoremap` that its own parser refuses (ilbert ignores that model).
-      const auto sequence = test::recorded_features(session, model, "", 4);
-      if (metadata)
-        CHECK_THROWS_WITH(test::tick_btcpp(model, written, sequence),
-                          Catch::Contains("_autoremap"));
-      else
-        CHECK(test::tick_btcpp(model, written, sequence).events ==
-              test::tick_btcpp(model, exported, sequence).events);
-    }
-    if (has_unsorted_roles(model)) ++reordered;
+    check_round_trip(session, *learned);
+    if (has_unsorted_roles(*learned)) ++reordered;
     ++checked;
   }
   CHECK(checked >= 5);
   CHECK(reordered >= 1);  // a skill whose roles BT.CPP writes in another order was covered
+}
+
+TEST_CASE("the RGB-D pipeline's tree makes the same round trip through BT.CPP",
+          "[btcpp_rgbd][roundtrip]") {
+  // The model the rgbd_run test learned from rendered frames (a ctest fixture).
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session session(
+      load_pipeline(test::source_dir() / "pipelines/trash_disposal_rgbd.yaml", registry.get()),
+      *registry, quiet);
+  REQUIRE(fs::exists(test::rgbd_model() / "bt.xml"));
+  check_round_trip(session, load_model(test::rgbd_model(), session.pipeline()));
 }
 
 TEST_CASE("an action or feature the pipeline lacks is named at its line and column",
