@@ -3,7 +3,7 @@
 # its files (the ```LANG FILE blocks) extracted from the doc into a fresh
 # CMake project, built against the installed ilbert_btcpp
 # (find_package(ilbert_btcpp 1), nothing of the ilbert build on its paths),
-# and run on the trees `ilbert run` learns of four shipped pipelines: each
+# and run on the trees `ilbert run` learns (and refines) of four shipped pipelines: each
 # must end in SUCCESS in the example's tiny world. Then the package from the
 # build tree, add_subdirectory(framework/btcpp) and framework/btcpp alone
 # must configure too.
@@ -34,8 +34,9 @@ cmake -S "$work/app" -B "$work/app-build" -DCMAKE_PREFIX_PATH="$work/prefix" \
 cmake --build "$work/app-build" > "$work/build.log" 2>&1 || { cat "$work/build.log"; exit 1; }
 
 for p in trash_disposal tower sort clear_table; do
-  # The learned tree, as `ilbert run` leaves it in the model folder.
-  "$build/bin/ilbert" run "$src/pipelines/$p.yaml" --no-teacher --out "$work/$p" \
+  # The tree as `ilbert run` leaves it in the model folder: learned, and
+  # refined in the simulator with the pipeline's simulated teacher.
+  "$build/bin/ilbert" run "$src/pipelines/$p.yaml" --out "$work/$p" \
     > "$work/$p.log" 2>&1 ||
     { cat "$work/$p.log"; exit 1; }
   out=$("$work/app-build/app" "$src/pipelines/$p.yaml" "$work/$p/model/bt.xml") ||
