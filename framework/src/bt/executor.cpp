@@ -90,6 +90,7 @@ Status TreeExecutor::tick(const double* features, ActionRunner& runner) {
   report_.succeeded_node = -1;
   report_.halted.clear();
   report_.visited = 0;
+  report_.failed_decorators.clear();
 
   Status s = tick_node(tree_.root);
   if (s == Status::Success || s == Status::Failure) halt_node(tree_.root);  // tickOnce resets
@@ -132,6 +133,7 @@ void TreeExecutor::halt_children_except(std::int32_t n, std::int32_t keep) {
 }
 
 Status TreeExecutor::tick_node(std::int32_t n) {
+  ++report_.visited;
   const auto i = static_cast<std::size_t>(n);
   const Compiled& c = nodes_[i];
   const std::int32_t* child = child_ids_.data() + c.first_child;
@@ -222,6 +224,7 @@ Status TreeExecutor::tick_node(std::int32_t n) {
       }
       count = 0;
       result = retry ? Status::Failure : Status::Success;
+      if (retry) report_.failed_decorators.push_back(n);
       break;
     }
     case NodeKind::Timeout: {
@@ -235,6 +238,7 @@ Status TreeExecutor::tick_node(std::int32_t n) {
         halt_node(child[0]);
         started = -1;
         result = Status::Failure;
+        report_.failed_decorators.push_back(n);
         break;
       }
       const Status s = tick_node(child[0]);
