@@ -11,18 +11,12 @@
 
 #include "btcpp_rig.hpp"
 #include "ilbert/bt_export.hpp"
+#include "support/test_util.hpp"
 
 using namespace ilbert;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 /// The element that starts at line `open` of `xml` (one element per line,
 /// as ilbert writes) moved into a <BehaviorTree ID=id> of its own, a
@@ -62,8 +56,9 @@ TEST_CASE("a SubTree of the user's survives two refinements and BT.CPP loads the
   const LearnedModel learned = *test::learn_for_btcpp(session, dir.path());
   const fs::path model = dir / "model";
   save_model(learned, model);
-  const std::string edited = into_subtree(
-      read(model / "bt.xml"), "<ReactiveFallback name=\"move_to_trash\">", "MoveToTrash");
+  const std::string edited =
+      into_subtree(test::read_text(model / "bt.xml"), "<ReactiveFallback name=\"move_to_trash\">",
+                   "MoveToTrash");
   { std::ofstream(model / "bt.xml") << edited; }
   const std::string before = tree_text(edited, "MoveToTrash");
   REQUIRE(before.find("<move_to_trash/>") != std::string::npos);
@@ -75,10 +70,10 @@ TEST_CASE("a SubTree of the user's survives two refinements and BT.CPP loads the
     INFO(r.out << r.err);
     REQUIRE(r.exit_code == 0);
   }
-  const std::string after = read(model / "bt.xml");
+  const std::string after = test::read_text(model / "bt.xml");
   INFO(after);
   // Refined (the history has changes past the import), split as the user split it.
-  const std::string history = read(model / "history.jsonl");
+  const std::string history = test::read_text(model / "history.jsonl");
   CHECK(history.find("\"changes\":[{") != std::string::npos);
   // Imported once: the second run read back what the first wrote as ilbert's.
   const auto imported = history.find("\"failure\":\"imported\"");

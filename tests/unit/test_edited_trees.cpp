@@ -15,13 +15,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 std::vector<nlohmann::json> history(const fs::path& model) {
   std::vector<nlohmann::json> out;
   std::ifstream in(model / "history.jsonl");
@@ -65,14 +58,14 @@ TEST_CASE("a hand-edited tree runs, is refined, keeps its edit and is recorded a
     fs::create_directories(model);
     fs::copy_file(data / "trash/conditions.yaml", model / "conditions.yaml");
     fs::copy_file(data / fixture, model / "bt.xml");
-    const BehaviorTree edited = from_btcpp_xml(read(data / fixture), fixture);
+    const BehaviorTree edited = from_btcpp_xml(test::read_text(data / fixture), fixture);
 
     // It runs, and a run without changes leaves the folder as it was.
     auto r = test::run_cli("execute " + pipeline + " --no-teacher --model " + model.string());
     INFO(r.err);
     CHECK(r.exit_code == 0);
     CHECK_THAT(r.out, Catch::Contains("task done"));
-    CHECK(read(model / "bt.xml") == read(data / fixture));
+    CHECK(test::read_text(model / "bt.xml") == test::read_text(data / fixture));
     CHECK(!fs::exists(model / "history.jsonl"));
 
     // The simulated teacher's scenario makes the engine change conditions.
@@ -87,7 +80,7 @@ TEST_CASE("a hand-edited tree runs, is refined, keeps its edit and is recorded a
     CHECK(records[1]["failure"] != "imported");
     CHECK(!records[1]["changes"].empty());
     // The re-written bt.xml carries the edit on, with the new ranges.
-    const std::string rewritten = read(model / "bt.xml");
+    const std::string rewritten = test::read_text(model / "bt.xml");
     CHECK(rewritten.find("<!-- ilbert revision ") != std::string::npos);
     const BehaviorTree after = from_btcpp_xml(rewritten, "bt.xml");
     CHECK(structure(after, after.root) == structure(edited, edited.root));
@@ -107,7 +100,7 @@ TEST_CASE("a hand-edited tree runs, is refined, keeps its edit and is recorded a
             0);
     CHECK(test::run_cli("execute " + pipeline + " --undo --model " + model.string()).exit_code ==
           1);  // nothing left: the import is a person's edit, never undone
-    const BehaviorTree undone = from_btcpp_xml(read(model / "bt.xml"), "bt.xml");
+    const BehaviorTree undone = from_btcpp_xml(test::read_text(model / "bt.xml"), "bt.xml");
     CHECK(structure(undone, undone.root) == structure(edited, edited.root));
     CHECK(ranges(undone) == ranges(edited));  // as imported
   }
@@ -123,7 +116,7 @@ TEST_CASE("a Timeout the user made too tight is named in the dialogue and the su
   const fs::path model = dir / "model";
   fs::create_directories(model);
   fs::copy_file(data / "trash/conditions.yaml", model / "conditions.yaml");
-  std::string xml = read(data / "decorated.xml");
+  std::string xml = test::read_text(data / "decorated.xml");
   const std::string carry =
       "<Repeat num_cycles=\"1\">\n"
       "                    <SequenceWithMemory>\n"
