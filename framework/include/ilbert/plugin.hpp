@@ -24,7 +24,8 @@
 namespace ilbert {
 
 /// Bumped whenever a public interface or value type changes layout.
-inline constexpr std::uint32_t kAbiVersion = 5;  // 5: BtNode::read_at, BtNode::subtree, TickReport::visited, TickReport::failed_decorators
+inline constexpr std::uint32_t kAbiVersion =
+    5;  // 5: BtNode::read_at, BtNode::subtree, TickReport::visited, TickReport::failed_decorators
 
 enum class PluginKind {
   DemoSource,
