@@ -137,7 +137,6 @@ Status TreeExecutor::tick_node(std::int32_t n) {
   const auto i = static_cast<std::size_t>(n);
   const Compiled& c = nodes_[i];
   const std::int32_t* child = child_ids_.data() + c.first_child;
-  ++report_.visited;
   Status result = Status::Failure;
   switch (c.kind) {
     case NodeKind::RangeCondition: {
