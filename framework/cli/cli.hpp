@@ -51,6 +51,13 @@ using ilbert::FolderLock;
 /// Loads plugins and reports load errors on stderr (one line each).
 std::unique_ptr<PluginRegistry> load_registry(const Options& o, bool report_errors = true);
 
+/// `--motions`: "" keeps the pipeline's `motion:`s; "primitive" drops them;
+/// "learned" or a motion_learner's name gives every action whose motion can
+/// be learned one (use_learned_motions). Throws InputError (exit 2) for an
+/// unknown plugin or a pipeline where no action can.
+void apply_motions_option(Pipeline& pipeline, const std::string& motions,
+                          const PluginRegistry& registry);
+
 /// The `eval` parent command (created on first use; evaluations of several
 /// files hang under it).
 CLI::App* eval_command(CLI::App& app);

@@ -81,3 +81,29 @@ CLI::App* eval_command(CLI::App& app) {
 }
 
 }  // namespace ilbert::cli
+
+namespace ilbert::cli {
+
+void apply_motions_option(Pipeline& pipeline, const std::string& motions,
+                          const PluginRegistry& registry) {
+  if (motions.empty()) return;
+  const SourceLocation at{pipeline.file.string()};
+  if (motions == "primitive") {
+    for (auto& a : pipeline.actions) a.motion.clear(), a.motion_frame.clear();
+    return;
+  }
+  const std::string plugin =
+      motions == "learned"
+          ? (pipeline.stage("motion") ? pipeline.stage("motion")->plugin : kDefaultMotionLearner)
+          : motions;
+  const PluginInfo* info = registry.find(plugin);
+  if (!info || info->kind != PluginKind::MotionLearner)
+    throw InputError(at, "--motions " + motions + ": no motion_learner plugin '" + plugin +
+                             "' (known: " + registry.names_of(PluginKind::MotionLearner) + ")");
+  if (use_learned_motions(pipeline, plugin) == 0)
+    throw InputError(at, "--motions " + motions +
+                             ": no action's motion can be learned (entities.hand declared, a "
+                             "target among the pipeline's entities)");
+}
+
+}  // namespace ilbert::cli

@@ -28,7 +28,11 @@ nlohmann::json model_summary(const LearnedModel& m) {
                         std::isfinite(c.value) ? nlohmann::json(c.value) : nlohmann::json(nullptr)},
                        {"demonstration", c.demo},
                        {"why", c.why}});
+  nlohmann::json motions = nlohmann::json::array();
+  for (const auto& mo : m.motions)
+    motions.push_back({{"name", mo.name}, {"plugin", mo.plugin}, {"segments", mo.segments}});
   return {{"actions", actions},
+          {"motions", motions},
           {"tree_nodes", m.tree.compacted().size()},
           {"demonstrations", m.model.starts.size()},
           {"rehearsal",
@@ -292,7 +296,7 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
   auto* cmd = app.add_subcommand(
       "run", "The whole pipeline: demonstrations -> learning -> execution (with refinement)");
   struct Args {
-    std::string pipeline, out, scenario, profile, teacher;
+    std::string pipeline, out, scenario, profile, teacher, motions;
     std::uint64_t seed = 1;
     int participants = 1;
     bool no_teacher = false, force = false, wait = false;
@@ -301,6 +305,10 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file")->required();
   cmd->add_option("--out", a->out,
                   "Output folder, new or empty (recordings/ and model/ inside); default out/TASK");
+  cmd->add_option("--motions", a->motions,
+                  "learned (or a motion_learner's name): every action whose motion can be "
+                  "learned follows the motion learned from the demonstrations; primitive: none "
+                  "does (default: the pipeline's `motion:`s)");
   cmd->add_flag("--force", a->force, "Replace the recordings and model of an earlier run in --out");
   cmd->add_option("--scenario", a->scenario, "Execute in this scenario");
   cmd->add_option("--seed", a->seed, "Seed of the demonstrations and of the start state")
@@ -316,7 +324,9 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
     run = [&opts, a]() -> int {
       auto registry = load_registry(opts);
       TerminalProgress progress(opts);
-      Session session(load_pipeline(a->pipeline, registry.get()), *registry, progress);
+      Pipeline loaded = load_pipeline(a->pipeline, registry.get());
+      apply_motions_option(loaded, a->motions, *registry);
+      Session session(std::move(loaded), *registry, progress);
       const Pipeline& p = session.pipeline();
       const fs::path out = a->out.empty() ? fs::path("out") / p.task : fs::path(a->out);
       confine_writes({out});

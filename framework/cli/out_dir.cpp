@@ -18,8 +18,9 @@ namespace {
 bool model_entry(const fs::directory_entry& e) {
   const std::string name = e.path().filename().string();
   if (e.is_directory()) return name == "extra_demos";  // the teacher's recordings
-  static constexpr std::array<std::string_view, 7> kFiles = {
+  static constexpr std::array<std::string_view, 8> kFiles = {
       "conditions.yaml",
+      "motions.yaml",
       "bt.xml",
       "bt.dot",
       "bt.svg",

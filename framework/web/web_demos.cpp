@@ -259,8 +259,8 @@ void WebSession::replace_model(const LearnedModel& m) {
   replace_folder(model_dir_, lock_, [&](const fs::path& staging) {
     save_model(m, staging);
     static const std::set<std::string> kOldModel = {
-        "conditions.yaml",    "bt.xml", "bt.dot",     "bt.svg", "history.jsonl",
-        "history.jsonl.torn", ".lock",  "extra_demos"};
+        "conditions.yaml", "motions.yaml",       "bt.xml", "bt.dot",     "bt.svg",
+        "history.jsonl",   "history.jsonl.torn", ".lock",  "extra_demos"};
     for (const auto& e : fs::directory_iterator(model_dir_)) {
       const std::string name = e.path().filename().string();
       if (kOldModel.count(name) || name.find(".tmp-") != std::string::npos) continue;

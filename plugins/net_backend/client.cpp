@@ -179,6 +179,11 @@ void NetBackend::ensure_session() const {
                 {"where", where_to_json(where_)}};
   const json reply = call("hello", hello, "reply_hello", hello_timeout_ms_);
   spdlog::info("net_backend: {} serves {}", address_, reply["backend"].get<std::string>());
+  follow_ = false;
+  for (const auto& op : reply.value("ops", json::array())) follow_ = follow_ || op == "follow";
+  const json limits = reply.value("limits", json::object());
+  limits_ = MotionLimits{limits.value("max_speed", 0.0), limits.value("max_acceleration", 0.0),
+                         limits.value("max_aperture_speed", 0.0)};
   session_ = true;
 }
 
@@ -233,6 +238,39 @@ Status NetBackend::start(int action) {
   const json reply = call("start", {{"action", name}}, "reply_status", request_timeout_ms_);
   const Status s = parse_status(reply["status"].get<std::string>());
   if (s == Status::Idle) fault("the robot side answered 'idle' to the start of " + name);
+  if (s != Status::Running) active_ = -1;
+  return s;
+}
+
+bool NetBackend::can_follow() const {
+  ensure_session();
+  return follow_;
+}
+
+MotionLimits NetBackend::motion_limits() const {
+  ensure_session();
+  return limits_;
+}
+
+Status NetBackend::start_following(int action, const Trajectory& trajectory) {
+  ensure_session();
+  if (!follow_) return start(action);
+  const std::string& name = action_name(action);
+  json points = json::array();
+  for (const auto& w : trajectory.points)
+    points.push_back({w.t, w.position.x(), w.position.y(), w.position.z(),
+                      std::isfinite(w.aperture) ? json(w.aperture) : json(nullptr)});
+  active_ = action;
+  const json reply = call("follow",
+                          {{"action", name},
+                           {"follow", 1},
+                           {"motion", trajectory.motion},
+                           {"frame", trajectory.frame},
+                           {"hand", trajectory.hand},
+                           {"waypoints", points}},
+                          "reply_status", request_timeout_ms_);
+  const Status s = parse_status(reply["status"].get<std::string>());
+  if (s == Status::Idle) fault("the robot side answered 'idle' to the follow of " + name);
   if (s != Status::Running) active_ = -1;
   return s;
 }

@@ -29,6 +29,10 @@ class NetBackend : public Backend {
   void reset(std::uint64_t seed) override;
   PoseFrame observe(const std::vector<std::string>& entities) const override;
   Status start(int action) override;
+  /// True if the robot side listed `follow` in its hello reply.
+  bool can_follow() const override;
+  Status start_following(int action, const Trajectory& trajectory) override;
+  MotionLimits motion_limits() const override;
   Status update(int action) override;
   void halt(int action) override;
   void step(double dt) override;
@@ -50,6 +54,8 @@ class NetBackend : public Backend {
   [[noreturn]] void fault(const std::string& what) const;
   const std::string& action_name(int action) const;
 
+  mutable bool follow_ = false;
+  mutable MotionLimits limits_;
   std::string address_;
   int request_timeout_ms_ = 1000;
   int hello_timeout_ms_ = 10000;

@@ -85,6 +85,7 @@ std::string request_definition(const std::string& op) {
   if (op == "reset") return "request_reset";
   if (op == "observe") return "request_observe";
   if (op == "start" || op == "status" || op == "halt") return "request_action";
+  if (op == "follow") return "request_follow";
   if (op == "step") return "request_step";
   return "";
 }

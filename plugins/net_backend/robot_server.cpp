@@ -4,6 +4,7 @@
 #include <zmq.h>
 
 #include <chrono>
+#include <cmath>
 #include <vector>
 
 namespace ilbert::net {
@@ -146,7 +147,15 @@ json RobotServer::dispatch(const json& req) {
                         where_from_json(req.value("where", json::object())));
     for (const auto& a : actions) actions_.push_back(a.name);
     spdlog::info("hello: task {}, {} actions", req["task"].get<std::string>(), actions_.size());
-    return {{"backend", options_.name}, {"time", backend_->time()}};
+    json reply = {{"backend", options_.name}, {"time", backend_->time()}};
+    if (backend_->can_follow()) {
+      const MotionLimits l = backend_->motion_limits();
+      reply["ops"] = json::array({"follow"});
+      reply["limits"] = {{"max_speed", l.max_speed},
+                         {"max_acceleration", l.max_acceleration},
+                         {"max_aperture_speed", l.max_aperture_speed}};
+    }
+    return reply;
   }
   if (op == "bye") {
     if (backend_ && running_ >= 0) backend_->halt(running_);
@@ -176,6 +185,23 @@ json RobotServer::dispatch(const json& req) {
       return {{"time", backend_->time()}};
     }
     const Status s = op == "start" ? backend_->start(a) : backend_->update(a);
+    running_ = s == Status::Running ? a : (running_ == a ? -1 : running_);
+    return {{"status", status_text(s)}, {"time", backend_->time()}};
+  }
+  if (op == "follow") {
+    if (!backend_->can_follow())
+      throw std::runtime_error("this robot side cannot follow a trajectory");
+    const int a = action_index(req["action"].get<std::string>());
+    Trajectory t;
+    t.action = req["action"].get<std::string>();
+    t.motion = req["motion"].get<std::string>();
+    t.frame = req["frame"].get<std::string>();
+    t.hand = req["hand"].get<std::string>();
+    for (const auto& w : req["waypoints"])
+      t.points.push_back(Waypoint{w[0].get<double>(),
+                                  {w[1].get<double>(), w[2].get<double>(), w[3].get<double>()},
+                                  w[4].is_null() ? std::nan("") : w[4].get<double>()});
+    const Status s = backend_->start_following(a, t);
     running_ = s == Status::Running ? a : (running_ == a ? -1 : running_);
     return {{"status", status_text(s)}, {"time", backend_->time()}};
   }

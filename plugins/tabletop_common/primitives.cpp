@@ -172,6 +172,88 @@ double path_length(const Eigen::Vector3d& from, const Eigen::Vector3d& to, doubl
   return length;
 }
 
+void FollowedPath::at(double time, Eigen::Vector3d& tcp_out, double& gap_out) const {
+  if (t.empty()) return;
+  if (time <= t.front() || t.size() == 1) {
+    tcp_out = tcp.front();
+    gap_out = gap.front();
+    return;
+  }
+  if (time >= t.back()) {
+    tcp_out = tcp.back();
+    gap_out = gap.back();
+    return;
+  }
+  const auto k = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), time) - t.begin());
+  const double u = (time - t[k - 1]) / std::max(t[k] - t[k - 1], 1e-12);
+  tcp_out = tcp[k - 1] + u * (tcp[k] - tcp[k - 1]);
+  gap_out = gap[k - 1] + u * (gap[k] - gap[k - 1]);
+}
+
+FollowedPath followed_path(const Trajectory& trajectory, const SceneModel& model) {
+  FollowedPath p;
+  if (!trajectory.frame.empty()) {
+    p.frame = model.index(trajectory.frame);
+    if (p.frame < 0)
+      throw InputError("the trajectory of " + trajectory.action + " is relative to '" +
+                       trajectory.frame + "', which is not in the world " + model.file());
+  }
+  if (trajectory.points.empty())
+    throw InputError("the trajectory of " + trajectory.action + " has no waypoint");
+  const GripperConfig& g = model.gripper();
+  for (const auto& w : trajectory.points) {
+    if (!w.position.allFinite() || !std::isfinite(w.t))
+      throw InputError("the trajectory of " + trajectory.action + " has a non-finite waypoint");
+    p.t.push_back(w.t);
+    p.tcp.push_back(w.position - g.wrist_offset);
+    p.gap.push_back(std::isfinite(w.aperture)
+                        ? w.aperture * (g.stroke + 2.0 * g.pad) / g.reported_max_distance -
+                              2.0 * g.pad
+                        : std::nan(""));
+  }
+  return p;
+}
+
+RunningPrimitive::RunningPrimitive(const PrimitiveSpec& spec, Scene& scene, FollowedPath path)
+    : spec_(&spec), path_(std::move(path)) {
+  path_from_ = scene.tcp();
+  if (path_->frame >= 0) frame_at_ = scene.pose(path_->frame).position;
+  status_ = Status::Running;
+}
+
+bool RunningPrimitive::follow(Scene& scene, double dt) {
+  const GripperConfig& g = scene.model().gripper();
+  Eigen::Vector3d ref = scene.tcp();
+  double gap = std::nan("");
+  path_->at(elapsed_, ref, gap);
+  // The frame is tracked while it lies on its own; once held it moves with
+  // the gripper, and the path stays where the object was taken.
+  if (path_->frame >= 0 && scene.held() != path_->frame)
+    frame_at_ = scene.pose(path_->frame).position;
+  ref += frame_at_;
+  // The same limits as the straight moves: never faster than the top speed.
+  const double top = spec_->speed > 0 ? spec_->speed : g.max_speed;
+  const Eigen::Vector3d d = ref - scene.tcp();
+  const double step = top * dt;
+  scene.set_tcp(d.norm() <= step ? ref : Eigen::Vector3d(scene.tcp() + d * (step / d.norm())));
+  bool fingers_there = true;
+  const bool carrying = scene.held() >= 0 && spec_->kind == PrimitiveKind::MoveTo;
+  if (std::isfinite(gap) && !carrying) {
+    double next = gap;
+    const double max_step = g.finger_speed * dt;
+    next = std::clamp(next, scene.gap() - max_step, scene.gap() + max_step);
+    // Fingers stop where they meet the target's sides (a grasp's approach).
+    if (spec_->kind == PrimitiveKind::Grasp && spec_->target >= 0 &&
+        scene.between_fingers(spec_->target))
+      next = std::max(next, scene.model().objects()[spec_->target].grasp_width);
+    scene.set_gap(next);
+    if (spec_->kind == PrimitiveKind::Grasp && scene.held() < 0) scene.try_hold(spec_->target);
+    fingers_there = std::abs(scene.gap() - gap) <= 1e-3 || spec_->kind == PrimitiveKind::Grasp;
+  }
+  return elapsed_ >= path_->t.back() && (scene.tcp() - ref).norm() <= g.position_tolerance &&
+         fingers_there;
+}
+
 RunningPrimitive::RunningPrimitive(const PrimitiveSpec& spec, Scene& scene) : spec_(&spec) {
   path_from_ = scene.tcp();
   path_to_ = spec.kind == PrimitiveKind::Release ? scene.tcp() : spec.goal(scene);
@@ -231,6 +313,14 @@ Status RunningPrimitive::advance(Scene& scene, double dt) {
   if (status_ != Status::Running) return status_;
   elapsed_ += dt;
   const GripperConfig& g = scene.model().gripper();
+  if (path_ && !approached_) {
+    // Along the learned motion first; then a move is done, a grasp closes
+    // and a release lets go as below.
+    approached_ = follow(scene, dt);
+    if (approached_ && spec_->kind == PrimitiveKind::MoveTo) status_ = Status::Success;
+    if (status_ == Status::Running && elapsed_ > spec_->timeout_s) status_ = Status::Failure;
+    return status_;
+  }
   switch (spec_->kind) {
     case PrimitiveKind::MoveTo:
       if (move(scene, spec_->goal(scene), spec_->arc, dt)) status_ = Status::Success;
@@ -261,7 +351,12 @@ Status RunningPrimitive::advance(Scene& scene, double dt) {
       break;
     }
     case PrimitiveKind::Release: {
-      const double open = spec_->gap > 0 ? spec_->gap : g.stroke;
+      double open = spec_->gap > 0 ? spec_->gap : g.stroke;
+      // After a learned motion: as wide as the people opened, and wider only
+      // while the object still hangs in the fingers.
+      if (path_ && std::isfinite(path_->gap.back()))
+        open =
+            scene.held() >= 0 ? g.stroke : std::min(open, std::max(path_->gap.back(), scene.gap()));
       scene.set_gap(std::min(open, scene.gap() + g.finger_speed * dt));
       if (scene.gap() >= open - 1e-9 && (!spec_->wait_for_rest || !scene.any_falling()))
         status_ = Status::Success;

@@ -17,11 +17,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "ilbert/pipeline.hpp"
 #include "ilbert/status.hpp"
+#include "ilbert/trajectory.hpp"
 #include "tabletop_common/scene.hpp"
 
 namespace ilbert::tabletop {
@@ -59,10 +61,33 @@ Eigen::Vector3d path_point(const Eigen::Vector3d& from, const Eigen::Vector3d& t
 /// Length of that path (numerically, fine enough for speed control).
 double path_length(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double arc);
 
+/// A learned motion as the simulated robot follows it: TCP waypoints
+/// (the hand landmark's minus its offset) relative to the frame object, and
+/// finger gaps (NaN: the fingers stay), with their times.
+struct FollowedPath {
+  int frame = -1;  // object index; -1: world coordinates
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> tcp;
+  std::vector<double> gap;
+  /// The reference at `time` (clamped to the path), linearly interpolated.
+  void at(double time, Eigen::Vector3d& tcp_out, double& gap_out) const;
+};
+
+/// Converts `trajectory` for the simulator: `wrist_offset` from the hand
+/// landmark to the TCP, the aperture to a finger gap (the inverse of
+/// Scene::reported_finger_distance). Throws InputError for an unknown frame.
+FollowedPath followed_path(const Trajectory& trajectory, const SceneModel& model);
+
 /// One primitive being executed by the simulated robot.
 class RunningPrimitive {
  public:
   RunningPrimitive(const PrimitiveSpec& spec, Scene& scene);
+  /// The primitive moving along `path` instead of its own straight path:
+  /// the TCP tracks the path's reference (within max_speed, or the spec's
+  /// speed), the fingers its gaps (within finger_speed; not while a move
+  /// carries an object, which would slip out); at the path's end a grasp
+  /// closes and a release opens as their primitives do.
+  RunningPrimitive(const PrimitiveSpec& spec, Scene& scene, FollowedPath path);
   /// Advances the gripper by dt seconds; returns the status afterwards.
   Status advance(Scene& scene, double dt);
   Status status() const { return status_; }
@@ -72,6 +97,8 @@ class RunningPrimitive {
  private:
   // Moves the TCP along the path toward `goal`; true once there.
   bool move(Scene& scene, const Eigen::Vector3d& goal, double arc, double dt);
+  // Follows path_ at elapsed_; true once at its end.
+  bool follow(Scene& scene, double dt);
   Status initial_status(const Scene& scene) const;
 
   const PrimitiveSpec* spec_;
@@ -82,6 +109,8 @@ class RunningPrimitive {
   double travelled_ = 0.0;
   double speed_ = 0.0;
   bool approached_ = false;
+  std::optional<FollowedPath> path_;
+  Eigen::Vector3d frame_at_ = Eigen::Vector3d::Zero();  // the frame's position followed
 };
 
 }  // namespace ilbert::tabletop

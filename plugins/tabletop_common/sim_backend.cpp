@@ -277,6 +277,28 @@ Status SimTabletop::start(int action) {
   return last_status_[action];
 }
 
+Status SimTabletop::start_following(int action, const Trajectory& trajectory) {
+  if (action < 0 || action >= static_cast<int>(primitives_.size()))
+    throw LogicError("sim_tabletop: start of unknown action index " + std::to_string(action));
+  if (!trajectory.hand.empty() && trajectory.hand != hand_.wrist)
+    throw InputError("sim_tabletop follows trajectories of the wrist landmark '" + hand_.wrist +
+                     "', not of '" + trajectory.hand + "'");
+  FollowedPath path = followed_path(trajectory, *model_);
+  if (active_ && active_index_ != action) halt(active_index_);
+  active_ = std::make_unique<RunningPrimitive>(primitives_[action], *scene_, std::move(path));
+  active_index_ = action;
+  started_at_[action] = time_;
+  last_status_[action] = active_->status();
+  return last_status_[action];
+}
+
+MotionLimits SimTabletop::motion_limits() const {
+  const GripperConfig& g = model_->gripper();
+  // The aperture is reported over a wider span than the gap moves.
+  return MotionLimits{g.max_speed, g.max_acceleration,
+                      g.finger_speed * g.reported_max_distance / (g.stroke + 2.0 * g.pad)};
+}
+
 Status SimTabletop::update(int action) {
   if (action < 0 || action >= static_cast<int>(primitives_.size()))
     throw LogicError("sim_tabletop: update of unknown action index " + std::to_string(action));

@@ -55,6 +55,9 @@ class SimTabletop : public Backend {
   static constexpr double kRestLift = 0.01;
   PoseFrame observe(const std::vector<std::string>& entities) const override;
   Status start(int action) override;
+  bool can_follow() const override { return true; }
+  Status start_following(int action, const Trajectory& trajectory) override;
+  MotionLimits motion_limits() const override;
   Status update(int action) override;
   void halt(int action) override;
   void step(double dt) override;

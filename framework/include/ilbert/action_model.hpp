@@ -63,6 +63,9 @@ struct Demonstration {
   /// median of its first valid positions; rest_poses): the rehearsal
   /// replays the demonstration from there. Empty if unknown.
   PoseFrame start;
+  /// The entities' poses (the extractor's track): learned motions read the
+  /// hand's path from it. May be empty (a demonstration built in a test).
+  PoseTrack track;
 };
 
 /// The entities' rest poses at the start of `track`: per entity, the median

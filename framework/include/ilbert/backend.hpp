@@ -13,6 +13,7 @@
 #include "ilbert/plugin.hpp"
 #include "ilbert/pose_track.hpp"
 #include "ilbert/status.hpp"
+#include "ilbert/trajectory.hpp"
 
 namespace ilbert {
 
@@ -45,6 +46,25 @@ class Backend : public Plugin {
   /// going, or stop it. start/update return Running while busy, then Success
   /// or Failure. halt leaves the robot where it is.
   virtual Status start(int action) = 0;
+
+  /// Learned motions (`motion:` of an action, motion_learner.hpp). Whether
+  /// this backend can follow a trajectory; false: an action with a learned
+  /// motion runs its primitive (the runtime says so once).
+  virtual bool can_follow() const { return false; }
+  /// Starts action `action` moving along `trajectory` (hand landmark and
+  /// aperture, relative to trajectory.frame, tracked while moving) instead of
+  /// its primitive's own path, within the same speed limits as its other
+  /// primitives; the primitive still decides the end (a grasp closes on its
+  /// target, a release lets go) and when it succeeds. Then update and halt
+  /// as for start. Only called when can_follow(); throws InputError for a
+  /// trajectory it cannot follow (an unknown frame entity).
+  virtual Status start_following(int action, const Trajectory& trajectory) {
+    (void)trajectory;
+    return start(action);
+  }
+  /// The limits learned motions are time-scaled to before they are sent.
+  virtual MotionLimits motion_limits() const { return {}; }
+
   virtual Status update(int action) = 0;
   virtual void halt(int action) = 0;
 

@@ -15,6 +15,7 @@
 // double, so export -> import -> export is byte-identical.
 #pragma once
 
+#include <map>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -40,9 +41,17 @@ struct RootGuard {
   Range range;
   std::string description;
 };
+/// The input port of an action node following a learned motion: its value
+/// is the motion's name in motions.yaml (the action's, or its skill's).
+inline constexpr const char* kMotionPort = "motion";
+
+/// `motions`: per action name, the reference of the learned motion it
+/// follows (an action absent moves by its primitive); those nodes carry it
+/// as their `motion` port, declared in TreeNodesModel.
 std::string to_btcpp_xml(const BehaviorTree& tree, const std::vector<std::string>& feature_names,
                          const std::vector<std::string>& action_names,
-                         const std::vector<RootGuard>& guards = {});
+                         const std::vector<RootGuard>& guards = {},
+                         const std::map<std::string, std::string>& motions = {});
 
 /// Reads XML written by to_btcpp_xml (and hand-written files of the same
 /// subset: the node types of NodeKind, compact or <Action ID=".."/> /

@@ -74,8 +74,25 @@ struct ActionSpec {
   /// Seconds (backend time) the action may run; past it the runtime halts it
   /// and stops the run (ExecutionFault, Kind::Timeout). Absent: no limit.
   std::optional<double> timeout;
+  /// `motion:` the motion learner (motion_learner.hpp) whose learned motion
+  /// this action follows instead of its primitive's own path; "learned" in
+  /// the file resolves to stages.motion's plugin, else kDefaultMotionLearner.
+  /// Empty: the primitive moves as its params say.
+  std::string motion;
+  /// The entity the learned motion is relative to: the action's
+  /// params.target (a pipeline entity); empty: the hand's position where the
+  /// action starts (a release has no target).
+  std::string motion_frame;
   SourceLocation where;
+  SourceLocation motion_where;  // of `motion:` (or the action)
+
+  /// motions.yaml's key: the skill's name for a skill's bindings (one motion
+  /// learned from all of them), else the action's.
+  const std::string& motion_key() const { return skill.empty() ? name : skill; }
 };
+
+/// The motion learner `motion: learned` means without a stages.motion.
+inline constexpr const char* kDefaultMotionLearner = "dmp";
 
 /// stages.<role>: {plugin: NAME, params: {...}}
 struct StageSpec {
@@ -147,7 +164,22 @@ struct Pipeline {
   std::vector<std::string> condition_features() const;
   std::vector<std::string> classifier_features() const;
   std::filesystem::path resolve(const std::string& relative) const;
+  /// The hand landmark a learned motion moves (the first `hand:` entity), or
+  /// -1; the two finger landmarks whose distance is the aperture (the second
+  /// and third), or -1 each.
+  int motion_hand() const;
+  std::pair<int, int> motion_fingers() const;
 };
+
+/// Sets `motion` ("learned" or a motion learner's name) on `action`,
+/// resolving "learned" and the frame. Throws InputError at the action if its
+/// motion cannot be learned: the pipeline has no hand landmark, or its
+/// params.target is not one of the pipeline's entities (the demonstrations
+/// must track it).
+void set_motion(Pipeline& pipeline, ActionSpec& action, const std::string& motion);
+/// `ilbert run --motions learned`: every action whose motion can be learned
+/// (set_motion does not throw) follows a learned motion. Returns how many.
+int use_learned_motions(Pipeline& pipeline, const std::string& motion = "learned");
 
 /// The stage roles a pipeline may declare, in data-flow order.
 const std::vector<std::string>& stage_roles();

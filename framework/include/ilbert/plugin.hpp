@@ -24,7 +24,7 @@
 namespace ilbert {
 
 /// Bumped whenever a public interface or value type changes layout.
-inline constexpr std::uint32_t kAbiVersion = 4;
+inline constexpr std::uint32_t kAbiVersion = 5;
 
 enum class PluginKind {
   DemoSource,
@@ -33,10 +33,12 @@ enum class PluginKind {
   ConditionLearner,
   Planner,
   Backend,
-  Teacher
+  Teacher,
+  MotionLearner
 };
 
-/// "demo_source", "extractor", "segmenter", "condition_learner", "planner", "backend", "teacher"
+/// "demo_source", "extractor", "segmenter", "condition_learner", "planner", "backend", "teacher",
+/// "motion_learner"
 const char* kind_name(PluginKind kind);
 std::optional<PluginKind> parse_kind(std::string_view name);
 /// The stage role that takes a plugin of `kind` ("demos", "extractor", "learner" ...).

@@ -62,6 +62,11 @@ struct RefinementRecord {
   std::vector<std::vector<std::string>> added_sequences;
   std::vector<ConditionSet> added_starts;
   std::string tree_before_xml, tree_after_xml;
+  /// The learned motions the change replaced or added (the extra
+  /// demonstrations of a grow showed those actions), as they were and as
+  /// they are: a motion in `motions_before` absent from `motions_after` is
+  /// removed (the undo of one a grow added). Both empty: no motion changed.
+  std::vector<LearnedMotion> motions_before, motions_after;
   std::string scenario;
   std::uint64_t seed = 0;
   long tick = 0;

@@ -15,6 +15,7 @@
 
 #include "ilbert/action_model.hpp"
 #include "ilbert/backend.hpp"
+#include "ilbert/motions.hpp"
 #include "ilbert/pipeline.hpp"
 #include "ilbert/world.hpp"
 
@@ -64,6 +65,10 @@ struct RehearsalOptions {
   /// An action that runs longer than this (seconds) without a `timeout` of
   /// its own stops the replay.
   double max_action_s = 60;
+  /// The learned motions the actions follow (motions.hpp); null: every
+  /// action runs its primitive. Both must outlive the rehearsal.
+  const std::vector<LearnedMotion>* motions = nullptr;
+  const MotionLearners* motion_learners = nullptr;
 };
 
 /// The sequence a demonstration intended: an action shown again (a missed

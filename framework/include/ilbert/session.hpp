@@ -17,6 +17,7 @@
 #include "ilbert/condition_learner.hpp"
 #include "ilbert/demo_source.hpp"
 #include "ilbert/extractor.hpp"
+#include "ilbert/motions.hpp"
 #include "ilbert/pipeline.hpp"
 #include "ilbert/planner.hpp"
 #include "ilbert/plugin_registry.hpp"
@@ -41,13 +42,19 @@ struct LearnedModel {
   std::vector<SafetyGuard> safety;
   /// What learn's rehearsal widened (not saved: the ranges are).
   RehearsalReport rehearsal;
+  /// The learned motions of the actions with a `motion:` (motions.yaml).
+  std::vector<LearnedMotion> motions;
+  /// Their motion learners, which plan them at run time (not saved:
+  /// Session::learn and Session::attach_motions fill them).
+  MotionLearners motion_learners;
 };
 
 /// Model folder format version (conditions.yaml `ilbert_model:`).
 inline constexpr int kModelVersion = 1;
 
-/// Writes conditions.yaml, bt.xml, bt.dot and bt.svg into `dir`, each
-/// atomically (history.jsonl is the refinement engine's, append-only).
+/// Writes conditions.yaml, motions.yaml (when the model has learned
+/// motions), bt.xml, bt.dot and bt.svg into `dir`, each atomically
+/// (history.jsonl is the refinement engine's, append-only).
 void save_model(const LearnedModel& model, const std::filesystem::path& dir);
 /// Writes only conditions.yaml (atomically): what learn found when no tree
 /// could be planned from it (UnplannedError), for inspection.
@@ -140,6 +147,13 @@ class Session {
   Segmenter& segmenter();
   ConditionLearner& learner();
   Planner& planner();
+  /// The motion learners the pipeline's actions name (`motion:`), created on
+  /// first use: stages.motion's params for its plugin, the schema defaults
+  /// for another.
+  const MotionLearners& motion_learners();
+  /// Fills model.motion_learners with the learners its motions name (a
+  /// loaded model has none). Throws InputError for an unknown plugin.
+  void attach_motions(LearnedModel& model);
   /// A fresh backend configured for `scenario` (empty = none), actions bound.
   PluginPtr<Backend> make_backend(const std::string& scenario);
   /// The teacher `name` (empty = stages.teacher's plugin) with stages.teacher
@@ -169,6 +183,8 @@ class Session {
   PluginPtr<Segmenter> segmenter_;
   PluginPtr<ConditionLearner> learner_;
   PluginPtr<Planner> planner_;
+  MotionLearners motion_learners_;
+  bool motion_learners_made_ = false;
 };
 
 /// Instantiates every declared stage (so each plugin's configure checks its

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "bt/xml_reader.hpp"
@@ -120,7 +121,10 @@ class Importer {
   NodeId inline_subtree(const XmlElement& e, const Entries& bb);
 
   std::string file_;
-  std::vector<std::string> actions_;                       // declared Action IDs, in order
+  std::vector<std::string> actions_;  // declared Action IDs, in order
+  // Actions with a `motion` port: the reference to their learned motion
+  // (motions.yaml), which the model folder's motions carry, not the tree.
+  std::set<std::string> motion_port_;
   std::map<std::string, std::vector<std::string>> ports_;  // a skill's input ports, in order
   // <SubTree ID> models: their ports and defaults ("" = none).
   std::map<std::string, std::vector<std::pair<std::string, std::string>>> subtree_ports_;
@@ -142,6 +146,8 @@ void Importer::read_models(const XmlElement& model) {
       if (m.name == "SubTree") {
         const std::string* def = p.attr("default");
         subtree_ports_[*id].emplace_back(*pn, def ? *def : "");
+      } else if (*pn == kMotionPort && m.name == "Action") {
+        motion_port_.insert(*id);
       } else {
         ports_[*id].push_back(*pn);
       }
@@ -422,10 +428,14 @@ NodeId Importer::build(const XmlElement& e, const Entries& bb, const std::string
     std::vector<std::string> allowed = p->second;
     allowed.push_back("name");
     if (explicit_form) allowed.push_back("ID");
+    if (motion_port_.count(kind)) allowed.push_back(kMotionPort);
     check_attrs(e, allowed);
     return tree_.add(std::move(n));
   }
-  explicit_form ? check_attrs(e, {"ID", "name"}) : check_attrs(e, {"name"});
+  std::vector<std::string> allowed{"name"};
+  if (explicit_form) allowed.push_back("ID");
+  if (motion_port_.count(kind)) allowed.push_back(kMotionPort);
+  check_attrs(e, allowed);
   return tree_.add(std::move(n));
 }
 

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "bt/xml_reader.hpp"
@@ -140,7 +141,8 @@ BehaviorTree wrap_request_features(const BehaviorTree& tree, const std::vector<R
 
 std::string to_btcpp_xml(const BehaviorTree& planned, const std::vector<std::string>& feature_names,
                          const std::vector<std::string>& action_names,
-                         const std::vector<RootGuard>& guards) {
+                         const std::vector<RootGuard>& guards,
+                         const std::map<std::string, std::string>& motions) {
   planned.validate();
   const BehaviorTree tree = wrap_request_features(planned, guards);
   if (!is_identifier(tree.id)) throw LogicError("tree ID '" + tree.id + "' is not an identifier");
@@ -157,6 +159,7 @@ std::string to_btcpp_xml(const BehaviorTree& planned, const std::vector<std::str
   // A skill's bindings share one node ID, their role values are its input
   // ports (<pick object="cube_a"/>).
   std::vector<std::pair<std::string, std::vector<std::string>>> ids;  // ID, ports
+  std::set<std::string> with_motion;                                  // IDs
   for (const auto& a : declared) {
     std::string id = a;
     std::vector<std::string> ports;
@@ -171,6 +174,7 @@ std::string to_btcpp_xml(const BehaviorTree& planned, const std::vector<std::str
     if (!is_identifier(id) || is_builtin(id))
       throw LogicError("action name '" + a +
                        "' cannot be a BehaviorTree.CPP node ID (use letters, digits, _)");
+    if (motions.count(a)) with_motion.insert(id);
     auto same = std::find_if(ids.begin(), ids.end(), [&](const auto& x) { return x.first == id; });
     if (same == ids.end())
       ids.emplace_back(id, ports);
@@ -197,11 +201,14 @@ std::string to_btcpp_xml(const BehaviorTree& planned, const std::vector<std::str
     std::string tag =
         n.kind == NodeKind::Action ? action_name(n, action_names) : node_kind_name(n.kind);
     std::string ports;
-    if (n.kind == NodeKind::Action)
+    if (n.kind == NodeKind::Action) {
+      if (auto m = motions.find(tag); m != motions.end())
+        ports += std::string(" ") + kMotionPort + "=\"" + escape(m->second) + "\"";
       if (const auto b = split_bound(tag)) {
         tag = b->id;
         for (const auto& [k, v] : b->ports) ports += " " + k + "=\"" + escape(v) + "\"";
       }
+    }
     if (it.close) {
       out += indent + "</" + tag + ">\n";
       continue;
@@ -236,6 +243,15 @@ std::string to_btcpp_xml(const BehaviorTree& planned, const std::vector<std::str
   out += "    </Condition>\n";
   if (request_features) out += "    <Action ID=\"RequestFeatures\"/>\n";
   for (const auto& [id, port_names] : ids) {
+    if (with_motion.count(id)) {
+      out += "    <Action ID=\"" + id + "\">\n";
+      out += std::string("      <input_port name=\"") + kMotionPort +
+             "\" type=\"std::string\">learned motion (motions.yaml)</input_port>\n";
+      for (const auto& k : port_names)
+        out += "      <input_port name=\"" + k + "\" type=\"std::string\"/>\n";
+      out += "    </Action>\n";
+      continue;
+    }
     if (port_names.empty()) {
       out += "    <Action ID=\"" + id + "\"/>\n";
       continue;

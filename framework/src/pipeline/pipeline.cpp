@@ -17,8 +17,8 @@ namespace ilbert {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& stage_roles() {
-  static const std::vector<std::string> roles = {"demos",   "extractor", "segmenter", "learner",
-                                                 "planner", "backend",   "teacher"};
+  static const std::vector<std::string> roles = {"demos",  "extractor", "segmenter", "learner",
+                                                 "motion", "planner",   "backend",   "teacher"};
   return roles;
 }
 
@@ -27,7 +27,7 @@ namespace {
 PluginKind kind_for_role(const std::string& role) {
   for (PluginKind k : {PluginKind::DemoSource, PluginKind::Extractor, PluginKind::Segmenter,
                        PluginKind::ConditionLearner, PluginKind::Planner, PluginKind::Backend,
-                       PluginKind::Teacher})
+                       PluginKind::Teacher, PluginKind::MotionLearner})
     if (role == stage_role(k)) return k;
   throw LogicError("unknown stage role " + role);
 }
@@ -237,6 +237,9 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
       if (a["info"]) spec.info = substitute(a["info"].as<std::string>(), binding);
       if (a["timeout"]) spec.timeout = a["timeout"].as<double>();
       spec.where = location_of(a, file);
+      // Resolved with the stages below (set_motion): "learned" names stages.motion.
+      if (a["motion"]) spec.motion = a["motion"].as<std::string>();
+      spec.motion_where = a["motion"] ? location_of(a["motion"], file) : spec.where;
       std::string left = leftover_placeholder(spec.params);
       if (left.empty()) left = leftover_placeholder(spec.info);
       if (a["roles"] && !left.empty() && binding == role_bindings(a["roles"]).front())
@@ -306,6 +309,32 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
       }
     }
     p.stages[s.role] = std::move(s);
+  }
+
+  // Learned motions: their plugin and frame, now that the stages are known.
+  for (auto& a : p.actions) {
+    if (a.motion.empty() || a.motion == "primitive") {
+      a.motion.clear();
+      continue;
+    }
+    try {
+      set_motion(p, a, a.motion);
+    } catch (const InputError& e) {
+      check.add(e);
+      continue;
+    }
+    if (registry) {
+      const PluginInfo* info = registry->find(a.motion);
+      if (!info)
+        check.add(InputError(a.motion_where,
+                             "action '" + a.name + "': unknown motion_learner plugin '" + a.motion +
+                                 "' (known: " + registry->names_of(PluginKind::MotionLearner) +
+                                 ")"));
+      else if (info->kind != PluginKind::MotionLearner)
+        check.add(InputError(a.motion_where, "action '" + a.name + "': motion needs a " +
+                                                 "motion_learner plugin; '" + a.motion + "' is a " +
+                                                 kind_name(info->kind)));
+    }
   }
 
   // Demonstrations and execution.
@@ -384,6 +413,60 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
 
   if (!check.empty()) check.raise();
   return p;
+}
+
+int Pipeline::motion_hand() const {
+  for (size_t i = 0; i < entities.size(); ++i)
+    if (entities[i].hand) return static_cast<int>(i);
+  return -1;
+}
+
+std::pair<int, int> Pipeline::motion_fingers() const {
+  std::vector<int> hand;
+  for (size_t i = 0; i < entities.size(); ++i)
+    if (entities[i].hand) hand.push_back(static_cast<int>(i));
+  if (hand.size() < 3) return {-1, -1};
+  return {hand[1], hand[2]};
+}
+
+void set_motion(Pipeline& pipeline, ActionSpec& action, const std::string& motion) {
+  if (pipeline.motion_hand() < 0)
+    throw InputError(action.motion_where, "action '" + action.name +
+                                              "': a learned motion moves the hand, and the " +
+                                              "pipeline declares no entities.hand");
+  std::string frame;
+  if (action.params && action.params.IsMap() && action.params["target"] &&
+      action.params["target"].IsScalar()) {
+    frame = action.params["target"].as<std::string>();
+    if (pipeline.entity_index(frame) < 0)
+      throw InputError(action.motion_where,
+                       "action '" + action.name + "': its learned motion is relative to its " +
+                           "target '" + frame +
+                           "', which is not among the pipeline's entities (the demonstrations " +
+                           "must track it)");
+  }
+  std::string plugin = motion;
+  if (plugin == "learned") {
+    const StageSpec* stage = pipeline.stage("motion");
+    plugin = stage ? stage->plugin : kDefaultMotionLearner;
+  }
+  action.motion = plugin;
+  action.motion_frame = frame;
+}
+
+int use_learned_motions(Pipeline& pipeline, const std::string& motion) {
+  int n = 0;
+  for (auto& a : pipeline.actions) {
+    ActionSpec trial = a;
+    try {
+      set_motion(pipeline, trial, motion);
+    } catch (const InputError&) {
+      continue;
+    }
+    a = std::move(trial);
+    ++n;
+  }
+  return n;
 }
 
 std::string bound_name(const std::string& skill, const RoleBinding& binding) {

@@ -10,7 +10,7 @@ struct KindInfo {
   const char* name;
   const char* role;
 };
-constexpr std::array<KindInfo, 7> kKinds{{
+constexpr std::array<KindInfo, 8> kKinds{{
     {PluginKind::DemoSource, "demo_source", "demos"},
     {PluginKind::Extractor, "extractor", "extractor"},
     {PluginKind::Segmenter, "segmenter", "segmenter"},
@@ -18,6 +18,7 @@ constexpr std::array<KindInfo, 7> kKinds{{
     {PluginKind::Planner, "planner", "planner"},
     {PluginKind::Backend, "backend", "backend"},
     {PluginKind::Teacher, "teacher", "teacher"},
+    {PluginKind::MotionLearner, "motion_learner", "motion"},
 }};
 }  // namespace
 

@@ -151,7 +151,7 @@ bool PluginRegistry::load(const fs::path& file) {
     return fail(std::string("plugin '") + m->name + "' has unknown kind '" +
                 (m->kind ? m->kind : "") +
                 "' (known: demo_source, extractor, segmenter, condition_learner, planner, backend, "
-                "teacher)");
+                "teacher, motion_learner)");
   if (!m->create || !m->destroy)
     return fail(std::string("plugin '") + m->name + "' has no factory");
   if (auto it = entries_.find(m->name); it != entries_.end()) {

@@ -299,8 +299,10 @@ bool Refiner::Run::extend(NodeId failed, int failed_action, RefinementRecord& re
   Answer ans = ask(q, rec);
   if (ans.demos.empty()) return false;
   TaskModel learned;
+  std::vector<Demonstration> extra;
   try {
-    learned = self.session_.learner().learn(self.session_.prepare_all(ans.demos));
+    extra = self.session_.prepare_all(ans.demos);
+    learned = self.session_.learner().learn(extra);
   } catch (const InputError& e) {
     // Demonstrations the learner cannot use (e.g. its checks for a whole
     // task on a part of one): the failure stays unresolved, the run goes on.
@@ -343,7 +345,33 @@ bool Refiner::Run::extend(NodeId failed, int failed_action, RefinementRecord& re
   sync_tree_ranges(model.tree, model.model);
   rec.resolution = "grow";
   rec.tree_after_xml = to_btcpp_xml(model.tree, model.model.features, names_of(model.model));
+  update_motions(extra, rec);
   return true;
+}
+
+void Refiner::Run::update_motions(const std::vector<Demonstration>& extra, RefinementRecord& rec) {
+  if (self.session_.motion_learners().empty()) return;
+  self.session_.attach_motions(model);
+  for (const auto& [name, learner] : self.session_.motion_learners())
+    if (!model.motion_learners.count(name)) model.motion_learners[name] = learner;
+  // The extra demonstrations add to the motions of the actions they show;
+  // the others stay as they are.
+  std::vector<LearnedMotion> next;
+  try {
+    next = learn_motions(pipeline, extra, model.motion_learners, model.motions);
+  } catch (const InputError& e) {
+    spdlog::warn("the extra demonstrations change no motion: {}", e.what());
+    return;
+  }
+  for (const auto& m : next) {
+    const LearnedMotion* was = nullptr;
+    for (const auto& o : model.motions)
+      if (o.name == m.name) was = &o;
+    if (was && was->segments == m.segments) continue;  // not shown again
+    if (was) rec.motions_before.push_back(*was);
+    rec.motions_after.push_back(m);
+  }
+  model.motions = std::move(next);
 }
 
 bool Refiner::Run::resolve_failure(const TickReport& rep, int last_succeeded) {

@@ -111,6 +111,24 @@ json to_json(const RefinementRecord& r, const std::vector<std::string>& features
     j["tree_before"] = r.tree_before_xml;
     j["tree_after"] = r.tree_after_xml;
   }
+  if (!r.motions_before.empty() || !r.motions_after.empty()) {
+    // The plugins' params as YAML text: their format is theirs.
+    auto motions_json = [](const std::vector<LearnedMotion>& list) {
+      json out = json::array();
+      for (const auto& m : list) {
+        YAML::Emitter y;
+        y.SetDoublePrecision(17);
+        y << YAML::Flow << m.params;
+        out.push_back({{"name", m.name},
+                       {"plugin", m.plugin},
+                       {"segments", m.segments},
+                       {"params", std::string(y.c_str())}});
+      }
+      return out;
+    };
+    j["motions_before"] = motions_json(r.motions_before);
+    j["motions_after"] = motions_json(r.motions_after);
+  }
   if (r.undoes >= 0) j["undoes"] = r.undoes;
   if (!r.file_hash.empty()) j["file_hash"] = r.file_hash;
   return j;
@@ -153,6 +171,16 @@ RefinementRecord from_json(const json& j, const std::vector<std::string>& featur
     r.added_starts.push_back(set_from(s, features));
   r.tree_before_xml = j.value("tree_before", "");
   r.tree_after_xml = j.value("tree_after", "");
+  auto motions_from = [](const json& list) {
+    std::vector<LearnedMotion> out;
+    for (const auto& m : list)
+      out.push_back(LearnedMotion{m.at("name").get<std::string>(),
+                                  m.at("plugin").get<std::string>(), m.at("segments").get<int>(),
+                                  YAML::Load(m.at("params").get<std::string>())});
+    return out;
+  };
+  r.motions_before = motions_from(j.value("motions_before", json::array()));
+  r.motions_after = motions_from(j.value("motions_after", json::array()));
   r.undoes = j.value("undoes", -1L);
   r.file_hash = j.value("file_hash", "");
   return r;
@@ -341,6 +369,22 @@ void apply_record(LearnedModel& m, const RefinementRecord& r) {
   }
   for (const auto& c : r.changes) *range_of(m.model, c) = c.after;
   sync_tree_ranges(m.tree, m.model);
+  for (const auto& before : r.motions_before) {
+    const bool kept = std::any_of(r.motions_after.begin(), r.motions_after.end(),
+                                  [&](const LearnedMotion& a) { return a.name == before.name; });
+    if (!kept)
+      m.motions.erase(std::remove_if(m.motions.begin(), m.motions.end(),
+                                     [&](const LearnedMotion& x) { return x.name == before.name; }),
+                      m.motions.end());
+  }
+  for (const auto& after : r.motions_after) {
+    auto it = std::find_if(m.motions.begin(), m.motions.end(),
+                           [&](const LearnedMotion& x) { return x.name == after.name; });
+    if (it != m.motions.end())
+      *it = after;
+    else
+      m.motions.push_back(after);
+  }
   m.revision = r.revision;
 }
 
@@ -503,6 +547,8 @@ bool ModelStore::undo(long revision) {
     u.tree_after_xml = it->tree_before_xml;
     u.tree_before_xml = it->tree_after_xml;
   }
+  u.motions_before = it->motions_after;
+  u.motions_after = it->motions_before;
   RefinementRecord copy = u;
   copy.revision = model_.revision + 1;
   apply_record(model_, copy);

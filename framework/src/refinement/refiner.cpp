@@ -193,6 +193,10 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
   run.world = std::make_unique<ExecutionWorld>(p, session_.world(), run.model.model, *run.backend);
   run.runner = std::make_unique<BackendRunner>(*run.backend, run.world->to_backend, run.model.model,
                                                p, run.report.execution);
+  if (!session_.motion_learners().empty() || !run.model.motions.empty()) {
+    session_.attach_motions(run.model);
+    run.runner->use_motions(&run.model.motions, &run.model.motion_learners);
+  }
   run.rebuild_executor();
   run.values.assign(run.world->features.size(), 0.0);
   run.motion.assign(run.values.size(), 0.0);

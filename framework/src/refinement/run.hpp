@@ -177,6 +177,9 @@ struct Refiner::Run {
   /// Green in Figure 8: show the missing actions, learn them, grow the tree
   /// at the failed condition (§3.3.3).
   bool extend(NodeId failed, int failed_action, RefinementRecord& rec);
+  /// After a grow: the motions of the actions `extra` shows learned on from
+  /// them, the replaced ones recorded in `rec` (undo restores them).
+  void update_motions(const std::vector<Demonstration>& extra, RefinementRecord& rec);
 
   refine::ConfirmedMotion follow;  // see its header
 

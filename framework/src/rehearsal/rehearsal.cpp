@@ -134,7 +134,10 @@ class Rehearsal {
       sample.demo = d;
       sample.during.push_back(values);
       const double t0 = backend_.time();
-      Status status = backend_.start(b);
+      Status status =
+          options_.motions && options_.motion_learners
+              ? start_action(backend_, b, pipeline_, *options_.motions, *options_.motion_learners)
+              : backend_.start(b);
       while (status == Status::Running && backend_.time() - t0 <= limit) {
         backend_.step(world.dt);
         world.observe(values, true);

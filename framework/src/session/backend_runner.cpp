@@ -29,7 +29,10 @@ Status BackendRunner::start(int action) {
   }
   ++streak_starts_;
   streak_running_ = true;
-  const Status s = backend_.start(to_backend_.at(action));
+  const int b = to_backend_.at(action);
+  const Status s = motions_ && motion_learners_
+                       ? start_action(backend_, b, pipeline_, *motions_, *motion_learners_)
+                       : backend_.start(b);
   if (s != Status::Running) ended(action);
   return s;
 }
@@ -229,6 +232,7 @@ ExecutionReport tick_tree(const Pipeline& pipeline, const World* world_file,
   TreeExecutor executor(model.tree, world.features.size(), pipeline.execution.tick_hz);
   BackendRunner runner(backend, world.to_backend, model.model, pipeline, report);
   runner.use_default_timeouts();  // no teacher here to resolve an action that never succeeds
+  runner.use_motions(&model.motions, &model.motion_learners);
   // A failed root with no action running means the world only changes by
   // itself (an object still falling): wait this long before calling it stuck.
   const long settle_ticks = world.settle_ticks();

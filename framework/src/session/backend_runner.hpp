@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "ilbert/features.hpp"
+#include "ilbert/motions.hpp"
 #include "ilbert/session.hpp"
 
 namespace ilbert {
@@ -29,6 +30,12 @@ class BackendRunner final : public ActionRunner {
   /// run stops (ExecutionFault, Kind::Timeout) instead of restarting until
   /// max_ticks.
   void use_default_timeouts() { default_timeouts_ = true; }
+  /// The learned motions the actions follow (start_action); both must
+  /// outlive the runner. Without: every action runs its primitive.
+  void use_motions(const std::vector<LearnedMotion>* motions, const MotionLearners* learners) {
+    motions_ = motions;
+    motion_learners_ = learners;
+  }
 
  private:
   Backend& backend_;
@@ -38,6 +45,8 @@ class BackendRunner final : public ActionRunner {
   ExecutionReport& report_;
   std::vector<double> started_;  // backend time of the last start, per model action
   bool default_timeouts_ = false;
+  const std::vector<LearnedMotion>* motions_ = nullptr;
+  const MotionLearners* motion_learners_ = nullptr;
   // The streak: the action started last and its starts since another action
   // started; the seconds its ended runs took; whether one runs now.
   int streak_action_ = -1;

@@ -1,4 +1,4 @@
-// The learned model folder: conditions.yaml, bt.xml, bt.dot, bt.svg.
+// The learned model folder: conditions.yaml, motions.yaml, bt.xml, bt.dot, bt.svg.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -120,6 +120,68 @@ std::string conditions_text(const LearnedModel& m) {
   return std::string(y.c_str()) + "\n";
 }
 
+std::string motions_text(const LearnedModel& m) {
+  YAML::Node root;
+  root["ilbert_motions"] = kMotionsVersion;
+  root["task"] = m.task;
+  root["revision"] = m.revision;
+  YAML::Node list(YAML::NodeType::Sequence);
+  for (const auto& mo : m.motions) {
+    YAML::Node n;
+    n["name"] = mo.name;
+    n["plugin"] = mo.plugin;
+    n["segments"] = mo.segments;
+    n["params"] = mo.params;
+    list.push_back(n);
+  }
+  root["motions"] = list;
+  YAML::Emitter y;
+  y.SetDoublePrecision(17);
+  y << root;
+  return std::string(y.c_str()) + "\n";
+}
+
+std::vector<LearnedMotion> load_motions(const fs::path& mf, const LearnedModel& m,
+                                        const Pipeline& pipeline) {
+  const std::string file = mf.string();
+  const YAML::Node root = load_yaml_file(mf);
+  std::vector<LearnedMotion> out;
+  try {
+    if (!root.IsMap() || !root["ilbert_motions"])
+      throw InputError(SourceLocation{file, 1, 1},
+                       "not ilbert motions (no 'ilbert_motions:' version key)");
+    const int version = root["ilbert_motions"].as<int>();
+    if (version != kMotionsVersion)
+      throw InputError(location_of(root["ilbert_motions"], file),
+                       "motions format version " + std::to_string(version) +
+                           " (this ilbert reads " + std::to_string(kMotionsVersion) + ")");
+    if (!root["task"] || root["task"].as<std::string>() != m.task)
+      throw InputError(location_of(root["task"] ? root["task"] : root, file),
+                       "motions of another task than conditions.yaml's");
+    for (const auto& n : root["motions"]) {
+      LearnedMotion mo;
+      mo.name = n["name"].as<std::string>();
+      mo.plugin = n["plugin"].as<std::string>();
+      mo.segments = n["segments"].as<int>();
+      mo.params = n["params"];
+      bool known = false;
+      for (const auto& a : pipeline.actions) known = known || a.motion_key() == mo.name;
+      if (!known)
+        throw InputError(
+            location_of(n["name"], file),
+            "motion of '" + mo.name + "', which is no action or skill of the pipeline");
+      if (!mo.params || mo.segments < 1)
+        throw InputError(location_of(n, file),
+                         "motion of '" + mo.name + "' has no params or no segments");
+      out.push_back(std::move(mo));
+    }
+  } catch (const YAML::Exception& e) {
+    throw InputError(SourceLocation{file, e.mark.line + 1, e.mark.column + 1},
+                     "malformed motions: " + e.msg);
+  }
+  return out;
+}
+
 void create_model_dir(const fs::path& dir) {
   check_write_target(dir);
   std::error_code ec;
@@ -142,6 +204,12 @@ void save_model(const LearnedModel& m, const fs::path& dir) {
   const auto names = action_names(m.model);
   // bt.xml last: a folder whose bt.xml is new holds conditions of the same change.
   const std::string conditions = conditions_text(m);
+  // motions.yaml first: a folder whose conditions are new has their motions.
+  std::error_code ec;
+  if (!m.motions.empty())
+    write_file_atomic(dir / "motions.yaml", motions_text(m));
+  else if (fs::exists(dir / "motions.yaml", ec))
+    fs::remove(dir / "motions.yaml", ec);  // another model's: this one moves by its primitives
   write_file_atomic(dir / "conditions.yaml", conditions);
   write_file_atomic(dir / "bt.dot", to_dot(m.tree, features, names));
   write_file_atomic(dir / "bt.svg", to_svg(m.tree, features, names));
@@ -149,7 +217,12 @@ void save_model(const LearnedModel& m, const fs::path& dir) {
   // (a crash between the two renames) and replay history.jsonl onto both.
   std::vector<RootGuard> guards;
   for (const auto& g : m.safety) guards.push_back({g.name, g.feature, g.range, g.description});
-  std::string xml = to_btcpp_xml(m.tree, features, names, guards);
+  // The action nodes that follow a learned motion carry its reference.
+  std::map<std::string, std::string> motion_refs;
+  for (const auto& a : names)
+    for (const auto& mo : m.motions)
+      if (a == mo.name || a.rfind(mo.name + "(", 0) == 0) motion_refs[a] = mo.name;
+  std::string xml = to_btcpp_xml(m.tree, features, names, guards, motion_refs);
   // The tree's own hash tells a bt.xml edited elsewhere (Groot2, a BT.CPP
   // application, a text editor) from the one written here: tree_import_hash.
   const std::string stamp = std::string(kStamp) + std::to_string(m.revision) + " conditions " +
@@ -237,6 +310,8 @@ LearnedModel load_model(const fs::path& dir, const Pipeline& pipeline) {
   for (const auto& a : m.model.actions) names.push_back(a.name);
   bind_names(m.tree, m.model.features, names, xf.string());
   m.safety = pipeline.execution.safety;  // bt.xml's root guards are the pipeline's, re-exported
+  if (fs::exists(dir / "motions.yaml", ec))
+    m.motions = load_motions(dir / "motions.yaml", m, pipeline);
   return m;
 }
 

@@ -61,6 +61,50 @@ Planner& Session::planner() {
   return *planner_;
 }
 
+const MotionLearners& Session::motion_learners() {
+  if (motion_learners_made_) return motion_learners_;
+  const StageSpec* stage = pipeline_.stage("motion");
+  for (const auto& a : pipeline_.actions) {
+    if (a.motion.empty() || motion_learners_.count(a.motion)) continue;
+    PluginPtr<MotionLearner> p;
+    if (stage && stage->plugin == a.motion) {
+      p = make<MotionLearner>("motion");
+    } else {
+      PluginContext ctx;
+      ctx.pipeline = &pipeline_;
+      ctx.role = "motion";
+      ctx.base_dir = pipeline_.dir;
+      ctx.where = a.motion_where;
+      p = registry_.create<MotionLearner>(a.motion, YAML::Node(YAML::NodeType::Map), ctx);
+    }
+    // shared_ptr keeps the PluginDeleter, and with it the plugin's library.
+    motion_learners_[a.motion] = std::shared_ptr<const MotionLearner>(std::move(p));
+  }
+  motion_learners_made_ = true;
+  return motion_learners_;
+}
+
+void Session::attach_motions(LearnedModel& model) {
+  const MotionLearners& known = motion_learners();
+  for (const auto& m : model.motions) {
+    if (model.motion_learners.count(m.plugin)) continue;
+    auto it = known.find(m.plugin);
+    if (it != known.end()) {
+      model.motion_learners[m.plugin] = it->second;
+      continue;
+    }
+    // A motion of a plugin no action of this pipeline names any more: it is
+    // never started, but planning it must not fail on a missing learner.
+    PluginContext ctx;
+    ctx.pipeline = &pipeline_;
+    ctx.role = "motion";
+    ctx.base_dir = pipeline_.dir;
+    ctx.where = SourceLocation{pipeline_.file.string()};
+    auto p = registry_.create<MotionLearner>(m.plugin, YAML::Node(YAML::NodeType::Map), ctx);
+    model.motion_learners[m.plugin] = std::shared_ptr<const MotionLearner>(std::move(p));
+  }
+}
+
 PluginPtr<Backend> Session::make_backend(const std::string& scenario) {
   PluginPtr<Backend> backend;
   if (scenario.empty()) {
@@ -153,6 +197,7 @@ Demonstration Session::prepare(const Recording& recording) {
   d.features = conditions.compute(track);
   d.segments = segmenter().segment(classifier.compute(track), recording);
   d.start = rest_poses(track);
+  d.track = std::move(track);
   if (d.segments.empty())
     throw InputError(SourceLocation{recording.dir.string()},
                      "the segmenter found no action in this recording");
@@ -182,10 +227,21 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
         if (seg.action == a.name && d.features.fps > 0)
           a.demonstrated_s =
               std::max(a.demonstrated_s, (seg.last - seg.first + 1) / d.features.fps);
+  // The motions beside the conditions, from the same segments: the
+  // rehearsal and the dry runs below already move as the people did.
+  if (!motion_learners().empty()) {
+    m.motion_learners = motion_learners();
+    m.motions = learn_motions(pipeline_, demos, m.motion_learners);
+    for (const auto& mo : m.motions)
+      spdlog::info("motion of {} learned by {} from {} segments", mo.name, mo.plugin, mo.segments);
+  }
   PluginPtr<Backend> backend;
   if (pipeline_.execution.rehearse && pipeline_.stage("backend")) {
     backend = make_backend("");
-    m.rehearsal = rehearse(m.model, demos, pipeline_, world(), *backend);
+    RehearsalOptions ro;
+    ro.motions = &m.motions;
+    ro.motion_learners = &m.motion_learners;
+    m.rehearsal = rehearse(m.model, demos, pipeline_, world(), *backend, ro);
     if (!m.rehearsal.supported) {
       spdlog::info(
           "rehearsal: backend '{}' cannot set up a demonstration's start; the conditions "
@@ -273,9 +329,16 @@ UnplannedError::~UnplannedError() = default;
 ExecutionReport Session::execute(const LearnedModel& model, const ExecuteOptions& options) {
   auto backend = make_backend(options.scenario);
   const long max_ticks = options.max_ticks > 0 ? options.max_ticks : pipeline_.execution.max_ticks;
+  LearnedModel attached;
+  const LearnedModel* run = &model;
+  if (!model.motions.empty()) {
+    attached = model;
+    attach_motions(attached);
+    run = &attached;
+  }
   // A robot that does not answer is a fault from the reset on.
   return tick_tree(
-      pipeline_, world(), model, *backend, [&] { backend->reset(options.seed); }, max_ticks,
+      pipeline_, world(), *run, *backend, [&] { backend->reset(options.seed); }, max_ticks,
       &options);
 }
 
@@ -299,6 +362,7 @@ void validate_with_plugins(const Pipeline& pipeline, const PluginRegistry& regis
   if (pipeline.stage("segmenter")) collect([&] { session->segmenter(); });
   if (pipeline.stage("learner")) collect([&] { session->learner(); });
   if (pipeline.stage("planner")) collect([&] { session->planner(); });
+  collect([&] { session->motion_learners(); });
   if (pipeline.stage("teacher")) {
     collect([&] { session->make_teacher("", ""); });
     for (const auto& s : pipeline.scenarios)

@@ -1,0 +1,207 @@
+// Learned motions between the demonstrations, the motion learner plugins and
+// the backend (motions.hpp).
+#include "ilbert/motions.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <set>
+
+namespace ilbert {
+
+namespace {
+
+// Fills the NaN entries of `v` linearly between tracked ones (held at the
+// ends). False if fewer than 2 are tracked.
+bool fill_gaps(Eigen::VectorXd& v) {
+  std::vector<long> known;
+  for (long k = 0; k < v.size(); ++k)
+    if (std::isfinite(v[k])) known.push_back(k);
+  if (known.size() < 2) return false;
+  for (long k = 0; k < known.front(); ++k) v[k] = v[known.front()];
+  for (long k = known.back() + 1; k < v.size(); ++k) v[k] = v[known.back()];
+  for (std::size_t j = 0; j + 1 < known.size(); ++j) {
+    const long a = known[j], b = known[j + 1];
+    for (long k = a + 1; k < b; ++k) v[k] = v[a] + (v[b] - v[a]) * (k - a) / double(b - a);
+  }
+  return true;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonstration& demo,
+                                         const std::string& key) {
+  std::vector<MotionSample> out;
+  const int hand = pipeline.motion_hand();
+  const auto [thumb, index] = pipeline.motion_fingers();
+  const PoseTrack& track = demo.track;
+  if (hand < 0 || track.frames() == 0) return out;
+  for (const auto& seg : demo.segments) {
+    const int a = pipeline.action_index(seg.action);
+    if (a < 0) continue;
+    const ActionSpec& action = pipeline.actions[static_cast<std::size_t>(a)];
+    if (action.motion.empty() || action.motion_key() != key) continue;
+    const int first = std::max(0, seg.first), last = std::min(track.frames() - 1, seg.last);
+    const long n = last - first + 1;
+    if (n < 2) continue;
+    Eigen::Matrix<double, Eigen::Dynamic, 4> pts(n, 4);
+    bool tracked = true;
+    for (int d = 0; d < 3 && tracked; ++d) {
+      Eigen::VectorXd col(n);
+      for (long k = 0; k < n; ++k) col[k] = track.pose(first + static_cast<int>(k), hand).position[d];
+      tracked = fill_gaps(col);
+      pts.col(d) = col;
+    }
+    if (!tracked) continue;
+    // The frame: the target's median position over the segment (tracking
+    // jitter of a target at rest cancels); without a target, where the hand
+    // started.
+    Eigen::Vector3d origin = pts.row(0).head<3>().transpose();
+    const int frame = action.motion_frame.empty() ? -1 : pipeline.entity_index(action.motion_frame);
+    if (frame >= 0) {
+      for (int d = 0; d < 3; ++d) {
+        std::vector<double> values;
+        for (int f = first; f <= last; ++f) {
+          const double x = track.pose(f, frame).position[d];
+          if (std::isfinite(x)) values.push_back(x);
+        }
+        origin[d] = median(std::move(values));
+      }
+      if (!origin.allFinite()) continue;
+    }
+    for (int d = 0; d < 3; ++d) pts.col(d).array() -= origin[d];
+    Eigen::VectorXd aperture = Eigen::VectorXd::Constant(n, std::nan(""));
+    if (thumb >= 0 && index >= 0) {
+      for (long k = 0; k < n; ++k) {
+        const Pose p = track.pose(first + static_cast<int>(k), thumb);
+        const Pose q = track.pose(first + static_cast<int>(k), index);
+        if (p.valid() && q.valid()) aperture[k] = (p.position - q.position).norm();
+      }
+      if (!fill_gaps(aperture)) aperture.setConstant(std::nan(""));
+    }
+    pts.col(3) = aperture;
+    out.push_back(MotionSample{demo.id, track.fps, std::move(pts)});
+  }
+  return out;
+}
+
+std::vector<LearnedMotion> learn_motions(const Pipeline& pipeline,
+                                         const std::vector<Demonstration>& demos,
+                                         const MotionLearners& learners,
+                                         const std::vector<LearnedMotion>& previous) {
+  std::vector<LearnedMotion> out = previous;
+  std::set<std::string> done;
+  for (const auto& action : pipeline.actions) {
+    if (action.motion.empty() || !done.insert(action.motion_key()).second) continue;
+    const std::string& key = action.motion_key();
+    std::vector<MotionSample> samples;
+    for (const auto& d : demos)
+      for (auto& s : motion_samples(pipeline, d, key)) samples.push_back(std::move(s));
+    auto it = std::find_if(out.begin(), out.end(),
+                           [&](const LearnedMotion& m) { return m.name == key; });
+    if (samples.empty()) {
+      if (it == out.end())
+        spdlog::info("no demonstration shows {} with a tracked hand: it keeps its primitive's motion",
+                     key);
+      continue;
+    }
+    const auto learner = learners.find(action.motion);
+    if (learner == learners.end() || !learner->second)
+      throw LogicError("learn_motions: no motion learner '" + action.motion + "' given");
+    // A key learned by another plugin before starts over with this one.
+    const bool on = it != out.end() && it->plugin == action.motion;
+    LearnedMotion m;
+    m.name = key;
+    m.plugin = action.motion;
+    m.segments = static_cast<int>(samples.size()) + (on ? it->segments : 0);
+    m.params = learner->second->learn(samples, on ? it->params : YAML::Node());
+    if (it != out.end())
+      *it = std::move(m);
+    else
+      out.push_back(std::move(m));
+  }
+  return out;
+}
+
+const LearnedMotion* find_motion(const std::vector<LearnedMotion>& motions,
+                                 const ActionSpec& action) {
+  if (action.motion.empty()) return nullptr;
+  for (const auto& m : motions)
+    if (m.name == action.motion_key()) return &m;
+  return nullptr;
+}
+
+Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
+                       const LearnedMotion& motion, const MotionLearner& learner,
+                       const Backend& backend) {
+  const int hand = pipeline.motion_hand();
+  const auto [thumb, index] = pipeline.motion_fingers();
+  if (hand < 0) throw LogicError("plan_motion: the pipeline has no hand landmark");
+  std::vector<std::string> names{pipeline.entities[hand].name};
+  if (thumb >= 0) {
+    names.push_back(pipeline.entities[thumb].name);
+    names.push_back(pipeline.entities[index].name);
+  }
+  if (!action.motion_frame.empty()) names.push_back(action.motion_frame);
+  const PoseFrame now = backend.observe(names);
+  if (now.poses.size() != names.size())
+    throw ExecutionFault(ExecutionFault::Kind::Backend,
+                         "the backend reported " + std::to_string(now.poses.size()) +
+                             " poses for " + std::to_string(names.size()) + " entities");
+  const Pose& h = now.poses.front();
+  const Pose* frame = action.motion_frame.empty() ? nullptr : &now.poses.back();
+  if (!h.valid() || (frame && !frame->valid()))
+    throw ExecutionFault(ExecutionFault::Kind::Backend,
+                         "action " + action.name + " follows a learned motion, and the backend " +
+                             "reports no pose of " +
+                             (h.valid() ? action.motion_frame : names.front()));
+  const Eigen::Vector3d origin = frame ? frame->position : h.position;
+  Eigen::Vector4d start;
+  start.head<3>() = h.position - origin;
+  start[3] = thumb >= 0 && now.poses[1].valid() && now.poses[2].valid()
+                 ? (now.poses[1].position - now.poses[2].position).norm()
+                 : std::nan("");
+  Trajectory t;
+  t.action = action.name;
+  t.motion = motion.name;
+  t.frame = action.motion_frame;
+  t.hand = names.front();
+  t.points = learner.plan(motion.params, start, backend.motion_limits());
+  // Without a frame entity the motion is relative to where the hand started:
+  // in world coordinates from here.
+  if (!frame)
+    for (auto& w : t.points) w.position += origin;
+  return t;
+}
+
+Status start_action(Backend& backend, int b, const Pipeline& pipeline,
+                    const std::vector<LearnedMotion>& motions, const MotionLearners& learners) {
+  const ActionSpec& action = pipeline.actions.at(static_cast<std::size_t>(b));
+  const LearnedMotion* m = find_motion(motions, action);
+  if (!m) return backend.start(b);
+  const auto learner = learners.find(m->plugin);
+  if (learner == learners.end() || !learner->second)
+    throw LogicError("start_action: the motion learner '" + m->plugin + "' of " + m->name +
+                     " is not loaded (Session::attach_motions)");
+  if (!backend.can_follow()) {
+    static std::mutex mutex;
+    static std::set<std::string> said;
+    std::lock_guard lock(mutex);
+    if (said.insert(action.name).second)
+      spdlog::warn("the backend cannot follow a trajectory: {} runs its primitive, not its learned "
+                   "motion",
+                   action.name);
+    return backend.start(b);
+  }
+  return backend.start_following(b, plan_motion(pipeline, action, *m, *learner->second, backend));
+}
+
+}  // namespace ilbert
