@@ -5,7 +5,7 @@ file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp 
 add_executable(ilbert_unit_tests ${unit_sources})
 target_include_directories(ilbert_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/plugins)
 target_link_libraries(ilbert_unit_tests PRIVATE ilbert_kernel ilbert_web Catch2::Catch2 nlohmann_json::nlohmann_json spdlog::spdlog)
-foreach(core ilbert_conditions_core backchaining_core tabletop_common segmentation_core aruco_rgbd_core refinement_core net_backend_core)
+foreach(core ilbert_conditions_core backchaining_core tabletop_common segmentation_core aruco_rgbd_core refinement_core net_backend_core dmp_core)
   if(TARGET ${core})
     target_link_libraries(ilbert_unit_tests PRIVATE ${core})
   endif()

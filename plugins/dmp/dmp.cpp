@@ -60,8 +60,8 @@ void Dmp::add(const std::vector<MotionSample>& samples) {
   for (const auto& smp : samples) {
     if (smp.points.rows() < 2 || !(smp.fps > 0))
       throw InputError("dmp: a segment of " + smp.demo + " has " +
-                       std::to_string(smp.points.rows()) + " frames at " +
-                       std::to_string(smp.fps) + " fps; a motion needs at least 2 frames");
+                       std::to_string(smp.points.rows()) + " frames at " + std::to_string(smp.fps) +
+                       " fps; a motion needs at least 2 frames");
     if (!smp.points.col(3).allFinite()) all_aperture = false;
   }
   double tau_sum = tau * segments;
@@ -71,8 +71,9 @@ void Dmp::add(const std::vector<MotionSample>& samples) {
     const double dt = 1.0 / smp.fps;
     const double T = (n - 1) * dt;
     tau_sum += T;
-    for (int d = 0; d < kDims; ++d) {
-      if (d == 3 && !all_aperture) continue;
+    const int dims = all_aperture ? kDims : 3;
+    Eigen::MatrixXd target(n, dims);  // the forcing term each frame asks for
+    for (int d = 0; d < dims; ++d) {
       const Eigen::VectorXd y = smoothed(smp.points.col(d), params.smooth);
       const Eigen::VectorXd yd = derivative(y, dt);
       const Eigen::VectorXd ydd = derivative(yd, dt);
@@ -81,14 +82,18 @@ void Dmp::add(const std::vector<MotionSample>& samples) {
       goal_sum[d] += g;
       for (long k = 0; k < n; ++k) {
         const double s = std::exp(-params.alpha * (k * dt) / T);
-        // The forcing term this frame asks for (the transformation system
-        // solved for f with x = y, v = T dy/dt, tau dv/dt = T^2 d2y/dt2).
-        const double f = (T * T * ydd[k] + D * T * yd[k]) / K - (g - y[k]) + (g - y0) * s;
-        for (int i = 0; i < params.basis; ++i) {
-          const double psi = std::exp(-widths[i] * (s - centres[i]) * (s - centres[i]));
-          num(d, i) += s * psi * f;
-          den(d, i) += s * s * psi;
-        }
+        // The transformation system solved for f with x = y, v = T dy/dt,
+        // tau dv/dt = T^2 d2y/dt2.
+        target(k, d) = (T * T * ydd[k] + D * T * yd[k]) / K - (g - y[k]) + (g - y0) * s;
+      }
+    }
+    // The basis activations depend on the phase only: once per frame.
+    for (long k = 0; k < n; ++k) {
+      const double s = std::exp(-params.alpha * (k * dt) / T);
+      for (int i = 0; i < params.basis; ++i) {
+        const double psi = std::exp(-widths[i] * (s - centres[i]) * (s - centres[i]));
+        for (int d = 0; d < dims; ++d) num(d, i) += s * psi * target(k, d);
+        den.col(i).head(dims).array() += s * s * psi;
       }
     }
   }
@@ -106,7 +111,15 @@ void Dmp::add(const std::vector<MotionSample>& samples) {
   weights = num.array() / (den.array() + 1e-12);
 }
 
-Eigen::Vector4d Dmp::forcing(double s) const {
+Eigen::Vector4d Dmp::forcing(double s_in) const {
+  // Past the demonstrated duration (s below exp(-alpha)) the regression has
+  // no frame; the last basis alone would carry the segment's final forcing
+  // (a person's hand still moving where the segment was cut) on and on.
+  // There f fades out as (s / s_end)^8: a fifth of tau later it is gone, and
+  // the spring alone settles on g.
+  const double s_end = std::exp(-params.alpha);
+  const double s = std::max(s_in, s_end);
+  const double fade = s_in < s_end ? std::pow(s_in / s_end, 8) : 1.0;
   double sum = 0.0;
   Eigen::Vector4d f = Eigen::Vector4d::Zero();
   for (int i = 0; i < params.basis; ++i) {
@@ -114,7 +127,7 @@ Eigen::Vector4d Dmp::forcing(double s) const {
     sum += psi;
     f += psi * weights.col(i);
   }
-  return sum > 1e-300 ? Eigen::Vector4d(f * (s / sum)) : Eigen::Vector4d::Zero();
+  return sum > 1e-300 ? Eigen::Vector4d(f * (s * fade / sum)) : Eigen::Vector4d::Zero();
 }
 
 void Dmp::step(State& st, const Eigen::Vector4d& x0, const Eigen::Vector4d& g, double tau_run,
@@ -134,8 +147,10 @@ std::vector<Waypoint> Dmp::rollout(const Eigen::Vector4d& x0_in, const Eigen::Ve
   if (!aperture || !std::isfinite(x0[3])) {
     // Without a learned aperture the fingers stay; an unknown start aperture
     // starts where the demonstrations started.
-    if (!aperture) g[3] = x0[3] = 0.0;
-    else x0[3] = start[3];
+    if (!aperture)
+      g[3] = x0[3] = 0.0;
+    else
+      x0[3] = start[3];
   }
   const double run_tau = std::max(tau, 1e-3);
   const double dt = std::min(params.step_s, run_tau / 50.0);
@@ -147,7 +162,7 @@ std::vector<Waypoint> Dmp::rollout(const Eigen::Vector4d& x0_in, const Eigen::Ve
   };
   emit(0.0, x0);
   double t = 0.0, next = every;
-  const double cap = 3.0 * run_tau;
+  const double cap = 2.0 * run_tau;
   while (t < cap) {
     step(st, x0, g, run_tau, dt);
     t += dt;
@@ -178,8 +193,8 @@ double time_scale(const std::vector<Waypoint>& pts, const MotionLimits& limits) 
     const Eigen::Vector3d v = (pts[j].position - pts[j - 1].position) / dt;
     if (limits.max_speed > 0) k = std::max(k, v.norm() / limits.max_speed);
     if (limits.max_aperture_speed > 0 && std::isfinite(pts[j].aperture))
-      k = std::max(k, std::abs(pts[j].aperture - pts[j - 1].aperture) / dt /
-                          limits.max_aperture_speed);
+      k = std::max(
+          k, std::abs(pts[j].aperture - pts[j - 1].aperture) / dt / limits.max_aperture_speed);
     const double mid_t = 0.5 * (pts[j].t + pts[j - 1].t);
     if (limits.max_acceleration > 0 && j > 1) {
       const double a = (v - previous_v).norm() / (mid_t - previous_t);
@@ -209,8 +224,7 @@ YAML::Node Dmp::to_yaml() const {
   return n;
 }
 
-Dmp Dmp::from_yaml(const YAML::Node& node, const DmpParams& defaults,
-                   const SourceLocation& where) {
+Dmp Dmp::from_yaml(const YAML::Node& node, const DmpParams& defaults, const SourceLocation& where) {
   auto bad = [&](const std::string& why) {
     return InputError(where, "not a dmp motion (" + why + ")");
   };
@@ -234,8 +248,7 @@ Dmp Dmp::from_yaml(const YAML::Node& node, const DmpParams& defaults,
       d.start[k] = start[k];
       d.goal[k] = goal[k];
     }
-    if (!node["num"] || !node["den"] || node["num"].size() != kDims ||
-        node["den"].size() != kDims)
+    if (!node["num"] || !node["den"] || node["num"].size() != kDims || node["den"].size() != kDims)
       throw bad("num and den need 4 rows");
     for (int r = 0; r < kDims; ++r) {
       const auto nr = node["num"][r].as<std::vector<double>>();

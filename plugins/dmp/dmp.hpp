@@ -25,13 +25,15 @@ inline constexpr int kDims = 4;  // x, y, z, aperture
 inline constexpr int kFormat = 1;
 
 struct DmpParams {
-  int basis = 25;             // basis functions per dimension
-  double alpha = 5.0;         // canonical decay: s(tau) = exp(-alpha)
-  double damping = 25.0;      // D; K = D^2 / 4 (critically damped)
-  int smooth = 5;             // frames of the centred moving average before differentiating
-  double step_s = 0.002;      // integration step of a rollout, seconds
-  double waypoint_s = 0.02;   // spacing of the waypoints a rollout returns, seconds
-  double goal_tolerance = 1e-4;  // a rollout continues past tau until this close (metres)
+  int basis = 50;            // basis functions per dimension
+  double alpha = 5.0;        // canonical decay: s(tau) = exp(-alpha)
+  double damping = 25.0;     // D; K = D^2 / 4 (critically damped)
+  int smooth = 5;            // frames of the centred moving average before differentiating
+  double step_s = 0.002;     // integration step of a rollout, seconds
+  double waypoint_s = 0.02;  // spacing of the waypoints a rollout returns, seconds
+  // A rollout continues past tau until this close to g (metres, and metres of
+  // aperture), at most until 2 tau; the last waypoint is g itself.
+  double goal_tolerance = 1e-3;
   double stiffness() const { return damping * damping / 4.0; }
 };
 
@@ -40,13 +42,13 @@ struct DmpParams {
 struct Dmp {
   DmpParams params;
   int segments = 0;
-  double tau = 1.0;                                          // mean duration, seconds
-  Eigen::Vector4d start = Eigen::Vector4d::Zero();           // mean start
-  Eigen::Vector4d goal = Eigen::Vector4d::Zero();            // mean goal
-  bool aperture = false;                                     // dimension 3 learned
-  Eigen::VectorXd centres, widths;                           // c_i, h_i
-  Eigen::Matrix<double, kDims, Eigen::Dynamic> num, den;     // sum s psi f, sum s^2 psi
-  Eigen::Matrix<double, kDims, Eigen::Dynamic> weights;      // num / den
+  double tau = 1.0;                                       // mean duration, seconds
+  Eigen::Vector4d start = Eigen::Vector4d::Zero();        // mean start
+  Eigen::Vector4d goal = Eigen::Vector4d::Zero();         // mean goal
+  bool aperture = false;                                  // dimension 3 learned
+  Eigen::VectorXd centres, widths;                        // c_i, h_i
+  Eigen::Matrix<double, kDims, Eigen::Dynamic> num, den;  // sum s psi f, sum s^2 psi
+  Eigen::Matrix<double, kDims, Eigen::Dynamic> weights;   // num / den
 
   /// An empty DMP (no segment) with `params`' basis.
   explicit Dmp(const DmpParams& params = {});
@@ -67,7 +69,7 @@ struct Dmp {
   /// The motion from `x0` to `g` at the learned tau, then time-scaled to
   /// `limits` (the DMP is invariant under tau: scaling the times of the
   /// waypoints is scaling tau). Integrated past tau until within
-  /// goal_tolerance of g (at most 3 tau); the last waypoint is g.
+  /// goal_tolerance of g (at most 2 tau); the last waypoint is g.
   std::vector<Waypoint> rollout(const Eigen::Vector4d& x0, const Eigen::Vector4d& g,
                                 const MotionLimits& limits) const;
 

@@ -239,6 +239,7 @@ bool RunningPrimitive::follow(Scene& scene, double dt) {
   bool fingers_there = true;
   const bool carrying = scene.held() >= 0 && spec_->kind == PrimitiveKind::MoveTo;
   if (std::isfinite(gap) && !carrying) {
+    gap = std::clamp(gap, g.min_gap, g.stroke);  // a person's hand opens wider than the gripper
     double next = gap;
     const double max_step = g.finger_speed * dt;
     next = std::clamp(next, scene.gap() - max_step, scene.gap() + max_step);

@@ -37,8 +37,8 @@ struct Trajectory {
 /// The robot's limits a learned motion is time-scaled to. 0 = unknown (not
 /// scaled on that quantity).
 struct MotionLimits {
-  double max_speed = 0.0;         // hand, m/s
-  double max_acceleration = 0.0;  // hand, m/s^2
+  double max_speed = 0.0;           // hand, m/s
+  double max_acceleration = 0.0;    // hand, m/s^2
   double max_aperture_speed = 0.0;  // fingers opening or closing, m/s
 };
 

@@ -56,7 +56,8 @@ std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonst
     bool tracked = true;
     for (int d = 0; d < 3 && tracked; ++d) {
       Eigen::VectorXd col(n);
-      for (long k = 0; k < n; ++k) col[k] = track.pose(first + static_cast<int>(k), hand).position[d];
+      for (long k = 0; k < n; ++k)
+        col[k] = track.pose(first + static_cast<int>(k), hand).position[d];
       tracked = fill_gaps(col);
       pts.col(d) = col;
     }
@@ -105,12 +106,12 @@ std::vector<LearnedMotion> learn_motions(const Pipeline& pipeline,
     std::vector<MotionSample> samples;
     for (const auto& d : demos)
       for (auto& s : motion_samples(pipeline, d, key)) samples.push_back(std::move(s));
-    auto it = std::find_if(out.begin(), out.end(),
-                           [&](const LearnedMotion& m) { return m.name == key; });
+    auto it =
+        std::find_if(out.begin(), out.end(), [&](const LearnedMotion& m) { return m.name == key; });
     if (samples.empty()) {
       if (it == out.end())
-        spdlog::info("no demonstration shows {} with a tracked hand: it keeps its primitive's motion",
-                     key);
+        spdlog::info(
+            "no demonstration shows {} with a tracked hand: it keeps its primitive's motion", key);
       continue;
     }
     const auto learner = learners.find(action.motion);
@@ -196,12 +197,16 @@ Status start_action(Backend& backend, int b, const Pipeline& pipeline,
     static std::set<std::string> said;
     std::lock_guard lock(mutex);
     if (said.insert(action.name).second)
-      spdlog::warn("the backend cannot follow a trajectory: {} runs its primitive, not its learned "
-                   "motion",
-                   action.name);
+      spdlog::warn(
+          "the backend cannot follow a trajectory: {} runs its primitive, not its learned "
+          "motion",
+          action.name);
     return backend.start(b);
   }
-  return backend.start_following(b, plan_motion(pipeline, action, *m, *learner->second, backend));
+  const Trajectory t = plan_motion(pipeline, action, *m, *learner->second, backend);
+  spdlog::info("{} follows its learned motion: {} waypoints over {:.2f} s", action.name,
+               t.points.size(), t.duration());
+  return backend.start_following(b, t);
 }
 
 }  // namespace ilbert
