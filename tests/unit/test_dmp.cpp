@@ -108,7 +108,7 @@ TEST_CASE("a DMP learned from three noisy demonstrations stays within their enve
         durations[i], 30,
         [&](double u) {
           Eigen::Vector4d p = reach(u, s0, g0);
-          p.head<3>() += b * std::pow(std::sin(std::numbers::pi * u), 2);  // their own path
+          p.head<3>() += b * std::pow(std::sin(std::numbers::pi * u), 2);      // their own path
           p.head<3>() += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));  // tracking
           return p;
         },
@@ -127,7 +127,8 @@ TEST_CASE("a DMP learned from three noisy demonstrations stays within their enve
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
     for (const auto& s : demos) {
       const double k = u * (s.points.rows() - 1);
-      const long k0 = static_cast<long>(std::floor(k)), k1 = std::min<long>(k0 + 1, s.points.rows() - 1);
+      const long k0 = static_cast<long>(std::floor(k)),
+                 k1 = std::min<long>(k0 + 1, s.points.rows() - 1);
       const Eigen::Vector3d q =
           s.points.row(k0).head<3>().transpose() +
           (k - k0) * (s.points.row(k1).head<3>() - s.points.row(k0).head<3>()).transpose();
@@ -164,7 +165,8 @@ TEST_CASE("a DMP learned on from earlier demonstrations equals one learned from 
   CHECK(on.segments == 3);
   CHECK(on.tau == Approx(all.tau));
   CHECK((on.goal - all.goal).norm() < 1e-12);
-  CHECK((on.weights - all.weights).cwiseAbs().maxCoeff() < 1e-9 * (1 + all.weights.cwiseAbs().maxCoeff()));
+  CHECK((on.weights - all.weights).cwiseAbs().maxCoeff() <
+        1e-9 * (1 + all.weights.cwiseAbs().maxCoeff()));
 }
 
 TEST_CASE("a DMP rollout is time-scaled to the robot's limits", "[dmp]") {
@@ -188,8 +190,7 @@ TEST_CASE("a DMP rollout is time-scaled to the robot's limits", "[dmp]") {
   }
 }
 
-TEST_CASE("a DMP without an aperture leaves the fingers alone; bad params are refused",
-          "[dmp]") {
+TEST_CASE("a DMP without an aperture leaves the fingers alone; bad params are refused", "[dmp]") {
   MotionSample s = sample_of(1.0, 30, [](double u) { return reach(u, kStart, kGoal); });
   s.points.col(3).setConstant(std::nan(""));
   Dmp d;

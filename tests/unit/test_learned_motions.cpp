@@ -1,0 +1,215 @@
+// Actions that move as they were shown (issue 28): `motion: learned` in the
+// pipeline, motions.yaml in the model folder, the simulator following a
+// learned motion in process and behind `ilbert serve-backend`, the motion's
+// reference in bt.xml, and refinement's extra demonstrations updating the
+// motions (undo restores them).
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <regex>
+
+#include "ilbert/motions.hpp"
+#include "ilbert/refinement.hpp"
+#include "support/robot_process.hpp"
+#include "support/test_util.hpp"
+#include "support/trash_session.hpp"
+
+using namespace ilbert;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path trash_file() { return test::source_dir() / "pipelines/trash_disposal.yaml"; }
+
+/// The trash pipeline with learned motions on the reach and the carry, the
+/// grasp and the release kept as primitives.
+Pipeline mixed_pipeline(const PluginRegistry& registry) {
+  Pipeline p = load_pipeline(trash_file(), &registry);
+  for (const char* name : {"move_to_trash", "move_to_trashcan"})
+    set_motion(p, p.actions[static_cast<std::size_t>(p.action_index(name))], "learned");
+  return p;
+}
+
+LearnedModel learn(Session& s, const fs::path& dir, std::uint64_t seed) {
+  DemoRequest req;
+  req.out_dir = dir;
+  req.demos_per_participant = 3;
+  req.seed = seed;
+  req.profile = "humanlike";
+  return s.learn(s.prepare_all(s.make_demos(req)));
+}
+
+/// dis_z_trash_trashcan when release_trash first runs: where the carry ended.
+double release_height(Session& s, const LearnedModel& m, std::uint64_t seed,
+                      ExecutionReport* report = nullptr) {
+  const int release = m.model.action_index("release_trash");
+  const auto& f = m.model.features;
+  const int z = static_cast<int>(std::find(f.begin(), f.end(), "dis_z_trash_trashcan") - f.begin());
+  double at = std::nan("");
+  ExecuteOptions eo;
+  eo.seed = seed;
+  eo.on_tick = [&](const TickReport& r, const std::vector<double>& values) {
+    if (r.running_action == release && std::isnan(at)) at = values[static_cast<std::size_t>(z)];
+  };
+  const ExecutionReport r = s.execute(m, eo);
+  if (report) *report = r;
+  return at;
+}
+
+}  // namespace
+
+TEST_CASE("a pipeline mixing learned and fixed actions runs in the simulator and over serve-backend",
+          "[motion][net]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session mixed(mixed_pipeline(*registry), *registry, quiet);
+  Session fixed(load_pipeline(trash_file(), registry.get()), *registry, quiet);
+  test::TempDir dir("motions_mixed");
+  const LearnedModel m = learn(mixed, dir / "recordings", 1);
+  REQUIRE(m.motions.size() == 2);
+  CHECK(m.motions[0].name == "move_to_trash");
+  CHECK(m.motions[1].name == "move_to_trashcan");
+  for (const auto& mo : m.motions) {
+    CHECK(mo.plugin == "dmp");
+    CHECK(mo.segments == 3);
+  }
+
+  // In process: it succeeds, and the carry ends where the people released
+  // (the demonstrations' heights), not 35 cm above the can as the primitive.
+  ExecutionReport here;
+  const double learned_z = release_height(mixed, m, 1, &here);
+  INFO(here.failure);
+  CHECK(here.success);
+  // The same demonstrations learned with the primitives.
+  const LearnedModel as_primitives = learn(fixed, dir / "recordings_fixed", 1);
+  CHECK(as_primitives.motions.empty());
+  const double primitive_z = release_height(fixed, as_primitives, 1);
+  INFO("release height: learned " << learned_z << ", primitive " << primitive_z);
+  CHECK(std::abs(learned_z - primitive_z) > 0.02);
+  const ActionModel* carry = m.model.find_action("move_to_trashcan");
+  REQUIRE(carry);
+
+  // Over the robot protocol: the follow op moves the served simulator the
+  // same way, pose for pose.
+  test::RobotProcess robot(trash_file(), "ipc://" + (dir / "robot").string());
+  Session net(test::over_network(mixed.pipeline(), robot.endpoint()), *registry, quiet);
+  ExecuteOptions eo;
+  eo.seed = 1;
+  const ExecutionReport there = net.execute(m, eo);
+  INFO(there.failure);
+  CHECK(there.success);
+  CHECK(there.fault.empty());
+  CHECK(there.actions_started == here.actions_started);
+  CHECK(there.ticks == here.ticks);
+  CHECK(there.final_features == here.final_features);
+
+  // The model folder: motions.yaml beside conditions.yaml, the action nodes
+  // of bt.xml carrying the motion's reference, and back again.
+  save_model(m, dir / "model");
+  REQUIRE(fs::exists(dir / "model/motions.yaml"));
+  const std::string motions = test::read_text(dir / "model/motions.yaml");
+  CHECK(motions.find("ilbert_motions: 1") != std::string::npos);
+  const std::string xml = test::read_text(dir / "model/bt.xml");
+  CHECK(xml.find("<move_to_trash motion=\"move_to_trash\"") != std::string::npos);
+  CHECK(xml.find("<move_to_trashcan motion=\"move_to_trashcan\"") != std::string::npos);
+  CHECK(xml.find("<grasp_trash motion=") == std::string::npos);
+  CHECK(xml.find("<input_port name=\"motion\"") != std::string::npos);
+  const LearnedModel loaded = load_model(dir / "model", mixed.pipeline());
+  REQUIRE(loaded.motions.size() == 2);
+  const ExecutionReport again = mixed.execute(loaded, eo);
+  CHECK(again.final_features == here.final_features);
+  // A model folder without motions has none on disk either.
+  save_model(as_primitives, dir / "model");
+  CHECK_FALSE(fs::exists(dir / "model/motions.yaml"));
+}
+
+TEST_CASE("motion: in a pipeline is checked with the place of the mistake", "[motion]") {
+  auto registry = PluginRegistry::discover();
+  test::TempDir dir("motions_validate");
+  std::string text = test::read_text(trash_file());
+  // move_to_drop_off's target (the mat) is no pipeline entity: no
+  // demonstration tracks it. move_to_trash names a plugin that is none.
+  text = std::regex_replace(text, std::regex("(  - name: move_to_drop_off\\n)"),
+                            "$1    motion: learned\n");
+  text = std::regex_replace(text, std::regex("(  - name: move_to_trash\\n)"),
+                            "$1    motion: no_such_learner\n");
+  text = std::regex_replace(text, std::regex("(  - name: grasp_trash\\n)"), "$1    motion: learned\n");
+  const fs::path file = dir / "trash_disposal.yaml";
+  test::write_text(file, text);
+  fs::copy(test::source_dir() / "pipelines/worlds", dir / "worlds", fs::copy_options::recursive);
+  try {
+    load_pipeline(file, registry.get());
+    FAIL("the pipeline loaded");
+  } catch (const InputErrors& e) {
+    std::string all;
+    for (const auto& x : e.errors()) all += std::string(x.what()) + "\n";
+    INFO(all);
+    CHECK(e.errors().size() == 2);
+    CHECK(all.find("'move_to_drop_off': its learned motion is relative to its target 'drop_off', "
+                   "which is not among the pipeline's entities") != std::string::npos);
+    CHECK(all.find("unknown motion_learner plugin 'no_such_learner' (known: dmp)") !=
+          std::string::npos);
+    CHECK(std::regex_search(all, std::regex("trash_disposal.yaml:[0-9]+:[0-9]+: action")));
+  }
+  // The command line says so with exit code 2.
+  const auto r = test::run_cli("validate " + file.string());
+  CHECK(r.exit_code == 2);
+  CHECK(r.err.find("drop_off") != std::string::npos);
+}
+
+TEST_CASE("extra demonstrations update the motions of the actions they show; undo restores them",
+          "[motion][refinement]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Pipeline p = load_pipeline(trash_file(), registry.get());
+  CHECK(use_learned_motions(p) == 7);  // all but move_to_drop_off (its mat is no entity)
+  Session s(std::move(p), *registry, quiet);
+  test::TempDir dir("motions_refine");
+  DemoRequest req;
+  req.out_dir = dir / "recordings";
+  req.demos_per_participant = 3;
+  req.seed = 1;
+  save_model(s.learn(s.prepare_all(s.make_demos(req))), dir / "model");
+  const LearnedModel before = load_model(dir / "model", s.pipeline());
+  std::set<std::string> learned_before;
+  for (const auto& m : before.motions) learned_before.insert(m.name);
+  CHECK(learned_before.count("move_to_trash") == 1);
+  CHECK(learned_before.count("move_to_lid") == 0);  // never shown without the lid
+
+  ModelStore store = ModelStore::open(dir / "model", s.pipeline());
+  auto teacher = s.make_teacher("", "lid_on_can");
+  Refiner refiner(s, store, *teacher);
+  ExecuteOptions eo;
+  eo.scenario = "lid_on_can";
+  eo.seed = 1;
+  const RefinementReport r = refiner.execute(eo);
+  INFO(r.execution.failure);
+  CHECK(r.execution.success);
+  const RefinementRecord* grow = nullptr;
+  for (const auto& rec : r.records)
+    if (rec.resolution == "grow") grow = &rec;
+  REQUIRE(grow);
+  // The lid's actions got motions from the extra demonstrations; the ones
+  // they showed again learned on from them.
+  std::map<std::string, int> after;
+  for (const auto& m : store.model().motions) after[m.name] = m.segments;
+  CHECK(after.count("move_to_lid") == 1);
+  CHECK(after.count("grasp_lid") == 1);
+  CHECK_FALSE(grow->motions_after.empty());
+  for (const auto& m : grow->motions_before) CHECK(after.at(m.name) > m.segments);
+  // On disk, and replayed from history.jsonl by a fresh store.
+  CHECK(test::read_text(dir / "model/motions.yaml").find("move_to_lid") != std::string::npos);
+  {
+    ModelStore reopened = ModelStore::open(dir / "model", s.pipeline());
+    CHECK(reopened.model().motions.size() == store.model().motions.size());
+  }
+
+  // Undo the grow: the motions are the learned ones again.
+  while (store.undo_last()) {
+  }
+  std::map<std::string, int> undone;
+  for (const auto& m : store.model().motions) undone[m.name] = m.segments;
+  std::map<std::string, int> original;
+  for (const auto& m : before.motions) original[m.name] = m.segments;
+  CHECK(undone == original);
+  CHECK(test::read_text(dir / "model/motions.yaml").find("move_to_lid") == std::string::npos);
+}
