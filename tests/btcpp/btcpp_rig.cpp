@@ -56,7 +56,12 @@ std::optional<LearnedModel> learn_for_btcpp(Session& session, const fs::path& di
 std::string exported_xml(const LearnedModel& model) {
   std::vector<std::string> actions;
   for (const auto& a : model.model.actions) actions.push_back(a.name);
-  return to_btcpp_xml(model.tree, model.model.features, actions);
+  // As save_model: the nodes of an action with a learned motion name it.
+  std::map<std::string, std::string> motions;
+  for (const auto& a : actions)
+    for (const auto& m : model.motions)
+      if (a == m.name || a.rfind(m.name + "(", 0) == 0) motions[a] = m.name;
+  return to_btcpp_xml(model.tree, model.model.features, actions, {}, motions);
 }
 
 std::vector<std::vector<double>> recorded_features(Session& session, const LearnedModel& model,
@@ -131,6 +136,7 @@ class ScriptedAction : public BT::StatefulActionNode {
     {
       const std::lock_guard<std::mutex> lock(events_mutex);
       trace_->events.push_back(std::to_string(tick_->load()) + " start " + action_);
+      if (const auto m = getInput<std::string>("motion")) trace_->motions.insert(m.value());
     }
     done_ = 0;
     return BT::NodeStatus::RUNNING;
@@ -187,7 +193,13 @@ void register_all(BT::BehaviorTreeFactory& factory, const LearnedModel& model, T
     const std::string& name = model.model.actions[i].name;
     const auto open = name.find('(');
     if (open == std::string::npos) {
-      factory.registerNodeType<ScriptedAction>(name, name, i, &trace, &tick);
+      bool learned = false;
+      for (const auto& m : model.motions) learned = learned || m.name == name;
+      if (learned)  // its nodes carry the motion's reference as a port
+        factory.registerNodeType<ScriptedAction>(name, {BT::InputPort<std::string>("motion")}, name,
+                                                 i, &trace, &tick);
+      else
+        factory.registerNodeType<ScriptedAction>(name, name, i, &trace, &tick);
       continue;
     }
     // A skill's binding, skill(role=value,...): one node type per skill,

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,8 @@ struct Trace {
   std::vector<std::string> status;  // the root's, per tick
   std::vector<std::string> events;  // "TICK start|halt ACTION", in order
   bool rejected = false;            // the runtime threw at the last tick (an invalid tree)
+  /// BT.CPP's side: the `motion` port values its action nodes read at start.
+  std::set<std::string> motions;
 };
 
 /// How many ticks action `index` runs before it returns SUCCESS (both runtimes).

@@ -75,3 +75,28 @@ TEST_CASE("the RGB-D pipeline's learned tree ticks the same in BT.CPP and in ilb
   REQUIRE(fs::exists(test::rgbd_model() / "bt.xml"));
   CHECK(check_equivalence(session, load_model(test::rgbd_model(), session.pipeline())) > 0);
 }
+
+TEST_CASE("a tree whose actions follow learned motions loads in BT.CPP with their references",
+          "[btcpp][motion]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Pipeline p = load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", registry.get());
+  for (const char* name : {"move_to_trash", "move_to_trashcan"})
+    set_motion(p, p.actions[static_cast<std::size_t>(p.action_index(name))], "learned");
+  Session session(std::move(p), *registry, quiet);
+  test::TempDir dir("btcpp-motions");
+  const auto learned = test::learn_for_btcpp(session, dir.path());
+  REQUIRE(learned);
+  REQUIRE(learned->motions.size() == 2);
+  const std::string xml = test::exported_xml(*learned);
+  CHECK(xml.find("motion=\"move_to_trash\"") != std::string::npos);
+  const auto sequence = test::recorded_features(session, *learned, "", 1);
+  const auto ours = test::tick_ilbert(*learned, sequence);
+  const auto theirs = test::tick_btcpp(*learned, xml, sequence);
+  CHECK(ours.status == theirs.status);
+  CHECK(ours.events == theirs.events);
+  // BT.CPP's nodes read the motion each follows; the fixed actions have none.
+  CHECK(theirs.motions == std::set<std::string>{"move_to_trash", "move_to_trashcan"});
+  // And the importer takes the file back.
+  CHECK(test::with_tree(*learned, xml).tree.nodes.size() == learned->tree.nodes.size());
+}

@@ -7,6 +7,7 @@
 
 #include "ilbert/features.hpp"
 #include "ilbert/files.hpp"
+#include "ilbert/motions.hpp"
 #include "ilbert/session.hpp"
 #include "ilbert/teacher.hpp"
 #include "kit.hpp"
@@ -292,4 +293,58 @@ TEST_CASE("a teacher answers every kind of question", "[teacher]") {
   CHECK(std::find(q.options.begin(), q.options.end(), ans.action) != q.options.end());
 }
 
+}  // namespace ilbert::conformance
+
+namespace ilbert::conformance {
+namespace {
+
+TEST_CASE("a motion learner plans from where the hand is to its learned end, within the limits",
+          "[motion_learner]") {
+  auto demos = fixture_demos();
+  REQUIRE_FALSE(demos.empty());
+  Pipeline p = *config().loaded;
+  REQUIRE(use_learned_motions(p, config().name) > 0);
+  std::vector<MotionSample> samples;
+  std::string key;
+  for (const auto& a : p.actions) {
+    if (a.motion.empty()) continue;
+    for (const auto& d : demos)
+      for (auto& s : motion_samples(p, d, a.motion_key())) samples.push_back(std::move(s));
+    if (!samples.empty()) {
+      key = a.motion_key();
+      break;
+    }
+  }
+  REQUIRE_FALSE(samples.empty());
+  INFO("motion of " << key);
+  auto learner = make_plugin<MotionLearner>();
+  const std::vector<MotionSample> first(samples.begin(), samples.begin() + 1);
+  const YAML::Node params = learner->learn(first, YAML::Node());
+  // Learning on from those params takes the rest.
+  const std::vector<MotionSample> rest(samples.begin() + 1, samples.end());
+  const YAML::Node all = rest.empty() ? params : learner->learn(rest, params);
+  const Eigen::Vector4d start = samples.front().points.row(0).transpose();
+  const MotionLimits limits{0.25, 1.0, 0.2};
+  for (const YAML::Node* n : {&params, &all}) {
+    const auto w = learner->plan(*n, start, limits);
+    REQUIRE(w.size() >= 2);
+    CHECK(w.front().t == 0.0);
+    CHECK((w.front().position - start.head<3>()).norm() < 1e-9);
+    for (std::size_t k = 1; k < w.size(); ++k) {
+      INFO("waypoint " << k);
+      REQUIRE(w[k].position.allFinite());
+      const double dt = w[k].t - w[k - 1].t;
+      REQUIRE(dt > 0);
+      CHECK((w[k].position - w[k - 1].position).norm() / dt <= limits.max_speed * (1 + 1e-6));
+    }
+    // The same params plan the same motion (a robot replans on every start).
+    const auto again = learner->plan(*n, start, limits);
+    CHECK(again.size() == w.size());
+    CHECK((again.back().position - w.back().position).norm() == 0.0);
+  }
+  // Params it did not write are refused as an input error.
+  CHECK_THROWS_AS(learner->plan(YAML::Load("{not: motion}"), start, limits), InputError);
+}
+
+}  // namespace
 }  // namespace ilbert::conformance

@@ -57,8 +57,9 @@ double release_height(Session& s, const LearnedModel& m, std::uint64_t seed,
 
 }  // namespace
 
-TEST_CASE("a pipeline mixing learned and fixed actions runs in the simulator and over serve-backend",
-          "[motion][net]") {
+TEST_CASE(
+    "a pipeline mixing learned and fixed actions runs in the simulator and over serve-backend",
+    "[motion][net]") {
   auto registry = PluginRegistry::discover();
   NoProgress quiet;
   Session mixed(mixed_pipeline(*registry), *registry, quiet);
@@ -132,7 +133,8 @@ TEST_CASE("motion: in a pipeline is checked with the place of the mistake", "[mo
                             "$1    motion: learned\n");
   text = std::regex_replace(text, std::regex("(  - name: move_to_trash\\n)"),
                             "$1    motion: no_such_learner\n");
-  text = std::regex_replace(text, std::regex("(  - name: grasp_trash\\n)"), "$1    motion: learned\n");
+  text =
+      std::regex_replace(text, std::regex("(  - name: grasp_trash\\n)"), "$1    motion: learned\n");
   const fs::path file = dir / "trash_disposal.yaml";
   test::write_text(file, text);
   fs::copy(test::source_dir() / "pipelines/worlds", dir / "worlds", fs::copy_options::recursive);
