@@ -95,8 +95,17 @@ TEST_CASE("a tree whose actions follow learned motions loads in BT.CPP with thei
   const auto theirs = test::tick_btcpp(*learned, xml, sequence);
   CHECK(ours.status == theirs.status);
   CHECK(ours.events == theirs.events);
-  // BT.CPP's nodes read the motion each follows; the fixed actions have none.
-  CHECK(theirs.motions == std::set<std::string>{"move_to_trash", "move_to_trashcan"});
+  // Every node of a learned action that started read its motion's name; the
+  // fixed actions have none.
+  std::set<std::string> started;
+  for (const auto& e : theirs.events)
+    for (const char* a : {"move_to_trash", "move_to_trashcan"})
+      if (e.size() > std::string(a).size() &&
+          e.compare(e.size() - std::string(a).size(), std::string::npos, a) == 0 &&
+          e.find(" start ") != std::string::npos)
+        started.insert(a);
+  CHECK(started.count("move_to_trash") == 1);
+  CHECK(theirs.motions == started);
   // And the importer takes the file back.
   CHECK(test::with_tree(*learned, xml).tree.nodes.size() == learned->tree.nodes.size());
 }
