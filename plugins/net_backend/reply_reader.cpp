@@ -362,9 +362,10 @@ void array(Cursor& c, const std::string& name, F&& item) {
 }
 
 /// Reads an object's members with `member(key)`, which reads the value or
-/// returns false to have it skipped.
+/// returns false to have it skipped; `depth` is the object's own nesting
+/// level (the reply's is 1).
 template <class F>
-void object(Cursor& c, const std::string& name, F&& member) {
+void object(Cursor& c, const std::string& name, F&& member, int depth = 1) {
   need(c, '{', name, "an object");
   c.expect('{');
   if (c.take('}')) return;
@@ -372,8 +373,7 @@ void object(Cursor& c, const std::string& name, F&& member) {
     if (c.peek() != '"') c.syntax("member name expected");
     const std::string key = c.string();
     c.expect(':');
-    // Only the reply's own members are ever skipped: one level in.
-    if (!member(key)) c.skip(1);
+    if (!member(key)) c.skip(depth);
     if (c.take(',')) continue;
     c.expect('}');
     return;
@@ -429,8 +429,8 @@ Status status(Cursor& c) {
 /// breach kept until the definition is known: a member the applying
 /// definition does not name is unconstrained.
 struct Members {
-  bool version = false, id = false, time = false, backend = false, status = false, poses = false,
-       stamps = false, facts = false, error = false, where = false;
+  bool version = false, id = false, time = false, backend = false, ops = false, limits = false,
+       status = false, poses = false, stamps = false, facts = false, error = false, where = false;
   std::optional<std::string> op_breach;     // counts unless this is an error reply
   std::optional<std::string> where_breach;  // counts if it is one
 };
@@ -502,6 +502,39 @@ Reply read_reply(std::string_view text, ReplyKind kind) {
       } else if (kind == ReplyKind::Hello && key == "backend") {
         once(m.backend, key);
         deferred(m.op_breach, [&] { r.backend = string(c, key); });
+      } else if (kind == ReplyKind::Hello && key == "ops") {
+        once(m.ops, key);
+        deferred(m.op_breach, [&] {
+          array(c, key, [&](std::size_t i) {
+            r.ops.push_back(string(c, "ops[" + std::to_string(i) + "]"));
+          });
+        });
+      } else if (kind == ReplyKind::Hello && key == "limits") {
+        once(m.limits, key);
+        deferred(m.op_breach, [&] {
+          bool speed = false, acceleration = false, aperture = false;
+          const auto limit = [&](bool& seen, double& value, const std::string& name) {
+            const std::string full = "limits." + name;
+            if (seen) breach("the member '" + full + "' appears twice");
+            seen = true;
+            value = number(c, full);
+            if (value < 0) breach(full + " must be at least 0");
+          };
+          object(
+              c, key,
+              [&](const std::string& k) {
+                if (k == "max_speed")
+                  limit(speed, r.max_speed, k);
+                else if (k == "max_acceleration")
+                  limit(acceleration, r.max_acceleration, k);
+                else if (k == "max_aperture_speed")
+                  limit(aperture, r.max_aperture_speed, k);
+                else
+                  return false;  // a later limit: allowed, skipped
+                return true;
+              },
+              2);
+        });
       } else if (kind == ReplyKind::Status && key == "status") {
         once(m.status, key);
         deferred(m.op_breach, [&] { r.status = status(c); });
