@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <tuple>
 
@@ -80,6 +81,7 @@ struct Backchainer::Failure {
   NodeId condition = -1;
   NodeId guard = -1;
   std::vector<NodeId> writer;  // per feature: Action node that last set it
+  SymbolicState box;           // the state where it failed
 };
 
 // One tick with instantaneous actions over a symbolic state.
@@ -91,6 +93,12 @@ struct Backchainer::Sim {
   std::vector<NodeId> writer;
   std::vector<char>* entered = nullptr;       // Fallbacks whose second child was ticked
   const std::vector<NodeId>* gaps = nullptr;  // conditions taken as met
+  // The state box is what the planner knows of the world, not the world: a
+  // condition it only partly covers may hold at run time (the robot's open
+  // gripper inside a reach's range that a person's start values straddle).
+  // Pessimistic (false), such a condition fails and its achiever runs;
+  // optimistic, it holds and the box narrows to it.
+  bool optimistic = false;
   Failure failure;
 
   Sim(const BehaviorTree& tree, const TaskModel& model, const std::vector<NodeId>& parents,
@@ -106,13 +114,18 @@ struct Backchainer::Sim {
     switch (n.kind) {
       case NodeKind::RangeCondition: {
         const bool gap = gaps && std::find(gaps->begin(), gaps->end(), id) != gaps->end();
-        const bool ok =
-            gap || inside(box[static_cast<std::size_t>(n.condition.feature)], n.condition.range);
+        Range& b = box[static_cast<std::size_t>(n.condition.feature)];
+        bool ok = gap || inside(b, n.condition.range);
+        if (!ok && optimistic && b.overlaps(n.condition.range)) {
+          b = Range{std::max(b.lo, n.condition.range.lo), std::min(b.hi, n.condition.range.hi)};
+          ok = true;
+        }
         const NodeId p = parent[static_cast<std::size_t>(id)];
         if (!ok && failure.condition < 0 && p >= 0 && is_guard(t, p)) {
           failure.condition = id;
           failure.guard = p;
           failure.writer = writer;
+          failure.box = box;
         }
         return ok ? Status::Success : Status::Failure;
       }
@@ -201,14 +214,24 @@ NodeId Backchainer::make_subtree(BehaviorTree& t, const TaskModel& m, int action
     // feature on its way (the trash lifted off the table), and a's done
     // side must not turn false under it, or the tick falls back into a's
     // pre-condition that no longer holds (a finished chain re-entered).
+    // For the goal, whose check no action runs after, a kept range mostly
+    // inside the goal's counts too (at least half of it): the drop of the
+    // ball is done with the ball at its spot, not whenever the hand passes
+    // at a drop's distance from the ball on its way to the ball.
     const bool selected = a.pre.size() < m.features.size();
+    const bool for_goal = t.node(t.node(guard).children.back()).kind != NodeKind::Action;
+    const auto mostly_inside = [](const Range& kept, const Range& g) {
+      const double common = std::min(kept.hi, g.hi) - std::max(kept.lo, g.lo);
+      return common > 0 && common >= 0.5 * (kept.hi - kept.lo);
+    };
     for (const auto& c : a.pre) {
       if (!selected) break;
       if (find_condition(a.post, c.feature)) continue;
       for (NodeId k : t.node(guard).children) {
         const BtNode& g = t.node(k);
         if (g.kind == NodeKind::RangeCondition && g.condition.feature == c.feature &&
-            inside(c.range, g.condition.range)) {
+            (inside(c.range, g.condition.range) ||
+             (for_goal && mostly_inside(c.range, g.condition.range)))) {
           left.push_back(Condition{c.feature, g.condition.range});
           break;
         }
@@ -399,11 +422,19 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
                                     ? &m.actions.at(static_cast<std::size_t>(last.action))
                                     : nullptr;
     const ActionModel& cand = m.actions[static_cast<std::size_t>(a)];
-    const bool after_served =
-        served && std::any_of(served->post.begin(), served->post.end(), [&](const Condition& c) {
-          const Condition* need = find_condition(cand.pre, c.feature);
-          return need && need->range.overlaps(c.range);
-        });
+    // What it brings about, the failed feature aside (the hand at C after
+    // the move to C), unless the demonstrations show the candidate before
+    // it: the ball is on a surface after the drop, and the pick that needs
+    // it is shown before the drop.
+    const bool after_served = served &&
+                              std::any_of(served->post.begin(), served->post.end(),
+                                          [&](const Condition& c) {
+                                            if (c.feature == feature) return false;
+                                            const Condition* need =
+                                                find_condition(cand.pre, c.feature);
+                                            return need && need->range.overlaps(c.range);
+                                          }) &&
+                              !shown_before(m, cand.name, served->name);
     if (served && !after_served) {
       for (int g = 0; g < static_cast<int>(m.features.size()); ++g) {
         if (g == feature) continue;
@@ -434,7 +465,7 @@ bool Backchainer::step(BehaviorTree& t, const TaskModel& m, const Failure& f) {
         "no action achieves " + what +
         (changers.empty() ? std::string(": no action changes '") + cn.feature + "'"
                           : "; post-conditions on it: " + changers);
-    if (!params_.gaps || growing_) throw PlanningError(why);
+    if (!params_.gaps || growing_ || no_gaps_) throw PlanningError(why);
     // A step the demonstrations do not show: the run asks for it.
     gaps_.push_back(f.condition);
     stats_.gaps.push_back(why);
@@ -492,16 +523,68 @@ void Backchainer::solve(BehaviorTree& t, NodeId top, const TaskModel& m,
                       std::to_string(params_.max_iterations) + " expansions and moves");
 }
 
+// The optimistic self-simulation (Sim::optimistic) takes every condition the
+// state box only partly covers as holding. The pessimistic plan of solve()
+// runs the achiever of each such condition, and may meet a goal condition
+// only as a side effect of one (the block placed inside the achiever of the
+// open hand the can's reach needs): when the condition holds at run time
+// (the robot's gripper opens wider than a person's hand), that achiever is
+// skipped and nothing in the tree handles the goal condition. Each
+// condition the optimistic simulation finds failing gets its achiever where
+// it failed, and the pessimistic plan is solved again. A change that cannot
+// be planned is undone: the tree is never worse than the pessimistic plan.
+void Backchainer::make_robust(BehaviorTree& t, const TaskModel& m,
+                              const std::vector<ConditionSet>& starts) {
+  // Conditions whose achiever could not be planned: taken as met by the
+  // optimistic simulation, so that the ones after them are found.
+  std::vector<NodeId> unmet = gaps_;
+  for (int iter = 0; iter < params_.max_iterations; ++iter) {
+    std::optional<Failure> failure;
+    for (const auto& start : starts) {
+      const auto parents = t.parents();
+      Sim sim(t, m, parents, start);
+      sim.gaps = &unmet;
+      sim.optimistic = true;
+      ++stats_.simulations;
+      if (sim.eval(t.root) == Status::Success || sim.failure.condition < 0) continue;
+      failure = sim.failure;
+      break;
+    }
+    if (!failure) return;
+    const BehaviorTree before = t;
+    const auto moves = moves_;
+    const auto gaps = gaps_;
+    const PlanStats stats = stats_;
+    try {
+      no_gaps_ = true;  // a step no action shows is asked for only where it surely fails
+      const bool changed = step(t, m, *failure);
+      no_gaps_ = false;
+      if (!changed) throw PlanningError("no change");
+      solve(t, t.root, m, starts);
+    } catch (const PlanningError&) {
+      no_gaps_ = false;
+      t = before;
+      moves_ = moves;
+      gaps_ = gaps;
+      stats_ = stats;
+      unmet.push_back(failure->condition);
+    }
+  }
+}
+
 void Backchainer::prune(BehaviorTree& t, NodeId top, const TaskModel& m,
                         const std::vector<ConditionSet>& starts) {
   std::vector<char> entered(t.nodes.size(), 0);
   const auto parents = t.parents();
-  for (const auto& start : starts) {
-    Sim sim(t, m, parents, start);
-    sim.entered = &entered;
-    sim.gaps = &gaps_;
-    sim.eval(t.root);
-  }
+  // An achiever either simulation runs stays (make_robust).
+  for (const auto& start : starts)
+    for (const bool optimistic : {false, true}) {
+      Sim sim(t, m, parents, start);
+      sim.entered = &entered;
+      sim.gaps = &gaps_;
+      sim.optimistic = optimistic;
+      sim.eval(t.root);
+    }
   // Achievers (action subtrees in an achievers sequence) that never ran.
   std::vector<NodeId> order;
   std::vector<NodeId> stack{top};
@@ -558,6 +641,7 @@ BehaviorTree Backchainer::build(const TaskModel& model) {
   root_children.push_back(goal_check);
   t.root = t.add_control(NodeKind::Sequence, root_children, "root");
   solve(t, t.root, model, model.starts);
+  make_robust(t, model, model.starts);
   if (params_.prune) prune(t, t.root, model, model.starts);
   for (const auto& start : model.starts) {
     const auto parents = t.parents();

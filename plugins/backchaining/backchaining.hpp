@@ -84,12 +84,15 @@ class Backchainer {
                       const Condition& target, NodeId guard) const;
   void prune(BehaviorTree& tree, NodeId top, const TaskModel& model,
              const std::vector<ConditionSet>& starts);
+  void make_robust(BehaviorTree& tree, const TaskModel& model,
+                   const std::vector<ConditionSet>& starts);
 
   PlannerParams params_;
   PlanStats stats_;
   std::vector<std::pair<NodeId, NodeId>> moves_;  // (moved, moved before) pairs tried
   std::vector<NodeId> gaps_;  // conditions the self-simulation takes as met (build only)
   bool growing_ = false;
+  bool no_gaps_ = false;       // make_robust: no gap where a condition only may fail
   std::vector<int> excluded_;  // grow: actions enclosing the grown guard, never expanded again
 };
 

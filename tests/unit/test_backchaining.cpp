@@ -510,3 +510,90 @@ TEST_CASE("an achiever that needs what its action brings about is not ranked as 
   ModelWorld world(m, middle_of(m.starts[0], 3));
   CHECK(run(t, world) == Status::Success);
 }
+
+TEST_CASE("a goal condition met only inside an achiever that may be skipped gets its own branch",
+          "[backchaining][robust]") {
+  // The can's place needs an open hand; the demonstrations' start values of
+  // the fingers straddle its range, so the pessimistic plan opens the hand
+  // first, by the drop that needs the block placed: the block is handled
+  // only inside the can's achievers. A robot that starts with its gripper
+  // open skips them, and nothing would place the block.
+  TaskModel m;
+  m.features = {"fingers", "block_xy", "can_xy"};
+  const Range table{0.3, 0.4}, placed{0.0, 0.05};
+  m.actions = {ActionModel{"place_block", {{1, table}}, {{1, placed}, {0, Range{0.03, 0.05}}}},
+               ActionModel{"open_hand", {{1, placed}}, {{0, Range{0.12, 0.14}}}},
+               ActionModel{"place_can", {{0, Range{0.116, 0.146}}}, {{2, placed}}}};
+  m.starts = {{{0, Range{0.11, 0.14}}, {1, table}, {2, table}}};
+  m.goal = {{2, placed}, {1, placed}};
+  m.sequences = {{"place_block", "open_hand", "place_can"}};
+  const BehaviorTree t = Backchainer().build(m);
+  const auto root = achievers_before(t, "");
+  CHECK(std::find(root.begin(), root.end(), "place_block") != root.end());
+  CHECK(count_actions(t, "place_block") == 1);  // the nested one is never entered: pruned
+  for (const double fingers : {0.11, 0.14}) {   // closed a little, and open
+    ModelWorld world(m, {fingers, 0.35, 0.35});
+    CHECK(run(t, world) == Status::Success);
+    CHECK(world.features[1] <= 0.05);
+  }
+}
+
+TEST_CASE("an achiever the demonstrations show before its action is ranked by what it is about",
+          "[backchaining][order_free]") {
+  // The drop of b needs the hand closed (the gripper starts wider open than
+  // the drop leaves a hand); both grasps close it and both are shown before
+  // the drop. The grasp of b needs b on a surface, which the drop also
+  // brings about, but the demonstrations show that grasp before the drop:
+  // it is about b, as the drop is, and comes first.
+  TaskModel m;
+  m.features = {"fingers", "b_z", "b_xy"};
+  const Range open{0.9, 1.0}, closed{0.0, 0.1}, surface{0.0, 0.02}, above{0.1, 0.2},
+      spot{0.0, 0.01}, released{0.8, 0.85};
+  m.actions = {
+      ActionModel{"grasp_a", {{0, open}}, {{0, closed}}},
+      ActionModel{"drop_a", {{0, closed}}, {{0, open}}},
+      ActionModel{"grasp_b", {{0, open}, {1, surface}}, {{0, closed}}},
+      ActionModel{"lift_b", {{0, closed}}, {{1, above}}},
+      ActionModel{"drop_b", {{0, closed}, {1, above}}, {{0, released}, {1, surface}, {2, spot}}}};
+  m.starts = {{{0, open}, {1, surface}, {2, Range{0.4, 0.5}}}};
+  m.goal = {{2, spot}};
+  m.sequences = {{"grasp_a", "drop_a", "grasp_b", "lift_b", "drop_b"}};
+  const BehaviorTree t = Backchainer().build(m);
+  CHECK(achievers_before(t, "drop_b") == std::vector<std::string>{"grasp_b"});
+  CHECK(count_actions(t, "grasp_a") == 0);
+}
+
+TEST_CASE("the goal's last achiever is done only where the goal needs what it keeps",
+          "[backchaining][order_free]") {
+  // The drop keeps the ball where it was put (its pre-condition, wider than
+  // the goal's). Its done side checks the ball at the goal's spot too: the
+  // open hand at a drop's distance from the ball alone is also met by a
+  // hand on its way to the ball, and the ball would never be placed.
+  TaskModel m;
+  m.features = {"fingers", "hand", "xy"};
+  const Range open{0.12, 0.14}, closed{0.03, 0.05}, near{0.0, 0.1}, away{0.15, 0.3};
+  m.actions = {ActionModel{"reach", {{0, open}}, {{1, near}}},
+               ActionModel{"grasp", {{0, open}, {1, near}}, {{0, closed}}},
+               ActionModel{"place", {{0, closed}, {1, near}}, {{2, Range{0.0, 0.01}}}},
+               ActionModel{"drop", {{0, closed}, {2, Range{0.0, 0.08}}}, {{0, open}, {1, away}}}};
+  m.starts = {{{0, open}, {1, Range{0.4, 0.5}}, {2, Range{0.5, 0.6}}}};
+  m.goal = {{2, Range{0.0, 0.07}}, {0, open}, {1, away}};
+  m.sequences = {{"reach", "grasp", "place", "drop"}};
+  const BehaviorTree t = Backchainer().build(m);
+  bool found = false;
+  for (NodeId id : t.preorder()) {
+    const BtNode& n = t.node(id);
+    if (n.kind != NodeKind::ReactiveFallback || n.name != "drop") continue;
+    found = true;
+    const BtNode& left = t.node(n.children.front());
+    std::vector<int> post;
+    for (NodeId k : left.kind == NodeKind::RangeCondition ? std::vector<NodeId>{n.children.front()}
+                                                          : left.children)
+      post.push_back(t.node(k).condition.feature);
+    std::sort(post.begin(), post.end());
+    CHECK(post == std::vector<int>{0, 1, 2});
+  }
+  CHECK(found);
+  ModelWorld world(m, {0.13, 0.45, 0.55});
+  CHECK(run(t, world) == Status::Success);
+}
