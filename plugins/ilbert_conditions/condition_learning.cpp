@@ -78,7 +78,41 @@ double ConditionLearning::tau_for(const std::string& feature) const {
   return params_.tau;
 }
 
-TaskModel ConditionLearning::learn(const std::vector<Demonstration>& demos) {
+// A person who misses a grasp reaches again and grasps again: the missed
+// grasp ends with the hand open, which is not what a grasp brings about, and
+// pooled with the others it gives the grasp no post-condition on the
+// fingers, or one the place then starts from with an open hand. An
+// occurrence that its demonstration shows again later, with only actions
+// shown before it in between (reach, grasp, reach, grasp), is such a failed
+// attempt; it is left out of the conditions and the sequences. Two
+// occurrences in a row are one action cut in two, not an attempt.
+static std::vector<Demonstration> without_failed_attempts(const std::vector<Demonstration>& demos) {
+  std::vector<Demonstration> out = demos;
+  for (auto& d : out) {
+    const Segmentation& s = d.segments;
+    Segmentation kept;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      bool attempt = false;
+      for (std::size_t j = i + 2; j < s.size() && s[i + 1].action != s[i].action; ++j) {
+        if (s[j].action != s[i].action) continue;
+        attempt = std::all_of(s.begin() + static_cast<long>(i) + 1,
+                              s.begin() + static_cast<long>(j), [&](const Segment& between) {
+                                return std::any_of(s.begin(), s.begin() + static_cast<long>(i),
+                                                   [&](const Segment& earlier) {
+                                                     return earlier.action == between.action;
+                                                   });
+                              });
+        break;
+      }
+      if (!attempt) kept.push_back(s[i]);
+    }
+    d.segments = std::move(kept);
+  }
+  return out;
+}
+
+TaskModel ConditionLearning::learn(const std::vector<Demonstration>& shown) {
+  const std::vector<Demonstration> demos = without_failed_attempts(shown);
   contacts_.clear();
   TaskModel first = learn_pass(demos);
   if (params_.pre_features != PreFeatures::HandAndConsistent || params_.pre_spread > 0)

@@ -167,3 +167,57 @@ TEST_CASE("a grasp closing onto each object's own width is learned though starts
     CHECK(a->post[0].feature == 0);
   }
 }
+
+TEST_CASE("a missed grasp that the person tries again is left out of the grasp's conditions",
+          "[conditions]") {
+  using namespace conditions;
+  // Three demonstrations of reach, grasp, place; in the first the person's
+  // hand closes on nothing and opens again, reaches again and grasps. The
+  // missed grasp ends with the hand open: with it, the grasp's end values
+  // would span open and closed.
+  struct Piece {
+    const char* action;
+    double fingers[2], hand[2], at[2];
+  };
+  const Piece reach{"reach", {0.13, 0.13}, {0.4, 0.1}, {0.5, 0.5}};
+  const Piece grasp{"grasp", {0.13, 0.04}, {0.1, 0.1}, {0.5, 0.5}};
+  const Piece missed{"grasp", {0.13, 0.125}, {0.1, 0.1}, {0.5, 0.5}};
+  const Piece again{"reach", {0.13, 0.13}, {0.12, 0.1}, {0.5, 0.5}};
+  const Piece place{"place", {0.04, 0.04}, {0.1, 0.1}, {0.5, 0.0}};
+  auto demo = [](int k, const std::vector<Piece>& pieces) {
+    Demonstration d;
+    d.id = "d" + std::to_string(k + 1);
+    d.features.names = {"fingers", "hand", "at"};
+    d.features.values.resize(30 * static_cast<long>(pieces.size()), 3);
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      const Piece& p = pieces[i];
+      for (int r = 0; r < 30; ++r) {
+        const double s = r / 29.0, w = s * s * (3 - 2 * s);
+        const long row = 30 * static_cast<long>(i) + r;
+        const double noise = 0.0003 * std::sin(row + k);
+        d.features.values(row, 0) = p.fingers[0] + (p.fingers[1] - p.fingers[0]) * w + noise;
+        d.features.values(row, 1) = p.hand[0] + (p.hand[1] - p.hand[0]) * w + noise;
+        d.features.values(row, 2) = p.at[0] + (p.at[1] - p.at[0]) * w + noise;
+      }
+      d.segments.push_back({p.action, 30 * static_cast<int>(i), 30 * static_cast<int>(i) + 29});
+    }
+    return d;
+  };
+  LearnerParams p;
+  p.goal = GoalMode::LastAction;
+  p.goal_at_start = GoalAtStart::Warn;
+  ConditionLearning l(p);
+  const TaskModel m = l.learn({demo(0, {reach, missed, again, grasp, place}),
+                               demo(1, {reach, grasp, place}), demo(2, {reach, grasp, place})});
+  CHECK(m.sequences[0] == std::vector<std::string>{"reach", "grasp", "place"});
+  const ActionModel* g = m.find_action("grasp");
+  REQUIRE(g);
+  const Condition* closed = find_condition(g->post, 0);
+  REQUIRE(closed);
+  CHECK(closed->range.hi < 0.08);
+  const ActionModel* put = m.find_action("place");
+  REQUIRE(put);
+  const Condition* holding = find_condition(put->pre, 0);
+  REQUIRE(holding);
+  CHECK(holding->range.hi < 0.08);
+}
