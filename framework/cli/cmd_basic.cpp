@@ -61,8 +61,11 @@ void register_plugins(CLI::App& app, Options& opts, std::function<int()>& run) {
   auto schemas = std::make_shared<std::string>();
   cmd->add_option("--dump-schemas", *schemas,
                   "Write each plugin's params schema to DIR/NAME.schema.json");
-  cmd->callback([&opts, &run, schemas] {
-    run = [&opts, schemas] {
+  auto doc = std::make_shared<std::string>();
+  cmd->add_option("--dump-params-doc", *doc,
+                  "Write the params tables of every plugin to FILE (docs/plugin-params.md)");
+  cmd->callback([&opts, &run, schemas, doc] {
+    run = [&opts, schemas, doc] {
       auto registry = load_registry(opts, false);
       nlohmann::json list = nlohmann::json::array();
       std::ostringstream human;
@@ -84,6 +87,7 @@ void register_plugins(CLI::App& app, Options& opts, std::function<int()>& run) {
           write_file_atomic(fs::path(*schemas) / (p.name + ".schema.json"),
                             nlohmann::json::parse(p.params_schema).dump(2) + "\n");
       }
+      if (!doc->empty()) write_file_atomic(*doc, params_reference(registry->plugins()));
       emit(opts, {{"ok", errors.empty()}, {"plugins", list}, {"errors", errors}}, human.str());
       return errors.empty() ? kOk : kBadInput;
     };

@@ -8,14 +8,8 @@
 
 namespace ilbert::rgbd {
 
-const char* const kMarkerParamsSchema = R"json(
-    "dictionary": {
-      "description": "OpenCV predefined ArUco dictionary of every marker (cv::aruco::PREDEFINED_DICTIONARY_NAME without the prefix), e.g. DICT_4X4_50.",
-      "type": "string", "default": "DICT_4X4_50"
-    },
-    "markers": {
-      "description": "Marker on each tracked entity: entity name -> {id, size, offset}. Hand landmarks (glove or fingertip markers) are entities like any other.",
-      "type": "object", "default": {},
+const char* const kMarkersSchema = R"json({
+      "type": "object",
       "additionalProperties": {
         "type": "object", "additionalProperties": false, "required": ["id"],
         "properties": {
@@ -87,11 +81,17 @@ const MarkerSpec* MarkerSet::by_entity(const std::string& entity) const {
 
 MarkerSet read_marker_set(const YAML::Node& params, const SourceLocation& where,
                           const World* world) {
+  return read_marker_set(params["dictionary"].as<std::string>(kDefaultDictionary),
+                         params["markers"], where, world);
+}
+
+MarkerSet read_marker_set(const std::string& dictionary, const YAML::Node& markers,
+                          const SourceLocation& where, const World* world) {
   MarkerSet set;
-  set.dictionary_name = params["dictionary"].as<std::string>("DICT_4X4_50");
+  set.dictionary_name = dictionary;
   set.dictionary = dictionary_named(set.dictionary_name, where);
   std::set<int> ids;
-  for (const auto& item : params["markers"]) {
+  for (const auto& item : markers) {
     MarkerSpec m;
     m.entity = item.first.as<std::string>();
     const YAML::Node& spec = item.second;
@@ -114,17 +114,6 @@ MarkerSet read_marker_set(const YAML::Node& params, const SourceLocation& where,
     set.markers.push_back(m);
   }
   return set;
-}
-
-YAML::Node with_all_defaults(const std::string& schema_text, const YAML::Node& params) {
-  const JsonSchema schema = JsonSchema::parse(schema_text, "params");
-  YAML::Node out = schema.with_defaults(params);
-  for (int pass = 0; pass < 8; ++pass) {
-    YAML::Node next = schema.with_defaults(out);
-    if (YAML::Dump(next) == YAML::Dump(out)) break;
-    out = next;
-  }
-  return out;
 }
 
 PinholeCamera::PinholeCamera(const CameraIntrinsics& intrinsics) : in_(intrinsics) {

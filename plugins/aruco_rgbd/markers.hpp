@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "ilbert/error.hpp"
+#include "ilbert/params.hpp"
 #include "ilbert/recording.hpp"
 #include "ilbert/world.hpp"
 
@@ -48,16 +49,25 @@ cv::Ptr<cv::aruco::Dictionary> dictionary_named(const std::string& name,
 /// Throws InputError for duplicate ids or an id outside the dictionary.
 MarkerSet read_marker_set(const YAML::Node& params, const SourceLocation& where,
                           const World* world);
+/// The same from the two params read already.
+MarkerSet read_marker_set(const std::string& dictionary, const YAML::Node& markers,
+                          const SourceLocation& where, const World* world);
 
-/// The JSON Schema fragment of `dictionary` and `markers` (shared by the
-/// extractor's and the renderer's params so both read one YAML anchor).
-extern const char* const kMarkerParamsSchema;
+inline constexpr const char* kDefaultDictionary = "DICT_4X4_50";
+/// The JSON Schema of `markers` ({entity: {id, size, offset}}).
+extern const char* const kMarkersSchema;
 
-/// `params` with every default of `schema_text` filled in, nested objects
-/// that take their default ({}) included. JsonSchema::with_defaults does not
-/// descend into an object it has just defaulted, so it is applied until
-/// nothing changes.
-YAML::Node with_all_defaults(const std::string& schema_text, const YAML::Node& params);
+/// Declares `dictionary` and `markers` in `p`: the extractor's and the
+/// renderer's params share them, so both read one YAML anchor.
+template <class T>
+void add_marker_params(Params<T>& p, std::string T::*dictionary, ParamNode T::*markers) {
+  p.add("dictionary", dictionary,
+        "OpenCV predefined ArUco dictionary of every marker "
+        "(cv::aruco::PREDEFINED_DICTIONARY_NAME without the prefix), e.g. DICT_4X4_50.")
+      .raw("markers", markers, kMarkersSchema, "{}",
+           "Marker on each tracked entity: entity name -> {id, size, offset}. Hand landmarks "
+           "(glove or fingertip markers) are entities like any other.");
+}
 
 /// A recording's colour camera: intrinsics and world_T_camera.
 class PinholeCamera {

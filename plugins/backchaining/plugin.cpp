@@ -1,5 +1,6 @@
 // Planner plugin: the paper's Algorithm 2 (backchaining.hpp).
 #include "backchaining/backchaining.hpp"
+#include "ilbert/params.hpp"
 #include "ilbert/planner.hpp"
 
 #include <spdlog/spdlog.h>
@@ -8,18 +9,31 @@ namespace {
 
 using namespace ilbert;
 
+const Params<backchain::PlannerParams>& planner_params() {
+  static const auto p =
+      Params<backchain::PlannerParams>("backchaining params (paper Alg. 2)")
+          .add("gaps", &backchain::PlannerParams::gaps,
+               "A condition that no demonstrated action achieves (a step the person did not show) "
+               "stays in the tree, unachieved: the run fails there and asks for the missing step. "
+               "false: learning stops with 'no action achieves ...'.")
+          .add("max_iterations", &backchain::PlannerParams::max_iterations,
+               "Expansions and conflict moves before planning gives up with an error.")
+          .min(1)
+          .add("post_conditions_left", &backchain::PlannerParams::post_conditions_left,
+               "An action's Fallback first checks those of its post-conditions the enclosing guard "
+               "needs (Figure 6A); false: only the condition it was added for (classic "
+               "backchaining).")
+          .add("prune", &backchain::PlannerParams::prune,
+               "Remove action subtrees that never run in self-simulation from any start state.")
+          .add("request_features", &backchain::PlannerParams::request_features,
+               "Start the root sequence with a RequestFeatures step, as in Figure 6A.");
+  return p;
+}
+
 class BackchainingPlanner : public Planner {
  public:
   void configure(const YAML::Node& params, const PluginContext& context) override {
-    backchain::PlannerParams p;
-    if (params["request_features"]) p.request_features = params["request_features"].as<bool>();
-    if (params["post_conditions_left"])
-      p.post_conditions_left = params["post_conditions_left"].as<bool>();
-    if (params["prune"]) p.prune = params["prune"].as<bool>();
-    if (params["max_iterations"]) p.max_iterations = params["max_iterations"].as<int>();
-    if (params["gaps"]) p.gaps = params["gaps"].as<bool>();
-    if (p.max_iterations < 1) throw InputError(context.where, "max_iterations must be at least 1");
-    planner_ = backchain::Backchainer(p);
+    planner_ = backchain::Backchainer(planner_params().read(params, context.where));
   }
 
   BehaviorTree build(const TaskModel& model) override {
@@ -39,16 +53,4 @@ class BackchainingPlanner : public Planner {
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(BackchainingPlanner, "backchaining", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "backchaining params (paper Alg. 2)",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "request_features": {"type": "boolean", "default": true, "description": "Start the root sequence with a RequestFeatures step, as in Figure 6A."},
-    "post_conditions_left": {"type": "boolean", "default": true, "description": "An action's Fallback first checks those of its post-conditions the enclosing guard needs (Figure 6A); false: only the condition it was added for (classic backchaining)."},
-    "prune": {"type": "boolean", "default": true, "description": "Remove action subtrees that never run in self-simulation from any start state."},
-    "max_iterations": {"type": "integer", "minimum": 1, "default": 500, "description": "Expansions and conflict moves before planning gives up with an error."},
-    "gaps": {"type": "boolean", "default": true, "description": "A condition that no demonstrated action achieves (a step the person did not show) stays in the tree, unachieved: the run fails there and asks for the missing step. false: learning stops with 'no action achieves ...'."}
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(BackchainingPlanner, "backchaining", "1.0.0", planner_params())

@@ -14,6 +14,7 @@
 
 #include "ilbert/demo_source.hpp"
 #include "ilbert/files.hpp"
+#include "ilbert/params.hpp"
 #include "ilbert/recording.hpp"
 
 namespace ilbert {
@@ -45,6 +46,73 @@ std::string frame_name(const fs::path& dir, const char* kind, int frame) {
   return (dir / kind / name).string();
 }
 
+struct Settings {
+  std::string color, depth;
+  CameraIntrinsics camera;  // every member required
+  double fps = 30.0;
+  int max_frames = 0;
+  std::string participant = "live";
+  std::string labels;
+};
+
+const Params<Settings>& settings_params() {
+  using C = CameraIntrinsics;
+  auto cam = [](auto member) {
+    return [member](Settings & s) -> auto& { return s.camera.*member; };
+  };
+  static const auto p =
+      Params<Settings>("camera_rgbd params",
+                       "Demonstrations recorded from an OpenCV VideoCapture source into recording "
+                       "folders (docs/recording.md).")
+          .add("color", &Settings::color,
+               "Colour source: a camera index (\"0\"), a video file, an image sequence "
+               "(\"frames/%06d.png\"), or \"openni2\" (an OpenNI2 depth camera: colour and "
+               "registered depth). Paths relative to the pipeline file.")
+          .min_length(1)
+          .required()
+          .add("depth", &Settings::depth,
+               "Depth source beside a colour one: uint16 millimetres registered to colour: a "
+               "16-bit PNG sequence as a printf pattern (\"depth/%06d.png\", frame numbers from 0) "
+               "or a VideoCapture source giving 16-bit frames; empty = no depth (frames of 0, no "
+               "return).")
+          .group("camera",
+                 "The colour camera: intrinsics (pixels) and pose in the world (world_T_camera, "
+                 "OpenCV axes), as in meta.yaml.")
+          .required()
+          .add("camera.width", cam(&C::width), "Frame width, pixels.")
+          .min(1)
+          .required()
+          .add("camera.height", cam(&C::height), "Frame height, pixels.")
+          .min(1)
+          .required()
+          .add("camera.fx", cam(&C::fx), "Focal length x, pixels.")
+          .above(0)
+          .required()
+          .add("camera.fy", cam(&C::fy), "Focal length y, pixels.")
+          .above(0)
+          .required()
+          .add("camera.cx", cam(&C::cx), "Principal point x, pixels.")
+          .required()
+          .add("camera.cy", cam(&C::cy), "Principal point y, pixels.")
+          .required()
+          .add("camera.position", cam(&C::position), "Camera centre in the world, metres.")
+          .required()
+          .add("camera.orientation", cam(&C::orientation), "Camera rotation [qx, qy, qz, qw].")
+          .required()
+          .add("fps", &Settings::fps, "Frame rate written into meta.yaml.")
+          .above(0)
+          .add("max_frames", &Settings::max_frames,
+               "End a take after this many frames; 0 = when the source ends or on Ctrl-C.")
+          .min(0)
+          .add("participant", &Settings::participant,
+               "Participant name of the recordings (folders PARTICIPANT_dN).")
+          .pattern("^[A-Za-z0-9_-]+$")
+          .add("labels", &Settings::labels,
+               "A labels.csv (first,last,action) annotated for the take, copied into it (for the "
+               "ground_truth_labels segmenter); empty = none.");
+  return p;
+}
+
 }  // namespace
 
 class CameraRgbd final : public DemoSource {
@@ -56,24 +124,15 @@ class CameraRgbd final : public DemoSource {
       task_ = context.pipeline->task;
       entities_ = context.pipeline->entity_names();
     }
-    color_ = params["color"].as<std::string>();
-    depth_ = params["depth"].as<std::string>();
-    fps_ = params["fps"].as<double>();
-    max_frames_ = params["max_frames"].as<int>();
-    participant_ = params["participant"].as<std::string>();
-    labels_ = params["labels"].as<std::string>();
-    const YAML::Node cam = params["camera"];
-    camera_.width = cam["width"].as<int>();
-    camera_.height = cam["height"].as<int>();
-    camera_.fx = cam["fx"].as<double>();
-    camera_.fy = cam["fy"].as<double>();
-    camera_.cx = cam["cx"].as<double>();
-    camera_.cy = cam["cy"].as<double>();
-    const YAML::Node p = cam["position"], q = cam["orientation"];
-    camera_.position = Eigen::Vector3d(p[0].as<double>(), p[1].as<double>(), p[2].as<double>());
-    camera_.orientation = Eigen::Quaterniond(q[3].as<double>(), q[0].as<double>(),
-                                             q[1].as<double>(), q[2].as<double>())
-                              .normalized();
+    const Settings s = settings_params().read(params, context.where);
+    color_ = s.color;
+    depth_ = s.depth;
+    fps_ = s.fps;
+    max_frames_ = s.max_frames;
+    participant_ = s.participant;
+    labels_ = s.labels;
+    camera_ = s.camera;
+    camera_.orientation.normalize();
     if (color_ == "openni2" && !depth_.empty())
       throw InputError(where_, "camera_rgbd: openni2 gives colour and depth; leave depth empty");
     if (!labels_.empty() && !fs::is_regular_file(resolve(labels_)))
@@ -195,34 +254,4 @@ class CameraRgbd final : public DemoSource {
 
 }  // namespace ilbert
 
-ILBERT_REGISTER_PLUGIN(ilbert::CameraRgbd, "camera_rgbd", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "camera_rgbd params",
-  "description": "Demonstrations recorded from an OpenCV VideoCapture source into recording folders (docs/recording.md).",
-  "type": "object",
-  "additionalProperties": false,
-  "required": ["color", "camera"],
-  "properties": {
-    "color": {"description": "Colour source: a camera index (\"0\"), a video file, an image sequence (\"frames/%06d.png\"), or \"openni2\" (an OpenNI2 depth camera: colour and registered depth). Paths relative to the pipeline file.", "type": "string", "minLength": 1},
-    "depth": {"description": "Depth source beside a colour one: uint16 millimetres registered to colour: a 16-bit PNG sequence as a printf pattern (\"depth/%06d.png\", frame numbers from 0) or a VideoCapture source giving 16-bit frames; empty = no depth (frames of 0, no return).", "type": "string", "default": ""},
-    "camera": {
-      "description": "The colour camera: intrinsics (pixels) and pose in the world (world_T_camera, OpenCV axes), as in meta.yaml.",
-      "type": "object", "additionalProperties": false,
-      "required": ["width", "height", "fx", "fy", "cx", "cy", "position", "orientation"],
-      "properties": {
-        "width": {"description": "Frame width, pixels.", "type": "integer", "minimum": 1},
-        "height": {"description": "Frame height, pixels.", "type": "integer", "minimum": 1},
-        "fx": {"description": "Focal length x, pixels.", "type": "number", "exclusiveMinimum": 0},
-        "fy": {"description": "Focal length y, pixels.", "type": "number", "exclusiveMinimum": 0},
-        "cx": {"description": "Principal point x, pixels.", "type": "number"},
-        "cy": {"description": "Principal point y, pixels.", "type": "number"},
-        "position": {"description": "Camera centre in the world, metres.", "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
-        "orientation": {"description": "Camera rotation [qx, qy, qz, qw].", "type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4}
-      }
-    },
-    "fps": {"description": "Frame rate written into meta.yaml.", "type": "number", "exclusiveMinimum": 0, "default": 30},
-    "max_frames": {"description": "End a take after this many frames; 0 = when the source ends or on Ctrl-C.", "type": "integer", "minimum": 0, "default": 0},
-    "participant": {"description": "Participant name of the recordings (folders PARTICIPANT_dN).", "type": "string", "pattern": "^[A-Za-z0-9_-]+$", "default": "live"},
-    "labels": {"description": "A labels.csv (first,last,action) annotated for the take, copied into it (for the ground_truth_labels segmenter); empty = none.", "type": "string", "default": ""}
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(ilbert::CameraRgbd, "camera_rgbd", "1.0.0", ilbert::settings_params())

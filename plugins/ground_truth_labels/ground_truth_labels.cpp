@@ -2,14 +2,28 @@
 // paper's "manual labels" condition (§4.3.2, Figure 7C).
 #include <set>
 
+#include "ilbert/params.hpp"
 #include "ilbert/segmenter.hpp"
 
 namespace {
 
+struct Settings {
+  std::vector<std::string> ignore{"nothing"};
+};
+
+const ilbert::Params<Settings>& settings_params() {
+  static const auto p =
+      ilbert::Params<Settings>("ground_truth_labels params")
+          .add("ignore", &Settings::ignore,
+               "Labels dropped from the segmentation, e.g. the idle class 'nothing'.");
+  return p;
+}
+
 class GroundTruthLabels : public ilbert::Segmenter {
  public:
   void configure(const YAML::Node& params, const ilbert::PluginContext& context) override {
-    for (const auto& a : params["ignore"]) ignore_.insert(a.as<std::string>());
+    const Settings s = settings_params().read(params, context.where);
+    ignore_.insert(s.ignore.begin(), s.ignore.end());
     if (context.pipeline) {
       for (const auto& a : context.pipeline->actions) known_.insert(a.name);
     }
@@ -43,15 +57,4 @@ class GroundTruthLabels : public ilbert::Segmenter {
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(GroundTruthLabels, "ground_truth_labels", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "ground_truth_labels params",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "ignore": {
-      "description": "Labels dropped from the segmentation, e.g. the idle class 'nothing'.",
-      "type": "array", "items": {"type": "string"}, "default": ["nothing"]
-    }
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(GroundTruthLabels, "ground_truth_labels", "1.0.0", settings_params())

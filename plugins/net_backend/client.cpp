@@ -15,22 +15,34 @@ namespace ilbert::net {
 
 using json = nlohmann::json;
 
-const char* const kNetBackendSchema = R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "net_backend params",
-  "description": "A robot-side process reached over ZeroMQ with the robot protocol (docs/robot-protocol.md), e.g. `ilbert serve-backend`.",
-  "type": "object",
-  "additionalProperties": false,
-  "required": ["address"],
-  "properties": {
-    "address": {"description": "ZeroMQ endpoint of the robot-side process, e.g. tcp://robot:5555 or ipc:///run/robot.sock.", "type": "string", "minLength": 1},
-    "request_timeout_ms": {"description": "Deadline of every request but hello: a reply later than this is a fault (the run is halted).", "type": "integer", "minimum": 1, "default": 1000},
-    "hello_timeout_ms": {"description": "Deadline of the first request, which lets the robot side set up its backend.", "type": "integer", "minimum": 1, "default": 10000},
-    "halt_timeout_ms": {"description": "Deadline of the halt sent after a fault.", "type": "integer", "minimum": 1, "default": 300},
-    "max_pose_age_s": {"description": "A pose stamped longer ago than this (robot clock) is stale: a fault.", "type": "number", "exclusiveMinimum": 0, "default": 0.5},
-    "robot": {"description": "Params for the robot side's own backend, sent with hello (serve-backend merges them over its pipeline's stages.backend.params).", "type": "object", "default": {}}
-  }
-})json";
+const Params<NetBackendSettings>& net_backend_params() {
+  using S = NetBackendSettings;
+  static const auto p =
+      Params<S>("net_backend params",
+                "A robot-side process reached over ZeroMQ with the robot protocol "
+                "(docs/robot-protocol.md), e.g. `ilbert serve-backend`.")
+          .add("address", &S::address,
+               "ZeroMQ endpoint of the robot-side process, e.g. tcp://robot:5555 or "
+               "ipc:///run/robot.sock.")
+          .min_length(1)
+          .required()
+          .add("request_timeout_ms", &S::request_timeout_ms,
+               "Deadline of every request but hello: a reply later than this is a fault (the run "
+               "is halted).")
+          .min(1)
+          .add("hello_timeout_ms", &S::hello_timeout_ms,
+               "Deadline of the first request, which lets the robot side set up its backend.")
+          .min(1)
+          .add("halt_timeout_ms", &S::halt_timeout_ms, "Deadline of the halt sent after a fault.")
+          .min(1)
+          .add("max_pose_age_s", &S::max_pose_age_s,
+               "A pose stamped longer ago than this (robot clock) is stale: a fault.")
+          .above(0)
+          .raw("robot", &S::robot, R"json({"type": "object"})json", "{}",
+               "Params for the robot side's own backend, sent with hello (serve-backend merges "
+               "them over its pipeline's stages.backend.params).");
+  return p;
+}
 
 NetBackend::NetBackend() = default;
 NetBackend::~NetBackend() {
@@ -38,23 +50,19 @@ NetBackend::~NetBackend() {
   // also after a fault, as far as the peer still listens.
   if (socket_ && session_) {
     try {
-      request_quietly("bye", "", halt_timeout_ms_);
+      request_quietly("bye", "", s_.halt_timeout_ms);
     } catch (const std::exception&) {
     }
   }
 }
 
 void NetBackend::configure(const YAML::Node& params, const PluginContext& context) {
-  address_ = params["address"].as<std::string>();
+  s_ = net_backend_params().read(params, context.where);
   // Checked without connecting, so `ilbert validate` refuses it (ZeroMQ would
   // take tcp://host:99999 as port 34463, or fail only at the first request).
-  if (const std::string problem = address_problem(address_, false); !problem.empty())
+  if (const std::string problem = address_problem(s_.address, false); !problem.empty())
     throw InputError(context.where, "net_backend address: " + problem);
-  request_timeout_ms_ = params["request_timeout_ms"].as<int>();
-  hello_timeout_ms_ = params["hello_timeout_ms"].as<int>();
-  halt_timeout_ms_ = params["halt_timeout_ms"].as<int>();
-  max_pose_age_ = params["max_pose_age_s"].as<double>();
-  robot_.reset(YAML::Clone(params["robot"]));
+  s_.robot.node.reset(YAML::Clone(*s_.robot));  // its own copy: the caller's node may change
   where_ = context.where;
   if (context.pipeline) {
     task_ = context.pipeline->task;
@@ -113,7 +121,7 @@ void NetBackend::fault(const std::string& what) const {
     active_ = -1;
     std::optional<Reply> reply;
     try {
-      reply = request_quietly("halt", fields, halt_timeout_ms_);
+      reply = request_quietly("halt", fields, s_.halt_timeout_ms);
     } catch (const std::exception&) {
     }
     if (!reply)
@@ -124,7 +132,7 @@ void NetBackend::fault(const std::string& what) const {
       halted = "; " + name + " halted";
   }
   throw ExecutionFault(ExecutionFault::Kind::Backend,
-                       "net_backend " + address_ + ": " + what + halted);
+                       "net_backend " + s_.address + ": " + what + halted);
 }
 
 Reply NetBackend::call(const char* op, std::string_view fields, ReplyKind kind, int timeout_ms,
@@ -133,7 +141,7 @@ Reply NetBackend::call(const char* op, std::string_view fields, ReplyKind kind, 
   if (!socket_) {
     auto socket = std::make_unique<Socket>(ZMQ_REQ);
     try {
-      socket->connect(address_);
+      socket->connect(s_.address);
     } catch (const EnvironmentError& e) {  // an address this machine cannot use now
       throw EnvironmentError(where_, "net_backend: " + e.message());
     } catch (const InputError& e) {
@@ -160,7 +168,8 @@ Reply NetBackend::call(const char* op, std::string_view fields, ReplyKind kind, 
   if (msg.error) {
     const std::string& error = *msg.error;
     if (std::string_view(op) == "hello") {  // the robot side rejected our params or actions
-      throw InputError(msg.where ? *msg.where : where_, "robot side at " + address_ + ": " + error);
+      throw InputError(msg.where ? *msg.where : where_,
+                       "robot side at " + s_.address + ": " + error);
     }
     if (!halted.empty()) fault("halt of " + halted + " failed: " + error);
     fault(std::string("the robot side failed '") + op + "': " + error);
@@ -184,13 +193,13 @@ void NetBackend::ensure_session() const {
   json hello = {{"task", task_},
                 {"entities", entities_},
                 {"actions", actions},
-                {"robot", robot_ && robot_.IsMap() ? from_yaml(robot_) : json::object()},
+                {"robot", *s_.robot && s_.robot->IsMap() ? from_yaml(*s_.robot) : json::object()},
                 {"where", where_to_json(where_)}};
   // The members of the object, without its braces.
   const std::string text = hello.dump();
   const Reply reply = call("hello", std::string_view(text).substr(1, text.size() - 2),
-                           ReplyKind::Hello, hello_timeout_ms_);
-  spdlog::info("net_backend: {} serves {}", address_, reply.backend);
+                           ReplyKind::Hello, s_.hello_timeout_ms);
+  spdlog::info("net_backend: {} serves {}", s_.address, reply.backend);
   session_ = true;
 }
 
@@ -198,7 +207,7 @@ void NetBackend::reset(std::uint64_t seed) {
   ensure_session();
   active_ = -1;
   time_ = 0.0;  // a new episode may restart the robot's clock
-  call("reset", "\"seed\":" + std::to_string(seed), ReplyKind::Time, request_timeout_ms_);
+  call("reset", "\"seed\":" + std::to_string(seed), ReplyKind::Time, s_.request_timeout_ms);
 }
 
 PoseFrame NetBackend::observe(const std::vector<std::string>& entities) const {
@@ -207,7 +216,7 @@ PoseFrame NetBackend::observe(const std::vector<std::string>& entities) const {
     observed_ = entities;
     observe_fields_ = "\"entities\":" + json(entities).dump();
   }
-  const Reply reply = call("observe", observe_fields_, ReplyKind::Observe, request_timeout_ms_);
+  const Reply reply = call("observe", observe_fields_, ReplyKind::Observe, s_.request_timeout_ms);
   if (reply.poses.size() != entities.size() || reply.stamps.size() != entities.size())
     fault("observe answered " + std::to_string(reply.poses.size()) + " poses and " +
           std::to_string(reply.stamps.size()) + " stamps for " + std::to_string(entities.size()) +
@@ -234,9 +243,9 @@ PoseFrame NetBackend::observe(const std::vector<std::string>& entities) const {
               v3(workspace_->max()));
       }
       const double age = time_ - reply.stamps[i];
-      if (age > max_pose_age_)
+      if (age > s_.max_pose_age_s)
         fault("stale pose of " + entities[i] + ": measured " + std::to_string(age) +
-              " s ago (max_pose_age_s " + std::to_string(max_pose_age_) + ")");
+              " s ago (max_pose_age_s " + std::to_string(s_.max_pose_age_s) + ")");
     }
     frame.poses.push_back(p);
   }
@@ -248,7 +257,7 @@ Status NetBackend::start(int action) {
   const std::string& name = action_name(action);
   active_ = action;
   const Status s =
-      call("start", action_fields_[action], ReplyKind::Status, request_timeout_ms_).status;
+      call("start", action_fields_[action], ReplyKind::Status, s_.request_timeout_ms).status;
   if (s == Status::Idle) fault("the robot side answered 'idle' to the start of " + name);
   if (s != Status::Running) active_ = -1;
   return s;
@@ -257,7 +266,7 @@ Status NetBackend::start(int action) {
 Status NetBackend::update(int action) {
   const std::string& name = action_name(action);
   const Status s =
-      call("status", action_fields_[action], ReplyKind::Status, request_timeout_ms_).status;
+      call("status", action_fields_[action], ReplyKind::Status, s_.request_timeout_ms).status;
   // The action was started: `idle` means the robot side lost it (restarted,
   // or another session replaced ours). The robot may still move: halt.
   if (s == Status::Idle) {
@@ -272,7 +281,7 @@ void NetBackend::halt(int action) {
   const std::string& name = action_name(action);
   if (active_ == action) active_ = -1;
   if (faulted_) return;  // fault() already sent the halt the peer could still take
-  call("halt", action_fields_[action], ReplyKind::Time, request_timeout_ms_, name);
+  call("halt", action_fields_[action], ReplyKind::Time, s_.request_timeout_ms, name);
 }
 
 void NetBackend::step(double dt) {
@@ -287,11 +296,11 @@ void NetBackend::step(double dt) {
   } else {
     fields = "\"dt\":null";
   }
-  call("step", fields, ReplyKind::Time, request_timeout_ms_);
+  call("step", fields, ReplyKind::Time, s_.request_timeout_ms);
 }
 
 std::vector<std::string> NetBackend::facts() const {
-  return call("facts", "", ReplyKind::Facts, request_timeout_ms_).facts;
+  return call("facts", "", ReplyKind::Facts, s_.request_timeout_ms).facts;
 }
 
 }  // namespace ilbert::net

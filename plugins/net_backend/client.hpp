@@ -13,12 +13,22 @@
 #include <Eigen/Geometry>
 
 #include "ilbert/backend.hpp"
+#include "ilbert/params.hpp"
 #include "ilbert/robot_protocol.hpp"
 #include "net_backend/reply_reader.hpp"
 
 namespace ilbert::net {
 
-extern const char* const kNetBackendSchema;
+/// The plugin's params (the one declaration: schema, struct, docs table).
+struct NetBackendSettings {
+  std::string address;
+  int request_timeout_ms = 1000;
+  int hello_timeout_ms = 10000;
+  int halt_timeout_ms = 300;
+  double max_pose_age_s = 0.5;
+  ParamNode robot;  // sent with hello
+};
+const Params<NetBackendSettings>& net_backend_params();
 
 class NetBackend : public Backend {
  public:
@@ -55,12 +65,7 @@ class NetBackend : public Backend {
   [[noreturn]] void fault(const std::string& what) const;
   const std::string& action_name(int action) const;
 
-  std::string address_;
-  int request_timeout_ms_ = 1000;
-  int hello_timeout_ms_ = 10000;
-  int halt_timeout_ms_ = 300;
-  double max_pose_age_ = 0.5;
-  YAML::Node robot_;
+  NetBackendSettings s_;
   SourceLocation where_;
   std::string task_;
   std::vector<std::string> entities_;

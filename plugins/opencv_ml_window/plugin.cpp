@@ -2,6 +2,7 @@
 // pipeline's actions as classes, the model file next to the pipeline.
 #include <set>
 
+#include "ilbert/params.hpp"
 #include "ilbert/segmenter.hpp"
 #include "opencv_ml_window/window_segmenter.hpp"
 
@@ -10,29 +11,98 @@ namespace {
 using namespace ilbert;
 using namespace ilbert::segmentation;
 
+struct Settings {
+  SegmenterConfig config;
+  std::string model_file;
+};
+
+// Every kind of classifiers.hpp, by its name there.
+std::vector<std::pair<std::string, ModelKind>> model_kinds() {
+  std::vector<std::pair<std::string, ModelKind>> out;
+  for (const auto& name : model_kind_names()) out.emplace_back(name, *parse_model_kind(name));
+  return out;
+}
+
+const Params<Settings>& settings_params() {
+  auto model = [](auto member) {
+    return [member](Settings & s) -> auto& { return s.config.model.*member; };
+  };
+  auto config = [](auto member) {
+    return [member](Settings & s) -> auto& { return s.config.*member; };
+  };
+  using M = ModelParams;
+  using C = SegmenterConfig;
+  static const auto p =
+      Params<Settings>("opencv_ml_window params",
+                       "Action segmentation by an OpenCV ml classifier over a rolling window of "
+                       "classifier features (paper §3.1, §4.3.1), decoded into an action sequence "
+                       "by Viterbi over the action orders seen in training (docs/segmentation.md).")
+          .choice("classifier", model(&M::kind), model_kinds(),
+                  "Model of Table 1: logistic_regression, perceptron (ANN_MLP without hidden "
+                  "layer), linear_svm, svm_poly3 (polynomial kernel of degree 3), knn, "
+                  "decision_tree, random_forest, mlp. A loaded model_file decides this itself.")
+          .add("model_file", &Settings::model_file,
+               "Trained model (from `ilbert train-segmenter`), relative to the pipeline file; "
+               "empty = untrained (train it first).")
+          .format("path")
+          .add(
+              "window_before", [](Settings& s) -> int& { return s.config.window.before; },
+              "Frames before each frame in its window (paper: 5).")
+          .min(0)
+          .add(
+              "window_after", [](Settings& s) -> int& { return s.config.window.after; },
+              "Frames after each frame in its window (paper: 5).")
+          .min(0)
+          .add("samples_per_class", config(&C::samples_per_class),
+               "Class balancing (§3.1): frames of every class in the training set, drawn without "
+               "replacement from larger classes and repeated from smaller ones.")
+          .min(1)
+          .add("idle_class", config(&C::idle_class),
+               "Class of the frames outside every labelled action (the paper's 'Nothing'); never "
+               "output as a segment.")
+          .choice("decoder", config(&C::decoder),
+                  {{"viterbi", Decoder::Viterbi}, {"argmax", Decoder::Argmax}},
+                  "viterbi: most likely action sequence under the orders and lengths seen in "
+                  "training; argmax: the per-frame decision (the paper's).")
+          .add("min_segment_frames", config(&C::min_segment_frames),
+               "viterbi: shortest segment, frames; 0 = half the shortest training segment.")
+          .min(0)
+          .add("transition_smoothing", config(&C::transition_smoothing),
+               "viterbi: pseudo-count of every action order, so an order never seen in training "
+               "stays possible.")
+          .above(0)
+          .add("svm_c", model(&M::svm_c), "SVMs: the C of C-SVC.")
+          .above(0)
+          .add("svm_gamma", model(&M::svm_gamma),
+               "svm_poly3: kernel gamma; 0 = 1 / input dimension.")
+          .min(0)
+          .add("svm_coef0", model(&M::svm_coef0),
+               "svm_poly3: kernel coef0, (gamma <u,v> + coef0)^3.")
+          .add("knn_k", model(&M::knn_k), "knn: neighbours.")
+          .min(1)
+          .add("forest_trees", model(&M::forest_trees), "random_forest: trees.")
+          .min(1)
+          .add("tree_max_depth", model(&M::tree_max_depth),
+               "decision_tree, random_forest: depth limit; 0 = unlimited (forest: 64).")
+          .min(0)
+          .add("mlp_hidden", model(&M::mlp_hidden), "mlp: hidden layer sizes.")
+          .items_min(1)
+          .min_items(1)
+          .add("max_iterations", model(&M::max_iterations),
+               "logistic_regression, perceptron, mlp: training iterations.")
+          .min(1)
+          .add("seed", model(&M::seed),
+               "Seed of the balancing draw and the models' initialisation.")
+          .min(0);
+  return p;
+}
+
 class OpencvMlWindow : public Segmenter {
  public:
   void configure(const YAML::Node& params, const PluginContext& context) override {
     where_ = context.where;
-    SegmenterConfig c;
-    c.model.kind = *parse_model_kind(params["classifier"].as<std::string>());  // schema enum
-    c.model.svm_c = params["svm_c"].as<double>();
-    c.model.svm_gamma = params["svm_gamma"].as<double>();
-    c.model.svm_coef0 = params["svm_coef0"].as<double>();
-    c.model.knn_k = params["knn_k"].as<int>();
-    c.model.forest_trees = params["forest_trees"].as<int>();
-    c.model.tree_max_depth = params["tree_max_depth"].as<int>();
-    c.model.mlp_hidden = params["mlp_hidden"].as<std::vector<int>>();
-    c.model.max_iterations = params["max_iterations"].as<int>();
-    c.model.seed = params["seed"].as<std::uint64_t>();
-    c.window = WindowSpec{params["window_before"].as<int>(), params["window_after"].as<int>()};
-    c.samples_per_class = params["samples_per_class"].as<int>();
-    c.idle_class = params["idle_class"].as<std::string>();
-    c.decoder =
-        params["decoder"].as<std::string>() == "argmax" ? Decoder::Argmax : Decoder::Viterbi;
-    c.min_segment_frames = params["min_segment_frames"].as<int>();
-    c.transition_smoothing = params["transition_smoothing"].as<double>();
-    segmenter_ = WindowSegmenter(c);
+    const Settings s = settings_params().read(params, context.where);
+    segmenter_ = WindowSegmenter(s.config);
     if (context.pipeline) {
       task_ = context.pipeline->task;
       for (const auto& a : context.pipeline->actions) actions_.push_back(a.name);
@@ -42,7 +112,7 @@ class OpencvMlWindow : public Segmenter {
                          "opencv_ml_window needs classifier features: declare some with "
                          "`use: classifier` or `use: both`");
     }
-    const std::string file = params["model_file"].as<std::string>();
+    const std::string& file = s.model_file;
     if (!file.empty()) {
       std::filesystem::path path = file;
       if (path.is_relative()) path = context.base_dir / path;
@@ -94,31 +164,4 @@ class OpencvMlWindow : public Segmenter {
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(OpencvMlWindow, "opencv_ml_window", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "opencv_ml_window params",
-  "description": "Action segmentation by an OpenCV ml classifier over a rolling window of classifier features (paper §3.1, §4.3.1), decoded into an action sequence by Viterbi over the action orders seen in training (docs/segmentation.md).",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "classifier": {"description": "Model of Table 1: logistic_regression, perceptron (ANN_MLP without hidden layer), linear_svm, svm_poly3 (polynomial kernel of degree 3), knn, decision_tree, random_forest, mlp. A loaded model_file decides this itself.", "type": "string",
-                   "enum": ["logistic_regression", "perceptron", "linear_svm", "svm_poly3", "knn", "decision_tree", "random_forest", "mlp"], "default": "svm_poly3"},
-    "model_file": {"description": "Trained model (from `ilbert train-segmenter`), relative to the pipeline file; empty = untrained (train it first).", "type": "string", "format": "path", "default": ""},
-    "window_before": {"description": "Frames before each frame in its window (paper: 5).", "type": "integer", "minimum": 0, "default": 5},
-    "window_after": {"description": "Frames after each frame in its window (paper: 5).", "type": "integer", "minimum": 0, "default": 5},
-    "samples_per_class": {"description": "Class balancing (§3.1): frames of every class in the training set, drawn without replacement from larger classes and repeated from smaller ones.", "type": "integer", "minimum": 1, "default": 1000},
-    "idle_class": {"description": "Class of the frames outside every labelled action (the paper's 'Nothing'); never output as a segment.", "type": "string", "default": "nothing"},
-    "decoder": {"description": "viterbi: most likely action sequence under the orders and lengths seen in training; argmax: the per-frame decision (the paper's).", "type": "string", "enum": ["viterbi", "argmax"], "default": "viterbi"},
-    "min_segment_frames": {"description": "viterbi: shortest segment, frames; 0 = half the shortest training segment.", "type": "integer", "minimum": 0, "default": 0},
-    "transition_smoothing": {"description": "viterbi: pseudo-count of every action order, so an order never seen in training stays possible.", "type": "number", "exclusiveMinimum": 0, "default": 0.01},
-    "svm_c": {"description": "SVMs: the C of C-SVC.", "type": "number", "exclusiveMinimum": 0, "default": 1.0},
-    "svm_gamma": {"description": "svm_poly3: kernel gamma; 0 = 1 / input dimension.", "type": "number", "minimum": 0, "default": 0},
-    "svm_coef0": {"description": "svm_poly3: kernel coef0, (gamma <u,v> + coef0)^3.", "type": "number", "default": 1.0},
-    "knn_k": {"description": "knn: neighbours.", "type": "integer", "minimum": 1, "default": 5},
-    "forest_trees": {"description": "random_forest: trees.", "type": "integer", "minimum": 1, "default": 100},
-    "tree_max_depth": {"description": "decision_tree, random_forest: depth limit; 0 = unlimited (forest: 64).", "type": "integer", "minimum": 0, "default": 0},
-    "mlp_hidden": {"description": "mlp: hidden layer sizes.", "type": "array", "items": {"type": "integer", "minimum": 1}, "minItems": 1, "default": [64]},
-    "max_iterations": {"description": "logistic_regression, perceptron, mlp: training iterations.", "type": "integer", "minimum": 1, "default": 300},
-    "seed": {"description": "Seed of the balancing draw and the models' initialisation.", "type": "integer", "minimum": 0, "default": 1}
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(OpencvMlWindow, "opencv_ml_window", "1.0.0", settings_params())

@@ -2,13 +2,26 @@
 // motion-capture exports, the synthetic demonstrator, or a previous
 // `ilbert extract`. Selects and orders the pipeline's entities.
 #include "ilbert/extractor.hpp"
+#include "ilbert/params.hpp"
 
 namespace {
 
+struct Settings {
+  bool allow_missing_entities = false;
+};
+
+const ilbert::Params<Settings>& settings_params() {
+  static const auto p = ilbert::Params<Settings>("pose_track_import params")
+                            .add("allow_missing_entities", &Settings::allow_missing_entities,
+                                 "Accept recordings that lack some pipeline entities (their poses "
+                                 "stay missing) instead of failing.");
+  return p;
+}
+
 class PoseTrackImport : public ilbert::Extractor {
  public:
-  void configure(const YAML::Node& params, const ilbert::PluginContext&) override {
-    allow_missing_entities_ = params["allow_missing_entities"].as<bool>();
+  void configure(const YAML::Node& params, const ilbert::PluginContext& context) override {
+    settings_ = settings_params().read(params, context.where);
   }
 
   ilbert::PoseTrack extract(const ilbert::Recording& recording,
@@ -22,7 +35,7 @@ class PoseTrackImport : public ilbert::Extractor {
     for (size_t e = 0; e < entities.size(); ++e) {
       const int src = in.entity_index(entities[e]);
       if (src < 0) {
-        if (allow_missing_entities_) continue;  // stays NaN: missing, not zero
+        if (settings_.allow_missing_entities) continue;  // stays NaN: missing, not zero
         throw ilbert::InputError(
             where, "entity '" + entities[e] + "' of the pipeline is not in the recording");
       }
@@ -33,20 +46,9 @@ class PoseTrackImport : public ilbert::Extractor {
   }
 
  private:
-  bool allow_missing_entities_ = false;
+  Settings settings_;
 };
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(PoseTrackImport, "pose_track_import", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "pose_track_import params",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "allow_missing_entities": {
-      "description": "Accept recordings that lack some pipeline entities (their poses stay missing) instead of failing.",
-      "type": "boolean", "default": false
-    }
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(PoseTrackImport, "pose_track_import", "1.0.0", settings_params())

@@ -4,18 +4,34 @@
 #include <set>
 
 #include "ilbert/demo_source.hpp"
+#include "ilbert/params.hpp"
 #include "ilbert/recording.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
+struct Settings {
+  std::string dir = "recordings";
+  std::vector<std::string> participants;
+};
+
+const ilbert::Params<Settings>& settings_params() {
+  static const auto p =
+      ilbert::Params<Settings>("recorded_demos params")
+          .add("dir", &Settings::dir,
+               "Folder of recordings (or one recording), relative to the pipeline file.")
+          .format("path")
+          .add("participants", &Settings::participants, "Only these participants; empty = all.");
+  return p;
+}
+
 class RecordedDemos : public ilbert::DemoSource {
  public:
   void configure(const YAML::Node& params, const ilbert::PluginContext& context) override {
-    const std::string dir = params["dir"].as<std::string>();
-    dir_ = fs::path(dir).is_absolute() ? fs::path(dir) : context.base_dir / dir;
-    for (const auto& p : params["participants"]) participants_.insert(p.as<std::string>());
+    const Settings s = settings_params().read(params, context.where);
+    dir_ = fs::path(s.dir).is_absolute() ? fs::path(s.dir) : context.base_dir / s.dir;
+    participants_.insert(s.participants.begin(), s.participants.end());
     where_ = context.where;
   }
 
@@ -45,13 +61,4 @@ class RecordedDemos : public ilbert::DemoSource {
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(RecordedDemos, "recorded_demos", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "recorded_demos params",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "dir": {"description": "Folder of recordings (or one recording), relative to the pipeline file.", "type": "string", "format": "path", "default": "recordings"},
-    "participants": {"description": "Only these participants; empty = all.", "type": "array", "items": {"type": "string"}, "default": []}
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(RecordedDemos, "recorded_demos", "1.0.0", settings_params())

@@ -13,27 +13,27 @@
 #include <vector>
 
 #include "ilbert/error.hpp"
+#include "settings.hpp"
 
 namespace ilbert::simteacher {
 
 class ErrorModel {
  public:
   ErrorModel() = default;
-  ErrorModel(const YAML::Node& params, std::uint64_t seed, const SourceLocation& where) {
+  ErrorModel(const Settings& params, std::uint64_t seed, const SourceLocation& where) {
     // The participant's rates come from their own stream, in a fixed order,
     // so adding a slip to the dialogue never changes who the participant is.
     std::mt19937_64 who(seed * 0x9E3779B97F4A7C15ULL + 1);
-    confusion_rate = rate(params, "confusion_rate", who, where);
-    wrong_success_rate = rate(params, "wrong_success_rate", who, where);
-    late_rate = rate(params, "late_rate", who, where);
-    info_rate = rate(params, "info_rate", who, where);
-    notice_rate = rate(params, "notice_rate", who, where);
-    const auto late = params["late_s"].as<std::vector<double>>();
+    confusion_rate = rate(*params.confusion_rate, "confusion_rate", who, where);
+    wrong_success_rate = rate(*params.wrong_success_rate, "wrong_success_rate", who, where);
+    late_rate = rate(*params.late_rate, "late_rate", who, where);
+    info_rate = rate(*params.info_rate, "info_rate", who, where);
+    notice_rate = rate(*params.notice_rate, "notice_rate", who, where);
+    const auto& late = params.late_s;
     if (late[0] > late[1])
       throw InputError(where, "simulated_teacher: late_s is [lo, hi] with lo <= hi");
     late_s = {late[0], late[1]};
-    for (const auto& p : params["confusion_pairs"]) {
-      auto pair = p.as<std::vector<std::string>>();
+    for (const auto& pair : params.confusion_pairs) {
       if (pair.size() != 2)
         throw InputError(where, "simulated_teacher: confusion_pairs items are [a, b]");
       pairs.emplace_back(pair[0], pair[1]);
@@ -78,9 +78,8 @@ class ErrorModel {
   bool careful_about(const std::string& action) const { return careful_.count(action) > 0; }
 
  private:
-  static double rate(const YAML::Node& params, const char* key, std::mt19937_64& who,
+  static double rate(const YAML::Node& n, const char* key, std::mt19937_64& who,
                      const SourceLocation& where) {
-    const YAML::Node n = params[key];
     if (!n.IsSequence()) return n.as<double>();
     const double lo = n[0].as<double>(), hi = n[1].as<double>();
     if (lo > hi)

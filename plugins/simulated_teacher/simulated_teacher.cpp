@@ -36,7 +36,8 @@ class SimulatedTeacher : public Teacher {
       if (check.errors().size() == 1) throw check.errors().front();
       throw InputErrors(std::move(check.errors()));
     }
-    for (const auto& r : params["expert"]) {
+    const simteacher::Settings s = simteacher::settings_params().read(params, context.where);
+    for (const auto& r : *s.expert) {
       Rule rule;
       rule.next = r["next"].as<std::string>();
       for (const auto& f : r["when"]) {
@@ -48,13 +49,12 @@ class SimulatedTeacher : public Teacher {
     }
     if (rules_.empty())
       throw InputError(context.where, "simulated_teacher: 'expert' needs at least one rule");
-    for (const auto& s : params["sequences"])
-      sequences_.push_back(s.as<std::vector<std::string>>());
-    demonstrations_ = params["demonstrations"].as<int>();
-    profile_ = params["profile"].as<std::string>();
-    vary_scene_ = params["vary_scene"].as<bool>();
-    seed_ = params["seed"].as<std::uint64_t>();
-    errors_ = ErrorModel(params, seed_, context.where);
+    sequences_ = s.sequences;
+    demonstrations_ = s.demonstrations;
+    profile_ = s.profile;
+    vary_scene_ = s.vary_scene;
+    seed_ = s.seed;
+    errors_ = ErrorModel(s, seed_, context.where);
     if (context.pipeline) {
       entities_ = context.pipeline->entity_names();
       for (const auto& e : context.pipeline->entities)
@@ -231,47 +231,5 @@ class SimulatedTeacher : public Teacher {
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(SimulatedTeacher, "simulated_teacher", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "simulated_teacher params",
-  "type": "object",
-  "additionalProperties": false,
-  "definitions": {
-    "rate": {
-      "description": "A probability, or [lo, hi]: each participant (seed) draws theirs uniformly from it.",
-      "oneOf": [
-        {"type": "number", "minimum": 0, "maximum": 1},
-        {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 1}, "minItems": 2, "maxItems": 2}
-      ]
-    }
-  },
-  "properties": {
-    "expert": {
-      "description": "The correct next action for the seen state: the first rule whose facts (Backend::facts, computed from poses: held, open, in, on, near, over, above; '!fact' = must not hold) all hold. 'done' = the task is complete.",
-      "type": "array",
-      "default": [{"next": "done", "when": []}],
-      "items": {
-        "type": "object", "additionalProperties": false, "required": ["next"],
-        "properties": {
-          "next": {"type": "string", "description": "An action name, or 'done'."},
-          "when": {"type": "array", "items": {"type": "string"}, "default": [], "description": "Facts that must hold."}
-        }
-      }
-    },
-    "sequences": {
-      "description": "Action orders the user knows; a demonstration shows the part from the expert's next action up to the failed one.",
-      "type": "array", "items": {"type": "array", "items": {"type": "string"}}, "default": []
-    },
-    "confusion_rate": {"$ref": "#/definitions/rate", "description": "Probability of answering with the other action of a confusion pair (not once the user read the action's info, nor for a pair whose slip they noticed).", "default": 0},
-    "confusion_pairs": {"description": "Actions the user may mix up.", "type": "array", "items": {"type": "array", "items": {"type": "string"}}, "default": []},
-    "wrong_success_rate": {"$ref": "#/definitions/rate", "description": "Probability of answering 'yes, it succeeded' about an action the user sees must run again.", "default": 0},
-    "late_rate": {"$ref": "#/definitions/rate", "description": "Probability that an answer comes late (the robot waits while the world goes on).", "default": 0},
-    "late_s": {"description": "Seconds a late answer takes: [lo, hi], drawn per late answer.", "type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 2, "maxItems": 2, "default": [2, 10]},
-    "info_rate": {"$ref": "#/definitions/rate", "description": "Probability of asking what the action does before answering a question about it (the answer after reading it is careful).", "default": 0},
-    "notice_rate": {"$ref": "#/definitions/rate", "description": "Probability that the user notices a slip of their previous answer at the next question and undoes it, if its consequence is visible: the step that was right when they slipped (or an earlier one) is still to do.", "default": 0},
-    "demonstrations": {"description": "Demonstrations given when asked for the missing actions.", "type": "integer", "minimum": 1, "default": 3},
-    "vary_scene": {"description": "Between extra demonstrations the user sets the scene up anew: the first starts where the robot is stuck, the others keep only the entities named by the facts that called for the shown actions (and the hand if something is held). false: all start where the robot is stuck.", "type": "boolean", "default": true},
-    "profile": {"description": "Demo-source profile of the user's extra demonstrations.", "type": "string", "default": "careful"},
-    "seed": {"description": "The participant: draws their rates from the ranges, then their slips and the extra demonstrations.", "type": "integer", "minimum": 0, "default": 1}
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(SimulatedTeacher, "simulated_teacher", "1.0.0",
+                              simteacher::settings_params())

@@ -1,6 +1,6 @@
 // The synthetic human demonstrators as a plugin: the class and its params
-// schema live in tabletop_common (tabletop_common/demonstrator.hpp).
+// declaration live in tabletop_common (tabletop_common/demonstrator.hpp).
 #include "tabletop_common/demonstrator.hpp"
 
-ILBERT_REGISTER_PLUGIN(ilbert::tabletop::SyntheticDemos, "synthetic_demos", "1.0.0",
-                       ilbert::tabletop::kSyntheticDemosSchema)
+ILBERT_REGISTER_PLUGIN_PARAMS(ilbert::tabletop::SyntheticDemos, "synthetic_demos", "1.0.0",
+                              ilbert::tabletop::synthetic_demos_params())

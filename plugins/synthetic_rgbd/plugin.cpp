@@ -19,64 +19,138 @@ namespace {
 using namespace ilbert;
 namespace fs = std::filesystem;
 
-const char* params_schema();
+struct Settings {
+  ParamNode demonstrator;  // synthetic_demos' params, checked against its declaration
+  std::string dictionary = rgbd::kDefaultDictionary;
+  ParamNode markers;
+  // An Azure Kinect colour camera at 1280x720 above the table, looking down.
+  CameraIntrinsics camera = [] {
+    CameraIntrinsics c;
+    c.width = 1280;
+    c.height = 720;
+    c.fx = c.fy = 605.0;
+    c.cx = 639.5;
+    c.cy = 359.5;
+    c.position = {0.40, -0.12, 0.85};
+    c.orientation = Eigen::Quaterniond(0.0, 0.70710678, -0.70710678, 0.0);  // w x y z
+    return c;
+  }();
+  double camera_scale = 1.0;
+  rgbd::RenderSettings render = [] {
+    rgbd::RenderSettings r;
+    r.exposure = 0.0167;  // a 60 Hz shutter, as the params have always said
+    return r;
+  }();
+  std::string landmark_file = "hand_landmarks.csv";
+  double landmark_noise = 0.003;
+  std::map<std::string, std::string> landmark_names{
+      {"hand.wrist", "WRIST"}, {"hand.thumb", "THUMB_TIP"}, {"hand.index", "INDEX_FINGER_TIP"}};
+  int png_compression = 1;
+};
 
-Eigen::Vector3d vec3(const YAML::Node& n) {
-  return {n[0].as<double>(), n[1].as<double>(), n[2].as<double>()};
+const Params<Settings>& settings_params() {
+  static const auto p = [] {
+    using C = CameraIntrinsics;
+    using R = rgbd::RenderSettings;
+    auto cam = [](auto member) {
+      return [member](Settings & s) -> auto& { return s.camera.*member; };
+    };
+    auto render = [](auto member) {
+      return [member](Settings & s) -> auto& { return s.render.*member; };
+    };
+    Params<Settings> p(
+        "synthetic_rgbd params",
+        "Synthetic demonstrations filmed by a simulated RGB-D camera: color/ and depth/ frames, a "
+        "hand landmark file, ground-truth poses.csv and labels.csv (docs/recording.md).");
+    p.raw("demonstrator", &Settings::demonstrator, R"json({"type": "object"})json", "{}",
+          "Params of the synthetic demonstrators (synthetic_demos' schema); their tracking noise "
+          "is replaced by the camera's.");
+    rgbd::add_marker_params(p, &Settings::dictionary, &Settings::markers);
+    p.group("camera",
+            "The pinhole RGB-D camera (depth aligned to colour). Defaults: an Azure Kinect colour "
+            "camera at 1280x720 above the table, looking down, image right = world -y.")
+        .add("camera.width", cam(&C::width), "Image width, pixels.")
+        .min(16)
+        .add("camera.height", cam(&C::height), "Image height, pixels.")
+        .min(16)
+        .add("camera.fx", cam(&C::fx), "Focal length x, pixels.")
+        .above(0)
+        .add("camera.fy", cam(&C::fy), "Focal length y, pixels.")
+        .above(0)
+        .add("camera.cx", cam(&C::cx), "Principal point x, pixels.")
+        .add("camera.cy", cam(&C::cy), "Principal point y, pixels.")
+        .add("camera.position", cam(&C::position), "Camera centre in the world, metres.")
+        .add("camera.orientation", cam(&C::orientation),
+             "world_R_camera as [qx, qy, qz, qw] (OpenCV camera axes: x right, y down, z forward).")
+        .add("camera.scale", &Settings::camera_scale,
+             "Render at this fraction of width/height (intrinsics scaled).")
+        .above(0)
+        .max(1)
+        .group("render", "Sensor imperfections.")
+        .add("render.color_noise", render(&R::color_noise), "sd of the colour noise, grey levels.")
+        .min(0)
+        .add("render.depth_noise", render(&R::depth_noise),
+             "sd of the depth noise at 1 m, metres (linear in depth).")
+        .min(0)
+        .add("render.motion_blur", render(&R::motion_blur),
+             "Blur each surface along its image motion during the exposure.")
+        .add("render.exposure", render(&R::exposure), "Shutter time, seconds.")
+        .min(0)
+        .add("render.max_blur_samples", render(&R::max_blur_samples),
+             "Samples along the longest streak.")
+        .min(2)
+        .group("landmarks",
+               "A MediaPipe-style hand landmark file (frame,landmark,x,y,z in camera coordinates, "
+               "metres).")
+        .add("landmarks.file", &Settings::landmark_file,
+             "File name in each recording; empty = none.")
+        .format("file-name")
+        .add("landmarks.noise", &Settings::landmark_noise,
+             "sd of each landmark coordinate, metres.")
+        .min(0)
+        .add("landmarks.names", &Settings::landmark_names,
+             "Pipeline entity -> landmark name in the file.")
+        .add("png_compression", &Settings::png_compression,
+             "PNG compression level of the frames (0-9; 1 is fast).")
+        .min(0)
+        .max(9);
+    return p;
+  }();
+  return p;
 }
 
 class SyntheticRgbd : public DemoSource {
  public:
-  void configure(const YAML::Node& given, const PluginContext& context) override {
-    const YAML::Node params = rgbd::with_all_defaults(params_schema(), given);
+  void configure(const YAML::Node& params, const PluginContext& context) override {
+    const Settings s = settings_params().read(params, context.where);
     where_ = context.where;
     if (!context.pipeline || context.pipeline->world.empty())
       throw InputError(where_, "synthetic_rgbd runs inside a pipeline with a world");
     world_ = World::load(context.pipeline->world);
-    // The demonstrator's own params, checked against its schema. Tracking
+    // The demonstrator's own params, checked against its declaration. Tracking
     // noise and dropouts are the camera's business here: they are zeroed so
     // poses.csv is the ground truth the frames are rendered from.
-    YAML::Node demo = YAML::Clone(params["demonstrator"]);
-    const JsonSchema schema = JsonSchema::parse(tabletop::kSyntheticDemosSchema, "synthetic_demos");
-    if (auto errors = schema.validate(demo, where_.file, "stages.demos.params.demonstrator");
+    const auto& demo_params = tabletop::synthetic_demos_params();
+    if (auto errors = demo_params.schema().validate(*s.demonstrator, where_.file,
+                                                    "stages.demos.params.demonstrator");
         !errors.empty())
       throw InputErrors(std::move(errors));
-    demo = rgbd::with_all_defaults(tabletop::kSyntheticDemosSchema, demo);
-    demo["tracking"]["hand_noise"] = 0.0;
-    demo["tracking"]["object_noise"] = 0.0;
-    demo["tracking"]["dropout_probability"] = 0.0;
-    demonstrator_.configure(demo, context);
-    entities_.clear();
+    tabletop::SyntheticDemosSettings demo = demo_params.read(*s.demonstrator, where_);
+    demo.tracking.hand = 0.0;
+    demo.tracking.object = 0.0;
+    demo.tracking.dropout_probability = 0.0;
+    demonstrator_.configure_settings(demo, context);
     entities_ = context.pipeline->entity_names();
 
-    markers_ = rgbd::read_marker_set(params, where_, &*world_);
-    const YAML::Node cam = params["camera"];
-    CameraIntrinsics in;
-    in.width = cam["width"].as<int>();
-    in.height = cam["height"].as<int>();
-    in.fx = cam["fx"].as<double>();
-    in.fy = cam["fy"].as<double>();
-    in.cx = cam["cx"].as<double>();
-    in.cy = cam["cy"].as<double>();
-    in.position = vec3(cam["position"]);
-    const YAML::Node q = cam["orientation"];
-    in.orientation = Eigen::Quaterniond(q[3].as<double>(), q[0].as<double>(), q[1].as<double>(),
-                                        q[2].as<double>())
-                         .normalized();
-    camera_ = rgbd::scaled_intrinsics(in, cam["scale"].as<double>());
-    const YAML::Node r = params["render"];
-    settings_.color_noise = r["color_noise"].as<double>();
-    settings_.depth_noise = r["depth_noise"].as<double>();
-    settings_.motion_blur = r["motion_blur"].as<bool>();
-    settings_.exposure = r["exposure"].as<double>();
-    settings_.max_blur_samples = r["max_blur_samples"].as<int>();
-    png_compression_ = params["png_compression"].as<int>();
-    const YAML::Node lm = params["landmarks"];
-    landmark_file_ = lm["file"].as<std::string>();
-    landmark_noise_ = lm["noise"].as<double>();
-    landmark_names_.clear();
-    for (const auto& item : lm["names"])
-      landmark_names_[item.first.as<std::string>()] = item.second.as<std::string>();
+    markers_ = rgbd::read_marker_set(s.dictionary, *s.markers, where_, &*world_);
+    CameraIntrinsics in = s.camera;
+    in.orientation.normalize();
+    camera_ = rgbd::scaled_intrinsics(in, s.camera_scale);
+    settings_ = s.render;
+    png_compression_ = s.png_compression;
+    landmark_file_ = s.landmark_file;
+    landmark_noise_ = s.landmark_noise;
+    landmark_names_ = s.landmark_names;
   }
 
   std::vector<fs::path> produce(const DemoRequest& request, Progress& progress) override {
@@ -147,57 +221,6 @@ class SyntheticRgbd : public DemoSource {
   std::map<std::string, std::string> landmark_names_;
 };
 
-const char* params_schema() {
-  static const std::string text = std::string(R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "synthetic_rgbd params",
-  "description": "Synthetic demonstrations filmed by a simulated RGB-D camera: color/ and depth/ frames, a hand landmark file, ground-truth poses.csv and labels.csv (docs/recording.md).",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "demonstrator": {"description": "Params of the synthetic demonstrators (synthetic_demos' schema); their tracking noise is replaced by the camera's.", "type": "object", "default": {}},
-)json") + ilbert::rgbd::kMarkerParamsSchema +
-                                  R"json(,
-    "camera": {
-      "description": "The pinhole RGB-D camera (depth aligned to colour). Defaults: an Azure Kinect colour camera at 1280x720 above the table, looking down, image right = world -y.",
-      "type": "object", "additionalProperties": false, "default": {},
-      "properties": {
-        "width": {"description": "Image width, pixels.", "type": "integer", "minimum": 16, "default": 1280},
-        "height": {"description": "Image height, pixels.", "type": "integer", "minimum": 16, "default": 720},
-        "fx": {"description": "Focal length x, pixels.", "type": "number", "exclusiveMinimum": 0, "default": 605.0},
-        "fy": {"description": "Focal length y, pixels.", "type": "number", "exclusiveMinimum": 0, "default": 605.0},
-        "cx": {"description": "Principal point x, pixels.", "type": "number", "default": 639.5},
-        "cy": {"description": "Principal point y, pixels.", "type": "number", "default": 359.5},
-        "position": {"description": "Camera centre in the world, metres.", "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "default": [0.40, -0.12, 0.85]},
-        "orientation": {"description": "world_R_camera as [qx, qy, qz, qw] (OpenCV camera axes: x right, y down, z forward).", "type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4, "default": [0.70710678, -0.70710678, 0.0, 0.0]},
-        "scale": {"description": "Render at this fraction of width/height (intrinsics scaled).", "type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 1.0}
-      }
-    },
-    "render": {
-      "description": "Sensor imperfections.", "type": "object", "additionalProperties": false, "default": {},
-      "properties": {
-        "color_noise": {"description": "sd of the colour noise, grey levels.", "type": "number", "minimum": 0, "default": 2.0},
-        "depth_noise": {"description": "sd of the depth noise at 1 m, metres (linear in depth).", "type": "number", "minimum": 0, "default": 0.0015},
-        "motion_blur": {"description": "Blur each surface along its image motion during the exposure.", "type": "boolean", "default": true},
-        "exposure": {"description": "Shutter time, seconds.", "type": "number", "minimum": 0, "default": 0.0167},
-        "max_blur_samples": {"description": "Samples along the longest streak.", "type": "integer", "minimum": 2, "default": 48}
-      }
-    },
-    "landmarks": {
-      "description": "A MediaPipe-style hand landmark file (frame,landmark,x,y,z in camera coordinates, metres).", "type": "object", "additionalProperties": false, "default": {},
-      "properties": {
-        "file": {"description": "File name in each recording; empty = none.", "type": "string", "format": "file-name", "default": "hand_landmarks.csv"},
-        "noise": {"description": "sd of each landmark coordinate, metres.", "type": "number", "minimum": 0, "default": 0.003},
-        "names": {"description": "Pipeline entity -> landmark name in the file.", "type": "object", "additionalProperties": {"type": "string"},
-                  "default": {"hand.wrist": "WRIST", "hand.thumb": "THUMB_TIP", "hand.index": "INDEX_FINGER_TIP"}}
-      }
-    },
-    "png_compression": {"description": "PNG compression level of the frames (0-9; 1 is fast).", "type": "integer", "minimum": 0, "maximum": 9, "default": 1}
-  }
-})json";
-  return text.c_str();
-}
-
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(SyntheticRgbd, "synthetic_rgbd", "1.0.0", params_schema())
+ILBERT_REGISTER_PLUGIN_PARAMS(SyntheticRgbd, "synthetic_rgbd", "1.0.0", settings_params())

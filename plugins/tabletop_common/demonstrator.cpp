@@ -12,105 +12,103 @@
 
 namespace ilbert::tabletop {
 
-const char* const kSyntheticDemosSchema = R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "synthetic_demos params",
-  "description": "Synthetic human demonstrators in the tabletop world (docs/simulator.md). A cohort is N participants x demos_per_participant demonstrations, reproducible from its seed.",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "world": {"description": "World file relative to the pipeline file; empty = the pipeline's world.", "type": "string", "format": "path", "default": ""},
-    "profile": {"description": "Participant profile when the request names none: careful, natural, marginal_placement, robot_like, marginal_grasp, start_above, pilot (a mixture with the pilot study's frequencies), humanlike (a cohort drawn per participant from `humanlike`), or one of `profiles`.", "type": "string", "default": "careful"},
-    "humanlike": {"description": "Overrides of the built-in humanlike cohort (humanlike.yaml, docs/simulator.md): `participant` (trait -> value or distribution: {uniform: [lo, hi]}, {normal: [mean, sd], range: [lo, hi]}, {chance: p}, {choice: {VALUE: p}}) and `tracking` (hand, object: camera-like noise). Checked when the plugin is configured.", "type": "object", "default": {}},
-    "profiles": {"description": "Custom profiles: name -> traits over a built-in base.", "type": "object", "default": {},
-      "additionalProperties": {
-        "type": "object", "additionalProperties": false,
-        "properties": {
-          "base": {"description": "Built-in profile these traits modify.", "type": "string", "default": "careful"},
-          "motion": {"description": "primitive (the robot's primitives performed) | humanlike (a person's hand, with the built-in style defaults; the `humanlike` profile draws the style per participant).", "type": "string", "enum": ["primitive", "humanlike"]},
-          "placement": {"description": "stratified | random | marginal placement of the randomised objects.", "type": "string", "enum": ["stratified", "random", "marginal"]},
-          "placement_noise": {"description": "Placement sd, metres.", "type": "number", "minimum": 0},
-          "marginal_window": {"description": "marginal: width of the window all placements fall in, metres.", "type": "number", "minimum": 0},
-          "speed": {"description": "Average hand speed, m/s.", "type": "number", "exclusiveMinimum": 0},
-          "speed_variation": {"description": "Relative sd of the speed per demonstration.", "type": "number", "minimum": 0},
-          "min_duration": {"description": "Shortest move, seconds.", "type": "number", "exclusiveMinimum": 0},
-          "trajectory": {"description": "straight | arc | right_angle.", "type": "string", "enum": ["straight", "arc", "right_angle"]},
-          "arc_height": {"description": "arc: extra upward bulge, metres.", "type": "number", "minimum": 0},
-          "path_deviation": {"description": "Sideways mid-path deviation sd, metres.", "type": "number", "minimum": 0},
-          "end_precision": {"description": "End point sd per axis, metres.", "type": "number", "minimum": 0},
-          "tremor": {"description": "Hand tremor sd while still, metres.", "type": "number", "minimum": 0},
-          "grasp_style": {"description": "wide | marginal finger opening.", "type": "string", "enum": ["wide", "marginal"]},
-          "open_width": {"description": "wide: thumb-index distance of the open hand, metres.", "type": "number", "exclusiveMinimum": 0},
-          "aperture_wobble": {"description": "Amplitude of the open hand's wobble, metres.", "type": "number", "minimum": 0},
-          "marginal_margin": {"description": "marginal: opening beyond the object's width, metres.", "type": "number", "minimum": 0},
-          "fingertip_pad": {"description": "Fingertip landmark beyond the object's surface, metres.", "type": "number", "minimum": 0},
-          "close_duration": {"description": "Seconds to close on an object.", "type": "number", "exclusiveMinimum": 0},
-          "open_duration": {"description": "Seconds to open on release.", "type": "number", "exclusiveMinimum": 0},
-          "hold_s": {"description": "Stillness at the end of each action, seconds.", "type": "number", "minimum": 0},
-          "sequence_choice": {"description": "Which of `sequences` a demonstration shows: first (always the first), other (the others in turn), alternate (all in turn, starting with the first).", "type": "string", "enum": ["first", "other", "alternate"]},
-          "start_above_first_target": {"description": "Hand starts above the first move's goal, which is skipped.", "type": "boolean"},
-          "above_height": {"description": "Height above that goal, metres.", "type": "number", "minimum": 0},
-          "fixed_start": {"description": "Start and end at the gripper's home.", "type": "boolean"},
-          "start_noise": {"description": "fixed_start: sd around home, metres.", "type": "number", "minimum": 0},
-          "start_spread": {"description": "not fixed_start: uniform half-width around home, metres.", "type": "number", "minimum": 0},
-          "release_height_variation": {"description": "Uniform +- height change before a release, metres.", "type": "number", "minimum": 0},
-          "hand_scale_variation": {"description": "Relative sd of the participant's wrist offset.", "type": "number", "minimum": 0},
-          "idle_s": {"description": "Unlabelled stillness before and after the task, seconds.", "type": "number", "minimum": 0}
-        }
-      }},
-    "pilot_mix": {"description": "Trait frequencies of the pilot mixture (paper §4.2).", "type": "object", "additionalProperties": false, "default": {},
-      "properties": {
-        "right_angle": {"description": "Fraction moving robot-like (10 of 22).", "type": "number", "minimum": 0, "maximum": 1, "default": 0.4545},
-        "marginal_placement": {"description": "Fraction placing the objects within 10 cm (3 of 20).", "type": "number", "minimum": 0, "maximum": 1, "default": 0.15},
-        "marginal_grasp": {"description": "Fraction opening the hand only marginally (9 of 20 varied their grasp).", "type": "number", "minimum": 0, "maximum": 1, "default": 0.45},
-        "other_sequence": {"description": "Fraction alternating between the task's sequences (4 of 20 in the paper's pilot).", "type": "number", "minimum": 0, "maximum": 1, "default": 0.2}
-      }},
-    "sequences": {"description": "The task's variants, each its set-up steps (done after the objects are placed) and its actions; profiles choose among them (sequence_choice). Empty: one variant showing every action of the pipeline in declaration order.", "type": "array", "default": [],
-      "items": {"type": "object", "additionalProperties": false, "required": ["actions"],
-        "properties": {
-          "name": {"description": "Shown in logs and errors.", "type": "string"},
-          "setup": {"description": "Steps that prepare the scene, in order.", "type": "array",
-            "items": {"type": "object", "additionalProperties": false, "required": ["place_on"],
-              "properties": {
-                "place_on": {"description": "`entity` is put on top of `on`.", "type": "object", "additionalProperties": false, "required": ["entity", "on"],
-                  "properties": {"entity": {"type": "string"}, "on": {"type": "string"}}}
-              }}},
-          "actions": {"description": "The actions of the demonstration, in order.", "type": "array", "items": {"type": "string"}, "minItems": 1}
-        }}},
-    "fps": {"description": "Frames per second of the recordings (the paper's camera: 30).", "type": "number", "exclusiveMinimum": 0, "default": 30},
-    "tracking": {"description": "Simulated tracking imperfections, smoothed later by the features' moving average.", "type": "object", "additionalProperties": false, "default": {},
-      "properties": {
-        "hand_noise": {"description": "sd of each hand landmark position, metres.", "type": "number", "minimum": 0, "default": 0.002},
-        "object_noise": {"description": "sd of each object position, metres.", "type": "number", "minimum": 0, "default": 0.0015},
-        "dropout_probability": {"description": "Chance per entity and frame that a dropout (NaN position) starts.", "type": "number", "minimum": 0, "maximum": 1, "default": 0.01},
-        "dropout_max_frames": {"description": "Longest dropout, frames (uniform from 1).", "type": "integer", "minimum": 1, "default": 3}
-      }},
-    "hand_landmarks": {"description": "Pipeline names of the hand landmarks.", "type": "object", "additionalProperties": false, "default": {},
-      "properties": {
-        "wrist": {"description": "Wrist landmark name.", "type": "string", "default": "hand.wrist"},
-        "thumb": {"description": "Thumb tip landmark name.", "type": "string", "default": "hand.thumb"},
-        "index": {"description": "Index fingertip landmark name.", "type": "string", "default": "hand.index"}
-      }},
-    "participant_prefix": {"description": "Participant ids are this prefix and a 2-digit number; they name the recording folders, so a file name (no '/').", "type": "string", "format": "file-name", "default": "p"},
-    "label_lead_in": {"description": "Label the still frames before the first movement as the first action (the hand waiting at its start is where that action starts, so the start condition S(d) holds the resting start pose the robot also starts from); false: leave them unlabelled like the way back.", "type": "boolean", "default": true}
-  }
-})json";
+const Params<SyntheticDemosSettings>& synthetic_demos_params() {
+  using S = SyntheticDemosSettings;
+  auto mix = [](double PilotMix::*member) {
+    return [member](S& s) -> double& { return s.pilot_mix.*member; };
+  };
+  auto tracking = [](auto member) {
+    return [member](S & s) -> auto& { return s.tracking.*member; };
+  };
+  static const auto p =
+      Params<S>(
+          "synthetic_demos params",
+          "Synthetic human demonstrators in the tabletop world (docs/simulator.md). A cohort is N "
+          "participants x demos_per_participant demonstrations, reproducible from its seed.")
+          .add("world", &S::world,
+               "World file relative to the pipeline file; empty = the pipeline's world.")
+          .format("path")
+          .add("profile", &S::profile,
+               "Participant profile when the request names none: careful, natural, "
+               "marginal_placement, robot_like, marginal_grasp, start_above, pilot (a mixture with "
+               "the pilot study's frequencies), humanlike (a cohort drawn per participant from "
+               "`humanlike`), or one of `profiles`.")
+          .raw("humanlike", &S::humanlike, R"json({"type": "object"})json", "{}",
+               "Overrides of the built-in humanlike cohort (humanlike.yaml, docs/simulator.md): "
+               "`participant` (trait -> value or distribution: {uniform: [lo, hi]}, {normal: "
+               "[mean, sd], range: [lo, hi]}, {chance: p}, {choice: {VALUE: p}}) and `tracking` "
+               "(hand, object: camera-like noise). Checked when the plugin is configured.")
+          .raw(
+              "profiles", &S::profiles,
+              R"json({"additionalProperties": {"additionalProperties": false, "properties": {"above_height": {"description": "Height above that goal, metres.", "minimum": 0, "type": "number"}, "aperture_wobble": {"description": "Amplitude of the open hand's wobble, metres.", "minimum": 0, "type": "number"}, "arc_height": {"description": "arc: extra upward bulge, metres.", "minimum": 0, "type": "number"}, "base": {"default": "careful", "description": "Built-in profile these traits modify.", "type": "string"}, "close_duration": {"description": "Seconds to close on an object.", "exclusiveMinimum": 0, "type": "number"}, "end_precision": {"description": "End point sd per axis, metres.", "minimum": 0, "type": "number"}, "fingertip_pad": {"description": "Fingertip landmark beyond the object's surface, metres.", "minimum": 0, "type": "number"}, "fixed_start": {"description": "Start and end at the gripper's home.", "type": "boolean"}, "grasp_style": {"description": "wide | marginal finger opening.", "enum": ["wide", "marginal"], "type": "string"}, "hand_scale_variation": {"description": "Relative sd of the participant's wrist offset.", "minimum": 0, "type": "number"}, "hold_s": {"description": "Stillness at the end of each action, seconds.", "minimum": 0, "type": "number"}, "idle_s": {"description": "Unlabelled stillness before and after the task, seconds.", "minimum": 0, "type": "number"}, "marginal_margin": {"description": "marginal: opening beyond the object's width, metres.", "minimum": 0, "type": "number"}, "marginal_window": {"description": "marginal: width of the window all placements fall in, metres.", "minimum": 0, "type": "number"}, "min_duration": {"description": "Shortest move, seconds.", "exclusiveMinimum": 0, "type": "number"}, "motion": {"description": "primitive (the robot's primitives performed) | humanlike (a person's hand, with the built-in style defaults; the `humanlike` profile draws the style per participant).", "enum": ["primitive", "humanlike"], "type": "string"}, "open_duration": {"description": "Seconds to open on release.", "exclusiveMinimum": 0, "type": "number"}, "open_width": {"description": "wide: thumb-index distance of the open hand, metres.", "exclusiveMinimum": 0, "type": "number"}, "path_deviation": {"description": "Sideways mid-path deviation sd, metres.", "minimum": 0, "type": "number"}, "placement": {"description": "stratified | random | marginal placement of the randomised objects.", "enum": ["stratified", "random", "marginal"], "type": "string"}, "placement_noise": {"description": "Placement sd, metres.", "minimum": 0, "type": "number"}, "release_height_variation": {"description": "Uniform +- height change before a release, metres.", "minimum": 0, "type": "number"}, "sequence_choice": {"description": "Which of `sequences` a demonstration shows: first (always the first), other (the others in turn), alternate (all in turn, starting with the first).", "enum": ["first", "other", "alternate"], "type": "string"}, "speed": {"description": "Average hand speed, m/s.", "exclusiveMinimum": 0, "type": "number"}, "speed_variation": {"description": "Relative sd of the speed per demonstration.", "minimum": 0, "type": "number"}, "start_above_first_target": {"description": "Hand starts above the first move's goal, which is skipped.", "type": "boolean"}, "start_noise": {"description": "fixed_start: sd around home, metres.", "minimum": 0, "type": "number"}, "start_spread": {"description": "not fixed_start: uniform half-width around home, metres.", "minimum": 0, "type": "number"}, "trajectory": {"description": "straight | arc | right_angle.", "enum": ["straight", "arc", "right_angle"], "type": "string"}, "tremor": {"description": "Hand tremor sd while still, metres.", "minimum": 0, "type": "number"}}, "type": "object"}, "type": "object"})json",
+              "{}", "Custom profiles: name -> traits over a built-in base.")
+          .group("pilot_mix", "Trait frequencies of the pilot mixture (paper \u00a74.2).")
+          .add("pilot_mix.right_angle", mix(&PilotMix::right_angle),
+               "Fraction moving robot-like (10 of 22).")
+          .min(0)
+          .max(1)
+          .add("pilot_mix.marginal_placement", mix(&PilotMix::marginal_placement),
+               "Fraction placing the objects within 10 cm (3 of 20).")
+          .min(0)
+          .max(1)
+          .add("pilot_mix.marginal_grasp", mix(&PilotMix::marginal_grasp),
+               "Fraction opening the hand only marginally (9 of 20 varied their grasp).")
+          .min(0)
+          .max(1)
+          .add("pilot_mix.other_sequence", mix(&PilotMix::other_sequence),
+               "Fraction alternating between the task's sequences (4 of 20 in the paper's pilot).")
+          .min(0)
+          .max(1)
+          .raw(
+              "sequences", &S::sequences,
+              R"json({"items": {"additionalProperties": false, "properties": {"actions": {"description": "The actions of the demonstration, in order.", "items": {"type": "string"}, "minItems": 1, "type": "array"}, "name": {"description": "Shown in logs and errors.", "type": "string"}, "setup": {"description": "Steps that prepare the scene, in order.", "items": {"additionalProperties": false, "properties": {"place_on": {"additionalProperties": false, "description": "`entity` is put on top of `on`.", "properties": {"entity": {"type": "string"}, "on": {"type": "string"}}, "required": ["entity", "on"], "type": "object"}}, "required": ["place_on"], "type": "object"}, "type": "array"}}, "required": ["actions"], "type": "object"}, "type": "array"})json",
+              "[]",
+              "The task's variants, each its set-up steps (done after the objects are placed) and "
+              "its actions; profiles choose among them (sequence_choice). Empty: one variant "
+              "showing every action of the pipeline in declaration order.")
+          .add("fps", &S::fps, "Frames per second of the recordings (the paper's camera: 30).")
+          .above(0)
+          .group(
+              "tracking",
+              "Simulated tracking imperfections, smoothed later by the features' moving average.")
+          .add("tracking.hand_noise", tracking(&TrackingNoise::hand),
+               "sd of each hand landmark position, metres.")
+          .min(0)
+          .add("tracking.object_noise", tracking(&TrackingNoise::object),
+               "sd of each object position, metres.")
+          .min(0)
+          .add("tracking.dropout_probability", tracking(&TrackingNoise::dropout_probability),
+               "Chance per entity and frame that a dropout (NaN position) starts.")
+          .min(0)
+          .max(1)
+          .add("tracking.dropout_max_frames", tracking(&TrackingNoise::dropout_max_frames),
+               "Longest dropout, frames (uniform from 1).")
+          .min(1)
+          .group("hand_landmarks", "Pipeline names of the hand landmarks.")
+          .add(
+              "hand_landmarks.wrist", [](S& s) -> std::string& { return s.wrist; },
+              "Wrist landmark name.")
+          .add(
+              "hand_landmarks.thumb", [](S& s) -> std::string& { return s.thumb; },
+              "Thumb tip landmark name.")
+          .add(
+              "hand_landmarks.index", [](S& s) -> std::string& { return s.index; },
+              "Index fingertip landmark name.")
+          .add("participant_prefix", &S::participant_prefix,
+               "Participant ids are this prefix and a 2-digit number; they name the recording "
+               "folders, so a file name (no '/').")
+          .format("file-name")
+          .add("label_lead_in", &S::label_lead_in,
+               "Label the still frames before the first movement as the first action (the hand "
+               "waiting at its start is where that action starts, so the start condition S(d) "
+               "holds the resting start pose the robot also starts from); false: leave them "
+               "unlabelled like the way back.");
+  return p;
+}
 
 namespace {
 
 namespace fs = std::filesystem;
-
-const JsonSchema& params_schema() {
-  static const JsonSchema schema =
-      JsonSchema::parse(kSyntheticDemosSchema, "synthetic_demos params");
-  return schema;
-}
-
-// with_defaults fills an absent object with its `default` ({}) but not that
-// object's own members; a second pass does (nesting here is two deep).
-YAML::Node filled(const YAML::Node& params) {
-  return params_schema().with_defaults(params_schema().with_defaults(params));
-}
 
 void settle(Scene& scene) {
   for (int k = 0; k < 600 && scene.any_falling(); ++k) scene.step(1.0 / 60.0);
@@ -122,21 +120,32 @@ void SyntheticDemos::configure(const YAML::Node& params, const PluginContext& co
   if (!context.pipeline)
     throw InputError(context.where,
                      "synthetic_demos runs inside a pipeline (it performs its actions)");
-  const YAML::Node full = filled(params);
+  configure_settings(synthetic_demos_params().read(params, context.where), context);
+}
+
+void SyntheticDemos::configure_settings(const SyntheticDemosSettings& s,
+                                        const PluginContext& context) {
+  if (!context.pipeline)
+    throw InputError(context.where,
+                     "synthetic_demos runs inside a pipeline (it performs its actions)");
   fs::path world_file = context.pipeline->world;
-  if (const std::string w = full["world"].as<std::string>(); !w.empty())
-    world_file = context.base_dir / w;
+  if (const std::string& w = s.world; !w.empty()) world_file = context.base_dir / w;
   if (world_file.empty())
     throw InputError(context.where,
                      "synthetic_demos needs a world: the pipeline's `world` or param `world`");
-  configure_with(full, SceneModel::from_world(World::load(world_file)), *context.pipeline,
+  configure_with(s, SceneModel::from_world(World::load(world_file)), *context.pipeline,
                  context.where);
 }
 
 void SyntheticDemos::configure_with(const YAML::Node& params,
                                     std::shared_ptr<const SceneModel> model,
                                     const Pipeline& pipeline, const SourceLocation& where) {
-  const YAML::Node full = filled(params);
+  configure_with(synthetic_demos_params().read(params, where), std::move(model), pipeline, where);
+}
+
+void SyntheticDemos::configure_with(const SyntheticDemosSettings& s,
+                                    std::shared_ptr<const SceneModel> model,
+                                    const Pipeline& pipeline, const SourceLocation& where) {
   model_ = std::move(model);
   where_ = where;
   task_ = pipeline.task;
@@ -144,9 +153,9 @@ void SyntheticDemos::configure_with(const YAML::Node& params,
     SourceLocation at = location_of(node, where.file);
     return at.line > 0 ? at : where;
   };
-  wrist_name_ = full["hand_landmarks"]["wrist"].as<std::string>();
-  thumb_name_ = full["hand_landmarks"]["thumb"].as<std::string>();
-  index_name_ = full["hand_landmarks"]["index"].as<std::string>();
+  wrist_name_ = s.wrist;
+  thumb_name_ = s.thumb;
+  index_name_ = s.index;
   entities_.clear();
   for (const auto& e : pipeline.entities) {
     const bool landmark = e.name == wrist_name_ || e.name == thumb_name_ || e.name == index_name_;
@@ -160,7 +169,7 @@ void SyntheticDemos::configure_with(const YAML::Node& params,
   for (const auto& a : pipeline.actions)
     actions_.push_back(parse_primitive(a, YAML::Node(), *model_));
   variants_.clear();
-  for (const auto& v : full["sequences"]) {
+  for (const auto& v : *s.sequences) {
     Variant variant;
     if (v["name"]) variant.name = v["name"].as<std::string>();
     for (const auto& item : v["actions"]) {
@@ -188,18 +197,13 @@ void SyntheticDemos::configure_with(const YAML::Node& params,
     for (const auto& a : pipeline.actions) all.actions.push_back(a.name);
     variants_.push_back(std::move(all));
   }
-  fps_ = full["fps"].as<double>();
-  tracking_.hand = full["tracking"]["hand_noise"].as<double>();
-  tracking_.object = full["tracking"]["object_noise"].as<double>();
-  tracking_.dropout_probability = full["tracking"]["dropout_probability"].as<double>();
-  tracking_.dropout_max_frames = full["tracking"]["dropout_max_frames"].as<int>();
-  participant_prefix_ = full["participant_prefix"].as<std::string>();
-  label_lead_in_ = full["label_lead_in"].as<bool>();
-  const YAML::Node mix = full["pilot_mix"];
-  pilot_mix_ = PilotMix{mix["right_angle"].as<double>(), mix["marginal_placement"].as<double>(),
-                        mix["marginal_grasp"].as<double>(), mix["other_sequence"].as<double>()};
+  fps_ = s.fps;
+  tracking_ = s.tracking;
+  participant_prefix_ = s.participant_prefix;
+  label_lead_in_ = s.label_lead_in;
+  pilot_mix_ = s.pilot_mix;
   custom_profiles_.clear();
-  for (const auto& kv : full["profiles"]) {
+  for (const auto& kv : *s.profiles) {
     const std::string name = kv.first.as<std::string>();
     const std::string base = kv.second["base"] ? kv.second["base"].as<std::string>() : "careful";
     const auto& builtins = builtin_profiles();
@@ -211,12 +215,11 @@ void SyntheticDemos::configure_with(const YAML::Node& params,
     custom_profiles_[name] = p;
   }
   try {
-    humanlike_ = load_humanlike_cohort(full["humanlike"], where);
+    humanlike_ = load_humanlike_cohort(*s.humanlike, where);
   } catch (const YAML::Exception& e) {  // a key that is no scalar, and the like
-    throw InputError(located(full["humanlike"]),
-                     std::string("synthetic_demos: humanlike: ") + e.what());
+    throw InputError(located(*s.humanlike), std::string("synthetic_demos: humanlike: ") + e.what());
   }
-  default_profile_ = full["profile"].as<std::string>();
+  default_profile_ = s.profile;
   profile_named(default_profile_);  // unknown name: an error now, not at produce
 }
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "ilbert/demo_source.hpp"
+#include "ilbert/params.hpp"
 #include "ilbert/pipeline.hpp"
 #include "ilbert/recording.hpp"
 #include "tabletop_common/motion_model.hpp"
@@ -23,14 +24,27 @@
 
 namespace ilbert::tabletop {
 
-extern const char* const kSyntheticDemosSchema;
-
 struct TrackingNoise {
   double hand = 0.002;                // sd of every hand landmark position, metres
   double object = 0.0015;             // sd of every object position, metres
   double dropout_probability = 0.01;  // per entity and frame: a dropout starts
   int dropout_max_frames = 3;         // its length, uniform 1..max frames
 };
+
+/// The plugin's params (one declaration: schema, struct, docs table).
+struct SyntheticDemosSettings {
+  std::string world;  // relative to the pipeline file; empty: the pipeline's
+  std::string profile = "careful";
+  ParamNode humanlike, profiles, sequences;  // read with their lines below
+  // The pilot study's counts, rounded as the paper reports them.
+  PilotMix pilot_mix{0.4545, 0.15, 0.45, 0.2};
+  double fps = 30.0;
+  TrackingNoise tracking;
+  std::string wrist = "hand.wrist", thumb = "hand.thumb", index = "hand.index";
+  std::string participant_prefix = "p";
+  bool label_lead_in = true;
+};
+const Params<SyntheticDemosSettings>& synthetic_demos_params();
 
 /// A set-up step of a task variant: `entity` put on top of `on` (scene indices).
 struct SetupStep {
@@ -67,9 +81,14 @@ struct DemoPlan {
 class SyntheticDemos : public DemoSource {
  public:
   void configure(const YAML::Node& params, const PluginContext& context) override;
+  /// configure() with the params read already.
+  void configure_settings(const SyntheticDemosSettings& settings, const PluginContext& context);
   /// For tests: an explicit world model and pipeline (kept by pointer).
   void configure_with(const YAML::Node& params, std::shared_ptr<const SceneModel> model,
                       const Pipeline& pipeline, const SourceLocation& where);
+  void configure_with(const SyntheticDemosSettings& settings,
+                      std::shared_ptr<const SceneModel> model, const Pipeline& pipeline,
+                      const SourceLocation& where);
 
   std::vector<std::filesystem::path> produce(const DemoRequest& request,
                                              Progress& progress) override;

@@ -9,75 +9,50 @@
 
 namespace ilbert::tabletop {
 
-const char* const kSimTabletopSchema = R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "sim_tabletop params",
-  "description": "Tabletop simulator backend. Deviations of a real robot and disturbances are off by default; scenarios switch them on (docs/simulator.md).",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "world": {"description": "World file relative to the pipeline file; empty = the pipeline's world.", "type": "string", "format": "path", "default": ""},
-    "randomize_start": {"description": "Draw each episode's start from the world's randomize ranges (as the demonstrators place objects); false = the world's initial poses.", "type": "boolean", "default": true},
-    "start": {
-      "description": "Per-entity start overrides, e.g. {cube: {position: [0.45, 0.6, 0.05], randomize: {lo: [0,0,0], hi: [0,0,0]}}} (an object outside the demonstrated area).",
-      "type": "object", "default": {},
-      "additionalProperties": {
-        "type": "object", "additionalProperties": false,
-        "properties": {
-          "position": {"description": "Start position replacing the world's initial one, metres.", "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
-          "randomize": {"description": "Uniform offset range replacing the world's.", "type": "object", "additionalProperties": false, "required": ["lo", "hi"],
-                        "properties": {"lo": {"description": "Lowest offset per axis.", "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
-                                       "hi": {"description": "Highest offset per axis.", "type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}}}
-        }
-      }
-    },
-    "action_overrides": {
-      "description": "Per-action primitive params merged over the pipeline's, the robot's deviations from the humans: e.g. {move_to_cube: {offset: [0, 0, 0.14]}, grasp_cube: {approach: true}} (a pre-grasp pose, paper §4.3.3).",
-      "type": "object", "default": {},
-      "additionalProperties": {"type": "object"}
-    },
-    "disturbances": {
-      "description": "Scripted changes during an episode, each fired once.",
-      "type": "array", "default": [],
-      "items": {
-        "type": "object", "additionalProperties": false, "required": ["kind"],
-        "properties": {
-          "kind": {"description": "take_grasped: the held object is taken out of the gripper and put at `to` (default: where it started; Figure 10). drop_grasped: the held object slips and falls. move: `entity` is put at `to`. place_on: `entity` is put on top of `on`.",
-                   "type": "string", "enum": ["take_grasped", "drop_grasped", "move", "place_on"]},
-          "entity": {"description": "move, place_on: the entity moved.", "type": "string", "default": ""},
-          "on": {"description": "place_on: the entity it is put on.", "type": "string", "default": ""},
-          "to": {"description": "move, take_grasped: position, metres; empty = the entity's start position.", "type": "array", "items": {"type": "number"}, "default": []},
-          "during": {"description": "Fire while this action runs, after_s after it started; empty = after_s after reset (0 = part of the start state).", "type": "string", "default": ""},
-          "after_s": {"description": "Delay, seconds.", "type": "number", "minimum": 0, "default": 0},
-          "drop_height": {"description": "place_on: height above the support it is let go from, metres.", "type": "number", "minimum": 0, "default": 0.02}
-        }
-      }
-    },
-    "observation_noise": {"description": "Standard deviation of the Gaussian noise on every reported position, metres (0: exact state).", "type": "number", "minimum": 0, "default": 0},
-    "hand_landmarks": {
-      "description": "Pipeline names of the hand landmarks mapped to the gripper: wrist = TCP + wrist_offset, thumb and index = the two fingers.",
-      "type": "object", "additionalProperties": false, "default": {},
-      "properties": {
-        "wrist": {"description": "Wrist landmark name.", "type": "string", "default": "hand.wrist"},
-        "thumb": {"description": "Thumb landmark name.", "type": "string", "default": "hand.thumb"},
-        "index": {"description": "Index-finger landmark name.", "type": "string", "default": "hand.index"}
-      }
-    }
-  }
-})json";
+const Params<SimTabletopSettings>& sim_tabletop_params() {
+  using S = SimTabletopSettings;
+  auto hand = [](std::string HandLandmarks::*member) {
+    return [member](S& s) -> std::string& { return s.hand.*member; };
+  };
+  static const auto p =
+      Params<S>("sim_tabletop params",
+                "Tabletop simulator backend. Deviations of a real robot and disturbances are off "
+                "by default; scenarios switch them on (docs/simulator.md).")
+          .add("world", &S::world,
+               "World file relative to the pipeline file; empty = the pipeline's world.")
+          .format("path")
+          .add("randomize_start", &S::randomize_start,
+               "Draw each episode's start from the world's randomize ranges (as the demonstrators "
+               "place objects); false = the world's initial poses.")
+          .raw(
+              "start", &S::start,
+              R"json({"additionalProperties": {"additionalProperties": false, "properties": {"position": {"description": "Start position replacing the world's initial one, metres.", "items": {"type": "number"}, "maxItems": 3, "minItems": 3, "type": "array"}, "randomize": {"additionalProperties": false, "description": "Uniform offset range replacing the world's.", "properties": {"hi": {"description": "Highest offset per axis.", "items": {"type": "number"}, "maxItems": 3, "minItems": 3, "type": "array"}, "lo": {"description": "Lowest offset per axis.", "items": {"type": "number"}, "maxItems": 3, "minItems": 3, "type": "array"}}, "required": ["lo", "hi"], "type": "object"}}, "type": "object"}, "type": "object"})json",
+              "{}",
+              "Per-entity start overrides, e.g. {cube: {position: [0.45, 0.6, 0.05], randomize: "
+              "{lo: [0,0,0], hi: [0,0,0]}}} (an object outside the demonstrated area).")
+          .raw("action_overrides", &S::action_overrides,
+               R"json({"additionalProperties": {"type": "object"}, "type": "object"})json", "{}",
+               "Per-action primitive params merged over the pipeline's, the robot's deviations "
+               "from the humans: e.g. {move_to_cube: {offset: [0, 0, 0.14]}, grasp_cube: "
+               "{approach: true}} (a pre-grasp pose, paper \u00a74.3.3).")
+          .raw(
+              "disturbances", &S::disturbances,
+              R"json({"items": {"additionalProperties": false, "properties": {"after_s": {"default": 0, "description": "Delay, seconds.", "minimum": 0, "type": "number"}, "drop_height": {"default": 0.02, "description": "place_on: height above the support it is let go from, metres.", "minimum": 0, "type": "number"}, "during": {"default": "", "description": "Fire while this action runs, after_s after it started; empty = after_s after reset (0 = part of the start state).", "type": "string"}, "entity": {"default": "", "description": "move, place_on: the entity moved.", "type": "string"}, "kind": {"description": "take_grasped: the held object is taken out of the gripper and put at `to` (default: where it started; Figure 10). drop_grasped: the held object slips and falls. move: `entity` is put at `to`. place_on: `entity` is put on top of `on`.", "enum": ["take_grasped", "drop_grasped", "move", "place_on"], "type": "string"}, "on": {"default": "", "description": "place_on: the entity it is put on.", "type": "string"}, "to": {"default": [], "description": "move, take_grasped: position, metres; empty = the entity's start position.", "items": {"type": "number"}, "type": "array"}}, "required": ["kind"], "type": "object"}, "type": "array"})json",
+              "[]", "Scripted changes during an episode, each fired once.")
+          .add("observation_noise", &S::observation_noise,
+               "Standard deviation of the Gaussian noise on every reported position, metres (0: "
+               "exact state).")
+          .min(0)
+          .group("hand_landmarks",
+                 "Pipeline names of the hand landmarks mapped to the gripper: wrist = TCP + "
+                 "wrist_offset, thumb and index = the two fingers.")
+          .add("hand_landmarks.wrist", hand(&HandLandmarks::wrist), "Wrist landmark name.")
+          .add("hand_landmarks.thumb", hand(&HandLandmarks::thumb), "Thumb landmark name.")
+          .add("hand_landmarks.index", hand(&HandLandmarks::index), "Index-finger landmark name.");
+  return p;
+}
 
 namespace {
-
-const JsonSchema& params_schema() {
-  static const JsonSchema schema = JsonSchema::parse(kSimTabletopSchema, "sim_tabletop params");
-  return schema;
-}
-
-// with_defaults fills an absent object with its `default` ({}) but not that
-// object's own members; a second pass does (nesting here is two deep).
-YAML::Node filled(const YAML::Node& params) {
-  return params_schema().with_defaults(params_schema().with_defaults(params));
-}
 
 SourceLocation located(const YAML::Node& node, const SourceLocation& fallback) {
   SourceLocation at = location_of(node, fallback.file);
@@ -87,30 +62,30 @@ SourceLocation located(const YAML::Node& node, const SourceLocation& fallback) {
 }  // namespace
 
 void SimTabletop::configure(const YAML::Node& params, const PluginContext& context) {
-  const YAML::Node full = filled(params);
+  const SimTabletopSettings s = sim_tabletop_params().read(params, context.where);
   std::filesystem::path world_file;
-  if (const std::string w = full["world"].as<std::string>(); !w.empty())
+  if (const std::string& w = s.world; !w.empty())
     world_file = context.base_dir / w;
   else if (context.pipeline)
     world_file = context.pipeline->world;
   if (world_file.empty())
     throw InputError(context.where,
                      "sim_tabletop needs a world: the pipeline's `world` or param `world`");
-  configure_with(full, SceneModel::from_world(World::load(world_file)), context.where);
+  configure_with(s, SceneModel::from_world(World::load(world_file)), context.where);
 }
 
 void SimTabletop::configure_with(const YAML::Node& params, std::shared_ptr<const SceneModel> model,
                                  const SourceLocation& where) {
-  params_ = filled(params);
+  configure_with(sim_tabletop_params().read(params, where), std::move(model), where);
+}
+
+void SimTabletop::configure_with(const SimTabletopSettings& settings,
+                                 std::shared_ptr<const SceneModel> model,
+                                 const SourceLocation& where) {
+  s_ = settings;
   where_ = where;
   model_ = std::move(model);
   scene_ = std::make_unique<Scene>(model_);
-  randomize_start_ = params_["randomize_start"].as<bool>();
-  observation_noise_ = params_["observation_noise"].as<double>();
-  const YAML::Node hand = params_["hand_landmarks"];
-  hand_.wrist = hand["wrist"].as<std::string>();
-  hand_.thumb = hand["thumb"].as<std::string>();
-  hand_.index = hand["index"].as<std::string>();
 
   auto entity = [&](const YAML::Node& name_node, const char* role) {
     const std::string name = name_node.as<std::string>();
@@ -122,7 +97,7 @@ void SimTabletop::configure_with(const YAML::Node& params, std::shared_ptr<const
     return i;
   };
   start_.clear();
-  for (const auto& kv : params_["start"]) {
+  for (const auto& kv : *s_.start) {
     StartOverride o;
     o.object = entity(kv.first, "start");
     if (model_->objects()[o.object].fixture)
@@ -136,7 +111,7 @@ void SimTabletop::configure_with(const YAML::Node& params, std::shared_ptr<const
     start_.push_back(o);
   }
   disturbances_.clear();
-  for (const auto& item : params_["disturbances"]) {
+  for (const auto& item : *s_.disturbances) {
     Disturbance d;
     const std::string kind = item["kind"].as<std::string>();
     d.kind = kind == "take_grasped"   ? Disturbance::Kind::TakeGrasped
@@ -177,7 +152,7 @@ void SimTabletop::configure_with(const YAML::Node& params, std::shared_ptr<const
 
 void SimTabletop::bind_actions(const std::vector<ActionSpec>& actions) {
   if (!model_) throw LogicError("sim_tabletop: bind_actions before configure");
-  const YAML::Node overrides = params_["action_overrides"];
+  const YAML::Node& overrides = *s_.action_overrides;
   for (const auto& kv : overrides) {
     const std::string name = kv.first.as<std::string>();
     bool known = false;
@@ -203,7 +178,7 @@ void SimTabletop::bind_actions(const std::vector<ActionSpec>& actions) {
 void SimTabletop::reset(std::uint64_t seed) {
   if (!scene_) throw LogicError("sim_tabletop: reset before configure");
   Rng rng(seed);
-  scene_->reset(rng, randomize_start_, start_);
+  scene_->reset(rng, s_.randomize_start, start_);
   noise_ = Rng(mix_seed(seed, 0x6f6273));  // the observation noise has its own stream
   active_.reset();
   active_index_ = -1;
@@ -249,18 +224,19 @@ PoseFrame SimTabletop::observe(const std::vector<std::string>& entities) const {
   for (std::size_t i = 0; i < entities.size(); ++i) {
     const std::string& name = entities[i];
     Pose& p = frame.poses[i];
-    if (name == hand_.wrist) {
+    if (name == s_.hand.wrist) {
       p.position = scene_->wrist();
-    } else if (name == hand_.thumb) {
+    } else if (name == s_.hand.thumb) {
       p.position = scene_->thumb();
-    } else if (name == hand_.index) {
+    } else if (name == s_.hand.index) {
       p.position = scene_->index_finger();
     } else if (const int o = model_->index(name); o >= 0) {
       p = scene_->pose(o);
     } else {
       continue;  // not in this world: reported missing (NaN), never zero
     }
-    if (observation_noise_ > 0 && !rehearsing_) p.position += noise_.normal3(observation_noise_);
+    if (s_.observation_noise > 0 && !rehearsing_)
+      p.position += noise_.normal3(s_.observation_noise);
   }
   return frame;
 }

@@ -10,13 +10,11 @@
 #include <vector>
 
 #include "ilbert/backend.hpp"
+#include "ilbert/params.hpp"
 #include "tabletop_common/primitives.hpp"
 #include "tabletop_common/scene.hpp"
 
 namespace ilbert::tabletop {
-
-/// The params schema (kept here so tests can fill defaults as the kernel does).
-extern const char* const kSimTabletopSchema;
 
 /// A scripted change to the world during an episode (scenarios).
 struct Disturbance {
@@ -36,12 +34,24 @@ struct HandLandmarks {
   std::string wrist = "hand.wrist", thumb = "hand.thumb", index = "hand.index";
 };
 
+/// The plugin's params (one declaration: schema, struct, docs table).
+struct SimTabletopSettings {
+  std::string world;  // relative to the pipeline file; empty: the pipeline's
+  bool randomize_start = true;
+  ParamNode start, action_overrides, disturbances;  // read with their lines
+  double observation_noise = 0.0;
+  HandLandmarks hand;
+};
+const Params<SimTabletopSettings>& sim_tabletop_params();
+
 class SimTabletop : public Backend {
  public:
   SimTabletop() = default;
 
   void configure(const YAML::Node& params, const PluginContext& context) override;
   /// For tests and benches: a ready world model instead of the pipeline's.
+  void configure_with(const SimTabletopSettings& settings, std::shared_ptr<const SceneModel> model,
+                      const SourceLocation& where);
   void configure_with(const YAML::Node& params, std::shared_ptr<const SceneModel> model,
                       const SourceLocation& where);
 
@@ -77,12 +87,9 @@ class SimTabletop : public Backend {
 
   std::shared_ptr<const SceneModel> model_;
   std::unique_ptr<Scene> scene_;
-  YAML::Node params_;
+  SimTabletopSettings s_;
   SourceLocation where_;
-  HandLandmarks hand_;
-  bool randomize_start_ = true;
   std::vector<StartOverride> start_;
-  double observation_noise_ = 0.0;
   bool rehearsing_ = false;  // reset_to: a planning copy, exact observations
   std::vector<Disturbance> disturbances_;
   std::vector<char> fired_;

@@ -6,12 +6,35 @@
 #include <sstream>
 
 #include "ilbert/demo_source.hpp"
+#include "ilbert/params.hpp"
 #include "ilbert/recording.hpp"
 #include "ilbert/teacher.hpp"
 
 namespace {
 
 using namespace ilbert;
+
+struct Settings {
+  bool show_values = true;
+  std::string profile = "careful";
+  int demonstrations = 3;
+  std::uint64_t seed = 1;
+};
+
+const Params<Settings>& settings_params() {
+  static const auto p =
+      Params<Settings>("terminal_teacher params")
+          .add("show_values", &Settings::show_values,
+               "Print the current feature values with each question.")
+          .add("profile", &Settings::profile, "Demo-source profile used by 'synthesize'.")
+          .add("demonstrations", &Settings::demonstrations, "Demonstrations 'synthesize' makes.")
+          .min(1)
+          .add("seed", &Settings::seed,
+               "Seed of the demonstrations 'synthesize' makes (the k-th request uses seed * 1000 + "
+               "k).")
+          .min(0);
+  return p;
+}
 
 std::string trim(std::string s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.pop_back();
@@ -23,17 +46,14 @@ std::string trim(std::string s) {
 class TerminalTeacher : public Teacher {
  public:
   void configure(const YAML::Node& params, const PluginContext& context) override {
-    show_values_ = params["show_values"].as<bool>();
-    profile_ = params["profile"].as<std::string>();
-    demonstrations_ = params["demonstrations"].as<int>();
-    seed_ = params["seed"].as<std::uint64_t>();
+    s_ = settings_params().read(params, context.where);
     if (context.pipeline) entities_ = context.pipeline->entity_names();
   }
 
   Answer ask(const Question& q, const TeacherContext& ctx) override {
     std::ostream& out = std::cerr;
     out << "\n" << q.text << "\n";
-    if (show_values_)
+    if (s_.show_values)
       for (size_t i = 0; i < q.feature_names.size() && i < q.feature_values.size(); ++i)
         out << "    " << q.feature_names[i] << " = " << q.feature_values[i] << "\n";
     Answer a;
@@ -134,9 +154,9 @@ class TerminalTeacher : public Teacher {
           throw InputError("terminal_teacher: the pipeline has no demo source to synthesize with");
         do req.out_dir = ctx.scratch_dir / ("terminal_" + std::to_string(++asked_));
         while (std::filesystem::exists(req.out_dir));  // keep earlier runs' recordings
-        req.demos_per_participant = demonstrations_;
-        req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
-        req.profile = profile_;
+        req.demos_per_participant = s_.demonstrations;
+        req.seed = s_.seed * 1000 + static_cast<std::uint64_t>(asked_);
+        req.profile = s_.profile;
         PoseFrame now = ctx.view.poses;
         if (now.entities.empty() && !now.poses.empty()) now.entities = entities_;
         NoProgress quiet;
@@ -150,25 +170,11 @@ class TerminalTeacher : public Teacher {
     }
   }
 
-  bool show_values_ = false;
-  std::string profile_;
-  int demonstrations_ = 3;
-  std::uint64_t seed_ = 1;
+  Settings s_;
   int asked_ = 0;
   std::vector<std::string> entities_;
 };
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(TerminalTeacher, "terminal_teacher", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "terminal_teacher params",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "show_values": {"description": "Print the current feature values with each question.", "type": "boolean", "default": true},
-    "profile": {"description": "Demo-source profile used by 'synthesize'.", "type": "string", "default": "careful"},
-    "demonstrations": {"description": "Demonstrations 'synthesize' makes.", "type": "integer", "minimum": 1, "default": 3},
-    "seed": {"description": "Seed of the demonstrations 'synthesize' makes (the k-th request uses seed * 1000 + k).", "type": "integer", "minimum": 0, "default": 1}
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(TerminalTeacher, "terminal_teacher", "1.0.0", settings_params())

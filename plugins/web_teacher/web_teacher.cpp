@@ -10,18 +10,39 @@
 
 #include "ilbert/demo_source.hpp"
 #include "ilbert/dialogue.hpp"
+#include "ilbert/params.hpp"
 #include "ilbert/teacher.hpp"
 
 namespace {
 
 using namespace ilbert;
 
+struct Settings {
+  std::string profile = "careful";
+  int demonstrations = 3;
+  std::uint64_t seed = 1;
+};
+
+const Params<Settings>& settings_params() {
+  static const auto p =
+      Params<Settings>(
+          "web_teacher params",
+          "The refinement dialogue in the browser pages of `ilbert serve` (docs/web.md).")
+          .add("profile", &Settings::profile,
+               "Demo-source profile of extra demonstrations when the page names none.")
+          .add("demonstrations", &Settings::demonstrations,
+               "Extra demonstrations recorded per request.")
+          .min(1)
+          .add("seed", &Settings::seed,
+               "Seed of the extra demonstrations (the k-th request uses seed * 1000 + k).")
+          .min(0);
+  return p;
+}
+
 class WebTeacher : public Teacher {
  public:
   void configure(const YAML::Node& params, const PluginContext& context) override {
-    profile_ = params["profile"].as<std::string>();
-    demonstrations_ = params["demonstrations"].as<int>();
-    seed_ = params["seed"].as<std::uint64_t>();
+    s_ = settings_params().read(params, context.where);
     if (context.pipeline) {
       entities_ = context.pipeline->entity_names();
       for (const auto& a : context.pipeline->actions) actions_.push_back(a.name);
@@ -59,9 +80,9 @@ class WebTeacher : public Teacher {
     DemoRequest req;
     do req.out_dir = ctx.scratch_dir / ("web_" + std::to_string(++asked_));
     while (std::filesystem::exists(req.out_dir));  // earlier runs' recordings stay
-    req.demos_per_participant = demonstrations_;
-    req.seed = seed_ * 1000 + static_cast<std::uint64_t>(asked_);
-    req.profile = r.profile.empty() ? profile_ : r.profile;
+    req.demos_per_participant = s_.demonstrations;
+    req.seed = s_.seed * 1000 + static_cast<std::uint64_t>(asked_);
+    req.profile = r.profile.empty() ? s_.profile : r.profile;
     req.actions = r.show;
     PoseFrame now = ctx.view.poses;
     if (now.entities.empty() && !now.poses.empty()) now.entities = entities_;
@@ -70,9 +91,7 @@ class WebTeacher : public Teacher {
     return demonstrate_from(*ctx.demos, req, now, true, keep, quiet);
   }
 
-  std::string profile_;
-  int demonstrations_ = 3;
-  std::uint64_t seed_ = 1;
+  Settings s_;
   int asked_ = 0;
   std::vector<std::string> entities_;
   std::vector<std::string> actions_;
@@ -80,15 +99,4 @@ class WebTeacher : public Teacher {
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(WebTeacher, "web_teacher", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "web_teacher params",
-  "description": "The refinement dialogue in the browser pages of `ilbert serve` (docs/web.md).",
-  "type": "object",
-  "additionalProperties": false,
-  "properties": {
-    "profile": {"description": "Demo-source profile of extra demonstrations when the page names none.", "type": "string", "default": "careful"},
-    "demonstrations": {"description": "Extra demonstrations recorded per request.", "type": "integer", "minimum": 1, "default": 3},
-    "seed": {"description": "Seed of the extra demonstrations (the k-th request uses seed * 1000 + k).", "type": "integer", "minimum": 0, "default": 1}
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(WebTeacher, "web_teacher", "1.0.0", settings_params())

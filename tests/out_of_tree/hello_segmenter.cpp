@@ -1,27 +1,35 @@
 // A segmenter written outside the ilbert tree: one segment per labelled
 // action, cut where the first feature's slope changes sign. It includes only
 // the installed public headers.
+#include <ilbert/params.hpp>
 #include <ilbert/segmenter.hpp>
 
 namespace {
 
+struct Settings {
+  std::string action = "reach_cube";
+};
+
+const ilbert::Params<Settings>& settings_params() {
+  static const auto p = ilbert::Params<Settings>("hello_segmenter params")
+                            .add("action", &Settings::action, "The one action.");
+  return p;
+}
+
 class HelloSegmenter : public ilbert::Segmenter {
  public:
-  void configure(const YAML::Node& params, const ilbert::PluginContext&) override {
-    action_ = params["action"].as<std::string>();
+  void configure(const YAML::Node& params, const ilbert::PluginContext& context) override {
+    s_ = settings_params().read(params, context.where);
   }
   ilbert::Segmentation segment(const ilbert::FeatureSeries& f, const ilbert::Recording&) override {
     if (f.frames() == 0) return {};
-    return {{action_, 0, f.frames() - 1}};
+    return {{s_.action, 0, f.frames() - 1}};
   }
 
  private:
-  std::string action_;
+  Settings s_;
 };
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(HelloSegmenter, "hello_segmenter", "0.1.0", R"json({
-  "type": "object", "additionalProperties": false,
-  "properties": {"action": {"type": "string", "default": "reach_cube", "description": "The one action."}}
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(HelloSegmenter, "hello_segmenter", "0.1.0", settings_params())

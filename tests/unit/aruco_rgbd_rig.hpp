@@ -27,9 +27,7 @@ class RgbdRig {
     pipeline = load_pipeline(source_dir / "pipelines/trash_disposal_rgbd.yaml", nullptr);
     world = World::load(pipeline.world);
     demos.configure_with(
-        rgbd::with_all_defaults(
-            tabletop::kSyntheticDemosSchema,
-            YAML::Load("{tracking: {hand_noise: 0, object_noise: 0, dropout_probability: 0}}")),
+        YAML::Load("{tracking: {hand_noise: 0, object_noise: 0, dropout_probability: 0}}"),
         tabletop::SceneModel::from_world(world), pipeline,
         SourceLocation{pipeline.file.string(), 1, 1});
     const StageSpec* stage = pipeline.stage("extractor");

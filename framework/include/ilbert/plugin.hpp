@@ -3,7 +3,12 @@
 // is named is its ILBERT_REGISTER_PLUGIN line.
 //
 //   class MySegmenter : public ilbert::Segmenter { ... };
-//   ILBERT_REGISTER_PLUGIN(MySegmenter, "my_segmenter", "1.0.0", R"({"type":"object"})")
+//   ILBERT_REGISTER_PLUGIN_PARAMS(MySegmenter, "my_segmenter", "1.0.0", my_params())
+//
+// where my_params() returns the plugin's ilbert::Params<Settings>
+// declaration (ilbert/params.hpp), the one place its params are declared.
+// ILBERT_REGISTER_PLUGIN(Class, Name, Version, SchemaJson) takes a schema
+// text instead (a plugin without a declaration).
 //
 // Life cycle: constructed with no arguments, then configure(params, context)
 // with params already validated against the schema (defaults filled in);
@@ -25,7 +30,7 @@ namespace ilbert {
 
 /// Bumped whenever a public interface or value type changes layout.
 inline constexpr std::uint32_t kAbiVersion =
-    5;  // 5: BtNode::read_at, BtNode::subtree, TickReport::visited, TickReport::failed_decorators
+    6;  // 6: IlbertPluginManifest::params_defaults (5: BtNode::read_at, BtNode::subtree, ...)
 
 enum class PluginKind {
   DemoSource,
@@ -83,14 +88,15 @@ struct IlbertPluginManifest {
   const char* params_schema;  // JSON Schema (draft 7) of the params, as text
   ilbert::Plugin* (*create)();
   void (*destroy)(ilbert::Plugin*);
+  // The values the plugin starts from with no params, as JSON (from its
+  // params declaration, ilbert/params.hpp); null for a schema given as text.
+  const char* params_defaults;
 };
 }
 
 #define ILBERT_PLUGIN_EXPORT __attribute__((visibility("default")))
 
-/// Registers `Class` as the plugin of this library. Class must derive from one
-/// of the kind interfaces (which define kKind) and be default-constructible.
-#define ILBERT_REGISTER_PLUGIN(Class, Name, Version, SchemaJson)                                  \
+#define ILBERT_PLUGIN_MANIFEST_(Class, Name, Version, SchemaText, DefaultsText)                   \
   static_assert(std::is_base_of_v<::ilbert::Plugin, Class>,                                       \
                 #Class " must derive from an ilbert plugin interface (ilbert::Segmenter, ...)");  \
   static_assert(std::is_default_constructible_v<Class>,                                           \
@@ -100,8 +106,20 @@ struct IlbertPluginManifest {
                                                Name,                                              \
                                                ::ilbert::kind_name(Class::kKind),                 \
                                                Version,                                           \
-                                               SchemaJson,                                        \
+                                               SchemaText,                                        \
                                                []() -> ::ilbert::Plugin* { return new Class(); }, \
-                                               [](::ilbert::Plugin* p) { delete p; }};            \
+                                               [](::ilbert::Plugin* p) { delete p; },             \
+                                               DefaultsText};                                     \
     return &manifest;                                                                             \
   }
+
+/// Registers `Class` as the plugin of this library. Class must derive from one
+/// of the kind interfaces (which define kKind) and be default-constructible.
+#define ILBERT_REGISTER_PLUGIN(Class, Name, Version, SchemaJson) \
+  ILBERT_PLUGIN_MANIFEST_(Class, Name, Version, SchemaJson, nullptr)
+
+/// The same with the params declared by `ParamsDecl` (an ilbert::Params<T>,
+/// ilbert/params.hpp): its schema, and its defaults for the agreement check.
+#define ILBERT_REGISTER_PLUGIN_PARAMS(Class, Name, Version, ParamsDecl)             \
+  ILBERT_PLUGIN_MANIFEST_(Class, Name, Version, (ParamsDecl).schema_text().c_str(), \
+                          (ParamsDecl).defaults_text().c_str())

@@ -25,7 +25,16 @@ struct PluginInfo {
   std::string version;
   std::filesystem::path library;
   std::string params_schema;  // JSON text
+  // The values the plugin starts from with no params, as JSON; empty when
+  // the plugin registered a schema text instead of a declaration.
+  std::string params_defaults;
 };
+
+/// docs/plugin-params.md: a table of every plugin's params, from their schemas.
+std::string params_reference(const std::vector<PluginInfo>& plugins);
+/// Where the schema's defaults and the plugin's struct defaults differ (or
+/// the plugin has no params declaration), one line each; empty if they agree.
+std::vector<std::string> params_disagreements(const PluginInfo& plugin);
 
 struct LoadError {
   std::filesystem::path library;

@@ -165,8 +165,8 @@ bool PluginRegistry::load(const fs::path& file) {
     return fail(std::string("plugin '") + m->name + "': " + e.message());
   }
   entries_[m->name] = Entry{library, m};
-  plugins_.push_back(
-      PluginInfo{m->name, *parse_kind(m->kind), m->version ? m->version : "", path, schema});
+  plugins_.push_back(PluginInfo{m->name, *parse_kind(m->kind), m->version ? m->version : "", path,
+                                schema, m->params_defaults ? m->params_defaults : ""});
   return true;
 }
 

@@ -19,6 +19,7 @@
 #include <valijson/schema_parser.hpp>
 #include <valijson/validator.hpp>
 
+#include "ilbert/params.hpp"
 #include "ilbert/schema.hpp"
 
 // yaml-cpp offers no way to set a node's mark, but befriends every
@@ -315,6 +316,16 @@ void check_path_formats(const YAML::Node& doc, const json& schema, const std::st
 }
 
 }  // namespace
+
+// Declared in params.hpp: a raw param's value in a plugin's defaults, typed
+// as validation types it.
+std::string params_detail::yaml_json(const YAML::Node& node) {
+  try {
+    return to_json(node).dump();
+  } catch (const NonScalarKey&) {
+    return "null";
+  }
+}
 
 struct JsonSchema::Impl {
   std::string text;
