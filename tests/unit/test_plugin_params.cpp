@@ -50,13 +50,16 @@ const Params<Example>& example_params() {
           .choice("mode", &Example::mode, {{"fast", Mode::Fast}, {"careful", Mode::Careful}},
                   "How to go.")
           .group("camera", "The camera.")
-          .add("camera.width", [](Example& e) -> int& { return e.camera.width; }, "Width, px.")
+          .add(
+              "camera.width", [](Example& e) -> int& { return e.camera.width; }, "Width, px.")
           .min(16)
-          .add("camera.fx", [](Example& e) -> double& { return e.camera.fx; }, "Focal length.")
+          .add(
+              "camera.fx", [](Example& e) -> double& { return e.camera.fx; }, "Focal length.")
           .above(0)
-          .raw("rules", &Example::rules,
-               R"({"type": "array", "items": {"type": "object", "properties": {"next": {"type": "string"}, "when": {"type": "array", "default": []}}}})",
-               R"([{"next": "done"}])", "Rules, read by the plugin.")
+          .raw(
+              "rules", &Example::rules,
+              R"({"type": "array", "items": {"type": "object", "properties": {"next": {"type": "string"}, "when": {"type": "array", "default": []}}}})",
+              R"([{"next": "done"}])", "Rules, read by the plugin.")
           .add("address", &Example::address, "Where to connect.")
           .required()
           .min_length(1);
@@ -137,8 +140,7 @@ TEST_CASE("a value the declared type cannot hold is an error at its line", "[par
   }
 }
 
-TEST_CASE("the agreement check finds a schema default the struct does not start from",
-          "[params]") {
+TEST_CASE("the agreement check finds a schema default the struct does not start from", "[params]") {
   PluginInfo info;
   info.name = "drifted";
   info.params_schema = example_params().schema_text();
@@ -172,8 +174,8 @@ TEST_CASE("every plugin's schema, struct defaults and docs table come from one d
       const std::string row = "| `" + key + "` | ";
       REQUIRE(table.find(row) != std::string::npos);
       if (prop.contains("default")) {
-        const std::string line = table.substr(table.find(row), table.find('\n', table.find(row)) -
-                                                                    table.find(row));
+        const std::string line =
+            table.substr(table.find(row), table.find('\n', table.find(row)) - table.find(row));
         CHECK(line.find("`" + prop["default"].dump() + "`") != std::string::npos);
       }
     }
@@ -193,10 +195,8 @@ TEST_CASE("an unknown or out-of-range plugin param is an error at its line, exit
   const auto at = text.find(learner);
   REQUIRE(at != std::string::npos);
   const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
-  for (const auto& [params, what] :
-       std::vector<std::pair<std::string, std::string>>{{"{m1_minn: 0.3}", "m1_minn"},
-                                                        {"{delta: 0}", "delta"},
-                                                        {"{goal: somewhere}", "goal"}}) {
+  for (const auto& [params, what] : std::vector<std::pair<std::string, std::string>>{
+           {"{m1_minn: 0.3}", "m1_minn"}, {"{delta: 0}", "delta"}, {"{goal: somewhere}", "goal"}}) {
     INFO(params);
     std::string bad = text;
     bad.replace(at, learner.size(),

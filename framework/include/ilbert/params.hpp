@@ -109,8 +109,8 @@ template <class E, std::size_t N>
 struct Codec<std::array<E, N>> {
   static std::string schema(const std::string& items) {
     const std::string n = std::to_string(N);
-    return R"("type": "array", "items": {)" + Codec<E>::schema({}) + items +
-           R"(}, "minItems": )" + n + R"(, "maxItems": )" + n;
+    return R"("type": "array", "items": {)" + Codec<E>::schema({}) + items + R"(}, "minItems": )" +
+           n + R"(, "maxItems": )" + n;
   }
   static std::string json(const std::array<E, N>& v) {
     std::string s = "[";
@@ -132,7 +132,8 @@ struct Codec<std::map<std::string, E>> {
   }
   static std::string json(const std::map<std::string, E>& v) {
     std::string s = "{";
-    for (const auto& [k, x] : v) s += (s.size() > 1 ? ", " : "") + quote(k) + ": " + Codec<E>::json(x);
+    for (const auto& [k, x] : v)
+      s += (s.size() > 1 ? ", " : "") + quote(k) + ": " + Codec<E>::json(x);
     return s + "}";
   }
   static std::map<std::string, E> read(const YAML::Node& n) {
@@ -199,8 +200,8 @@ struct ParamField {
   std::vector<std::string> item_constraints;  // inside "items"
   bool group = false;
   bool raw = false;
-  bool required = false;     // no default: the user must give it
-  std::string raw_default;   // raw: the declared default, JSON
+  bool required = false;                               // no default: the user must give it
+  std::string raw_default;                             // raw: the declared default, JSON
   std::function<std::string(const void*)> json;        // the member of a struct, as JSON
   std::function<void(void*, const YAML::Node&)> read;  // into the member of a struct
 };
@@ -250,8 +251,8 @@ class Params {
   /// Eigen::Vector3d as [x, y, z], Eigen::Quaterniond as [qx, qy, qz, qw]).
   template <class M>
   Params& add(std::string path, M T::*member, std::string description) {
-    return add(std::move(path), [member](T& t) -> M& { return t.*member; },
-               std::move(description));
+    return add(
+        std::move(path), [member](T& t) -> M& { return t.*member; }, std::move(description));
   }
   /// A param held where `get(T&)` points (a member of a member).
   template <class F, class = std::enable_if_t<std::is_invocable_v<F, T&>>>
@@ -263,7 +264,9 @@ class Params {
     f.description = std::move(description);
     f.type = type_name<M>();
     f.type_schema = [](const std::string& items) { return C::schema(items); };
-    f.json = [get](const void* o) { return C::json(get(*const_cast<T*>(static_cast<const T*>(o)))); };
+    f.json = [get](const void* o) {
+      return C::json(get(*const_cast<T*>(static_cast<const T*>(o))));
+    };
     f.read = [get](void* o, const YAML::Node& n) { get(*static_cast<T*>(o)) = C::read(n); };
     table_.push(std::move(f));
     return *this;
@@ -273,8 +276,9 @@ class Params {
   template <class M>
   Params& choice(std::string path, M T::*member, std::vector<std::pair<std::string, M>> choices,
                  std::string description) {
-    return choice(std::move(path), [member](T& t) -> M& { return t.*member; }, std::move(choices),
-                  std::move(description));
+    return choice(
+        std::move(path), [member](T& t) -> M& { return t.*member; }, std::move(choices),
+        std::move(description));
   }
   template <class F, class M = std::remove_reference_t<std::invoke_result_t<F, T&>>>
   Params& choice(std::string path, F get, std::vector<std::pair<std::string, M>> choices,
@@ -311,8 +315,8 @@ class Params {
 
   /// A param the plugin interprets itself: `schema` is its JSON schema
   /// (an object, without description or default), `default_json` its default.
-  Params& raw(std::string path, ParamNode T::*member, std::string schema,
-              std::string default_json, std::string description) {
+  Params& raw(std::string path, ParamNode T::*member, std::string schema, std::string default_json,
+              std::string description) {
     ParamField f;
     f.path = std::move(path);
     f.description = std::move(description);
@@ -323,7 +327,9 @@ class Params {
     f.json = [member](const void* o) {
       return params_detail::yaml_json((static_cast<const T*>(o)->*member).node);
     };
-    f.read = [member](void* o, const YAML::Node& n) { (static_cast<T*>(o)->*member).node.reset(n); };
+    f.read = [member](void* o, const YAML::Node& n) {
+      (static_cast<T*>(o)->*member).node.reset(n);
+    };
     table_.push(std::move(f));
     return *this;
   }
@@ -383,18 +389,24 @@ class Params {
  private:
   template <class M>
   static std::string type_name() {
-    if constexpr (std::is_same_v<M, bool>) return "boolean";
-    else if constexpr (std::is_integral_v<M>) return "integer";
-    else if constexpr (std::is_floating_point_v<M>) return "number";
-    else if constexpr (std::is_same_v<M, std::string>) return "string";
-    else return "";  // arrays and maps: from the schema
+    if constexpr (std::is_same_v<M, bool>)
+      return "boolean";
+    else if constexpr (std::is_integral_v<M>)
+      return "integer";
+    else if constexpr (std::is_floating_point_v<M>)
+      return "number";
+    else if constexpr (std::is_same_v<M, std::string>)
+      return "string";
+    else
+      return "";  // arrays and maps: from the schema
   }
   Params& constrain(const char* key, const std::string& value) {
     table_.last().constraints.push_back(std::string(", \"") + key + "\": " + value);
     return *this;
   }
   const T* read_defaults() const {
-    if (!read_defaults_) read_defaults_ = std::make_shared<T>(read(YAML::Node(YAML::NodeType::Map), {}));
+    if (!read_defaults_)
+      read_defaults_ = std::make_shared<T>(read(YAML::Node(YAML::NodeType::Map), {}));
     return read_defaults_.get();
   }
 

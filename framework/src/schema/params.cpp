@@ -4,9 +4,9 @@
 #include "ilbert/params.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -55,9 +55,9 @@ YAML::Node at_path(const YAML::Node& root, const std::string& path) {
     const std::string key = path.substr(from, dot == std::string::npos ? dot : dot - from);
     if (!cur.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
     const YAML::Node& view = cur;
-    YAML::Node next = view[key];
+    const YAML::Node next = view[key];
     if (!next) return YAML::Node(YAML::NodeType::Undefined);
-    cur = next;
+    cur.reset(next);  // operator= would write `next` into the node cur refers to
     if (dot == std::string::npos) return cur;
     from = dot + 1;
   }
@@ -122,7 +122,8 @@ const std::string& ParamTable::schema_text(const void* defaults) const {
                                            : f.json(defaults));
       p += "}";
       props += (props.empty() ? "" : ", ") + params_detail::quote(leaf_of(f.path)) + ": " + p;
-      if (f.required) required += (required.empty() ? "" : ", ") + params_detail::quote(leaf_of(f.path));
+      if (f.required)
+        required += (required.empty() ? "" : ", ") + params_detail::quote(leaf_of(f.path));
     }
     std::string body;
     if (!required.empty()) body += R"(, "required": [)" + required + "]";
@@ -131,7 +132,8 @@ const std::string& ParamTable::schema_text(const void* defaults) const {
   std::string text = R"({"$schema": "http://json-schema.org/draft-07/schema#", "title": )" +
                      params_detail::quote(title_);
   if (!description_.empty()) text += R"(, "description": )" + params_detail::quote(description_);
-  text += R"(, "type": "object", "additionalProperties": false)" + object_body("", object_body) + "}";
+  text +=
+      R"(, "type": "object", "additionalProperties": false)" + object_body("", object_body) + "}";
   try {
     schema_text_ = ojson::parse(text).dump(2);
   } catch (const nlohmann::json::exception& e) {
@@ -180,9 +182,9 @@ void ParamTable::read(void* object, const YAML::Node& params, const SourceLocati
     } catch (const YAML::Exception&) {
       SourceLocation at = location_of(node, where.file);
       if (at.line == 0) at = where;
-      throw InputError(at, "param '" + f.path + "' is not " +
-                               (f.type.empty() ? std::string("of its declared type")
-                                               : "a valid " + f.type));
+      throw InputError(
+          at, "param '" + f.path + "' is not " +
+                  (f.type.empty() ? std::string("of its declared type") : "a valid " + f.type));
     }
   }
 }
@@ -194,9 +196,12 @@ namespace {
 std::string cell(std::string s) {
   std::string out;
   for (char c : s) {
-    if (c == '|') out += "\\|";
-    else if (c == '\n') out += ' ';
-    else out += c;
+    if (c == '|')
+      out += "\\|";
+    else if (c == '\n')
+      out += ' ';
+    else
+      out += c;
   }
   return out;
 }
@@ -225,8 +230,8 @@ std::string allowed_of(const ojson& s) {
   const bool lo = s.contains("minimum"), xlo = s.contains("exclusiveMinimum"),
              hi = s.contains("maximum");
   if ((lo || xlo) && hi)
-    parts.push_back((xlo ? "> " + s["exclusiveMinimum"].dump() : s["minimum"].dump()) +
-                    " to " + s["maximum"].dump());
+    parts.push_back((xlo ? "> " + s["exclusiveMinimum"].dump() : s["minimum"].dump()) + " to " +
+                    s["maximum"].dump());
   else if (lo)
     parts.push_back(">= " + s["minimum"].dump());
   else if (xlo)
@@ -257,8 +262,8 @@ void rows(const ojson& object, const std::string& prefix, std::string& out) {
   for (const auto& [key, s] : object["properties"].items()) {
     const std::string name = prefix + key;
     const std::string def = s.contains("default") ? "`" + s["default"].dump() + "`"
-                            : required.count(key)  ? "required"
-                                                   : "";
+                            : required.count(key) ? "required"
+                                                  : "";
     out += "| `" + name + "` | " + cell(type_of(s)) + " | " + cell(def) + " | " +
            cell(allowed_of(s)) + " | " + cell(s.value("description", std::string())) + " |\n";
     if (s.value("type", std::string()) == "object") rows(s, name + ".", out);
@@ -313,7 +318,8 @@ std::vector<std::string> params_disagreements(const PluginInfo& plugin) {
     if (a.is_object() && b.is_object()) {
       for (const auto& [k, v] : a.items()) {
         if (!b.contains(k))
-          out.push_back(plugin.name + ": " + path + k + " has a schema default but no struct field");
+          out.push_back(plugin.name + ": " + path + k +
+                        " has a schema default but no struct field");
         else
           self(v, b[k], path + k + ".", self);
       }
