@@ -61,12 +61,11 @@ extern const char* const kMarkersSchema;
 /// renderer's params share them, so both read one YAML anchor.
 template <class T>
 void add_marker_params(Params<T>& p, std::string T::*dictionary, ParamNode T::*markers) {
-  p.add("dictionary", dictionary,
-        "OpenCV predefined ArUco dictionary of every marker "
-        "(cv::aruco::PREDEFINED_DICTIONARY_NAME without the prefix), e.g. DICT_4X4_50.")
-      .raw("markers", markers, kMarkersSchema, "{}",
-           "Marker on each tracked entity: entity name -> {id, size, offset}. Hand landmarks "
-           "(glove or fingertip markers) are entities like any other.");
+  // clang-format off
+  p
+      .add("dictionary", dictionary, "OpenCV predefined ArUco dictionary of every marker (cv::aruco::PREDEFINED_DICTIONARY_NAME without the prefix), e.g. DICT_4X4_50.")
+      .raw("markers", markers, kMarkersSchema, "{}", "Marker on each tracked entity: entity name -> {id, size, offset}. Hand landmarks (glove or fingertip markers) are entities like any other.");
+  // clang-format on
 }
 
 /// A recording's colour camera: intrinsics and world_T_camera.

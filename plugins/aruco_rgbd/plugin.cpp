@@ -25,83 +25,9 @@ struct Settings {
 
 // The marker params shared with synthetic_rgbd, then this extractor's own.
 const Params<Settings>& settings_params() {
-  static const auto p = [] {
-    Params<Settings> p("aruco_rgbd params",
-                       "Entity positions from RGB-D frames: ArUco markers lifted to 3D with the "
-                       "aligned depth, a tracker while a marker is not detected, a moving average "
-                       "(paper §3.1). See docs/recording.md.");
-    rgbd::add_marker_params(p, &Settings::dictionary, &Settings::markers);
-    auto x = [](auto member) {
-      return [member](Settings & s) -> auto& { return s.extractor.*member; };
-    };
-    using X = rgbd::ExtractorSettings;
-    p.choice("tracker", x(&X::tracker),
-             {{"kcf", "kcf"},
-              {"csrt", "csrt"},
-              {"mil", "mil"},
-              {"medianflow", "medianflow"},
-              {"none", "none"}},
-             "OpenCV tracker predicting a marker's image position while it is not detected, "
-             "re-initialised at every detection: kcf, csrt, mil, medianflow (keypoint-based, like "
-             "the paper's CMT) or none.")
-        .add("tracker_max_frames", x(&X::tracker_max_frames),
-             "Longest run of frames the tracker alone may bridge; beyond it the entity is missing.")
-        .min(0)
-        .add("smooth", &Settings::smooth,
-             "Moving average window over the positions, frames (paper §3.1: 5). 1 = off.")
-        .min(1)
-        .add("depth_correction", x(&X::depth_correction),
-             "Lift each marker centre to 3D with the aligned depth (else the PnP estimate from the "
-             "marker's corners).")
-        .add("depth_window", x(&X::depth_window),
-             "Side of the square around the centre whose median valid depth is used, pixels.")
-        .min(1)
-        .max(15)
-        .add("depth_tolerance", x(&X::depth_tolerance),
-             "Depth further than this from the PnP estimate is not the marker's surface "
-             "(occlusion, hole): PnP is kept, metres. A tracked position reads only depth within "
-             "this of the last one (else missing).")
-        .above(0)
-        .add("roi_search", x(&X::roi_search),
-             "Detect a marker seen in the previous frame only in a region around it; the whole "
-             "frame is searched only while a marker is lost. false = whole frame at full "
-             "resolution every frame.")
-        .add("roi_margin", x(&X::roi_margin),
-             "Region = the marker's box grown by this many marker sizes on each side, plus its "
-             "last motion.")
-        .min(0)
-        .add("roi_marker_px", x(&X::roi_marker_px),
-             "A region is downscaled so its marker is about this many pixels wide (corners are "
-             "refined at full resolution).")
-        .min(16)
-        .add("search_scale", x(&X::search_scale),
-             "Resolution of the whole-frame search for lost markers (every tenth at full "
-             "resolution).")
-        .above(0)
-        .max(1)
-        .choice("orientation", x(&X::measure_orientation), {{"marker", true}, {"world", false}},
-                "Entity orientation written to the pose track: 'marker' = from each detected "
-                "marker's pose (IPPE; a marker lies in its entity's x-y plane facing +z), kept "
-                "while the tracker bridges; world fixtures keep the world's; 'world' = the world "
-                "file's fixed orientation.")
-        .add(
-            "turn_offset", x(&X::turn_offset),
-            "Turn the marker offset by the measured orientation (objects that turn). Off: the "
-            "world's fixed orientation, robust against the tilt noise of small or blurred markers.")
-        .add("full_search_interval", x(&X::full_search_interval),
-             "While a marker is lost, search the whole frame every this many frames.")
-        .min(1)
-        .group("landmarks",
-               "Hand landmarks from a per-frame landmark file in the recording "
-               "(frame,landmark,x,y,z in camera coordinates, metres: a MediaPipe hand export "
-               "lifted with depth). They fill entities no marker gave in a frame.")
-        .add("landmarks.file", &Settings::landmarks_file,
-             "File name in the recording folder; used when present.")
-        .format("file-name")
-        .add("landmarks.names", &Settings::landmark_names,
-             "Landmark name in the file -> pipeline entity.");
-    return p;
-  }();
+  // clang-format off
+  static const auto p = [] { Params<Settings> p("aruco_rgbd params", "Entity positions from RGB-D frames: ArUco markers lifted to 3D with the aligned depth, a tracker while a marker is not detected, a moving average (paper §3.1). See docs/recording.md."); rgbd::add_marker_params(p, &Settings::dictionary, &Settings::markers); using X = rgbd::ExtractorSettings; p.choice("tracker", &Settings::extractor, &X::tracker, {{"kcf", "kcf"}, {"csrt", "csrt"}, {"mil", "mil"}, {"medianflow", "medianflow"}, {"none", "none"}}, "OpenCV tracker predicting a marker's image position while it is not detected, re-initialised at every detection: kcf, csrt, mil, medianflow (keypoint-based, like the paper's CMT) or none.") .add("tracker_max_frames", &Settings::extractor, &X::tracker_max_frames, "Longest run of frames the tracker alone may bridge; beyond it the entity is missing.") .min(0) .add("smooth", &Settings::smooth, "Moving average window over the positions, frames (paper §3.1: 5). 1 = off.") .min(1) .add("depth_correction", &Settings::extractor, &X::depth_correction, "Lift each marker centre to 3D with the aligned depth (else the PnP estimate from the marker's corners).") .add("depth_window", &Settings::extractor, &X::depth_window, "Side of the square around the centre whose median valid depth is used, pixels.") .min(1) .max(15) .add("depth_tolerance", &Settings::extractor, &X::depth_tolerance, "Depth further than this from the PnP estimate is not the marker's surface (occlusion, hole): PnP is kept, metres. A tracked position reads only depth within this of the last one (else missing).") .above(0) .add("roi_search", &Settings::extractor, &X::roi_search, "Detect a marker seen in the previous frame only in a region around it; the whole frame is searched only while a marker is lost. false = whole frame at full resolution every frame.") .add("roi_margin", &Settings::extractor, &X::roi_margin, "Region = the marker's box grown by this many marker sizes on each side, plus its last motion.") .min(0) .add("roi_marker_px", &Settings::extractor, &X::roi_marker_px, "A region is downscaled so its marker is about this many pixels wide (corners are refined at full resolution).") .min(16) .add("search_scale", &Settings::extractor, &X::search_scale, "Resolution of the whole-frame search for lost markers (every tenth at full resolution).") .above(0) .max(1) .choice("orientation", &Settings::extractor, &X::measure_orientation, {{"marker", true}, {"world", false}}, "Entity orientation written to the pose track: 'marker' = from each detected marker's pose (IPPE; a marker lies in its entity's x-y plane facing +z), kept while the tracker bridges; world fixtures keep the world's; 'world' = the world file's fixed orientation.") .add("turn_offset", &Settings::extractor, &X::turn_offset, "Turn the marker offset by the measured orientation (objects that turn). Off: the world's fixed orientation, robust against the tilt noise of small or blurred markers.") .add("full_search_interval", &Settings::extractor, &X::full_search_interval, "While a marker is lost, search the whole frame every this many frames.") .min(1) .group("landmarks", "Hand landmarks from a per-frame landmark file in the recording (frame,landmark,x,y,z in camera coordinates, metres: a MediaPipe hand export lifted with depth). They fill entities no marker gave in a frame.") .add("landmarks.file", &Settings::landmarks_file, "File name in the recording folder; used when present.") .format("file-name") .add("landmarks.names", &Settings::landmark_names, "Landmark name in the file -> pipeline entity."); return p; }();
+  // clang-format on
   return p;
 }
 

@@ -10,23 +10,14 @@ namespace {
 using namespace ilbert;
 
 const Params<backchain::PlannerParams>& planner_params() {
-  static const auto p =
-      Params<backchain::PlannerParams>("backchaining params (paper Alg. 2)")
-          .add("gaps", &backchain::PlannerParams::gaps,
-               "A condition that no demonstrated action achieves (a step the person did not show) "
-               "stays in the tree, unachieved: the run fails there and asks for the missing step. "
-               "false: learning stops with 'no action achieves ...'.")
-          .add("max_iterations", &backchain::PlannerParams::max_iterations,
-               "Expansions and conflict moves before planning gives up with an error.")
-          .min(1)
-          .add("post_conditions_left", &backchain::PlannerParams::post_conditions_left,
-               "An action's Fallback first checks those of its post-conditions the enclosing guard "
-               "needs (Figure 6A); false: only the condition it was added for (classic "
-               "backchaining).")
-          .add("prune", &backchain::PlannerParams::prune,
-               "Remove action subtrees that never run in self-simulation from any start state.")
-          .add("request_features", &backchain::PlannerParams::request_features,
-               "Start the root sequence with a RequestFeatures step, as in Figure 6A.");
+  // clang-format off
+  static const auto p = Params<backchain::PlannerParams>("backchaining params (paper Alg. 2)")
+      .add("gaps", &backchain::PlannerParams::gaps, "A condition that no demonstrated action achieves (a step the person did not show) stays in the tree, unachieved: the run fails there and asks for the missing step. false: learning stops with 'no action achieves ...'.")
+      .add("max_iterations", &backchain::PlannerParams::max_iterations, "Expansions and conflict moves before planning gives up with an error.").min(1)
+      .add("post_conditions_left", &backchain::PlannerParams::post_conditions_left, "An action's Fallback first checks those of its post-conditions the enclosing guard needs (Figure 6A); false: only the condition it was added for (classic backchaining).")
+      .add("prune", &backchain::PlannerParams::prune, "Remove action subtrees that never run in self-simulation from any start state.")
+      .add("request_features", &backchain::PlannerParams::request_features, "Start the root sequence with a RequestFeatures step, as in Figure 6A.");
+  // clang-format on
   return p;
 }
 

@@ -57,59 +57,24 @@ struct Settings {
 
 const Params<Settings>& settings_params() {
   using C = CameraIntrinsics;
-  auto cam = [](auto member) {
-    return [member](Settings & s) -> auto& { return s.camera.*member; };
-  };
-  static const auto p =
-      Params<Settings>("camera_rgbd params",
-                       "Demonstrations recorded from an OpenCV VideoCapture source into recording "
-                       "folders (docs/recording.md).")
-          .add("color", &Settings::color,
-               "Colour source: a camera index (\"0\"), a video file, an image sequence "
-               "(\"frames/%06d.png\"), or \"openni2\" (an OpenNI2 depth camera: colour and "
-               "registered depth). Paths relative to the pipeline file.")
-          .min_length(1)
-          .required()
-          .add("depth", &Settings::depth,
-               "Depth source beside a colour one: uint16 millimetres registered to colour: a "
-               "16-bit PNG sequence as a printf pattern (\"depth/%06d.png\", frame numbers from 0) "
-               "or a VideoCapture source giving 16-bit frames; empty = no depth (frames of 0, no "
-               "return).")
-          .group("camera",
-                 "The colour camera: intrinsics (pixels) and pose in the world (world_T_camera, "
-                 "OpenCV axes), as in meta.yaml.")
-          .required()
-          .add("camera.width", cam(&C::width), "Frame width, pixels.")
-          .min(1)
-          .required()
-          .add("camera.height", cam(&C::height), "Frame height, pixels.")
-          .min(1)
-          .required()
-          .add("camera.fx", cam(&C::fx), "Focal length x, pixels.")
-          .above(0)
-          .required()
-          .add("camera.fy", cam(&C::fy), "Focal length y, pixels.")
-          .above(0)
-          .required()
-          .add("camera.cx", cam(&C::cx), "Principal point x, pixels.")
-          .required()
-          .add("camera.cy", cam(&C::cy), "Principal point y, pixels.")
-          .required()
-          .add("camera.position", cam(&C::position), "Camera centre in the world, metres.")
-          .required()
-          .add("camera.orientation", cam(&C::orientation), "Camera rotation [qx, qy, qz, qw].")
-          .required()
-          .add("fps", &Settings::fps, "Frame rate written into meta.yaml.")
-          .above(0)
-          .add("max_frames", &Settings::max_frames,
-               "End a take after this many frames; 0 = when the source ends or on Ctrl-C.")
-          .min(0)
-          .add("participant", &Settings::participant,
-               "Participant name of the recordings (folders PARTICIPANT_dN).")
-          .pattern("^[A-Za-z0-9_-]+$")
-          .add("labels", &Settings::labels,
-               "A labels.csv (first,last,action) annotated for the take, copied into it (for the "
-               "ground_truth_labels segmenter); empty = none.");
+  // clang-format off
+  static const auto p = Params<Settings>("camera_rgbd params", "Demonstrations recorded from an OpenCV VideoCapture source into recording folders (docs/recording.md).")
+      .add("color", &Settings::color, "Colour source: a camera index (\"0\"), a video file, an image sequence (\"frames/%06d.png\"), or \"openni2\" (an OpenNI2 depth camera: colour and registered depth). Paths relative to the pipeline file.").min_length(1).required()
+      .add("depth", &Settings::depth, "Depth source beside a colour one: uint16 millimetres registered to colour: a 16-bit PNG sequence as a printf pattern (\"depth/%06d.png\", frame numbers from 0) or a VideoCapture source giving 16-bit frames; empty = no depth (frames of 0, no return).")
+      .group("camera", "The colour camera: intrinsics (pixels) and pose in the world (world_T_camera, OpenCV axes), as in meta.yaml.").required()
+      .add("camera.width", &Settings::camera, &C::width, "Frame width, pixels.").min(1).required()
+      .add("camera.height", &Settings::camera, &C::height, "Frame height, pixels.").min(1).required()
+      .add("camera.fx", &Settings::camera, &C::fx, "Focal length x, pixels.").above(0).required()
+      .add("camera.fy", &Settings::camera, &C::fy, "Focal length y, pixels.").above(0).required()
+      .add("camera.cx", &Settings::camera, &C::cx, "Principal point x, pixels.").required()
+      .add("camera.cy", &Settings::camera, &C::cy, "Principal point y, pixels.").required()
+      .add("camera.position", &Settings::camera, &C::position, "Camera centre in the world, metres.").required()
+      .add("camera.orientation", &Settings::camera, &C::orientation, "Camera rotation [qx, qy, qz, qw].").required()
+      .add("fps", &Settings::fps, "Frame rate written into meta.yaml.").above(0)
+      .add("max_frames", &Settings::max_frames, "End a take after this many frames; 0 = when the source ends or on Ctrl-C.").min(0)
+      .add("participant", &Settings::participant, "Participant name of the recordings (folders PARTICIPANT_dN).").pattern("^[A-Za-z0-9_-]+$")
+      .add("labels", &Settings::labels, "A labels.csv (first,last,action) annotated for the take, copied into it (for the ground_truth_labels segmenter); empty = none.");
+  // clang-format on
   return p;
 }
 

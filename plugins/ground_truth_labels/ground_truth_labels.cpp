@@ -12,10 +12,10 @@ struct Settings {
 };
 
 const ilbert::Params<Settings>& settings_params() {
-  static const auto p =
-      ilbert::Params<Settings>("ground_truth_labels params")
-          .add("ignore", &Settings::ignore,
-               "Labels dropped from the segmentation, e.g. the idle class 'nothing'.");
+  // clang-format off
+  static const auto p = ilbert::Params<Settings>("ground_truth_labels params")
+      .add("ignore", &Settings::ignore, "Labels dropped from the segmentation, e.g. the idle class 'nothing'.");
+  // clang-format on
   return p;
 }
 

@@ -17,30 +17,15 @@ using json = nlohmann::json;
 
 const Params<NetBackendSettings>& net_backend_params() {
   using S = NetBackendSettings;
-  static const auto p =
-      Params<S>("net_backend params",
-                "A robot-side process reached over ZeroMQ with the robot protocol "
-                "(docs/robot-protocol.md), e.g. `ilbert serve-backend`.")
-          .add("address", &S::address,
-               "ZeroMQ endpoint of the robot-side process, e.g. tcp://robot:5555 or "
-               "ipc:///run/robot.sock.")
-          .min_length(1)
-          .required()
-          .add("request_timeout_ms", &S::request_timeout_ms,
-               "Deadline of every request but hello: a reply later than this is a fault (the run "
-               "is halted).")
-          .min(1)
-          .add("hello_timeout_ms", &S::hello_timeout_ms,
-               "Deadline of the first request, which lets the robot side set up its backend.")
-          .min(1)
-          .add("halt_timeout_ms", &S::halt_timeout_ms, "Deadline of the halt sent after a fault.")
-          .min(1)
-          .add("max_pose_age_s", &S::max_pose_age_s,
-               "A pose stamped longer ago than this (robot clock) is stale: a fault.")
-          .above(0)
-          .raw("robot", &S::robot, R"json({"type": "object"})json", "{}",
-               "Params for the robot side's own backend, sent with hello (serve-backend merges "
-               "them over its pipeline's stages.backend.params).");
+  // clang-format off
+  static const auto p = Params<S>("net_backend params", "A robot-side process reached over ZeroMQ with the robot protocol (docs/robot-protocol.md), e.g. `ilbert serve-backend`.")
+      .add("address", &S::address, "ZeroMQ endpoint of the robot-side process, e.g. tcp://robot:5555 or ipc:///run/robot.sock.").min_length(1).required()
+      .add("request_timeout_ms", &S::request_timeout_ms, "Deadline of every request but hello: a reply later than this is a fault (the run is halted).").min(1)
+      .add("hello_timeout_ms", &S::hello_timeout_ms, "Deadline of the first request, which lets the robot side set up its backend.").min(1)
+      .add("halt_timeout_ms", &S::halt_timeout_ms, "Deadline of the halt sent after a fault.").min(1)
+      .add("max_pose_age_s", &S::max_pose_age_s, "A pose stamped longer ago than this (robot clock) is stale: a fault.").above(0)
+      .raw("robot", &S::robot, R"json({"type": "object"})json", "{}", "Params for the robot side's own backend, sent with hello (serve-backend merges them over its pipeline's stages.backend.params).");
+  // clang-format on
   return p;
 }
 

@@ -11,10 +11,10 @@ struct Settings {
 };
 
 const ilbert::Params<Settings>& settings_params() {
+  // clang-format off
   static const auto p = ilbert::Params<Settings>("pose_track_import params")
-                            .add("allow_missing_entities", &Settings::allow_missing_entities,
-                                 "Accept recordings that lack some pipeline entities (their poses "
-                                 "stay missing) instead of failing.");
+      .add("allow_missing_entities", &Settings::allow_missing_entities, "Accept recordings that lack some pipeline entities (their poses stay missing) instead of failing.");
+  // clang-format on
   return p;
 }
 

@@ -17,12 +17,11 @@ struct Settings {
 };
 
 const ilbert::Params<Settings>& settings_params() {
-  static const auto p =
-      ilbert::Params<Settings>("recorded_demos params")
-          .add("dir", &Settings::dir,
-               "Folder of recordings (or one recording), relative to the pipeline file.")
-          .format("path")
-          .add("participants", &Settings::participants, "Only these participants; empty = all.");
+  // clang-format off
+  static const auto p = ilbert::Params<Settings>("recorded_demos params")
+      .add("dir", &Settings::dir, "Folder of recordings (or one recording), relative to the pipeline file.").format("path")
+      .add("participants", &Settings::participants, "Only these participants; empty = all.");
+  // clang-format on
   return p;
 }
 

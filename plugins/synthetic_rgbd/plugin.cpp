@@ -25,14 +25,8 @@ struct Settings {
   ParamNode markers;
   // An Azure Kinect colour camera at 1280x720 above the table, looking down.
   CameraIntrinsics camera = [] {
-    CameraIntrinsics c;
-    c.width = 1280;
-    c.height = 720;
-    c.fx = c.fy = 605.0;
-    c.cx = 639.5;
-    c.cy = 359.5;
-    c.position = {0.40, -0.12, 0.85};
-    c.orientation = Eigen::Quaterniond(0.0, 0.70710678, -0.70710678, 0.0);  // w x y z
+    CameraIntrinsics c = rgbd::overhead_kinect_camera();
+    c.orientation = Eigen::Quaterniond(0.0, 0.70710678, -0.70710678, 0.0);  // as always written
     return c;
   }();
   double camera_scale = 1.0;
@@ -49,73 +43,9 @@ struct Settings {
 };
 
 const Params<Settings>& settings_params() {
-  static const auto p = [] {
-    using C = CameraIntrinsics;
-    using R = rgbd::RenderSettings;
-    auto cam = [](auto member) {
-      return [member](Settings & s) -> auto& { return s.camera.*member; };
-    };
-    auto render = [](auto member) {
-      return [member](Settings & s) -> auto& { return s.render.*member; };
-    };
-    Params<Settings> p(
-        "synthetic_rgbd params",
-        "Synthetic demonstrations filmed by a simulated RGB-D camera: color/ and depth/ frames, a "
-        "hand landmark file, ground-truth poses.csv and labels.csv (docs/recording.md).");
-    p.raw("demonstrator", &Settings::demonstrator, R"json({"type": "object"})json", "{}",
-          "Params of the synthetic demonstrators (synthetic_demos' schema); their tracking noise "
-          "is replaced by the camera's.");
-    rgbd::add_marker_params(p, &Settings::dictionary, &Settings::markers);
-    p.group("camera",
-            "The pinhole RGB-D camera (depth aligned to colour). Defaults: an Azure Kinect colour "
-            "camera at 1280x720 above the table, looking down, image right = world -y.")
-        .add("camera.width", cam(&C::width), "Image width, pixels.")
-        .min(16)
-        .add("camera.height", cam(&C::height), "Image height, pixels.")
-        .min(16)
-        .add("camera.fx", cam(&C::fx), "Focal length x, pixels.")
-        .above(0)
-        .add("camera.fy", cam(&C::fy), "Focal length y, pixels.")
-        .above(0)
-        .add("camera.cx", cam(&C::cx), "Principal point x, pixels.")
-        .add("camera.cy", cam(&C::cy), "Principal point y, pixels.")
-        .add("camera.position", cam(&C::position), "Camera centre in the world, metres.")
-        .add("camera.orientation", cam(&C::orientation),
-             "world_R_camera as [qx, qy, qz, qw] (OpenCV camera axes: x right, y down, z forward).")
-        .add("camera.scale", &Settings::camera_scale,
-             "Render at this fraction of width/height (intrinsics scaled).")
-        .above(0)
-        .max(1)
-        .group("render", "Sensor imperfections.")
-        .add("render.color_noise", render(&R::color_noise), "sd of the colour noise, grey levels.")
-        .min(0)
-        .add("render.depth_noise", render(&R::depth_noise),
-             "sd of the depth noise at 1 m, metres (linear in depth).")
-        .min(0)
-        .add("render.motion_blur", render(&R::motion_blur),
-             "Blur each surface along its image motion during the exposure.")
-        .add("render.exposure", render(&R::exposure), "Shutter time, seconds.")
-        .min(0)
-        .add("render.max_blur_samples", render(&R::max_blur_samples),
-             "Samples along the longest streak.")
-        .min(2)
-        .group("landmarks",
-               "A MediaPipe-style hand landmark file (frame,landmark,x,y,z in camera coordinates, "
-               "metres).")
-        .add("landmarks.file", &Settings::landmark_file,
-             "File name in each recording; empty = none.")
-        .format("file-name")
-        .add("landmarks.noise", &Settings::landmark_noise,
-             "sd of each landmark coordinate, metres.")
-        .min(0)
-        .add("landmarks.names", &Settings::landmark_names,
-             "Pipeline entity -> landmark name in the file.")
-        .add("png_compression", &Settings::png_compression,
-             "PNG compression level of the frames (0-9; 1 is fast).")
-        .min(0)
-        .max(9);
-    return p;
-  }();
+  // clang-format off
+  static const auto p = [] { using C = CameraIntrinsics; using R = rgbd::RenderSettings; Params<Settings> p("synthetic_rgbd params", "Synthetic demonstrations filmed by a simulated RGB-D camera: color/ and depth/ frames, a hand landmark file, ground-truth poses.csv and labels.csv (docs/recording.md)."); p.raw("demonstrator", &Settings::demonstrator, R"json({"type": "object"})json", "{}", "Params of the synthetic demonstrators (synthetic_demos' schema); their tracking noise is replaced by the camera's."); rgbd::add_marker_params(p, &Settings::dictionary, &Settings::markers); p.group("camera", "The pinhole RGB-D camera (depth aligned to colour). Defaults: an Azure Kinect colour camera at 1280x720 above the table, looking down, image right = world -y.") .add("camera.width", &Settings::camera, &C::width, "Image width, pixels.") .min(16) .add("camera.height", &Settings::camera, &C::height, "Image height, pixels.") .min(16) .add("camera.fx", &Settings::camera, &C::fx, "Focal length x, pixels.") .above(0) .add("camera.fy", &Settings::camera, &C::fy, "Focal length y, pixels.") .above(0) .add("camera.cx", &Settings::camera, &C::cx, "Principal point x, pixels.") .add("camera.cy", &Settings::camera, &C::cy, "Principal point y, pixels.") .add("camera.position", &Settings::camera, &C::position, "Camera centre in the world, metres.") .add("camera.orientation", &Settings::camera, &C::orientation, "world_R_camera as [qx, qy, qz, qw] (OpenCV camera axes: x right, y down, z forward).") .add("camera.scale", &Settings::camera_scale, "Render at this fraction of width/height (intrinsics scaled).") .above(0) .max(1) .group("render", "Sensor imperfections.") .add("render.color_noise", &Settings::render, &R::color_noise, "sd of the colour noise, grey levels.") .min(0) .add("render.depth_noise", &Settings::render, &R::depth_noise, "sd of the depth noise at 1 m, metres (linear in depth).") .min(0) .add("render.motion_blur", &Settings::render, &R::motion_blur, "Blur each surface along its image motion during the exposure.") .add("render.exposure", &Settings::render, &R::exposure, "Shutter time, seconds.") .min(0) .add("render.max_blur_samples", &Settings::render, &R::max_blur_samples, "Samples along the longest streak.") .min(2) .group("landmarks", "A MediaPipe-style hand landmark file (frame,landmark,x,y,z in camera coordinates, metres).") .add("landmarks.file", &Settings::landmark_file, "File name in each recording; empty = none.") .format("file-name") .add("landmarks.noise", &Settings::landmark_noise, "sd of each landmark coordinate, metres.") .min(0) .add("landmarks.names", &Settings::landmark_names, "Pipeline entity -> landmark name in the file.") .add("png_compression", &Settings::png_compression, "PNG compression level of the frames (0-9; 1 is fast).") .min(0) .max(9); return p; }();
+  // clang-format on
   return p;
 }
 

@@ -14,95 +14,31 @@ namespace ilbert::tabletop {
 
 const Params<SyntheticDemosSettings>& synthetic_demos_params() {
   using S = SyntheticDemosSettings;
-  auto mix = [](double PilotMix::*member) {
-    return [member](S& s) -> double& { return s.pilot_mix.*member; };
-  };
-  auto tracking = [](auto member) {
-    return [member](S & s) -> auto& { return s.tracking.*member; };
-  };
-  static const auto p =
-      Params<S>(
-          "synthetic_demos params",
-          "Synthetic human demonstrators in the tabletop world (docs/simulator.md). A cohort is N "
-          "participants x demos_per_participant demonstrations, reproducible from its seed.")
-          .add("world", &S::world,
-               "World file relative to the pipeline file; empty = the pipeline's world.")
-          .format("path")
-          .add("profile", &S::profile,
-               "Participant profile when the request names none: careful, natural, "
-               "marginal_placement, robot_like, marginal_grasp, start_above, pilot (a mixture with "
-               "the pilot study's frequencies), humanlike (a cohort drawn per participant from "
-               "`humanlike`), or one of `profiles`.")
-          .raw("humanlike", &S::humanlike, R"json({"type": "object"})json", "{}",
-               "Overrides of the built-in humanlike cohort (humanlike.yaml, docs/simulator.md): "
-               "`participant` (trait -> value or distribution: {uniform: [lo, hi]}, {normal: "
-               "[mean, sd], range: [lo, hi]}, {chance: p}, {choice: {VALUE: p}}) and `tracking` "
-               "(hand, object: camera-like noise). Checked when the plugin is configured.")
-          .raw(
-              "profiles", &S::profiles,
-              R"json({"additionalProperties": {"additionalProperties": false, "properties": {"above_height": {"description": "Height above that goal, metres.", "minimum": 0, "type": "number"}, "aperture_wobble": {"description": "Amplitude of the open hand's wobble, metres.", "minimum": 0, "type": "number"}, "arc_height": {"description": "arc: extra upward bulge, metres.", "minimum": 0, "type": "number"}, "base": {"default": "careful", "description": "Built-in profile these traits modify.", "type": "string"}, "close_duration": {"description": "Seconds to close on an object.", "exclusiveMinimum": 0, "type": "number"}, "end_precision": {"description": "End point sd per axis, metres.", "minimum": 0, "type": "number"}, "fingertip_pad": {"description": "Fingertip landmark beyond the object's surface, metres.", "minimum": 0, "type": "number"}, "fixed_start": {"description": "Start and end at the gripper's home.", "type": "boolean"}, "grasp_style": {"description": "wide | marginal finger opening.", "enum": ["wide", "marginal"], "type": "string"}, "hand_scale_variation": {"description": "Relative sd of the participant's wrist offset.", "minimum": 0, "type": "number"}, "hold_s": {"description": "Stillness at the end of each action, seconds.", "minimum": 0, "type": "number"}, "idle_s": {"description": "Unlabelled stillness before and after the task, seconds.", "minimum": 0, "type": "number"}, "marginal_margin": {"description": "marginal: opening beyond the object's width, metres.", "minimum": 0, "type": "number"}, "marginal_window": {"description": "marginal: width of the window all placements fall in, metres.", "minimum": 0, "type": "number"}, "min_duration": {"description": "Shortest move, seconds.", "exclusiveMinimum": 0, "type": "number"}, "motion": {"description": "primitive (the robot's primitives performed) | humanlike (a person's hand, with the built-in style defaults; the `humanlike` profile draws the style per participant).", "enum": ["primitive", "humanlike"], "type": "string"}, "open_duration": {"description": "Seconds to open on release.", "exclusiveMinimum": 0, "type": "number"}, "open_width": {"description": "wide: thumb-index distance of the open hand, metres.", "exclusiveMinimum": 0, "type": "number"}, "path_deviation": {"description": "Sideways mid-path deviation sd, metres.", "minimum": 0, "type": "number"}, "placement": {"description": "stratified | random | marginal placement of the randomised objects.", "enum": ["stratified", "random", "marginal"], "type": "string"}, "placement_noise": {"description": "Placement sd, metres.", "minimum": 0, "type": "number"}, "release_height_variation": {"description": "Uniform +- height change before a release, metres.", "minimum": 0, "type": "number"}, "sequence_choice": {"description": "Which of `sequences` a demonstration shows: first (always the first), other (the others in turn), alternate (all in turn, starting with the first).", "enum": ["first", "other", "alternate"], "type": "string"}, "speed": {"description": "Average hand speed, m/s.", "exclusiveMinimum": 0, "type": "number"}, "speed_variation": {"description": "Relative sd of the speed per demonstration.", "minimum": 0, "type": "number"}, "start_above_first_target": {"description": "Hand starts above the first move's goal, which is skipped.", "type": "boolean"}, "start_noise": {"description": "fixed_start: sd around home, metres.", "minimum": 0, "type": "number"}, "start_spread": {"description": "not fixed_start: uniform half-width around home, metres.", "minimum": 0, "type": "number"}, "trajectory": {"description": "straight | arc | right_angle.", "enum": ["straight", "arc", "right_angle"], "type": "string"}, "tremor": {"description": "Hand tremor sd while still, metres.", "minimum": 0, "type": "number"}}, "type": "object"}, "type": "object"})json",
-              "{}", "Custom profiles: name -> traits over a built-in base.")
-          .group("pilot_mix", "Trait frequencies of the pilot mixture (paper \u00a74.2).")
-          .add("pilot_mix.right_angle", mix(&PilotMix::right_angle),
-               "Fraction moving robot-like (10 of 22).")
-          .min(0)
-          .max(1)
-          .add("pilot_mix.marginal_placement", mix(&PilotMix::marginal_placement),
-               "Fraction placing the objects within 10 cm (3 of 20).")
-          .min(0)
-          .max(1)
-          .add("pilot_mix.marginal_grasp", mix(&PilotMix::marginal_grasp),
-               "Fraction opening the hand only marginally (9 of 20 varied their grasp).")
-          .min(0)
-          .max(1)
-          .add("pilot_mix.other_sequence", mix(&PilotMix::other_sequence),
-               "Fraction alternating between the task's sequences (4 of 20 in the paper's pilot).")
-          .min(0)
-          .max(1)
-          .raw(
-              "sequences", &S::sequences,
-              R"json({"items": {"additionalProperties": false, "properties": {"actions": {"description": "The actions of the demonstration, in order.", "items": {"type": "string"}, "minItems": 1, "type": "array"}, "name": {"description": "Shown in logs and errors.", "type": "string"}, "setup": {"description": "Steps that prepare the scene, in order.", "items": {"additionalProperties": false, "properties": {"place_on": {"additionalProperties": false, "description": "`entity` is put on top of `on`.", "properties": {"entity": {"type": "string"}, "on": {"type": "string"}}, "required": ["entity", "on"], "type": "object"}}, "required": ["place_on"], "type": "object"}, "type": "array"}}, "required": ["actions"], "type": "object"}, "type": "array"})json",
-              "[]",
-              "The task's variants, each its set-up steps (done after the objects are placed) and "
-              "its actions; profiles choose among them (sequence_choice). Empty: one variant "
-              "showing every action of the pipeline in declaration order.")
-          .add("fps", &S::fps, "Frames per second of the recordings (the paper's camera: 30).")
-          .above(0)
-          .group(
-              "tracking",
-              "Simulated tracking imperfections, smoothed later by the features' moving average.")
-          .add("tracking.hand_noise", tracking(&TrackingNoise::hand),
-               "sd of each hand landmark position, metres.")
-          .min(0)
-          .add("tracking.object_noise", tracking(&TrackingNoise::object),
-               "sd of each object position, metres.")
-          .min(0)
-          .add("tracking.dropout_probability", tracking(&TrackingNoise::dropout_probability),
-               "Chance per entity and frame that a dropout (NaN position) starts.")
-          .min(0)
-          .max(1)
-          .add("tracking.dropout_max_frames", tracking(&TrackingNoise::dropout_max_frames),
-               "Longest dropout, frames (uniform from 1).")
-          .min(1)
-          .group("hand_landmarks", "Pipeline names of the hand landmarks.")
-          .add(
-              "hand_landmarks.wrist", [](S& s) -> std::string& { return s.wrist; },
-              "Wrist landmark name.")
-          .add(
-              "hand_landmarks.thumb", [](S& s) -> std::string& { return s.thumb; },
-              "Thumb tip landmark name.")
-          .add(
-              "hand_landmarks.index", [](S& s) -> std::string& { return s.index; },
-              "Index fingertip landmark name.")
-          .add("participant_prefix", &S::participant_prefix,
-               "Participant ids are this prefix and a 2-digit number; they name the recording "
-               "folders, so a file name (no '/').")
-          .format("file-name")
-          .add("label_lead_in", &S::label_lead_in,
-               "Label the still frames before the first movement as the first action (the hand "
-               "waiting at its start is where that action starts, so the start condition S(d) "
-               "holds the resting start pose the robot also starts from); false: leave them "
-               "unlabelled like the way back.");
+  // clang-format off
+  static const auto p = Params<S>("synthetic_demos params", "Synthetic human demonstrators in the tabletop world (docs/simulator.md). A cohort is N participants x demos_per_participant demonstrations, reproducible from its seed.")
+      .add("world", &S::world, "World file relative to the pipeline file; empty = the pipeline's world.").format("path")
+      .add("profile", &S::profile, "Participant profile when the request names none: careful, natural, marginal_placement, robot_like, marginal_grasp, start_above, pilot (a mixture with the pilot study's frequencies), humanlike (a cohort drawn per participant from `humanlike`), or one of `profiles`.")
+      .raw("humanlike", &S::humanlike, R"json({"type": "object"})json", "{}", "Overrides of the built-in humanlike cohort (humanlike.yaml, docs/simulator.md): `participant` (trait -> value or distribution: {uniform: [lo, hi]}, {normal: [mean, sd], range: [lo, hi]}, {chance: p}, {choice: {VALUE: p}}) and `tracking` (hand, object: camera-like noise). Checked when the plugin is configured.")
+      .raw("profiles", &S::profiles, R"json({"additionalProperties": {"additionalProperties": false, "properties": {"above_height": {"description": "Height above that goal, metres.", "minimum": 0, "type": "number"}, "aperture_wobble": {"description": "Amplitude of the open hand's wobble, metres.", "minimum": 0, "type": "number"}, "arc_height": {"description": "arc: extra upward bulge, metres.", "minimum": 0, "type": "number"}, "base": {"default": "careful", "description": "Built-in profile these traits modify.", "type": "string"}, "close_duration": {"description": "Seconds to close on an object.", "exclusiveMinimum": 0, "type": "number"}, "end_precision": {"description": "End point sd per axis, metres.", "minimum": 0, "type": "number"}, "fingertip_pad": {"description": "Fingertip landmark beyond the object's surface, metres.", "minimum": 0, "type": "number"}, "fixed_start": {"description": "Start and end at the gripper's home.", "type": "boolean"}, "grasp_style": {"description": "wide | marginal finger opening.", "enum": ["wide", "marginal"], "type": "string"}, "hand_scale_variation": {"description": "Relative sd of the participant's wrist offset.", "minimum": 0, "type": "number"}, "hold_s": {"description": "Stillness at the end of each action, seconds.", "minimum": 0, "type": "number"}, "idle_s": {"description": "Unlabelled stillness before and after the task, seconds.", "minimum": 0, "type": "number"}, "marginal_margin": {"description": "marginal: opening beyond the object's width, metres.", "minimum": 0, "type": "number"}, "marginal_window": {"description": "marginal: width of the window all placements fall in, metres.", "minimum": 0, "type": "number"}, "min_duration": {"description": "Shortest move, seconds.", "exclusiveMinimum": 0, "type": "number"}, "motion": {"description": "primitive (the robot's primitives performed) | humanlike (a person's hand, with the built-in style defaults; the `humanlike` profile draws the style per participant).", "enum": ["primitive", "humanlike"], "type": "string"}, "open_duration": {"description": "Seconds to open on release.", "exclusiveMinimum": 0, "type": "number"}, "open_width": {"description": "wide: thumb-index distance of the open hand, metres.", "exclusiveMinimum": 0, "type": "number"}, "path_deviation": {"description": "Sideways mid-path deviation sd, metres.", "minimum": 0, "type": "number"}, "placement": {"description": "stratified | random | marginal placement of the randomised objects.", "enum": ["stratified", "random", "marginal"], "type": "string"}, "placement_noise": {"description": "Placement sd, metres.", "minimum": 0, "type": "number"}, "release_height_variation": {"description": "Uniform +- height change before a release, metres.", "minimum": 0, "type": "number"}, "sequence_choice": {"description": "Which of `sequences` a demonstration shows: first (always the first), other (the others in turn), alternate (all in turn, starting with the first).", "enum": ["first", "other", "alternate"], "type": "string"}, "speed": {"description": "Average hand speed, m/s.", "exclusiveMinimum": 0, "type": "number"}, "speed_variation": {"description": "Relative sd of the speed per demonstration.", "minimum": 0, "type": "number"}, "start_above_first_target": {"description": "Hand starts above the first move's goal, which is skipped.", "type": "boolean"}, "start_noise": {"description": "fixed_start: sd around home, metres.", "minimum": 0, "type": "number"}, "start_spread": {"description": "not fixed_start: uniform half-width around home, metres.", "minimum": 0, "type": "number"}, "trajectory": {"description": "straight | arc | right_angle.", "enum": ["straight", "arc", "right_angle"], "type": "string"}, "tremor": {"description": "Hand tremor sd while still, metres.", "minimum": 0, "type": "number"}}, "type": "object"}, "type": "object"})json", "{}", "Custom profiles: name -> traits over a built-in base.")
+      .group("pilot_mix", "Trait frequencies of the pilot mixture (paper \u00a74.2).")
+      .add("pilot_mix.right_angle", &S::pilot_mix, &PilotMix::right_angle, "Fraction moving robot-like (10 of 22).").min(0).max(1)
+      .add("pilot_mix.marginal_placement", &S::pilot_mix, &PilotMix::marginal_placement, "Fraction placing the objects within 10 cm (3 of 20).").min(0).max(1)
+      .add("pilot_mix.marginal_grasp", &S::pilot_mix, &PilotMix::marginal_grasp, "Fraction opening the hand only marginally (9 of 20 varied their grasp).").min(0).max(1)
+      .add("pilot_mix.other_sequence", &S::pilot_mix, &PilotMix::other_sequence, "Fraction alternating between the task's sequences (4 of 20 in the paper's pilot).").min(0).max(1)
+      .raw("sequences", &S::sequences, R"json({"items": {"additionalProperties": false, "properties": {"actions": {"description": "The actions of the demonstration, in order.", "items": {"type": "string"}, "minItems": 1, "type": "array"}, "name": {"description": "Shown in logs and errors.", "type": "string"}, "setup": {"description": "Steps that prepare the scene, in order.", "items": {"additionalProperties": false, "properties": {"place_on": {"additionalProperties": false, "description": "`entity` is put on top of `on`.", "properties": {"entity": {"type": "string"}, "on": {"type": "string"}}, "required": ["entity", "on"], "type": "object"}}, "required": ["place_on"], "type": "object"}, "type": "array"}}, "required": ["actions"], "type": "object"}, "type": "array"})json", "[]", "The task's variants, each its set-up steps (done after the objects are placed) and its actions; profiles choose among them (sequence_choice). Empty: one variant showing every action of the pipeline in declaration order.")
+      .add("fps", &S::fps, "Frames per second of the recordings (the paper's camera: 30).").above(0)
+      .group("tracking", "Simulated tracking imperfections, smoothed later by the features' moving average.")
+      .add("tracking.hand_noise", &S::tracking, &TrackingNoise::hand, "sd of each hand landmark position, metres.").min(0)
+      .add("tracking.object_noise", &S::tracking, &TrackingNoise::object, "sd of each object position, metres.").min(0)
+      .add("tracking.dropout_probability", &S::tracking, &TrackingNoise::dropout_probability, "Chance per entity and frame that a dropout (NaN position) starts.").min(0).max(1)
+      .add("tracking.dropout_max_frames", &S::tracking, &TrackingNoise::dropout_max_frames, "Longest dropout, frames (uniform from 1).").min(1)
+      .group("hand_landmarks", "Pipeline names of the hand landmarks.")
+      .add("hand_landmarks.wrist", &S::wrist, "Wrist landmark name.")
+      .add("hand_landmarks.thumb", &S::thumb, "Thumb tip landmark name.")
+      .add("hand_landmarks.index", &S::index, "Index fingertip landmark name.")
+      .add("participant_prefix", &S::participant_prefix, "Participant ids are this prefix and a 2-digit number; they name the recording folders, so a file name (no '/').").format("file-name")
+      .add("label_lead_in", &S::label_lead_in, "Label the still frames before the first movement as the first action (the hand waiting at its start is where that action starts, so the start condition S(d) holds the resting start pose the robot also starts from); false: leave them unlabelled like the way back.");
+  // clang-format on
   return p;
 }
 

@@ -11,44 +11,19 @@ namespace ilbert::tabletop {
 
 const Params<SimTabletopSettings>& sim_tabletop_params() {
   using S = SimTabletopSettings;
-  auto hand = [](std::string HandLandmarks::*member) {
-    return [member](S& s) -> std::string& { return s.hand.*member; };
-  };
-  static const auto p =
-      Params<S>("sim_tabletop params",
-                "Tabletop simulator backend. Deviations of a real robot and disturbances are off "
-                "by default; scenarios switch them on (docs/simulator.md).")
-          .add("world", &S::world,
-               "World file relative to the pipeline file; empty = the pipeline's world.")
-          .format("path")
-          .add("randomize_start", &S::randomize_start,
-               "Draw each episode's start from the world's randomize ranges (as the demonstrators "
-               "place objects); false = the world's initial poses.")
-          .raw(
-              "start", &S::start,
-              R"json({"additionalProperties": {"additionalProperties": false, "properties": {"position": {"description": "Start position replacing the world's initial one, metres.", "items": {"type": "number"}, "maxItems": 3, "minItems": 3, "type": "array"}, "randomize": {"additionalProperties": false, "description": "Uniform offset range replacing the world's.", "properties": {"hi": {"description": "Highest offset per axis.", "items": {"type": "number"}, "maxItems": 3, "minItems": 3, "type": "array"}, "lo": {"description": "Lowest offset per axis.", "items": {"type": "number"}, "maxItems": 3, "minItems": 3, "type": "array"}}, "required": ["lo", "hi"], "type": "object"}}, "type": "object"}, "type": "object"})json",
-              "{}",
-              "Per-entity start overrides, e.g. {cube: {position: [0.45, 0.6, 0.05], randomize: "
-              "{lo: [0,0,0], hi: [0,0,0]}}} (an object outside the demonstrated area).")
-          .raw("action_overrides", &S::action_overrides,
-               R"json({"additionalProperties": {"type": "object"}, "type": "object"})json", "{}",
-               "Per-action primitive params merged over the pipeline's, the robot's deviations "
-               "from the humans: e.g. {move_to_cube: {offset: [0, 0, 0.14]}, grasp_cube: "
-               "{approach: true}} (a pre-grasp pose, paper \u00a74.3.3).")
-          .raw(
-              "disturbances", &S::disturbances,
-              R"json({"items": {"additionalProperties": false, "properties": {"after_s": {"default": 0, "description": "Delay, seconds.", "minimum": 0, "type": "number"}, "drop_height": {"default": 0.02, "description": "place_on: height above the support it is let go from, metres.", "minimum": 0, "type": "number"}, "during": {"default": "", "description": "Fire while this action runs, after_s after it started; empty = after_s after reset (0 = part of the start state).", "type": "string"}, "entity": {"default": "", "description": "move, place_on: the entity moved.", "type": "string"}, "kind": {"description": "take_grasped: the held object is taken out of the gripper and put at `to` (default: where it started; Figure 10). drop_grasped: the held object slips and falls. move: `entity` is put at `to`. place_on: `entity` is put on top of `on`.", "enum": ["take_grasped", "drop_grasped", "move", "place_on"], "type": "string"}, "on": {"default": "", "description": "place_on: the entity it is put on.", "type": "string"}, "to": {"default": [], "description": "move, take_grasped: position, metres; empty = the entity's start position.", "items": {"type": "number"}, "type": "array"}}, "required": ["kind"], "type": "object"}, "type": "array"})json",
-              "[]", "Scripted changes during an episode, each fired once.")
-          .add("observation_noise", &S::observation_noise,
-               "Standard deviation of the Gaussian noise on every reported position, metres (0: "
-               "exact state).")
-          .min(0)
-          .group("hand_landmarks",
-                 "Pipeline names of the hand landmarks mapped to the gripper: wrist = TCP + "
-                 "wrist_offset, thumb and index = the two fingers.")
-          .add("hand_landmarks.wrist", hand(&HandLandmarks::wrist), "Wrist landmark name.")
-          .add("hand_landmarks.thumb", hand(&HandLandmarks::thumb), "Thumb landmark name.")
-          .add("hand_landmarks.index", hand(&HandLandmarks::index), "Index-finger landmark name.");
+  // clang-format off
+  static const auto p = Params<S>("sim_tabletop params", "Tabletop simulator backend. Deviations of a real robot and disturbances are off by default; scenarios switch them on (docs/simulator.md).")
+      .add("world", &S::world, "World file relative to the pipeline file; empty = the pipeline's world.").format("path")
+      .add("randomize_start", &S::randomize_start, "Draw each episode's start from the world's randomize ranges (as the demonstrators place objects); false = the world's initial poses.")
+      .raw("start", &S::start, R"json({"additionalProperties": {"additionalProperties": false, "properties": {"position": {"description": "Start position replacing the world's initial one, metres.", "items": {"type": "number"}, "maxItems": 3, "minItems": 3, "type": "array"}, "randomize": {"additionalProperties": false, "description": "Uniform offset range replacing the world's.", "properties": {"hi": {"description": "Highest offset per axis.", "items": {"type": "number"}, "maxItems": 3, "minItems": 3, "type": "array"}, "lo": {"description": "Lowest offset per axis.", "items": {"type": "number"}, "maxItems": 3, "minItems": 3, "type": "array"}}, "required": ["lo", "hi"], "type": "object"}}, "type": "object"}, "type": "object"})json", "{}", "Per-entity start overrides, e.g. {cube: {position: [0.45, 0.6, 0.05], randomize: {lo: [0,0,0], hi: [0,0,0]}}} (an object outside the demonstrated area).")
+      .raw("action_overrides", &S::action_overrides, R"json({"additionalProperties": {"type": "object"}, "type": "object"})json", "{}", "Per-action primitive params merged over the pipeline's, the robot's deviations from the humans: e.g. {move_to_cube: {offset: [0, 0, 0.14]}, grasp_cube: {approach: true}} (a pre-grasp pose, paper \u00a74.3.3).")
+      .raw("disturbances", &S::disturbances, R"json({"items": {"additionalProperties": false, "properties": {"after_s": {"default": 0, "description": "Delay, seconds.", "minimum": 0, "type": "number"}, "drop_height": {"default": 0.02, "description": "place_on: height above the support it is let go from, metres.", "minimum": 0, "type": "number"}, "during": {"default": "", "description": "Fire while this action runs, after_s after it started; empty = after_s after reset (0 = part of the start state).", "type": "string"}, "entity": {"default": "", "description": "move, place_on: the entity moved.", "type": "string"}, "kind": {"description": "take_grasped: the held object is taken out of the gripper and put at `to` (default: where it started; Figure 10). drop_grasped: the held object slips and falls. move: `entity` is put at `to`. place_on: `entity` is put on top of `on`.", "enum": ["take_grasped", "drop_grasped", "move", "place_on"], "type": "string"}, "on": {"default": "", "description": "place_on: the entity it is put on.", "type": "string"}, "to": {"default": [], "description": "move, take_grasped: position, metres; empty = the entity's start position.", "items": {"type": "number"}, "type": "array"}}, "required": ["kind"], "type": "object"}, "type": "array"})json", "[]", "Scripted changes during an episode, each fired once.")
+      .add("observation_noise", &S::observation_noise, "Standard deviation of the Gaussian noise on every reported position, metres (0: exact state).").min(0)
+      .group("hand_landmarks", "Pipeline names of the hand landmarks mapped to the gripper: wrist = TCP + wrist_offset, thumb and index = the two fingers.")
+      .add("hand_landmarks.wrist", &S::hand, &HandLandmarks::wrist, "Wrist landmark name.")
+      .add("hand_landmarks.thumb", &S::hand, &HandLandmarks::thumb, "Thumb landmark name.")
+      .add("hand_landmarks.index", &S::hand, &HandLandmarks::index, "Index-finger landmark name.");
+  // clang-format on
   return p;
 }
 

@@ -22,17 +22,13 @@ struct Settings {
 };
 
 const Params<Settings>& settings_params() {
-  static const auto p =
-      Params<Settings>("terminal_teacher params")
-          .add("show_values", &Settings::show_values,
-               "Print the current feature values with each question.")
-          .add("profile", &Settings::profile, "Demo-source profile used by 'synthesize'.")
-          .add("demonstrations", &Settings::demonstrations, "Demonstrations 'synthesize' makes.")
-          .min(1)
-          .add("seed", &Settings::seed,
-               "Seed of the demonstrations 'synthesize' makes (the k-th request uses seed * 1000 + "
-               "k).")
-          .min(0);
+  // clang-format off
+  static const auto p = Params<Settings>("terminal_teacher params")
+      .add("show_values", &Settings::show_values, "Print the current feature values with each question.")
+      .add("profile", &Settings::profile, "Demo-source profile used by 'synthesize'.")
+      .add("demonstrations", &Settings::demonstrations, "Demonstrations 'synthesize' makes.").min(1)
+      .add("seed", &Settings::seed, "Seed of the demonstrations 'synthesize' makes (the k-th request uses seed * 1000 + k).").min(0);
+  // clang-format on
   return p;
 }
 

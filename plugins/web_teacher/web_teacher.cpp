@@ -24,18 +24,12 @@ struct Settings {
 };
 
 const Params<Settings>& settings_params() {
-  static const auto p =
-      Params<Settings>(
-          "web_teacher params",
-          "The refinement dialogue in the browser pages of `ilbert serve` (docs/web.md).")
-          .add("profile", &Settings::profile,
-               "Demo-source profile of extra demonstrations when the page names none.")
-          .add("demonstrations", &Settings::demonstrations,
-               "Extra demonstrations recorded per request.")
-          .min(1)
-          .add("seed", &Settings::seed,
-               "Seed of the extra demonstrations (the k-th request uses seed * 1000 + k).")
-          .min(0);
+  // clang-format off
+  static const auto p = Params<Settings>("web_teacher params", "The refinement dialogue in the browser pages of `ilbert serve` (docs/web.md).")
+      .add("profile", &Settings::profile, "Demo-source profile of extra demonstrations when the page names none.")
+      .add("demonstrations", &Settings::demonstrations, "Extra demonstrations recorded per request.").min(1)
+      .add("seed", &Settings::seed, "Seed of the extra demonstrations (the k-th request uses seed * 1000 + k).").min(0);
+  // clang-format on
   return p;
 }
 

@@ -11,8 +11,10 @@ struct Settings {
 };
 
 const ilbert::Params<Settings>& settings_params() {
+  // clang-format off
   static const auto p = ilbert::Params<Settings>("hello_segmenter params")
-                            .add("action", &Settings::action, "The one action.");
+      .add("action", &Settings::action, "The one action.");
+  // clang-format on
   return p;
 }
 

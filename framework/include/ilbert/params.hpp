@@ -254,7 +254,14 @@ class Params {
     return add(
         std::move(path), [member](T& t) -> M& { return t.*member; }, std::move(description));
   }
-  /// A param held where `get(T&)` points (a member of a member).
+  /// A param held by `member` of the struct `outer` (a group's member).
+  template <class O, class M>
+  Params& add(std::string path, O T::*outer, M O::*member, std::string description) {
+    return add(
+        std::move(path), [outer, member](T& t) -> M& { return (t.*outer).*member; },
+        std::move(description));
+  }
+  /// A param held where `get(T&)` points.
   template <class F, class = std::enable_if_t<std::is_invocable_v<F, T&>>>
   Params& add(std::string path, F get, std::string description) {
     using M = std::remove_reference_t<std::invoke_result_t<F, T&>>;
@@ -279,6 +286,13 @@ class Params {
     return choice(
         std::move(path), [member](T& t) -> M& { return t.*member; }, std::move(choices),
         std::move(description));
+  }
+  template <class O, class M>
+  Params& choice(std::string path, O T::*outer, M O::*member,
+                 std::vector<std::pair<std::string, M>> choices, std::string description) {
+    return choice(
+        std::move(path), [outer, member](T& t) -> M& { return (t.*outer).*member; },
+        std::move(choices), std::move(description));
   }
   template <class F, class M = std::remove_reference_t<std::invoke_result_t<F, T&>>>
   Params& choice(std::string path, F get, std::vector<std::pair<std::string, M>> choices,

@@ -193,17 +193,10 @@ void ParamTable::read(void* object, const YAML::Node& params, const SourceLocati
 
 namespace {
 
+// A '|' would end the table cell; schema texts hold no line breaks.
 std::string cell(std::string s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '|')
-      out += "\\|";
-    else if (c == '\n')
-      out += ' ';
-    else
-      out += c;
-  }
-  return out;
+  for (auto at = s.find('|'); at != std::string::npos; at = s.find('|', at + 2)) s.insert(at, "\\");
+  return s;
 }
 
 std::string type_of(const ojson& s) {
