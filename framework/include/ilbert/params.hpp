@@ -35,6 +35,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -231,10 +232,13 @@ class ParamTable {
   void read(void* object, const YAML::Node& params, const SourceLocation& where,
             const void* defaults) const;
   const std::vector<ParamField>& fields() const { return fields_; }
+  /// Guards the texts made on first use: plugins configure in parallel.
+  std::recursive_mutex& mutex() const { return mutex_; }
 
  private:
   std::string title_, description_;
   std::vector<ParamField> fields_;
+  mutable std::recursive_mutex mutex_;
   mutable std::string schema_text_;
   mutable std::shared_ptr<JsonSchema> schema_;
 };
@@ -386,6 +390,7 @@ class Params {
   /// The values a plugin configured with no params starts from, as JSON:
   /// read back from an empty map, so the reader's way is the one checked.
   const std::string& defaults_text() const {
+    const std::lock_guard<std::recursive_mutex> lock(table_.mutex());
     if (defaults_text_.empty()) defaults_text_ = table_.values_json(read_defaults(), false);
     return defaults_text_;
   }

@@ -94,6 +94,7 @@ ParamField& ParamTable::last() {
 }
 
 const std::string& ParamTable::schema_text(const void* defaults) const {
+  const std::lock_guard<std::recursive_mutex> lock(mutex_);
   if (!schema_text_.empty()) return schema_text_;
   // The properties and required names of the object at `parent` ("" = top).
   auto object_body = [&](const std::string& parent, auto&& self) -> std::string {
@@ -143,6 +144,7 @@ const std::string& ParamTable::schema_text(const void* defaults) const {
 }
 
 const JsonSchema& ParamTable::schema(const void* defaults) const {
+  const std::lock_guard<std::recursive_mutex> lock(mutex_);
   if (!schema_)
     schema_ = std::make_shared<JsonSchema>(JsonSchema::parse(schema_text(defaults), title_));
   return *schema_;
