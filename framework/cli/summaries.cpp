@@ -27,7 +27,11 @@ nlohmann::json model_summary(const LearnedModel& m) {
                         std::isfinite(c.value) ? nlohmann::json(c.value) : nlohmann::json(nullptr)},
                        {"demonstration", c.demo},
                        {"why", c.why}});
+  nlohmann::json motions = nlohmann::json::array();
+  for (const auto& mo : m.motions)
+    motions.push_back({{"name", mo.name}, {"plugin", mo.plugin}, {"segments", mo.segments}});
   return {{"actions", actions},
+          {"motions", motions},
           {"tree_nodes", m.tree.compacted().size()},
           {"demonstrations", m.model.starts.size()},
           {"rehearsal",

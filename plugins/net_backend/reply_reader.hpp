@@ -39,6 +39,9 @@ struct Reply {
   std::optional<SourceLocation> where;
   std::optional<double> time;
   std::string backend;           // hello
+  std::vector<std::string> ops;  // hello: the optional ops served (follow)
+  /// hello: what learned motions are time-scaled to (0: not said).
+  double max_speed = 0, max_acceleration = 0, max_aperture_speed = 0;
   Status status = Status::Idle;  // start, status
   /// observe: per entity [x, y, z, qx, qy, qz, qw], or nullopt when unseen.
   std::vector<std::optional<std::array<double, 7>>> poses;
