@@ -2,21 +2,31 @@
 // from all of its demonstrated segments.
 #include "dmp/dmp.hpp"
 #include "ilbert/motion_learner.hpp"
+#include "ilbert/params.hpp"
 
 namespace {
 
 using namespace ilbert;
 
+const Params<dmp::DmpParams>& dmp_params() {
+  using P = dmp::DmpParams;
+  // clang-format off
+  static const auto p = Params<P>("dmp params", "Discrete dynamical movement primitives, one per action, learned from its demonstrated segments (docs/algorithms.md).")
+      .add("basis", &P::basis, "Gaussian basis functions of the forcing term per dimension (a learned motion keeps its own count).").min(2).max(200)
+      .add("alpha", &P::alpha, "Decay of the canonical system tau ds = -alpha s: s falls to exp(-alpha) at the demonstrated duration.").above(0)
+      .add("damping", &P::damping, "D of the transformation system; the stiffness K is D^2/4 (critically damped).").above(0)
+      .add("smooth", &P::smooth, "Centred moving average (frames) of a demonstrated segment before it is differentiated: tracking jitter would dominate its acceleration.").min(1)
+      .add("step_s", &P::step_s, "Integration step of a rollout, seconds.").above(0).max(0.05)
+      .add("waypoint_s", &P::waypoint_s, "Time between two waypoints of a planned motion, seconds (before time scaling).").above(0).max(0.5)
+      .add("goal_tolerance", &P::goal_tolerance, "A rollout goes on past the demonstrated duration (at most to twice it) until this close to the goal, metres; its last waypoint is the goal.").above(0).max(0.05);
+  // clang-format on
+  return p;
+}
+
 class DmpMotionLearner : public MotionLearner {
  public:
   void configure(const YAML::Node& params, const PluginContext& context) override {
-    p_.basis = params["basis"].as<int>();
-    p_.alpha = params["alpha"].as<double>();
-    p_.damping = params["damping"].as<double>();
-    p_.smooth = params["smooth"].as<int>();
-    p_.step_s = params["step_s"].as<double>();
-    p_.waypoint_s = params["waypoint_s"].as<double>();
-    p_.goal_tolerance = params["goal_tolerance"].as<double>();
+    p_ = dmp_params().read(params, context.where);
     if (p_.step_s > p_.waypoint_s)
       throw InputError(context.where, "step_s must not exceed waypoint_s");
     where_ = context.where;
@@ -43,16 +53,4 @@ class DmpMotionLearner : public MotionLearner {
 
 }  // namespace
 
-ILBERT_REGISTER_PLUGIN(DmpMotionLearner, "dmp", "1.0.0", R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "type": "object", "additionalProperties": false,
-  "properties": {
-    "basis": {"description": "Gaussian basis functions of the forcing term per dimension (a learned motion keeps its own count).", "type": "integer", "minimum": 2, "maximum": 200, "default": 50},
-    "alpha": {"description": "Decay of the canonical system tau ds = -alpha s: s falls to exp(-alpha) at the demonstrated duration.", "type": "number", "exclusiveMinimum": 0, "default": 5},
-    "damping": {"description": "D of the transformation system; the stiffness K is D^2/4 (critically damped).", "type": "number", "exclusiveMinimum": 0, "default": 25},
-    "smooth": {"description": "Centred moving average (frames) of a demonstrated segment before it is differentiated: tracking jitter would dominate its acceleration.", "type": "integer", "minimum": 1, "default": 5},
-    "step_s": {"description": "Integration step of a rollout, seconds.", "type": "number", "exclusiveMinimum": 0, "maximum": 0.05, "default": 0.002},
-    "waypoint_s": {"description": "Time between two waypoints of a planned motion, seconds (before time scaling).", "type": "number", "exclusiveMinimum": 0, "maximum": 0.5, "default": 0.02},
-    "goal_tolerance": {"description": "A rollout goes on past the demonstrated duration (at most to twice it) until this close to the goal, metres; its last waypoint is the goal.", "type": "number", "exclusiveMinimum": 0, "maximum": 0.05, "default": 0.001}
-  }
-})json")
+ILBERT_REGISTER_PLUGIN_PARAMS(DmpMotionLearner, "dmp", "1.0.0", dmp_params())
