@@ -20,32 +20,35 @@ entities:
 # The six condition features of Table 3, then the classifier's and the
 # success check's.
 features:
-  - {name: dis_xy_trashcan_lid, kind: distance_xy, of: [trashcan, lid]}
-  - {name: dis_xy_trash_trashcan, kind: distance_xy, of: [trash, trashcan]}
-  - {name: dis_z_trash_trashcan, kind: distance_z, of: [trash, trashcan]}
-  - {name: dis_hand_trash, kind: distance, of: [hand.wrist, trash]}
+  - {name: dis_xy_trashcan_lid, kind: distance_xy, of: [trashcan, lid], says: "how far the lid is from the can, sideways"}
+  - {name: dis_xy_trash_trashcan, kind: distance_xy, of: [trash, trashcan], says: "how far the trash is from the can, sideways"}
+  - {name: dis_z_trash_trashcan, kind: distance_z, of: [trash, trashcan], says: "how high the trash is above the can"}
+  - {name: dis_hand_trash, kind: distance, of: [hand.wrist, trash], says: "how far the hand is from the trash"}
   # tau(f) is unspecified for the finger distance in the paper (§3.2.1: 1.5 cm
   # for all other features). 5 mm: wider than the 5-frame-smoothed tracking
   # noise of the landmarks, far narrower than any grasp.
-  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.005}
-  - {name: dis_hand_lid, kind: distance, of: [hand.wrist, lid]}
-  - {name: vel_trash, kind: velocity, of: [trash], use: classifier}
-  - {name: trash_in_trashcan, kind: containment, of: [trash, trashcan], use: check}
+  - {name: dis_fingers, kind: distance, of: [hand.thumb, hand.index], tau: 0.005, says: "how wide the hand is open"}
+  - {name: dis_hand_lid, kind: distance, of: [hand.wrist, lid], says: "how far the hand is from the lid"}
+  - {name: vel_trash, kind: velocity, of: [trash], use: classifier, says: "how fast the trash moves"}
+  - {name: trash_in_trashcan, kind: containment, of: [trash, trashcan], use: check, says: "whether the trash is in the can"}
 
 # The robot's eight high-level actions (§4.1), as tabletop primitives. The
 # synthetic demonstrators perform the same ones (docs/simulator.md).
 actions:
   - name: move_to_trash
+    label: Move to the trash
     primitive: move_to
     params: {target: trash, offset: [0.0, 0.0, 0.02]}
     info: Move the open gripper to the trash, fingers around it.
   - name: grasp_trash
+    label: Grasp the trash
     primitive: grasp
     # approach: the last centimetre down to the grasp point first, where the
     # tree's reactive fallback stopped Move-to-Trash (at its post-condition).
     params: {target: trash, approach: true, offset: [0.0, 0.0, 0.02]}
     info: Close the gripper on the trash.
   - name: move_to_trashcan
+    label: Carry the trash over the can
     primitive: move_to
     # 35 cm above the can's centre: on the straight way there from anywhere in
     # the trash area the hanging trash clears the rim. A straight path keeps
@@ -53,22 +56,27 @@ actions:
     params: {target: trashcan, offset: [0.0, 0.0, 0.35]}
     info: Carry the trash above the trashcan opening.
   - name: release_trash
+    label: Drop the trash into the can
     primitive: release
     params: {}
     info: Open the gripper so the trash drops into the trashcan.
   - name: move_to_lid
+    label: Move to the lid
     primitive: move_to
     params: {target: lid, offset: [0.0, 0.0, 0.015]}
     info: Move the open gripper to the lid's handle.
   - name: grasp_lid
+    label: Grasp the lid
     primitive: grasp
     params: {target: lid, approach: true, offset: [0.0, 0.0, 0.015]}
     info: Close the gripper on the lid's handle.
   - name: move_to_drop_off
+    label: Carry the lid to the mat
     primitive: move_to
     params: {target: drop_off, offset: [0.0, 0.0, 0.08], arc: 0.08}
     info: Carry the lid above the drop-off mat.
   - name: release_lid
+    label: Put the lid down on the mat
     primitive: release
     params: {}
     info: Open the gripper so the lid lies on the mat.

@@ -4,7 +4,7 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
-add_library(ilbert_web STATIC event_hub.cpp front_door.cpp json_body.cpp request_guard.cpp web_demos.cpp
+add_library(ilbert_web STATIC event_hub.cpp front_door.cpp json_body.cpp request_guard.cpp web_demos.cpp words.cpp
   web_server.cpp web_session.cpp)
 target_include_directories(ilbert_web PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # core/fault.hpp: the kill points of the crash tests

@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <netdb.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -140,6 +141,13 @@ FrontDoor::~FrontDoor() {
   ::close(listen_fd_);
 }
 
+// Every answer is small and written whole: Nagle's algorithm would hold
+// its last segment until the peer's delayed ACK (some 40 ms) on both hops.
+static void no_delay(int fd) {
+  int yes = 1;
+  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);
+}
+
 void FrontDoor::stop() { stop_ = true; }
 
 void FrontDoor::run() {
@@ -152,6 +160,7 @@ void FrontDoor::run() {
         std::this_thread::sleep_for(std::chrono::milliseconds(kSliceMs));
       continue;
     }
+    no_delay(client);
     bool full;
     {
       std::lock_guard lock(mu_);
@@ -220,6 +229,7 @@ void FrontDoor::serve_connection(int client) {
   a.sin_family = AF_INET;
   a.sin_port = htons(static_cast<uint16_t>(inner_port_));
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (inner >= 0) no_delay(inner);
   if (inner < 0 || ::connect(inner, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
     if (inner >= 0) ::close(inner);
     refuse(client, 503, "Service Unavailable", "the server is stopping");

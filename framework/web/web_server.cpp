@@ -192,6 +192,8 @@ void serve(Session& session, ServeOptions o) {
   svr.set_socket_options([](socket_t sock) {
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, reinterpret_cast<void*>(&yes), sizeof(yes));
+    // Accepted sockets inherit it: no answer waits for a delayed ACK.
+    setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, reinterpret_cast<void*>(&yes), sizeof(yes));
   });
   svr.set_read_timeout(o.read_timeout_s, 0);
   svr.set_write_timeout(10, 0);

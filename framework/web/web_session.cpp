@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <utility>
 
 #include "http_error.hpp"
 #include "ilbert/error.hpp"
@@ -122,6 +124,7 @@ WebSession::WebSession(Session& session, fs::path model_dir, EventHub& hub, Fold
       model_dir_(std::move(model_dir)),
       hub_(hub),
       entities_(session.pipeline().entity_names()),
+      words_(session.pipeline()),
       lock_(std::move(lock)) {
   period_s_ = 1.0 / session_.pipeline().execution.tick_hz;
   std::error_code ec;
@@ -153,6 +156,9 @@ WebSession::WebSession(Session& session, fs::path model_dir, EventHub& hub, Fold
         const BtNode& n = store_->model().tree.node(last_failed_node_);
         if (n.kind == NodeKind::RangeCondition) q["failed_range"] = range_json(n.condition.range);
       }
+      question_words_ = question_words_locked(pq);
+      question_words_id_ = pq.id;
+      q["words"] = question_words_;
     }
     hub_.publish("question", q.dump());
   });
@@ -170,8 +176,7 @@ void WebSession::require_idle(const char* what) {
 json WebSession::state() {
   json s;
   const Pipeline& p = session_.pipeline();
-  json actions = json::array();
-  for (const auto& a : p.actions) actions.push_back({{"name", a.name}, {"info", a.info}});
+  const json actions = words_.actions_json();
   json scenarios = json::array();
   for (const auto& sc : p.scenarios)
     scenarios.push_back({{"name", sc.name}, {"description", sc.description}});
@@ -181,6 +186,7 @@ json WebSession::state() {
   s["pipeline"] = {{"task", p.task},
                    {"description", p.description},
                    {"actions", actions},
+                   {"features", words_.features_json()},
                    {"entities", entities_},
                    {"scenarios", scenarios},
                    {"tick_hz", p.execution.tick_hz},
@@ -192,8 +198,48 @@ json WebSession::state() {
     std::lock_guard lock(mu_);
     s["run"] = run_state_locked();
   }
-  if (auto pq = DialogueChannel::process().pending()) s["question"] = question_json(*pq);
+  if (auto pq = DialogueChannel::process().pending()) {
+    s["question"] = question_json(*pq);
+    std::lock_guard lock(mu_);
+    s["question"]["words"] =
+        question_words_id_ == pq->id ? question_words_ : question_words_locked(*pq);
+  }
   return s;
+}
+
+json WebSession::question_words_locked(const PendingQuestion& pq) const {
+  const Question& q = pq.question;
+  std::vector<std::pair<std::string, Range>> failing;
+  if (store_) {
+    const LearnedModel& m = store_->model();
+    const auto& features = m.model.features;
+    auto value_of = [&](int f) {
+      for (std::size_t i = 0; i < q.feature_names.size() && i < q.feature_values.size(); ++i)
+        if (q.feature_names[i] == features.at(static_cast<std::size_t>(f)))
+          return q.feature_values[i];
+      return std::numeric_limits<double>::quiet_NaN();
+    };
+    const ActionModel* action = q.action.empty() ? nullptr : m.model.find_action(q.action);
+    if (!q.failed_feature.empty()) {
+      std::optional<Range> r;
+      if (last_failed_node_ >= 0 && last_failed_node_ < m.tree.size()) {
+        const BtNode& n = m.tree.node(last_failed_node_);
+        if (n.kind == NodeKind::RangeCondition && n.feature == q.failed_feature)
+          r = n.condition.range;
+      }
+      if (!r && action)
+        for (const auto& c : action->pre)
+          if (features.at(static_cast<std::size_t>(c.feature)) == q.failed_feature) r = c.range;
+      if (r) failing.emplace_back(q.failed_feature, *r);
+    } else if (q.kind == Question::Kind::ActionSucceeded && action) {
+      for (const auto& c : action->post)
+        if (!c.range.contains(value_of(c.feature)))
+          failing.emplace_back(features.at(static_cast<std::size_t>(c.feature)), c.range);
+    }
+  }
+  json w = words_.question(q, failing, previous_answer_);
+  if (q.kind == Question::Kind::Demonstrate && !wanted_action_.empty()) w["start"] = wanted_action_;
+  return w;
 }
 
 json WebSession::model() {
@@ -244,7 +290,8 @@ json WebSession::scene_json(const Backend& backend) const {
     entities.push_back(
         {entities_[i], number(p.position.x()), number(p.position.y()), number(p.position.z())});
   }
-  return {{"entities", entities}, {"facts", backend.facts()}};
+  const auto facts = backend.facts();
+  return {{"entities", entities}, {"facts", facts}, {"sees", words_.facts(facts)}};
 }
 
 json WebSession::run(const RunRequest& request) {
@@ -398,6 +445,7 @@ json WebSession::history() {
     j.erase("tree_after");
     j.erase("tree_before_xml");
     j.erase("tree_after_xml");
+    j["words"] = words_.history(j);
     out.push_back(std::move(j));
   }
   return out;
@@ -426,9 +474,19 @@ json WebSession::answer(long id, const DialogueReply& reply) {
   auto known = [&](const std::string& a) {
     return std::find(q.options.begin(), q.options.end(), a) != q.options.end();
   };
+  const Pipeline& p = session_.pipeline();
+  DialogueReply sent = reply;
+  std::string wanted;  // an action of the task the model has not learned yet
   if (q.kind == Question::Kind::ChooseAction && !reply.action.empty() &&
-      reply.action != kTaskDone && !known(reply.action))
-    throw HttpError(400, "answer: '" + reply.action + "' is not one of the question's options");
+      reply.action != kTaskDone && !known(reply.action)) {
+    if (p.action_index(reply.action) < 0)
+      throw HttpError(400, "answer: '" + reply.action + "' is not an action of the task");
+    // The page offers every action of the task; one the robot never learned
+    // is shown to it: "none of these", the next question asks for the
+    // demonstration, which starts with it.
+    wanted = reply.action;
+    sent.action.clear();
+  }
   if (q.kind == Question::Kind::Demonstrate) {
     for (const auto& a : reply.show)
       if (!known(a)) throw HttpError(400, "answer: '" + a + "' is not an action of the pipeline");
@@ -436,8 +494,21 @@ json WebSession::answer(long id, const DialogueReply& reply) {
       if (std::find(entities_.begin(), entities_.end(), e) == entities_.end())
         throw HttpError(400, "answer: '" + e + "' is not an entity of the pipeline");
   }
-  if (!channel.answer(id, reply))
+  std::string said = words_.answered(q, reply.yes, reply.action);
+  if (!wanted.empty()) said += " The robot has not learned it yet: please show it.";
+  std::string before_said, before_wanted;
+  {
+    // Before the answer: the engine's next question may come at once.
+    std::lock_guard lock(mu_);
+    before_said = std::exchange(previous_answer_, said);
+    before_wanted = std::exchange(wanted_action_, wanted);
+  }
+  if (!channel.answer(id, sent)) {
+    std::lock_guard lock(mu_);
+    previous_answer_ = before_said;
+    wanted_action_ = before_wanted;
     throw HttpError(409, "question " + std::to_string(id) + " was answered by another page");
+  }
   return {{"accepted", id}};
 }
 

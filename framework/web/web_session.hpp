@@ -20,6 +20,7 @@
 #include "ilbert/folder_lock.hpp"
 #include "ilbert/refinement.hpp"
 #include "ilbert/session.hpp"
+#include "words.hpp"
 
 namespace ilbert::web {
 
@@ -79,6 +80,9 @@ class WebSession {
   /// Tells the pages the model (and so the history) changed.
   void publish_model(const json& snapshot);
   json scene_json(const Backend& backend) const;
+  /// The open question in words (mu_ held): the features outside their
+  /// learned range, from the failed node or the action's post-condition.
+  json question_words_locked(const PendingQuestion& pq) const;
   json demo_json(const std::filesystem::path& dir);
   json run_state_locked() const;
   std::filesystem::path demos_dir() const { return model_dir_ / "recordings"; }
@@ -96,6 +100,7 @@ class WebSession {
   const std::filesystem::path model_dir_;
   EventHub& hub_;
   std::vector<std::string> entities_;
+  Words words_;
   FolderLock lock_;
 
   std::mutex mu_;  // everything below but the run's atomics
@@ -113,6 +118,10 @@ class WebSession {
   NodeId last_failed_node_ = -1;
   json model_json_;  // the snapshot pages read while a run owns the model
   long model_json_revision_ = -2;
+  long question_words_id_ = -1;  // the question question_words_ is of
+  json question_words_;
+  std::string previous_answer_;  // in words, for the next question's context
+  std::string wanted_action_;    // chosen, not learned yet: the demonstration starts with it
 
   std::atomic<bool> stop_{false};
   std::atomic<bool> paused_{false};

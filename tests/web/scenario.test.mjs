@@ -8,7 +8,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { test } from 'node:test';
 
-import { decide, launchBrowser, median, percentile, screenshot, startServer, tempDir } from './support.mjs';
+import { decide, launchBrowser, median, notPlain, percentile, screenshot, startServer, styleDifference, tempDir } from './support.mjs';
 
 async function waitFor(fn, what, timeoutMs = 60000) {
   const end = Date.now() + timeoutMs;
@@ -48,8 +48,34 @@ async function answerUntilEnd(page, shots) {
     const s = await state(page);
     if (!s.question) continue;  // answered in between
     const q = s.question;
-    const failing = await page.locator('#failing').textContent();
+    const failing = await page.locator('#failing').innerText();
     seen.push({ kind: q.kind, text: q.text, failing });
+    // Words for people: what is visible of the question (its details
+    // closed) and the facts line hold no identifier and no long number.
+    await page.waitForFunction((id) => !!document.querySelector('#question-text') &&
+      document.getElementById('question-text').textContent.length > 0, q.id);
+    const visible = await page.locator('#question').innerText();
+    assert.deepEqual(notPlain(visible, s.pipeline), [], `the question speaks plainly: ${visible}`);
+    const sees = await page.locator('#facts').innerText();
+    assert.deepEqual(notPlain(sees, s.pipeline), [], `the facts line speaks plainly: ${sees}`);
+    if (q.kind === 'confirm' || q.kind === 'succeeded' || q.kind === 'contradiction') {
+      const diff = await styleDifference(page, '[data-answer="yes"]', '[data-answer="no"]');
+      assert.deepEqual(diff, [], 'Yes and No look alike');
+    }
+    if (q.kind === 'choose') {
+      // Every action of the task is offered; the robot's guess is marked as one.
+      for (const a of s.pipeline.actions) assert.ok(await page.locator(`#answers [data-answer="${a.name}"]`).count(), `${a.name} offered`);
+      if (q.suggestion) {
+        const row = page.locator('#answers .row').filter({ has: page.locator(`[data-answer="${q.suggestion}"]`) });
+        assert.match(await row.innerText(), /the robot’s guess/);
+        const other = s.pipeline.actions.find((a) => a.name !== q.suggestion).name;
+        assert.deepEqual(await styleDifference(page, `[data-answer="${q.suggestion}"]`, `[data-answer="${other}"]`), [], 'the guess is not the default');
+      }
+    }
+    // The identifiers are one click away.
+    await page.click('#question-details button.details');
+    assert.ok((await page.locator('#question-details').innerText()).includes(q.text), 'details show the engine\'s sentence');
+    await page.click('#question-details button.details');
     if (!sawFailedMark) {
       // The Run page marks the failing condition in the tree.
       await page.click('#nav-run');
@@ -63,7 +89,13 @@ async function answerUntilEnd(page, shots) {
     if (q.kind === 'demonstrate') {
       await page.click('[data-answer="demonstrate"]');
       await page.waitForSelector('#extra-request:not([hidden])');
-      for (const a of d.show) await page.click(`#extra-actions button[data-action="${a}"]`);
+      // The action chosen before (not learned yet) starts the sequence.
+      let show = d.show;
+      if (q.words && q.words.start) {
+        assert.equal(q.words.start, d.show[0], 'the demonstration starts with the action chosen');
+        show = d.show.slice(1);
+      }
+      for (const a of show) await page.click(`#extra-actions button[data-action="${a}"]`);
       for (const e of d.keep.filter((x) => s.pipeline.entities.includes(x)))
         await page.check(`#extra-keep input[data-entity="${e}"]`);
       if (shots) await screenshot(page, 'demonstrate-extra');
@@ -124,7 +156,7 @@ test('demonstrate, learn, run lid_on_can and answer by clicking', { timeout: 420
     const end = await state(page);
     assert.equal(end.run.last.outcome, 'success', `the trash is in the can: ${JSON.stringify(end.run.last)}`);
     assert.ok(seen.length >= 3, `questions were asked (${seen.length})`);
-    assert.ok(seen.some((q) => /^Failing condition: \w+ = /.test(q.failing)), 'the page showed the failing condition');
+    assert.ok(seen.some((q) => /: now [\s\S]+in your demonstrations/.test(q.failing)), 'the page showed the failing condition against its learned range');
     assert.ok(sawFailedMark, 'the tree marked the failing condition');
     await page.click('#nav-run');
     await page.waitForFunction(() => /task done/.test(document.getElementById('run-status').textContent));
@@ -193,7 +225,13 @@ test('demonstrate, learn, run lid_on_can and answer by clicking', { timeout: 420
     const shown = await page.locator('#history li[data-revision]').count();
     assert.equal(shown, before.length, 'the history survived kill -9');
     assert.equal((await state(page)).model.revision, last, 'the restarted server resumes at the last revision');
-    assert.match(await page.locator('#history .changes li').first().textContent(), /: \[.+\] → \[.+\]$/, 'old and new ranges');
+    assert.match(await page.locator('#history .changes li').first().textContent(), /may now be .+ \(was .+\)$/, 'old and new ranges');
+    const pipe = (await state(page)).pipeline;
+    const historyText = await page.locator('#history').innerText();
+    assert.deepEqual(notPlain(historyText, pipe), [], `History speaks plainly: ${historyText}`);
+    await page.locator('#history button.details').first().click();
+    assert.match(await page.locator('#history .raw-changes li').first().innerText(), /: \[.+\] → \[.+\]$/, 'the raw ranges one click away');
+    await page.locator('#history button.details').first().click();
     await screenshot(page, 'history');
 
     // Undo the last change from the History page.

@@ -26,8 +26,8 @@ export function tempDir(name) {
 }
 
 /// Starts `ilbert serve` and resolves once it prints where it listens.
-export function startServer(modelDir, extra = [], pipeline = PIPELINE) {
-  const proc = spawn(CLI, ['serve', pipeline, '--model', modelDir, '--port', '0', '--json', ...extra], {
+export function startServer(modelDir, extra = [], pipeline = PIPELINE, port = 0) {
+  const proc = spawn(CLI, ['serve', pipeline, '--model', modelDir, '--port', String(port), '--json', ...extra], {
     stdio: ['ignore', 'pipe', 'pipe'],
   });
   let stderr = '';
@@ -149,9 +149,12 @@ export function decide(q, facts) {
       return { button: next !== q.action && !back ? 'yes' : 'no' };
     }
     case 'contradiction': return { button: 'yes' };  // looking again: the new answer stands
-    case 'choose':
+    case 'choose': {
       if (next === 'done') return { button: 'done' };
-      return { button: q.options.some((o) => o.name === next) ? next : 'none' };
+      // The page offers every action of the task (words.options).
+      const offered = q.words && q.words.options.length ? q.words.options : q.options;
+      return { button: offered.some((o) => o.name === next) ? next : 'none' };
+    }
     case 'demonstrate': {
       for (const seq of SEQUENCES) {
         const from = seq.indexOf(next);
@@ -166,4 +169,29 @@ export function decide(q, facts) {
     }
     default: throw new Error('unknown question kind ' + q.kind);
   }
+}
+
+/// What a person reads must not contain the pipeline's identifiers (its
+/// feature and action names) nor a number of more than three significant
+/// digits (docs/web.md, Words for people). Returns the offending pieces.
+export function notPlain(text, pipeline) {
+  const bad = [];
+  for (const id of [...pipeline.features.map((f) => f.name), ...pipeline.actions.map((a) => a.name)])
+    if (text.includes(id)) bad.push(id);
+  for (const m of text.matchAll(/[0-9]+(\.[0-9]+)?/g)) {
+    const digits = m[0].replace('.', '').replace(/^0+/, '');
+    if (digits.length > 3) bad.push(m[0]);
+  }
+  return bad;
+}
+
+/// The computed styles of two elements that differ (size-independent
+/// properties a person sees: colours, border, font).
+export async function styleDifference(page, a, b) {
+  return page.evaluate(([x, y]) => {
+    const props = ['background-color', 'color', 'border-top-color', 'border-top-width', 'border-top-style',
+      'font-weight', 'font-size', 'font-style', 'min-width', 'padding-top', 'padding-left', 'border-radius', 'box-shadow', 'opacity'];
+    const sx = getComputedStyle(document.querySelector(x)), sy = getComputedStyle(document.querySelector(y));
+    return props.filter((p) => sx.getPropertyValue(p) !== sy.getPropertyValue(p)).map((p) => `${p}: ${sx.getPropertyValue(p)} vs ${sy.getPropertyValue(p)}`);
+  }, [a, b]);
 }

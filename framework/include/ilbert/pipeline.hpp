@@ -49,6 +49,9 @@ struct FeatureSpec {
   std::optional<double> tau;      // per-feature tau(f) override (metres)
   int smooth = 1;                 // moving average window (frames)
   double contact_margin = 0.005;  // contact kind only
+  // What it measures in a person's words (`says:`); empty: the interface
+  // makes a phrase from kind and entities.
+  std::string says;
   // A member of a family declared with roles: the declared name with its
   // {role} placeholders ("dis_hand_{object}") and this member's values.
   // Empty for a feature declared without roles.
@@ -67,6 +70,7 @@ struct ActionSpec {
   std::string primitive;
   YAML::Node params;  // primitive parameters, validated by the backend
   std::string info;   // one line for teachers ("Move the gripper above the trash")
+  std::string label;  // its short name for a person ("Move to the trash"); may be empty
   // One binding of a skill declared with roles (`name` is bound_name(skill,
   // binding)); skill empty for an action declared without roles.
   std::string skill;

@@ -214,6 +214,7 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
       if (f["tau"]) spec.tau = f["tau"].as<double>();
       spec.smooth = f["smooth"] ? f["smooth"].as<int>() : 5;
       if (f["contact_margin"]) spec.contact_margin = f["contact_margin"].as<double>();
+      if (f["says"]) spec.says = substitute(f["says"].as<std::string>(), binding);
       p.features.push_back(std::move(spec));
     }
   if (p.condition_features().empty())
@@ -235,6 +236,7 @@ Pipeline load_pipeline(const fs::path& path, const PluginRegistry* registry) {
       spec.params =
           a["params"] ? substitute(a["params"], binding) : YAML::Node(YAML::NodeType::Map);
       if (a["info"]) spec.info = substitute(a["info"].as<std::string>(), binding);
+      if (a["label"]) spec.label = substitute(a["label"].as<std::string>(), binding);
       if (a["timeout"]) spec.timeout = a["timeout"].as<double>();
       spec.where = location_of(a, file);
       std::string left = leftover_placeholder(spec.params);

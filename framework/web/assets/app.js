@@ -7,6 +7,7 @@ const S = {
   pipeline: null, model: null, demos: [], run: null, question: null,
   tick: null, tickDirty: false, history: [], recording: null,
   extraSequence: [], page: 'demonstrate', answering: false, questionSeq: 0,
+  online: false, synced: false, everLost: false,
 };
 // Figures the browser test reads (docs/web.md).
 window.ilbertMetrics = { questionLatencyMs: [], ticksReceived: 0, framesDrawn: 0, tickLagMs: [] };
@@ -25,6 +26,57 @@ function el(tag, attrs, ...children) {
 const fmt = (v) => (v === null || v === undefined ? '—' : Math.abs(v) >= 100 ? v.toFixed(0) : v.toFixed(3));
 const rangeText = (r) => (r ? `[${fmt(+r[0])}, ${fmt(+r[1])}]` : '');
 
+// Words for people (framework/web/words.cpp makes them; docs/web.md): an
+// action's label and a feature's description, values in the unit a person
+// reads with at most three significant digits.
+function actionLabel(name) {
+  const a = S.pipeline && S.pipeline.actions.find((x) => x.name === name);
+  return a && a.label ? a.label : name;
+}
+function featureWords(name) {
+  return (S.pipeline && (S.pipeline.features || []).find((f) => f.name === name)) || { says: name, unit: '', scale: 1 };
+}
+function shortNumber(v) {
+  if (typeof v !== 'number' || !isFinite(v)) return '?';
+  const a = Math.abs(v);
+  let t = a >= 1000 ? String(Math.round(v / 10 ** (Math.floor(Math.log10(a)) - 2)) * 10 ** (Math.floor(Math.log10(a)) - 2))
+    : a >= 99.95 ? v.toFixed(0) : v.toFixed(1);
+  if (t.endsWith('.0')) t = t.slice(0, -2);
+  return t === '-0' ? '0' : t;
+}
+function valueWords(name, v) {
+  const f = featureWords(name);
+  if (typeof v !== 'number' || !isFinite(v)) return 'unknown';
+  if (f.truth) return v >= 0.5 ? 'yes' : 'no';
+  return shortNumber(v * f.scale) + (f.unit ? ' ' + f.unit : '');
+}
+/// A "details" button: what it shows (identifiers, raw ranges) is one
+/// click away and out of the words a person reads first.
+function detailsToggle(content, label = 'details') {
+  const box = el('div', { class: 'details-box small', hidden: true }, content);
+  const b = el('button', { type: 'button', class: 'details', 'aria-expanded': 'false',
+    onclick: () => { box.hidden = !box.hidden; b.setAttribute('aria-expanded', String(!box.hidden)); } }, label);
+  return [b, box];
+}
+/// The learned range as a small picture: the range (blue), the value now (black).
+function rangePicture(f) {
+  const nums = [f.v, f.lo, f.hi].filter((x) => typeof x === 'number' && isFinite(x));
+  if (!nums.length) return null;
+  let lo = Math.min(...nums), hi = Math.max(...nums);
+  if (!(hi > lo)) { lo -= 1; hi += 1; }
+  const pad = (hi - lo) * 0.1; lo -= pad; hi += pad;
+  const P = (x) => `${(100 * (x - lo)) / (hi - lo)}%`;
+  const bar = el('div', { class: 'range-picture', role: 'img', 'aria-label': `now ${f.value}, in your demonstrations ${f.range}` });
+  if (typeof f.lo === 'number' && typeof f.hi === 'number') {
+    const r = el('div', { class: 'r' });
+    r.style.left = P(f.lo); r.style.width = `${(100 * (f.hi - f.lo)) / (hi - lo)}%`;
+    bar.append(r);
+  }
+  if (typeof f.v === 'number') { const m = el('div', { class: 'v' }); m.style.left = P(f.v); bar.append(m); }
+  return el('div', { class: 'failing-row' }, el('span', {}, `${f.says}: now ${f.value}`), bar,
+    el('span', { class: 'muted' }, `in your demonstrations ${f.range}`));
+}
+
 function showMessage(text) {
   const m = $('message');
   m.textContent = text || '';
@@ -33,7 +85,14 @@ function showMessage(text) {
 
 // The server's token, in the page it served: every change carries it in a
 // header, which a page of another site cannot send (docs/web.md, Security).
-const TOKEN = (document.querySelector('meta[name="ilbert-token"]') || {}).content || '';
+let TOKEN = (document.querySelector('meta[name="ilbert-token"]') || {}).content || '';
+
+// A restarted server made a new token: the page it serves now carries it.
+async function refreshToken() {
+  const res = await fetch('/', { cache: 'no-store' });
+  const m = /<meta name="ilbert-token" content="([^"]*)"/.exec(await res.text());
+  if (m) TOKEN = m[1];
+}
 
 async function api(path, body) {
   const opts = body === undefined ? {} : {
@@ -41,7 +100,12 @@ async function api(path, body) {
     headers: { 'Content-Type': 'application/json', 'X-Ilbert-Token': TOKEN },
     body: JSON.stringify(body),
   };
-  const res = await fetch(path, opts);
+  let res;
+  try {
+    res = await fetch(path, opts);
+  } catch (e) {
+    throw new Error('The robot’s server cannot be reached; try again when the page says “live”.');
+  }
   let data = null;
   try { data = await res.json(); } catch (e) { data = null; }
   if (!res.ok) {
@@ -91,7 +155,7 @@ function renderDemos() {
     const tl = el('div', { class: 'timeline', role: 'img', 'aria-label': `segmentation of ${d.id}` });
     for (const s of d.segments || []) {
       const w = (100 * (s.last - s.first + 1)) / Math.max(1, d.frames);
-      const span = el('span', { title: `${s.action}: frames ${s.first}–${s.last}` });
+      const span = el('span', { title: `${actionLabel(s.action)}: frames ${s.first}–${s.last}` });
       span.style.width = w + '%';
       span.style.background = actionColor(s.action);
       tl.append(span);
@@ -108,7 +172,7 @@ function renderDemos() {
   for (const a of S.pipeline.actions) {
     const i = el('i');
     i.style.background = actionColor(a.name);
-    legend.append(el('span', {}, i, a.name));
+    legend.append(el('span', {}, i, actionLabel(a.name)));
   }
 }
 
@@ -122,26 +186,28 @@ function renderDemonstrateControls() {
   $('extra-request').hidden = !q;
   $('extra-decline').hidden = !q;
   if (q) {
-    $('extra-text').textContent = q.text;
+    $('extra-text').textContent = q.words ? `${q.words.text} ${q.words.ask}` : q.text;
     const chips = $('extra-actions');
     if (chips.dataset.q !== String(q.id)) {
       chips.dataset.q = String(q.id);
-      S.extraSequence = [];
+      // The action the person chose and the robot has not learned starts it.
+      S.extraSequence = q.words && q.words.start ? [q.words.start] : [];
       chips.replaceChildren(...q.options.map((o) => el('button', {
         type: 'button', title: o.info, 'data-action': o.name,
         onclick: () => { S.extraSequence.push(o.name); renderDemonstrateControls(); },
-      }, o.name)));
+      }, actionLabel(o.name))));
       const keep = $('extra-keep');
       keep.replaceChildren(el('legend', {}, 'Leave these where they are between demonstrations'),
-        ...S.pipeline.entities.map((e) => el('label', {}, el('input', { type: 'checkbox', value: e, 'data-entity': e }), ' ' + e)));
+        ...S.pipeline.entities.map((e) => el('label', {}, el('input', { type: 'checkbox', value: e, 'data-entity': e }), ' ' + e.replace(/[_.]/g, ' '))));
     }
-    $('extra-sequence').textContent = S.extraSequence.length ? S.extraSequence.join(' → ') : '(none)';
+    $('extra-sequence').textContent = S.extraSequence.length ? S.extraSequence.map(actionLabel).join(' → ') : '(none)';
   }
   const recording = S.recording !== null && S.recording !== undefined;
   $('demo-start').disabled = recording || (running && !q);
   $('demo-stop').disabled = !recording || (q && !S.extraSequence.length);
   $('demo-status').textContent = recording ? 'Recording… press Stop when done.' : '';
   $('learn').disabled = !!running || !S.demos.length;
+  renderReachable();
 }
 
 async function demoStart() {
@@ -262,7 +328,16 @@ function drawScene(scene) {
       g.fillText(`${hand ? 'hand' : name} z=${z.toFixed(2)}`, X(x) + 8, ly);
     }
   }
-  $('facts').textContent = scene.facts && scene.facts.length ? 'Simulator: ' + scene.facts.join(', ') : '';
+  renderFacts($('facts'), scene);
+}
+
+/// "What the robot sees", in words; the simulator's facts one click away.
+function renderFacts(box, scene) {
+  if (!box) return;
+  const sees = scene && (scene.sees || []);
+  if (!sees || !sees.length) { box.replaceChildren(); return; }
+  box.replaceChildren(el('span', { class: 'sees' }, 'What the robot sees: ' + sees.join('; ') + '.'), ' ',
+    ...detailsToggle(el('code', {}, (scene.facts || []).join(', '))));
 }
 
 function currentActionName(t) {
@@ -277,7 +352,7 @@ function currentActionName(t) {
 function drawFeatures(t) {
   const box = $('features');
   const name = currentActionName(t);
-  $('features-action').textContent = name || '—';
+  $('features-action').textContent = name ? actionLabel(name) : '—';
   box.replaceChildren();
   if (!S.model || !t || !t.values || !t.values.length) return;
   const action = S.model.actions.find((a) => a.name === name);
@@ -299,7 +374,7 @@ function drawFeatures(t) {
     }
     if (typeof v === 'number') { const m = el('div', { class: 'v' }); m.style.left = P(v); bar.append(m); }
     const out = pre && typeof v === 'number' && (v < +pre[0] || v > +pre[1]);
-    box.append(el('span', { class: out ? 'out' : '' }, f), bar, el('span', { class: out ? 'out' : '' }, fmt(v)));
+    box.append(el('span', { class: out ? 'out' : '', title: f }, featureWords(f).says), bar, el('span', { class: out ? 'out' : '' }, valueWords(f, v)));
   });
 }
 
@@ -328,13 +403,20 @@ function drawTick() {
 function renderRunStatus() {
   const r = S.run || {};
   const t = S.tick;
-  let text = r.running ? (r.paused ? 'Paused' : 'Running') : 'Idle';
-  if (r.scenario) text += ` — scenario ${r.scenario}, seed ${r.seed}`;
-  if (t && t.tick) text += ` — tick ${t.tick}, ${t.status}`;
+  let text = !r.running ? 'Idle' : S.question ? 'The robot waits for your answer (Dialogue page)' : r.paused ? 'Paused' : 'Running';
+  if (r.scenario) text += ` — ${r.scenario.replace(/_/g, ' ')}, seed ${r.seed}`;
+  // Step k of n: the running action among the tree's actions, in order.
+  if (r.running && t && S.model) {
+    const actions = S.model.tree.nodes.filter((n) => n.kind === 'Action');
+    const k = actions.findIndex((n) => n.id === t.running);
+    const name = currentActionName(t);
+    if (k >= 0) text += ` — step ${k + 1} of ${actions.length}`;
+    if (name) text += `: ${actionLabel(name)}`;
+  }
   if (!r.running && r.last) {
     const l = r.last;
     text += ` — last run: ${l.outcome === 'success' ? 'task done' : l.outcome}`;
-    if (l.ticks !== undefined) text += ` after ${l.ticks} ticks, ${l.questions} questions, ${l.changes} changes`;
+    if (l.seconds !== undefined) text += ` after ${shortNumber(l.seconds)} s, ${l.questions} questions, ${l.changes} changes`;
     if (l.failure) text += ` (${l.failure})`;
   }
   $('run-status').textContent = text;
@@ -357,48 +439,76 @@ function renderQuestion() {
   $('question').hidden = !q;
   renderDemonstrateControls();
   if (!q) return;
-  $('question-text').textContent = q.text;
+  const w = q.words || { text: '', ask: q.text, failing: [], options: [] };
+  $('question-context').textContent = w.text;
+  $('question-text').textContent = w.ask;
   // Focus on the question, not on an answer: Tab reaches the buttons, and an
   // Enter pressed for something else answers nothing.
   if (S.page === 'dialogue') $('question-text').focus({ preventScroll: true });
   const failing = $('failing');
-  if (q.failed_feature) {
-    const v = q.values ? q.values[q.failed_feature] : undefined;
-    failing.textContent = `Failing condition: ${q.failed_feature} = ${fmt(v)}` + (q.failed_range ? ` (learned ${rangeText(q.failed_range)})` : '');
-  } else failing.textContent = '';
+  failing.replaceChildren(...(w.failing || []).map(rangePicture).filter((x) => x));
+  renderFacts($('question-sees'), S.tick && S.tick.scene);
   const box = $('answers');
   box.replaceChildren();
+  // Yes and No look alike: the page does not nudge towards either.
   if (q.kind === 'confirm' || q.kind === 'succeeded' || q.kind === 'contradiction') {
     box.append(el('div', { class: 'row yesno' },
-      el('button', { type: 'button', class: 'primary', 'data-answer': 'yes', onclick: () => sendAnswer(q, { yes: true }) }, 'Yes'),
-      el('button', { type: 'button', 'data-answer': 'no', onclick: () => sendAnswer(q, { yes: false }) }, 'No')));
+      el('button', { type: 'button', class: 'answer', 'data-answer': 'yes', onclick: () => sendAnswer(q, { yes: true }) }, 'Yes'),
+      el('button', { type: 'button', class: 'answer', 'data-answer': 'no', onclick: () => sendAnswer(q, { yes: false }) }, 'No')));
   } else if (q.kind === 'choose') {
-    for (const o of q.options) {
-      const info = el('span', { class: 'info-text', id: `info-${q.id}-${o.name}`, hidden: true }, o.info || 'No description.');
-      const ib = el('button', { type: 'button', class: 'info', 'aria-label': `What ${o.name} does`, 'aria-expanded': 'false', 'aria-controls': info.id,
+    // Every action of the task; one the robot has not learned is shown to it next.
+    const options = w.options && w.options.length ? w.options : q.options.map((o) => ({ name: o.name, label: o.name, info: o.info, learned: true }));
+    for (const o of options) {
+      const guess = o.name === q.suggestion;
+      const info = el('span', { class: 'info-text', id: `info-${q.id}-${o.name}`, hidden: true },
+        (o.info || 'No description.') + (o.learned ? '' : ' The robot has not learned this yet: you will show it.'));
+      const ib = el('button', { type: 'button', class: 'info', 'aria-label': `What “${o.label}” does`, 'aria-expanded': 'false', 'aria-controls': info.id,
         onclick: () => { info.hidden = !info.hidden; ib.setAttribute('aria-expanded', String(!info.hidden)); } }, 'i');
       box.append(el('div', { class: 'row' },
-        el('button', { type: 'button', class: o.name === q.suggestion ? 'primary' : '', 'data-answer': o.name, onclick: () => sendAnswer(q, { action: o.name }) }, o.name),
-        ib, o.name === q.suggestion ? el('span', { class: 'suggested' }, 'suggested') : null, info));
+        el('button', { type: 'button', class: 'answer', 'data-answer': o.name, onclick: () => sendAnswer(q, { action: o.name }) }, o.label),
+        ib, guess ? el('span', { class: 'guess' }, 'the robot’s guess') : null,
+        o.learned ? null : el('span', { class: 'muted small' }, 'not learned yet'), info));
     }
     box.append(el('div', { class: 'row' },
-      el('button', { type: 'button', 'data-answer': 'none', onclick: () => sendAnswer(q, { action: '' }) }, 'None of these: I will demonstrate'),
-      el('button', { type: 'button', 'data-answer': 'done', onclick: () => sendAnswer(q, { action: 'done' }) }, 'The task is already done')));
+      el('button', { type: 'button', class: 'answer', 'data-answer': 'none', onclick: () => sendAnswer(q, { action: '' }) }, 'None of these: I will demonstrate'),
+      el('button', { type: 'button', class: 'answer', 'data-answer': 'done', onclick: () => sendAnswer(q, { action: 'done' }) }, 'The task is already done')));
   } else if (q.kind === 'demonstrate') {
     box.append(el('div', { class: 'row' },
-      el('button', { type: 'button', class: 'primary', 'data-answer': 'demonstrate', onclick: () => showPage('demonstrate') }, 'Record on the Demonstrate page'),
-      el('button', { type: 'button', 'data-answer': 'decline', onclick: () => sendAnswer(q, { show: [] }) }, 'I cannot show it')));
+      el('button', { type: 'button', class: 'answer', 'data-answer': 'demonstrate', onclick: () => showPage('demonstrate') }, 'Record on the Demonstrate page'),
+      el('button', { type: 'button', class: 'answer', 'data-answer': 'decline', onclick: () => sendAnswer(q, { show: [] }) }, 'I cannot show it')));
   }
-  const table = $('values');
-  table.replaceChildren(...Object.entries(q.values || {}).map(([k, v]) => el('tr', {}, el('td', {}, k), el('td', {}, fmt(v)))));
+  // The engine's own sentence, identifiers and raw values: one click away.
+  const raw = el('div', {}, el('p', {}, q.text));
+  if (q.failed_feature) {
+    const v = q.values ? q.values[q.failed_feature] : undefined;
+    raw.append(el('p', {}, `Failing condition: ${q.failed_feature} = ${fmt(v)}` + (q.failed_range ? ` (learned ${rangeText(q.failed_range)})` : '')));
+  }
+  raw.append(el('table', { class: 'values' }, ...Object.entries(q.values || {}).map(([k, v]) => el('tr', {}, el('td', {}, k), el('td', {}, fmt(v))))));
+  $('question-details').replaceChildren(...detailsToggle(raw));
+  renderReachable();
   // Visible from the next frame on: the latency the test reports.
   requestAnimationFrame(() => {
     if (q.ms) window.ilbertMetrics.questionLatencyMs.push(Date.now() - q.ms);
   });
 }
 
+/// While the server cannot be reached (or the page has not yet read its
+/// state again) no answer can be given, and the page says so.
+function renderReachable() {
+  const ok = S.online && S.synced;
+  for (const b of document.querySelectorAll('#answers button.answer, #extra-request button, #demo-stop'))
+    if (!ok) b.disabled = true; else if (b.id !== 'demo-stop') b.disabled = false;
+  // Said once the stream broke, not while the page first connects.
+  $('offline').hidden = ok || !S.everLost;
+}
+
 async function sendAnswer(q, reply) {
-  if (S.answering) return false;
+  if (S.answering || !S.online || !S.synced) return false;
+  // Only the question the server holds now can be answered.
+  if (!S.question || S.question.id !== q.id) {
+    $('answer-status').textContent = 'Another page answered this question first.';
+    return false;
+  }
   S.answering = true;
   $('answer-status').textContent = 'Sending…';
   try {
@@ -425,18 +535,22 @@ async function loadHistory() {
   const ol = $('history');
   ol.replaceChildren();
   for (const r of [...h].reverse()) {
-    const title = r.failure === 'undo' ? `Undo of revision ${r.undoes}` : `${r.failure.replace('_', '-')} of ${r.action || 'the goal'} → ${r.resolution}`;
+    const w = r.words || { title: r.failure, lines: [] };
     const li = el('li', { class: undone.has(r.revision) ? 'undone' : '', 'data-revision': r.revision, value: r.revision },
-      el('strong', {}, `Revision ${r.revision}: ${title}`),
-      r.scenario ? el('span', { class: 'muted small' }, ` (scenario ${r.scenario}, tick ${r.tick})`) : null,
+      el('strong', {}, `Change ${r.revision}: ${w.title}`),
       undone.has(r.revision) ? el('span', { class: 'muted small' }, ' — undone') : null);
+    if (w.lines.length) li.append(el('ul', { class: 'changes' }, ...w.lines.map((t) => el('li', {}, t))));
+    // What the engine recorded, identifiers and raw ranges: one click away.
+    const raw = el('div', {});
+    if (r.scenario) raw.append(el('p', {}, `scenario ${r.scenario}, seed ${r.seed}, tick ${r.tick}; ${r.failure} of ${r.action || 'the goal'} → ${r.resolution}`));
     if (r.dialogue && r.dialogue.length)
-      li.append(el('ul', { class: 'dialogue' }, ...r.dialogue.map((d) => el('li', {}, `${d.question} — ${d.answer}`))));
+      raw.append(el('ul', { class: 'dialogue' }, ...r.dialogue.map((d) => el('li', {}, `${d.question} — ${d.answer}`))));
     if (r.changes && r.changes.length)
-      li.append(el('ul', { class: 'changes' }, ...r.changes.map((c) =>
+      raw.append(el('ul', { class: 'raw-changes' }, ...r.changes.map((c) =>
         el('li', {}, `${c.action || 'goal'}.${c.side}.${c.feature}: ${rangeText(c.old)} → ${rangeText(c.new)}`))));
     if (r.added_actions && r.added_actions.length)
-      li.append(el('p', { class: 'small' }, 'Added actions: ' + r.added_actions.map((a) => a.name).join(', ')));
+      raw.append(el('p', {}, 'Added actions: ' + r.added_actions.map((a) => a.name).join(', ')));
+    li.append(el('div', {}, ...detailsToggle(raw)));
     ol.append(li);
   }
   if (!h.length) ol.append(el('li', { class: 'muted' }, 'No change yet.'));
@@ -445,10 +559,41 @@ async function loadHistory() {
 
 // ---------------------------------------------------------------- events
 
+let stream = null;
+let wasOffline = false;
+function setOnline(on) {
+  S.online = on;
+  $('connection').textContent = on ? (S.synced ? 'live' : 'reading the state…') : 'the server cannot be reached; reconnecting…';
+  renderReachable();
+}
+
+// The event stream, reopened by the page itself half a second after it
+// breaks (the browser's own retry waits seconds, and gives up on a refused
+// connection). Every reopening reads the whole state again: a question
+// the restarted server no longer holds is dropped, and until the state
+// is read no answer can be given.
 function connect() {
   const es = new EventSource('/api/events');
-  es.onopen = () => { $('connection').textContent = 'live'; };
-  es.onerror = () => { $('connection').textContent = 'reconnecting…'; };
+  stream = es;
+  es.onopen = async () => {
+    S.synced = false;
+    setOnline(true);
+    if (wasOffline) {
+      wasOffline = false;
+      try { await refreshToken(); } catch (e) { /* the stream's next break says so */ }
+      await loadState();
+    } else if (S.pipeline) S.synced = true;
+    setOnline(es.readyState === EventSource.OPEN);
+  };
+  es.onerror = () => {
+    es.close();
+    if (stream !== es) return;
+    wasOffline = true;
+    S.everLost = true;
+    S.synced = false;
+    setOnline(false);
+    setTimeout(connect, 500);
+  };
   es.addEventListener('tick', (e) => {
     S.tick = JSON.parse(e.data);
     S.tickDirty = true;
@@ -459,12 +604,15 @@ function connect() {
     S.questionSeq++;
     S.question = JSON.parse(e.data);
     showPage('dialogue');
+    $('answer-status').textContent = '';  // the last answer's line is not this question's
     renderQuestion();
+    renderRunStatus();
   });
   es.addEventListener('answered', (e) => {
     const id = JSON.parse(e.data).id;
     S.questionSeq++;
     if (S.question && S.question.id === id) { S.question = null; renderQuestion(); }
+    renderRunStatus();
   });
   es.addEventListener('model', (e) => { S.model = JSON.parse(e.data); renderTree(); });
   es.addEventListener('history', () => { if (S.page === 'history') loadHistory(); });
@@ -484,6 +632,7 @@ async function loadState() {
   const seq = S.questionSeq;
   const s = await act(() => api('/api/state'));
   if (!s) return;
+  S.synced = true;
   S.pipeline = s.pipeline;
   S.model = s.model;
   S.demos = s.demos;
@@ -491,6 +640,7 @@ async function loadState() {
   S.recording = s.run.recording;
   if (seq === S.questionSeq) S.question = s.question || null;
   if (s.run.tick) { S.tick = s.run.tick; S.tickDirty = true; }
+  if (!S.question && S.page === 'dialogue') $('answer-status').textContent = '';
   $('task').textContent = `ilbert — ${s.pipeline.task}`;
   document.title = `ilbert — ${s.pipeline.task}`;
   if (!$('profile').value) $('profile').value = s.pipeline.default_profile || '';
@@ -501,6 +651,8 @@ async function loadState() {
   renderTree();
   renderQuestion();
   renderRunStatus();
+  setOnline(S.online);
+  if (S.page === 'history') loadHistory();
   loadRecordings();
 }
 

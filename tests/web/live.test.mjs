@@ -1,0 +1,61 @@
+// A page that never lies (issue 27): the server killed and started again
+// while a question is open. While it cannot be reached the page says so and
+// no answer can be given; within 2 s of the new server listening the page
+// shows its true state (no question, no run) without a reload, with the new
+// server's token, and the old question cannot be answered.
+import assert from 'node:assert/strict';
+import path from 'node:path';
+import { test } from 'node:test';
+
+import { launchBrowser, post, screenshot, startServer, tempDir } from './support.mjs';
+
+test('after a server restart the page shows the true state within 2 s, without reload', { timeout: 180000 }, async () => {
+  const modelDir = path.join(tempDir('restart'), 'model');
+  let server = await startServer(modelDir);
+  for (let i = 0; i < 3; ++i) {
+    assert.equal((await post(server.base, '/api/demos/start', { profile: 'careful' })).status, 200);
+    assert.equal((await post(server.base, '/api/demos/stop', {})).status, 200);
+  }
+  assert.equal((await post(server.base, '/api/learn', {})).status, 200);
+  const browser = await launchBrowser();
+  const { page } = browser;
+  try {
+    await page.goto(server.url);
+    await page.waitForFunction(() => document.getElementById('connection').textContent === 'live');
+    assert.equal((await post(server.base, '/api/run', { scenario: 'lid_on_can', seed: 1, speed: 10 })).status, 200);
+    await page.waitForSelector('#question:not([hidden])');
+    await page.waitForFunction(() => !document.querySelector('#answers button.answer').disabled);
+    const old = await page.evaluate(() => fetch('/api/state').then((r) => r.json()).then((s) => s.question));
+    assert.ok(old && old.id > 0);
+    const loads = await page.evaluate(() => performance.getEntriesByType('navigation').length);
+
+    // Down: the page says so, every answer button is disabled.
+    await server.kill9();
+    await page.waitForSelector('#offline:not([hidden])', { timeout: 2000 });
+    assert.match(await page.locator('#connection').textContent(), /cannot be reached/);
+    const enabled = await page.locator('#answers button.answer:not([disabled])').count();
+    assert.equal(enabled, 0, 'no answer while the server is unreachable');
+    await screenshot(page, 'offline');
+    // Clicking anyway sends nothing.
+    await page.locator('#answers button.answer').first().click({ force: true });
+    assert.equal(await page.locator('#answer-status').textContent(), '');
+
+    // Up again on the same port: the true state within 2 s.
+    server = await startServer(modelDir, [], undefined, server.port);
+    const up = Date.now();
+    await page.waitForFunction(() => document.getElementById('connection').textContent === 'live' &&
+      document.getElementById('question').hidden && !document.getElementById('no-question').hidden &&
+      document.getElementById('run-stop').disabled && /^Idle/.test(document.getElementById('run-status').textContent) &&
+      document.getElementById('offline').hidden, null, { timeout: 2000 });
+    console.log(`true state shown ${Date.now() - up} ms after the restarted server listened`);
+    assert.equal(await page.evaluate(() => performance.getEntriesByType('navigation').length), loads, 'no reload');
+    // The old question cannot be answered (the new server holds none); the
+    // page's token is the new server's: its own change goes through.
+    assert.equal((await post(server.base, '/api/answer', { id: old.id, yes: true })).status, 409);
+    const reset = await page.evaluate(() => api('/api/reset', { scenario: '', seed: 1, speed: 1 }).then(() => 'ok', (e) => e.message));
+    assert.equal(reset, 'ok', 'a change from the page is accepted after the restart');
+  } finally {
+    await browser.close();
+    await server.stop();
+  }
+});
