@@ -59,3 +59,48 @@ test('after a server restart the page shows the true state within 2 s, without r
     await server.stop();
   }
 });
+
+test('eight tabs of one browser all load and all get the question', { timeout: 180000 }, async () => {
+  const modelDir = path.join(tempDir('tabs'), 'model');
+  const server = await startServer(modelDir);
+  for (let i = 0; i < 3; ++i) {
+    assert.equal((await post(server.base, '/api/demos/start', { profile: 'careful' })).status, 200);
+    assert.equal((await post(server.base, '/api/demos/stop', {})).status, 200);
+  }
+  assert.equal((await post(server.base, '/api/learn', {})).status, 200);
+  const browser = await launchBrowser();
+  try {
+    const pages = [browser.page];
+    for (let i = 1; i < 8; ++i) pages.push(await browser.context.newPage());
+    // A browser opens six connections per host: a stream per tab would
+    // leave the seventh tab without its state.
+    await Promise.all(pages.map((p) => p.goto(server.url)));
+    for (const [i, p] of pages.entries()) {
+      await p.waitForFunction(() => document.getElementById('connection').textContent === 'live', null, { timeout: 10000 });
+      assert.match(await p.locator('#task').textContent(), /trash_disposal/, `tab ${i + 1} loaded`);
+    }
+    assert.equal((await post(server.base, '/api/run', { scenario: 'lid_on_can', seed: 1, speed: 10 })).status, 200);
+    for (const [i, p] of pages.entries()) {
+      await p.waitForSelector('#question:not([hidden])', { timeout: 20000 });
+      assert.ok((await p.locator('#question-text').textContent()).length > 0, `tab ${i + 1} shows the question`);
+    }
+    // The tab holding the stream closes: another takes it over and the
+    // next question reaches the rest.
+    const q = await pages[1].evaluate(() => fetch('/api/state').then((r) => r.json()).then((s) => s.question));
+    await pages[0].close();
+    const rest = pages.slice(1);
+    await rest[0].waitForFunction(() => !document.querySelector('#answers button.answer').disabled, null, { timeout: 5000 });
+    await rest[0].click('#answers [data-answer="no"]');
+    for (const [i, p] of rest.entries())
+      await p.waitForFunction((id) => window.ilbertShownQuestion !== undefined && window.ilbertShownQuestion !== id &&
+        !document.getElementById('question').hidden, q.id, { timeout: 20000 })
+        .catch((e) => { throw new Error(`tab ${i + 2} after the leader closed: ${e.message}`); });
+    // The visible question is the server's, in every tab.
+    const id = (await rest[0].evaluate(() => fetch('/api/state').then((r) => r.json()))).question.id;
+    for (const p of rest)
+      await p.waitForFunction((want) => window.ilbertShownQuestion === want, id, { timeout: 5000 });
+  } finally {
+    await browser.close();
+    await server.stop();
+  }
+});

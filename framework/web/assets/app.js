@@ -439,6 +439,7 @@ function renderQuestion() {
   $('question').hidden = !q;
   renderDemonstrateControls();
   if (!q) return;
+  window.ilbertShownQuestion = q.id;  // for the browser tests
   const w = q.words || { text: '', ask: q.text, failing: [], options: [] };
   $('question-context').textContent = w.text;
   $('question-text').textContent = w.ask;
@@ -559,7 +560,6 @@ async function loadHistory() {
 
 // ---------------------------------------------------------------- events
 
-let stream = null;
 let wasOffline = false;
 function setOnline(on) {
   S.online = on;
@@ -567,63 +567,116 @@ function setOnline(on) {
   renderReachable();
 }
 
-// The event stream, reopened by the page itself half a second after it
-// breaks (the browser's own retry waits seconds, and gives up on a refused
-// connection). Every reopening reads the whole state again: a question
-// the restarted server no longer holds is dropped, and until the state
-// is read no answer can be given.
-function connect() {
-  const es = new EventSource('/api/events');
-  stream = es;
-  es.onopen = async () => {
-    S.synced = false;
-    setOnline(true);
-    if (wasOffline) {
-      wasOffline = false;
-      try { await refreshToken(); } catch (e) { /* the stream's next break says so */ }
-      await loadState();
-    } else if (S.pipeline) S.synced = true;
-    setOnline(es.readyState === EventSource.OPEN);
-  };
-  es.onerror = () => {
-    es.close();
-    if (stream !== es) return;
-    wasOffline = true;
-    S.everLost = true;
-    S.synced = false;
-    setOnline(false);
-    setTimeout(connect, 500);
-  };
-  es.addEventListener('tick', (e) => {
-    S.tick = JSON.parse(e.data);
+// What each event of the server does to the page.
+const ON = {
+  tick: (data) => {
+    S.tick = JSON.parse(data);
     S.tickDirty = true;
     S.tickNew = true;
     window.ilbertMetrics.ticksReceived++;
-  });
-  es.addEventListener('question', (e) => {
+  },
+  question: (data) => {
     S.questionSeq++;
-    S.question = JSON.parse(e.data);
+    S.question = JSON.parse(data);
     showPage('dialogue');
     $('answer-status').textContent = '';  // the last answer's line is not this question's
     renderQuestion();
     renderRunStatus();
-  });
-  es.addEventListener('answered', (e) => {
-    const id = JSON.parse(e.data).id;
+  },
+  answered: (data) => {
+    const id = JSON.parse(data).id;
     S.questionSeq++;
     if (S.question && S.question.id === id) { S.question = null; renderQuestion(); }
     renderRunStatus();
-  });
-  es.addEventListener('model', (e) => { S.model = JSON.parse(e.data); renderTree(); });
-  es.addEventListener('history', () => { if (S.page === 'history') loadHistory(); });
-  es.addEventListener('demos', () => loadDemos());
-  es.addEventListener('run', (e) => {
-    S.run = JSON.parse(e.data);
+  },
+  model: (data) => { S.model = JSON.parse(data); renderTree(); },
+  history: () => { if (S.page === 'history') loadHistory(); },
+  demos: () => loadDemos(),
+  run: (data) => {
+    S.run = JSON.parse(data);
     renderRunStatus();
     renderDemonstrateControls();
     if (S.page === 'history') loadHistory();
-  });
-  es.addEventListener('resync', () => loadState());
+  },
+  resync: () => loadState(),
+};
+
+// The stream opened (`up`) or broke. Every opening after a break reads the
+// whole state again (and the token, which a restarted server made anew): a
+// question the server no longer holds is dropped, and until the state is
+// read no answer can be given.
+async function streamState(up) {
+  if (!up) {
+    wasOffline = true;
+    S.everLost = true;
+    S.synced = false;
+    setOnline(false);
+    return;
+  }
+  S.synced = false;
+  setOnline(true);
+  if (wasOffline) {
+    wasOffline = false;
+    try { await refreshToken(); } catch (e) { /* the stream's next break says so */ }
+    await loadState();
+  } else if (S.pipeline) S.synced = true;
+  setOnline(S.online);
+}
+
+// One event stream for all the tabs of this server in a browser: a browser
+// opens at most six HTTP/1.1 connections per host, so a stream per tab
+// would starve the seventh tab. The tab holding the Web Lock (the leader)
+// opens the stream and passes every event on over a BroadcastChannel; when
+// it closes, the lock goes to another tab, which opens the stream anew.
+// Without those APIs (a page over plain http beyond loopback is no secure
+// context) each tab opens its own.
+const CHANNEL = 'ilbert-events ' + location.host;
+let channel = null;
+let leading = false, streamUp = false;
+const NONCE = Math.random().toString(36).slice(2);
+function connect() {
+  if (typeof BroadcastChannel === 'function' && navigator.locks) {
+    channel = new BroadcastChannel(CHANNEL);
+    channel.onmessage = (m) => {
+      const { type, data, to } = m.data || {};
+      // A tab opened after the stream came up asks whether it is.
+      if (type === '_hello') { if (leading && streamUp) channel.postMessage({ type: '_up', to: data }); return; }
+      if (to && to !== NONCE) return;
+      if (type === '_up' || type === '_down') {
+        // A follower learns of a new leader as of a broken stream: the
+        // events in between were not passed on.
+        if (type === '_up' && S.online) wasOffline = true;
+        streamState(type === '_up');
+      } else if (ON[type]) ON[type](data);
+    };
+    // A follower that has not heard from a leader yet reads the state
+    // (loadState at start) and waits: the leader tells it when its stream is up.
+    navigator.locks.request(CHANNEL, () => new Promise(() => {
+      leading = true;
+      if (S.online) wasOffline = true;  // the old leader's last events may be lost
+      openStream(true);
+    }));
+    channel.postMessage({ type: '_hello', data: NONCE });
+    return;
+  }
+  openStream(false);
+}
+
+// The page's own retry half a second after a break (the browser's waits
+// seconds, and gives up on a refused connection).
+function openStream(lead) {
+  const es = new EventSource('/api/events');
+  const pass = (type, data) => { if (lead && channel) channel.postMessage({ type, data }); };
+  es.onopen = () => { streamUp = true; pass('_up'); streamState(true); };
+  es.onerror = () => {
+    es.close();
+    streamUp = false;
+    pass('_down');
+    streamState(false);
+    setTimeout(() => openStream(lead), 500);
+  };
+  for (const type of Object.keys(ON))
+    es.addEventListener(type, (e) => { pass(type, e.data); ON[type](e.data); });
 }
 
 async function loadState() {
