@@ -181,7 +181,7 @@ test('demonstrate, learn, run lid_on_can and answer by clicking', { timeout: 420
     // frames): the refined model runs again from another start, watched on
     // the Run page. Keeping up: each drawn frame shows a tick at most a frame
     // or two old; at 120 Hz ticks are dropped, not queued behind each other.
-    for (const speed of ['1', '5']) {
+    for (const speed of ['1', '10']) {
       await page.click('#nav-run');
       await page.evaluate(() => Object.assign(window.ilbertMetrics, { ticksReceived: 0, framesDrawn: 0, tickLagMs: [] }));
       await page.selectOption('#speed', speed);
@@ -201,7 +201,26 @@ test('demonstrate, learn, run lid_on_can and answer by clicking', { timeout: 420
         await page.click('#run-pause');
         await page.waitForFunction((t) => fetch('/api/state').then((r) => r.json()).then((s) => s.run.tick.tick > t + 3), at);
       }
+      // The tree follows the robot: sampled every 100 ms, the running (or
+      // failing) node's box inside the tree panel's visible area.
+      await page.evaluate(() => {
+        window.treeSamples = { inside: 0, total: 0, overflow: false };
+        window.treeSampler = setInterval(() => {
+          const box = document.querySelector('#tree li.failed > span') || document.querySelector('#tree li.running > span');
+          if (!box || document.getElementById('page-run').hidden) return;
+          const panel = document.querySelector('.tree-panel');
+          const r = box.getBoundingClientRect(), p = panel.getBoundingClientRect();
+          const T = window.treeSamples;
+          T.total++;
+          if (r.top >= p.top && r.bottom <= p.bottom && r.left >= p.left && r.right <= p.right) T.inside++;
+          if (panel.scrollHeight > panel.clientHeight) T.overflow = true;
+        }, 100);
+      });
       await answerUntilEnd(page, false);
+      const samples = await page.evaluate(() => { clearInterval(window.treeSampler); return window.treeSamples; });
+      console.log(`tree follows the robot at ${speed}x: ${samples.inside} of ${samples.total} samples inside the panel (tree taller than the panel: ${samples.overflow})`);
+      assert.ok(samples.total >= 5, 'the run was sampled');
+      assert.ok(samples.inside >= 0.95 * samples.total, `the running node stays on screen at ${speed}x`);
       const again = await state(page);
       const m = await page.evaluate(() => window.ilbertMetrics);
       const hz = 30 * Number(speed);

@@ -290,6 +290,18 @@ function mark(id, cls, prev) {
   return id;
 }
 
+/// The tree follows the robot: the panel scrolls so that the failing (or
+/// else the running) node's box lies inside its visible area, a third of
+/// the way down, when it is not there already.
+function follow(id) {
+  const li = treeNodes.get(id);
+  if (!li) return;
+  const box = li.firstChild, panel = $('tree').closest('.tree-panel');
+  const r = box.getBoundingClientRect(), p = panel.getBoundingClientRect();
+  if (r.top < p.top || r.bottom > p.bottom) panel.scrollTop += r.top - p.top - p.height / 3;
+  if (r.left < p.left || r.right > p.right) panel.scrollLeft += r.left - p.left - 16;
+}
+
 let sceneBounds = null;
 function drawScene(scene) {
   const c = $('scene');
@@ -386,6 +398,7 @@ function drawTick() {
   if (!t) return;
   drawnRunning = mark(t.running, 'running', drawnRunning);
   drawnFailed = mark(t.status === 'FAILURE' ? t.failed : -1, 'failed', drawnFailed);
+  follow(drawnFailed >= 0 ? drawnFailed : drawnRunning);
   drawScene(t.scene);
   drawFeatures(t);
   renderRunStatus();
