@@ -16,6 +16,7 @@
 
 #include <condition_variable>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -144,5 +145,64 @@ void BM_WebStateUnderLoad(benchmark::State& state) {
   std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_WebStateUnderLoad)->Unit(benchmark::kMillisecond)->Iterations(50);
+
+// GET /api/state of a learned model (the page's load and every reconnect)
+// one after another on an idle server (issue 27: 41-48 ms were added on a
+// kept-alive connection, the pattern of Nagle's algorithm against the
+// client's delayed ACK; both hops now set TCP_NODELAY). Target: each
+// answered within 10 ms (worst_ms); state_kb is the answer's size.
+void BM_WebStateIdle(benchmark::State& state) {
+  const std::filesystem::path source(ILBERT_SOURCE_DIR);
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session session(load_pipeline(source / "pipelines/trash_disposal.yaml", registry.get()),
+                  *registry, quiet);
+  std::string tmpl = (std::filesystem::temp_directory_path() / "ilbert-bench-web-XXXXXX").string();
+  const std::filesystem::path dir = ::mkdtemp(tmpl.data());
+  web::ServeOptions o;
+  o.port = 0;
+  o.model_dir = dir / "model";
+  o.assets = source / "framework/web/assets";
+  std::mutex mu;
+  std::condition_variable cv;
+  int port = 0;
+  std::string token;
+  o.on_listening = [&](const std::string& url, const std::string& t) {
+    std::lock_guard lock(mu);
+    token = t;
+    port = std::stoi(url.substr(url.rfind(':') + 1));
+    cv.notify_all();
+  };
+  std::thread server([&] { web::serve(session, o); });
+  {
+    std::unique_lock lock(mu);
+    cv.wait(lock, [&] { return port > 0; });
+  }
+  const std::map<std::string, std::string> page{{"X-Ilbert-Token", token},
+                                                {"Content-Type", "application/json"}};
+  bool learned = true;
+  for (int i = 0; i < 3; ++i) {
+    learned = learned && test::http(port, "POST", "/api/demos/start", page, "{}").status == 200;
+    learned = learned && test::http(port, "POST", "/api/demos/stop", page, "{}").status == 200;
+  }
+  learned = learned && test::http(port, "POST", "/api/learn", page, "{}").status == 200;
+  if (!learned) state.SkipWithError("could not learn a model through the API");
+  double worst = 0, bytes = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto a = test::http(port, "GET", "/api/state");
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    worst = std::max(worst, ms);
+    bytes = static_cast<double>(a.body.size());
+    if (a.status != 200) state.SkipWithError("GET /api/state failed");
+  }
+  state.counters["worst_ms"] = worst;
+  state.counters["state_kb"] = bytes / 1024.0;
+  web::stop_serving();
+  server.join();
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_WebStateIdle)->Unit(benchmark::kMillisecond)->Iterations(200);
 
 }  // namespace

@@ -157,7 +157,14 @@ std::vector<std::string> Words::facts(const std::vector<std::string>& facts) con
       pairs[key].insert(parts[0]);
     }
   }
+  // A part of an entity (the can's floor) says nothing its entity does not.
+  auto part = [&](const std::string& name) {
+    for (const auto& e : p_.entities)
+      if (name.size() > e.name.size() + 1 && name.rfind(e.name + "_", 0) == 0) return true;
+    return false;
+  };
   for (const auto& key : order) {
+    if (part(key.first) || part(key.second)) continue;
     const auto& rel = pairs[key];
     const std::string a = entity(key.first), b = entity(key.second);
     const std::string is = a + " is ";
@@ -334,8 +341,19 @@ json Words::history(const json& r) const {
     const std::string side = c.value("side", "");
     const std::string a = c.value("action", "");
     auto as_range = [](const json& j) {
+      // history.jsonl writes bounds as strings ("0.465", "inf", "-inf").
       auto bound = [](const json& b) {
-        return b.is_number() ? b.get<double>() : std::numeric_limits<double>::quiet_NaN();
+        if (b.is_number()) return b.get<double>();
+        if (b.is_string()) {
+          const std::string t = b.get<std::string>();
+          if (t == "inf") return std::numeric_limits<double>::infinity();
+          if (t == "-inf") return -std::numeric_limits<double>::infinity();
+          try {
+            return std::stod(t);
+          } catch (const std::exception&) {
+          }
+        }
+        return std::numeric_limits<double>::quiet_NaN();
       };
       return Range{bound(j.at(0)), bound(j.at(1))};
     };

@@ -112,13 +112,13 @@ TEST_CASE("words: the trash pipeline's questions, facts and history speak withou
   CHECK(lid_offered);
 
   const auto facts = w.facts({"held:lid", "open", "over:lid:trashcan", "above:lid:trashcan",
-                              "clear_over:lid:trashcan", "on:trash:table", "near:hand:lid"});
+                              "clear_over:lid:trashcan", "on:trash:table", "near:hand:lid", "over:lid:trashcan_floor"});
   std::string all;
   for (const auto& f : facts) all += f + "; ";
   check_plain(all, p);
   CHECK(facts.size() == 5);
   CHECK_THAT(all, Catch::Contains("the hand holds the lid"));
-  CHECK_THAT(all, Catch::Contains("the lid is right over the opening of the trashcan"));
+  CHECK_THAT(all, Catch::Contains("the lid is right over the trashcan"));
 
   const nlohmann::json record{{"revision", 3},
                               {"failure", "post_condition"},

@@ -244,7 +244,9 @@ test('demonstrate, learn, run lid_on_can and answer by clicking', { timeout: 420
     const shown = await page.locator('#history li[data-revision]').count();
     assert.equal(shown, before.length, 'the history survived kill -9');
     assert.equal((await state(page)).model.revision, last, 'the restarted server resumes at the last revision');
-    assert.match(await page.locator('#history .changes li').first().textContent(), /may now be .+ \(was .+\)$/, 'old and new ranges');
+    const changeLines = await page.locator('#history .changes li').allInnerTexts();
+    assert.ok(changeLines.some((t) => /may now be -?[\d.]+ to -?[\d.]+ cm \(was (-?[\d.]+ to -?[\d.]+|about -?[\d.]+) cm\)$/.test(t)),
+      `old and new ranges in centimetres: ${changeLines.join(' | ')}`);
     const pipe = (await state(page)).pipeline;
     const historyText = await page.locator('#history').innerText();
     assert.deepEqual(notPlain(historyText, pipe), [], `History speaks plainly: ${historyText}`);

@@ -303,8 +303,7 @@ function follow(id) {
 }
 
 let sceneBounds = null;
-function drawScene(scene) {
-  const c = $('scene');
+function drawScene(scene, c = $('scene')) {
   const g = c.getContext('2d');
   g.clearRect(0, 0, c.width, c.height);
   if (!scene || !scene.entities) return;
@@ -340,7 +339,7 @@ function drawScene(scene) {
       g.fillText(`${hand ? 'hand' : name} z=${z.toFixed(2)}`, X(x) + 8, ly);
     }
   }
-  renderFacts($('facts'), scene);
+  if (c.id === 'scene') renderFacts($('facts'), scene);
 }
 
 /// "What the robot sees", in words; the simulator's facts one click away.
@@ -462,6 +461,8 @@ function renderQuestion() {
   const failing = $('failing');
   failing.replaceChildren(...(w.failing || []).map(rangePicture).filter((x) => x));
   renderFacts($('question-sees'), S.tick && S.tick.scene);
+  // The scene beside the question: no page switch to look at it.
+  drawScene(S.tick && S.tick.scene, $('question-scene'));
   const box = $('answers');
   box.replaceChildren();
   // Yes and No look alike: the page does not nudge towards either.
