@@ -173,7 +173,7 @@ std::vector<std::string> Words::facts(const std::vector<std::string>& facts) con
     else if (rel.count("on"))
       out.push_back(is + "on " + b);
     else if (rel.count("clear_over"))
-      out.push_back(is + "right over the opening of " + b);
+      out.push_back(is + "right over " + b);
     else if (rel.count("above"))
       out.push_back(is + "just above " + b);
     else if (rel.count("near"))

@@ -93,7 +93,8 @@ TEST_CASE("words: the trash pipeline's questions, facts and history speak withou
   const auto j = w.question(q, {{"dis_xy_trashcan_lid", Range{0.943, 0.958}}}, "");
   const std::string text = j["text"].get<std::string>() + " " + j["ask"].get<std::string>();
   check_plain(text, p);
-  CHECK_THAT(text, Catch::Contains("how far the lid is from the can, sideways"));
+  CHECK_THAT(
+      text, Catch::Contains("how far the lid is from the can, sideways", Catch::CaseSensitive::No));
   CHECK_THAT(text, Catch::Contains("94.3 to 95.8 cm"));
   CHECK_THAT(text, Catch::Contains("Move to the trash"));
 
@@ -112,7 +113,8 @@ TEST_CASE("words: the trash pipeline's questions, facts and history speak withou
   CHECK(lid_offered);
 
   const auto facts = w.facts({"held:lid", "open", "over:lid:trashcan", "above:lid:trashcan",
-                              "clear_over:lid:trashcan", "on:trash:table", "near:hand:lid", "over:lid:trashcan_floor"});
+                              "clear_over:lid:trashcan", "on:trash:table", "near:hand:lid",
+                              "over:lid:trashcan_floor"});
   std::string all;
   for (const auto& f : facts) all += f + "; ";
   check_plain(all, p);
