@@ -150,7 +150,8 @@ BENCHMARK(BM_WebStateUnderLoad)->Unit(benchmark::kMillisecond)->Iterations(50);
 // one after another on an idle server (issue 27: 41-48 ms were added on a
 // kept-alive connection, the pattern of Nagle's algorithm against the
 // client's delayed ACK; both hops now set TCP_NODELAY). Target: each
-// answered within 10 ms (worst_ms); state_kb is the answer's size.
+// answered within 10 ms (worst_ms); state_kb is the answer's size. Arg 0:
+// without TCP_NODELAY, what it saves, in the same run.
 void BM_WebStateIdle(benchmark::State& state) {
   const std::filesystem::path source(ILBERT_SOURCE_DIR);
   auto registry = PluginRegistry::discover();
@@ -163,6 +164,7 @@ void BM_WebStateIdle(benchmark::State& state) {
   o.port = 0;
   o.model_dir = dir / "model";
   o.assets = source / "framework/web/assets";
+  o.no_delay = state.range(0) != 0;
   std::mutex mu;
   std::condition_variable cv;
   int port = 0;
@@ -203,6 +205,6 @@ void BM_WebStateIdle(benchmark::State& state) {
   server.join();
   std::filesystem::remove_all(dir);
 }
-BENCHMARK(BM_WebStateIdle)->Unit(benchmark::kMillisecond)->Iterations(200);
+BENCHMARK(BM_WebStateIdle)->Unit(benchmark::kMillisecond)->Iterations(200)->Arg(1)->Arg(0);
 
 }  // namespace

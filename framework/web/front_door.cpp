@@ -160,7 +160,7 @@ void FrontDoor::run() {
         std::this_thread::sleep_for(std::chrono::milliseconds(kSliceMs));
       continue;
     }
-    no_delay(client);
+    if (options_.no_delay) no_delay(client);
     bool full;
     {
       std::lock_guard lock(mu_);
@@ -229,7 +229,7 @@ void FrontDoor::serve_connection(int client) {
   a.sin_family = AF_INET;
   a.sin_port = htons(static_cast<uint16_t>(inner_port_));
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (inner >= 0) no_delay(inner);
+  if (inner >= 0 && options_.no_delay) no_delay(inner);
   if (inner < 0 || ::connect(inner, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
     if (inner >= 0) ::close(inner);
     refuse(client, 503, "Service Unavailable", "the server is stopping");

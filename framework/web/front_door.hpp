@@ -22,6 +22,7 @@ struct FrontDoorOptions {
   int head_timeout_s = 10;            // the whole head within this; later: 408
   int write_timeout_s = 10;           // a client that takes nothing of the answer this long: closed
   std::size_t max_connections = 128;  // relayed at once; more are closed at once
+  bool no_delay = true;               // TCP_NODELAY on both hops (false: the benchmark's before)
 };
 
 /// A listening TCP socket on `host`:`port` (0: any free port), its port in

@@ -189,11 +189,12 @@ void serve(Session& session, ServeOptions o) {
   svr.set_payload_max_length(o.max_body);
   // SO_REUSEADDR only: the library's default SO_REUSEPORT would let a second
   // server share the port and take half of the pages' requests.
-  svr.set_socket_options([](socket_t sock) {
+  svr.set_socket_options([no_delay = o.no_delay](socket_t sock) {
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, reinterpret_cast<void*>(&yes), sizeof(yes));
     // Accepted sockets inherit it: no answer waits for a delayed ACK.
-    setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, reinterpret_cast<void*>(&yes), sizeof(yes));
+    if (no_delay)
+      setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, reinterpret_cast<void*>(&yes), sizeof(yes));
   });
   svr.set_read_timeout(o.read_timeout_s, 0);
   svr.set_write_timeout(10, 0);
@@ -378,6 +379,7 @@ void serve(Session& session, ServeOptions o) {
   door_options.read_timeout_s = o.read_timeout_s;
   door_options.head_timeout_s = o.request_timeout_s;
   door_options.max_connections = max_threads;
+  door_options.no_delay = o.no_delay;
   FrontDoor door(public_fd, inner_port, door_options);
   std::thread door_thread([&door] { door.run(); });
   struct DoorCloser {  // however serve() ends

@@ -33,6 +33,9 @@ struct ServeOptions {
   /// A request body must arrive whole within this: one trickled in a byte at
   /// a time, each within read_timeout_s, would hold a thread for hours.
   int request_timeout_s = 10;
+  /// TCP_NODELAY on every socket (docs/web.md); false only to measure
+  /// what it saves (BM_WebStateIdle).
+  bool no_delay = true;
   /// Called once listening, with the address to open (token included).
   std::function<void(const std::string& url, const std::string& token)> on_listening;
 };

@@ -336,7 +336,7 @@ function drawScene(scene, c = $('scene')) {
       let ly = Y(y) - 4;
       while (labels.some(([lx, py]) => Math.abs(lx - X(x)) < 80 && Math.abs(py - ly) < 12)) ly += 12;
       labels.push([X(x), ly]);
-      g.fillText(`${hand ? 'hand' : name} z=${z.toFixed(2)}`, X(x) + 8, ly);
+      g.fillText(`${hand ? 'hand' : name.replace(/_/g, ' ')}, ${Math.round(z * 100)} cm high`, X(x) + 8, ly);
     }
   }
   if (c.id === 'scene') renderFacts($('facts'), scene);
