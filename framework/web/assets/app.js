@@ -714,6 +714,12 @@ async function loadState() {
   const sel = $('scenario');
   if (sel.options.length <= 1)
     for (const sc of s.pipeline.scenarios) sel.append(el('option', { value: sc.name, title: sc.description }, sc.name));
+  // A reload during a run shows that run's controls.
+  if (s.run.running) {
+    sel.value = s.run.scenario || '';
+    $('seed').value = String(s.run.seed);
+    if ([...$('speed').options].some((o) => o.value === String(s.run.speed))) $('speed').value = String(s.run.speed);
+  }
   renderDemos();
   renderTree();
   renderQuestion();
