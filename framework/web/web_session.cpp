@@ -201,8 +201,12 @@ json WebSession::state() {
   if (auto pq = DialogueChannel::process().pending()) {
     s["question"] = question_json(*pq);
     std::lock_guard lock(mu_);
-    s["question"]["words"] =
-        question_words_id_ == pq->id ? question_words_ : question_words_locked(*pq);
+    // Made on the run's thread when the question was raised; in the moment
+    // before that, words without the failing ranges (an HTTP thread never
+    // reads the model a run owns).
+    s["question"]["words"] = question_words_id_ == pq->id
+                                 ? question_words_
+                                 : words_.question(pq->question, {}, previous_answer_);
   }
   return s;
 }

@@ -117,7 +117,8 @@ TEST_CASE("a segmenter model from another pipeline or a corrupt one is a clear e
                  "world: " + (test::source_dir() / "pipelines" / "worlds").string() + "/");
     if (fewer_features) {  // another pipeline: the trash velocity is no classifier feature
       const std::string line =
-          "  - {name: vel_trash, kind: velocity, of: [trash], use: classifier}\n";
+          "  - {name: vel_trash, kind: velocity, of: [trash], use: classifier, says: \"how fast "
+          "the trash moves\"}\n";
       REQUIRE(text.find(line) != std::string::npos);
       text.erase(text.find(line), line.size());
     }
