@@ -120,7 +120,7 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
   auto* cmd = app.add_subcommand(
       "run", "The whole pipeline: demonstrations -> learning -> execution (with refinement)");
   struct Args {
-    std::string pipeline, out, scenario, profile, teacher;
+    std::string pipeline, out, scenario, profile, teacher, motions;
     std::uint64_t seed = 1;
     int participants = 1;
     bool no_teacher = false, force = false, wait = false;
@@ -129,6 +129,10 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
   cmd->add_option("PIPELINE", a->pipeline, "Pipeline YAML file")->required();
   cmd->add_option("--out", a->out,
                   "Output folder, new or empty (recordings/ and model/ inside); default out/TASK");
+  cmd->add_option("--motions", a->motions,
+                  "learned (or a motion_learner's name): every action whose motion can be "
+                  "learned follows the motion learned from the demonstrations; primitive: none "
+                  "does (default: the pipeline's `motion:`s)");
   cmd->add_flag("--force", a->force, "Replace the recordings and model of an earlier run in --out");
   cmd->add_option("--scenario", a->scenario, "Execute in this scenario");
   cmd->add_option("--seed", a->seed, "Seed of the demonstrations and of the start state")
@@ -144,7 +148,9 @@ void register_run(CLI::App& app, Options& opts, std::function<int()>& run) {
     run = [&opts, a]() -> int {
       auto registry = load_registry(opts);
       TerminalProgress progress(opts);
-      Session session(load_pipeline(a->pipeline, registry.get()), *registry, progress);
+      Pipeline loaded = load_pipeline(a->pipeline, registry.get());
+      apply_motions_option(loaded, a->motions, *registry);
+      Session session(std::move(loaded), *registry, progress);
       const Pipeline& p = session.pipeline();
       const fs::path out = a->out.empty() ? fs::path("out") / p.task : fs::path(a->out);
       confine_writes({out});

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <zmq.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <optional>
@@ -191,6 +192,8 @@ void NetBackend::ensure_session() const {
   const Reply reply = call("hello", std::string_view(text).substr(1, text.size() - 2),
                            ReplyKind::Hello, hello_timeout_ms_);
   spdlog::info("net_backend: {} serves {}", address_, reply.backend);
+  follow_ = std::find(reply.ops.begin(), reply.ops.end(), "follow") != reply.ops.end();
+  limits_ = MotionLimits{reply.max_speed, reply.max_acceleration, reply.max_aperture_speed};
   session_ = true;
 }
 
@@ -250,6 +253,40 @@ Status NetBackend::start(int action) {
   const Status s =
       call("start", action_fields_[action], ReplyKind::Status, request_timeout_ms_).status;
   if (s == Status::Idle) fault("the robot side answered 'idle' to the start of " + name);
+  if (s != Status::Running) active_ = -1;
+  return s;
+}
+
+bool NetBackend::can_follow() const {
+  ensure_session();
+  return follow_;
+}
+
+MotionLimits NetBackend::motion_limits() const {
+  ensure_session();
+  return limits_;
+}
+
+Status NetBackend::start_following(int action, const Trajectory& trajectory) {
+  ensure_session();
+  if (!follow_) return start(action);
+  const std::string& name = action_name(action);
+  json points = json::array();
+  for (const auto& w : trajectory.points)
+    points.push_back({w.t, w.position.x(), w.position.y(), w.position.z(),
+                      std::isfinite(w.aperture) ? json(w.aperture) : json(nullptr)});
+  active_ = action;
+  const json fields = {{"action", name},
+                       {"follow", 1},
+                       {"motion", trajectory.motion},
+                       {"frame", trajectory.frame},
+                       {"hand", trajectory.hand},
+                       {"waypoints", points}};
+  const std::string text = fields.dump();  // the members, without the braces
+  const Status s = call("follow", std::string_view(text).substr(1, text.size() - 2),
+                        ReplyKind::Status, request_timeout_ms_)
+                       .status;
+  if (s == Status::Idle) fault("the robot side answered 'idle' to the follow of " + name);
   if (s != Status::Running) active_ = -1;
   return s;
 }

@@ -24,8 +24,11 @@
 namespace ilbert {
 
 /// Bumped whenever a public interface or value type changes layout.
-inline constexpr std::uint32_t kAbiVersion =
-    5;  // 5: BtNode::read_at, BtNode::subtree, TickReport::visited, TickReport::failed_decorators
+// 6: motion learners (PluginKind::MotionLearner), Backend::can_follow,
+//    start_following, motion_limits.
+// 5: BtNode::read_at, BtNode::subtree, TickReport::visited,
+//    TickReport::failed_decorators.
+inline constexpr std::uint32_t kAbiVersion = 6;
 
 enum class PluginKind {
   DemoSource,
@@ -34,10 +37,12 @@ enum class PluginKind {
   ConditionLearner,
   Planner,
   Backend,
-  Teacher
+  Teacher,
+  MotionLearner
 };
 
-/// "demo_source", "extractor", "segmenter", "condition_learner", "planner", "backend", "teacher"
+/// "demo_source", "extractor", "segmenter", "condition_learner", "planner", "backend", "teacher",
+/// "motion_learner"
 const char* kind_name(PluginKind kind);
 std::optional<PluginKind> parse_kind(std::string_view name);
 /// The stage role that takes a plugin of `kind` ("demos", "extractor", "learner" ...).
