@@ -204,7 +204,7 @@ test('demonstrate, learn, run lid_on_can and answer by clicking', { timeout: 420
       // The tree follows the robot: sampled every 100 ms, the running (or
       // failing) node's box inside the tree panel's visible area.
       await page.evaluate(() => {
-        window.treeSamples = { inside: 0, total: 0, overflow: false };
+        window.treeSamples = { inside: 0, total: 0, overflow: false, step: 0 };
         window.treeSampler = setInterval(() => {
           const box = document.querySelector('#tree li.failed > span') || document.querySelector('#tree li.running > span');
           if (!box || document.getElementById('page-run').hidden) return;
@@ -214,6 +214,8 @@ test('demonstrate, learn, run lid_on_can and answer by clicking', { timeout: 420
           T.total++;
           if (r.top >= p.top && r.bottom <= p.bottom && r.left >= p.left && r.right <= p.right) T.inside++;
           if (panel.scrollHeight > panel.clientHeight) T.overflow = true;
+          // The status line: step k of n and the current action by its label.
+          if (/step \d+ of \d+: [A-Z][a-z]/.test(document.getElementById('run-status').textContent)) T.step++;
         }, 100);
       });
       await answerUntilEnd(page, false);
@@ -221,6 +223,7 @@ test('demonstrate, learn, run lid_on_can and answer by clicking', { timeout: 420
       console.log(`tree follows the robot at ${speed}x: ${samples.inside} of ${samples.total} samples inside the panel (tree taller than the panel: ${samples.overflow})`);
       assert.ok(samples.total >= 5, 'the run was sampled');
       assert.ok(samples.inside >= 0.95 * samples.total, `the running node stays on screen at ${speed}x`);
+      assert.ok(samples.step > 0, 'the status line says step k of n and the current action');
       const again = await state(page);
       const m = await page.evaluate(() => window.ilbertMetrics);
       const hz = 30 * Number(speed);
