@@ -81,7 +81,6 @@ struct Backchainer::Failure {
   NodeId condition = -1;
   NodeId guard = -1;
   std::vector<NodeId> writer;  // per feature: Action node that last set it
-  SymbolicState box;           // the state where it failed
 };
 
 // One tick with instantaneous actions over a symbolic state.
@@ -125,7 +124,6 @@ struct Backchainer::Sim {
           failure.condition = id;
           failure.guard = p;
           failure.writer = writer;
-          failure.box = box;
         }
         return ok ? Status::Success : Status::Failure;
       }
