@@ -42,33 +42,53 @@ double status_mb(const std::string& key) {
 /// Starts a new peak for VmHWM (Linux: "5" to clear_refs resets it).
 void reset_peak() { std::ofstream("/proc/self/clear_refs") << "5"; }
 
-void BM_WebStateUnderLoad(benchmark::State& state) {
-  const std::filesystem::path source(ILBERT_SOURCE_DIR);
-  auto registry = PluginRegistry::discover();
+/// The trash pipeline served on a free port from a fresh model folder, as
+/// both benchmarks serve it; stopped and cleaned up when it goes out of
+/// scope. `no_delay`: ServeOptions::no_delay.
+struct ServedTrash {
+  std::unique_ptr<PluginRegistry> registry = PluginRegistry::discover();
   NoProgress quiet;
-  Session session(load_pipeline(source / "pipelines/trash_disposal.yaml", registry.get()),
-                  *registry, quiet);
-  std::string tmpl = (std::filesystem::temp_directory_path() / "ilbert-bench-web-XXXXXX").string();
-  const std::filesystem::path dir = ::mkdtemp(tmpl.data());
-  web::ServeOptions o;
-  o.port = 0;
-  o.model_dir = dir / "model";
-  o.assets = source / "framework/web/assets";
-  std::mutex mu;
+  std::filesystem::path dir;
+  std::unique_ptr<Session> session;
+  std::mutex mu;  // port and token, set once the server listens
   std::condition_variable cv;
   int port = 0;
   std::string token;
-  o.on_listening = [&](const std::string& url, const std::string& t) {
-    std::lock_guard lock(mu);
-    token = t;
-    port = std::stoi(url.substr(url.rfind(':') + 1));
-    cv.notify_all();
-  };
-  std::thread server([&] { web::serve(session, o); });
-  {
+  std::thread server;
+
+  explicit ServedTrash(bool no_delay = true) {
+    const std::filesystem::path source(ILBERT_SOURCE_DIR);
+    session = std::make_unique<Session>(
+        load_pipeline(source / "pipelines/trash_disposal.yaml", registry.get()), *registry, quiet);
+    std::string tmpl =
+        (std::filesystem::temp_directory_path() / "ilbert-bench-web-XXXXXX").string();
+    dir = ::mkdtemp(tmpl.data());
+    web::ServeOptions o;
+    o.port = 0;
+    o.model_dir = dir / "model";
+    o.assets = source / "framework/web/assets";
+    o.no_delay = no_delay;
+    o.on_listening = [&](const std::string& url, const std::string& t) {
+      std::lock_guard lock(mu);
+      token = t;
+      port = std::stoi(url.substr(url.rfind(':') + 1));
+      cv.notify_all();
+    };
+    server = std::thread([this, o] { web::serve(*session, o); });
     std::unique_lock lock(mu);
     cv.wait(lock, [&] { return port > 0; });
   }
+  ~ServedTrash() {
+    web::stop_serving();
+    server.join();
+    std::filesystem::remove_all(dir);
+  }
+};
+
+void BM_WebStateUnderLoad(benchmark::State& state) {
+  ServedTrash served;
+  const int port = served.port;
+  const std::string& token = served.token;
   // The server idle, then four 100 MB chunked uploads at once with the
   // page's token (so the body limit, not the guard, refuses them), each sent
   // until the server hangs up: the process's peak while they run.
@@ -140,9 +160,6 @@ void BM_WebStateUnderLoad(benchmark::State& state) {
   state.counters["load_peak_rss_mb"] = load_peak_mb;
   held.clear();
   trickling.clear();
-  web::stop_serving();
-  server.join();
-  std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_WebStateUnderLoad)->Unit(benchmark::kMillisecond)->Iterations(50);
 
@@ -153,33 +170,9 @@ BENCHMARK(BM_WebStateUnderLoad)->Unit(benchmark::kMillisecond)->Iterations(50);
 // answered within 10 ms (worst_ms); state_kb is the answer's size. Arg 0:
 // without TCP_NODELAY, what it saves, in the same run.
 void BM_WebStateIdle(benchmark::State& state) {
-  const std::filesystem::path source(ILBERT_SOURCE_DIR);
-  auto registry = PluginRegistry::discover();
-  NoProgress quiet;
-  Session session(load_pipeline(source / "pipelines/trash_disposal.yaml", registry.get()),
-                  *registry, quiet);
-  std::string tmpl = (std::filesystem::temp_directory_path() / "ilbert-bench-web-XXXXXX").string();
-  const std::filesystem::path dir = ::mkdtemp(tmpl.data());
-  web::ServeOptions o;
-  o.port = 0;
-  o.model_dir = dir / "model";
-  o.assets = source / "framework/web/assets";
-  o.no_delay = state.range(0) != 0;
-  std::mutex mu;
-  std::condition_variable cv;
-  int port = 0;
-  std::string token;
-  o.on_listening = [&](const std::string& url, const std::string& t) {
-    std::lock_guard lock(mu);
-    token = t;
-    port = std::stoi(url.substr(url.rfind(':') + 1));
-    cv.notify_all();
-  };
-  std::thread server([&] { web::serve(session, o); });
-  {
-    std::unique_lock lock(mu);
-    cv.wait(lock, [&] { return port > 0; });
-  }
+  ServedTrash served(state.range(0) != 0);
+  const int port = served.port;
+  const std::string& token = served.token;
   const std::map<std::string, std::string> page{{"X-Ilbert-Token", token},
                                                 {"Content-Type", "application/json"}};
   bool learned = true;
@@ -201,9 +194,6 @@ void BM_WebStateIdle(benchmark::State& state) {
   }
   state.counters["worst_ms"] = worst;
   state.counters["state_kb"] = bytes / 1024.0;
-  web::stop_serving();
-  server.join();
-  std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_WebStateIdle)->Unit(benchmark::kMillisecond)->Iterations(200)->Arg(1)->Arg(0);
 
