@@ -16,7 +16,9 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 inline bool inside(const Range& box, const Range& r) { return box.lo >= r.lo && box.hi <= r.hi; }
 
-inline bool is_seq(NodeKind k) { return k == NodeKind::Sequence || k == NodeKind::ReactiveSequence; }
+inline bool is_seq(NodeKind k) {
+  return k == NodeKind::Sequence || k == NodeKind::ReactiveSequence;
+}
 
 // A guard: a sequence whose last child is an Action, or the goal check (a
 // ReactiveSequence of conditions only, last child of the root sequence).
