@@ -18,15 +18,18 @@ nlohmann::json model_summary(const LearnedModel& m) {
   for (const auto& a : m.model.actions) actions.push_back(a.name);
   nlohmann::json adapted = nlohmann::json::array();
   for (const auto& c : m.rehearsal.changes)
-    adapted.push_back({{"action", c.action},
-                       {"side", c.side},
-                       {"feature", c.feature},
-                       {"before", {c.before.lo, c.before.hi}},
-                       {"after", {c.after.lo, c.after.hi}},
-                       {"robot_value",
-                        std::isfinite(c.value) ? nlohmann::json(c.value) : nlohmann::json(nullptr)},
-                       {"demonstration", c.demo},
-                       {"why", c.why}});
+    adapted.push_back(
+        {{"action", c.action},
+         {"side", c.side},
+         {"feature", c.feature},
+         // null: a condition the rehearsal learned (none before)
+         {"before", std::isnan(c.before.lo) ? nlohmann::json(nullptr)
+                                            : nlohmann::json::array({c.before.lo, c.before.hi})},
+         {"after", {c.after.lo, c.after.hi}},
+         {"robot_value",
+          std::isfinite(c.value) ? nlohmann::json(c.value) : nlohmann::json(nullptr)},
+         {"demonstration", c.demo},
+         {"why", c.why}});
   nlohmann::json motions = nlohmann::json::array();
   for (const auto& mo : m.motions)
     motions.push_back({{"name", mo.name}, {"plugin", mo.plugin}, {"segments", mo.segments}});

@@ -162,7 +162,16 @@ class HumanlikeMotion : public HandMotion {
   }
 
   void open_up(int next_grasp) override {
-    const double from = aperture_, to = open_aperture(next_grasp);
+    // A person releasing opens until the object is let go: an opening only a
+    // little beyond the next object (marginal_opening) that is narrower than
+    // the held one would keep it in the hand, and the demonstration would
+    // carry it on to the next object instead of showing the task.
+    const double from = aperture_;
+    double to = open_aperture(next_grasp);
+    if (scene_.held() >= 0)
+      to = std::max(to, held_aperture(scene_.held()) +
+                            2.0 * scene_.model().gripper().grip_compliance +
+                            profile_.marginal_margin);
     const int n = std::max(1, static_cast<int>(std::lround(profile_.open_duration / dt_)));
     const Eigen::Vector3d centre = tcp_;
     const double rise = rng_.uniform(0.0, 0.01);  // the hand draws back a little as it opens

@@ -23,11 +23,14 @@ const std::string kTrackingOff =
 const std::string kNoTracking = "{humanlike: {" + kTrackingOff + "}}";
 
 struct Rig {
-  Pipeline pipeline = load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", nullptr);
-  std::shared_ptr<const SceneModel> model = SceneModel::from_world(World::load(pipeline.world));
+  Pipeline pipeline;
+  std::shared_ptr<const SceneModel> model;
   SyntheticDemos demos;
 
-  explicit Rig(const std::string& params = "{}") {
+  explicit Rig(const std::string& params = "{}",
+               const std::string& file = "pipelines/trash_disposal.yaml")
+      : pipeline(load_pipeline(test::source_dir() / file, nullptr)),
+        model(SceneModel::from_world(World::load(pipeline.world))) {
     demos.configure_with(merge_yaml(pipeline.stage("demos")->params, YAML::Load(params)), model,
                          pipeline, SourceLocation{pipeline.file.string(), 1, 1});
   }
@@ -183,6 +186,33 @@ TEST_CASE("a humanlike demonstration is labelled as what the hand did", "[demos]
   REQUIRE(grasp_heights.size() >= 6);
   CHECK(*grasp_heights.rbegin() - *grasp_heights.begin() > 0.02);
   CHECK(*release_heights.rbegin() - *release_heights.begin() > 0.03);
+}
+
+TEST_CASE("a release lets go even where the hand then opens only a little for a narrower object",
+          "[demos][humanlike]") {
+  // Every participant opens only a little beyond the next object. Block C is
+  // narrower than block B: opened for C, B's release would keep B between
+  // the fingers, and the recording would carry B to C instead of stacking it.
+  Rig rig(
+      "{humanlike: {participant: {marginal_opening: true, missed_grasp_rate: 0, "
+      "start_above_first_target: false}, " +
+          kTrackingOff + "}}",
+      "pipelines/tower.yaml");
+  const double b_width = rig.model->objects()[rig.model->index("block_b")].grasp_width;
+  for (const auto& r : rig.cohort(rig.request(3, 2))) {
+    INFO(r.id());
+    const Segmentation& s = *r.labels;
+    const auto release =
+        std::find_if(s.begin(), s.end(), [](const Segment& g) { return g.action == "release_b"; });
+    REQUIRE(release != s.end());
+    REQUIRE(release + 1 != s.end());
+    // Opened past B, and B stays where it was released (on A) while the hand
+    // goes on to C.
+    CHECK(fingers(r, release->last) > b_width + 0.005);
+    const Segment& next = *(release + 1);
+    CHECK((at(r, next.last, "block_b") - at(r, release->last, "block_b")).norm() < 0.01);
+    CHECK(std::abs(at(r, next.last, "block_b").z() - at(r, next.last, "block_a").z()) < 0.08);
+  }
 }
 
 TEST_CASE("missing and extra actions are absent from or present in the labels",

@@ -2,11 +2,13 @@
 // people's demonstrations with its own primitives and the conditions widen to
 // its values; and the dialogue never repeats an exchange that changed nothing
 // more than twice.
+#include <yaml-cpp/yaml.h>
 #include <catch2/catch.hpp>
 #include <fstream>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "ilbert/features.hpp"
@@ -66,9 +68,22 @@ TEST_CASE("learning from people's demonstrations adapts the ranges to the robot'
   CHECK(r["supported"] == true);
   CHECK(r["rehearsed"] == 3);
   REQUIRE(!r["adapted"].empty());
-  bool open_gripper = false;
+  bool open_gripper = false, grasp_from_robot = false;
   for (const auto& c : r["adapted"]) {
     INFO(c.dump());
+    const std::string reason = c["why"];
+    if (reason.rfind("learned from the robot's primitive", 0) == 0) {
+      // A new post-condition: nothing before it, the robot's end inside it.
+      CHECK(c["before"].is_null());
+      CHECK(c["side"] == "post");
+      const double v = c["robot_value"];
+      CHECK(v >= double(c["after"][0]));
+      CHECK(v <= double(c["after"][1]));
+      // This participant opens only a little beyond block B: the closing is
+      // lost in the fingers' jitter and the grasp learns nothing of it.
+      if (c["action"] == "grasp_b" && c["feature"] == "dis_fingers") grasp_from_robot = true;
+      continue;
+    }
     const double blo = c["before"][0], bhi = c["before"][1];
     const double alo = c["after"][0], ahi = c["after"][1];
     const std::string why = c["why"];
@@ -96,6 +111,21 @@ TEST_CASE("learning from people's demonstrations adapts the ranges to the robot'
     }
   }
   CHECK(open_gripper);
+  CHECK(grasp_from_robot);
+  // So the carry needs the hand closed: the robot's open gripper (0.14) does
+  // not pass its pre-condition, and the planner puts the grasp before it.
+  const auto finger_range = [](const fs::path& model, const std::string& action,
+                               const std::string& side) -> std::optional<Range> {
+    for (const auto& a : YAML::LoadFile((model / "conditions.yaml").string())["actions"])
+      if (a["name"].as<std::string>() == action && a[side]["dis_fingers"])
+        return Range{a[side]["dis_fingers"][0].as<double>(),
+                     a[side]["dis_fingers"][1].as<double>()};
+    return std::nullopt;
+  };
+  const auto carry = finger_range(dir / "with", "carry_b_onto_a", "pre");
+  REQUIRE(carry);
+  CHECK(!carry->contains(0.14));
+  REQUIRE(finger_range(dir / "with", "grasp_b", "post"));
 
   // Without the rehearsal the same demonstrations leave the ranges at the
   // person's values.
@@ -107,6 +137,7 @@ TEST_CASE("learning from people's demonstrations adapts the ranges to the robot'
   REQUIRE(without.exit_code == 0);
   const auto k = nlohmann::json::parse(without.out);
   CHECK(k["rehearsal"]["adapted"].empty());
+  CHECK(!finger_range(dir / "without", "grasp_b", "post"));
   CHECK(test::read_text(dir / "with" / "conditions.yaml") !=
         test::read_text(dir / "without" / "conditions.yaml"));
 }

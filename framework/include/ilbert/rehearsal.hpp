@@ -26,13 +26,15 @@ struct RehearsalChange {
   std::string action;  // empty for the goal
   std::string side;    // "pre", "post" or "goal"
   std::string feature;
-  Range before, after;
-  double value = 0;  // the robot's value that was outside (NaN: a consequence)
-  std::string demo;  // the demonstration whose replay showed it
+  Range before, after;  // before: NaN for a condition the rehearsal learned (none before)
+  double value = 0;     // the robot's value that was outside (NaN: a consequence)
+  std::string demo;     // the demonstration whose replay showed it
   /// "the robot's value" (widened to it); "ends where the robot's primitive
   /// ends" (the side the robot's motion comes from cut back, so a reactive
   /// tree does not halt the action before its primitive is done); "holds
-  /// A's post" (widened with the post-condition of A it held).
+  /// A's post" (widened with the post-condition of A it held); "learned
+  /// from the robot's primitive (...)" (a post-condition of an action that
+  /// learned none, `before` NaN).
   std::string why;
 };
 

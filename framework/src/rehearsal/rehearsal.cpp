@@ -94,6 +94,7 @@ class Rehearsal {
     Replay replay = replay_all();
     if (!report_.supported) return report_;
     const TaskModel before = model_;
+    learn_missing_posts(replay);
     adapt_posts(replay);
     end_where_the_robot_ends(replay);
     adapt_pres(replay);
@@ -193,6 +194,58 @@ class Rehearsal {
         return;
       }
     report_.changes.push_back(RehearsalChange{action, side, name, was, now, v, demo, why});
+  }
+
+  // An action that learned no post-condition cannot be planned as anyone's
+  // achiever: the tree skips it (the carry starts with the hand open). A
+  // person's change can vanish in the tracking noise where the robot's does
+  // not (a hand opened only a little beyond the object closes by less than
+  // the fingers' jitter; the robot closes from its open gripper onto the
+  // object). Such an action takes the change its primitive makes in every
+  // replay: the start values all on one side of the end values (eq. 6's
+  // consistent change, on the robot's values), the ends agreeing within a
+  // third of the change, the change beyond tau(f) where the pipeline sets
+  // one. Two replays at least: one cannot show agreement.
+  void learn_missing_posts(const Replay& r) {
+    for (std::size_t a = 0; a < model_.actions.size(); ++a) {
+      ActionModel& act = model_.actions[a];
+      const auto& samples = r.per_action[a];
+      if (!act.post.empty() || samples.size() < 2) continue;
+      for (std::size_t f = 0; f < model_.features.size(); ++f) {
+        double slo = INFINITY, shi = -INFINITY, elo = INFINITY, ehi = -INFINITY, change = 0;
+        bool measured = true;
+        for (const auto& s : samples) {
+          const double x = s.during.front()[f], e = s.end[f];
+          if (std::isnan(x) || std::isnan(e)) measured = false;
+          slo = std::min(slo, x);
+          shi = std::max(shi, x);
+          elo = std::min(elo, e);
+          ehi = std::max(ehi, e);
+          change += (e - x) / static_cast<double>(samples.size());
+        }
+        const int i = pipeline_.feature_index(model_.features[f]);
+        const double tau =
+            i >= 0 ? pipeline_.features[static_cast<std::size_t>(i)].tau.value_or(0.0) : 0.0;
+        const bool apart = elo > shi || ehi < slo;
+        if (!measured || !apart || std::abs(change) <= tau || ehi - elo > std::abs(change) / 3)
+          continue;
+        // Beyond the robot's ends: Alg. 3's margin, or a tenth of the change
+        // (an end at 0, an object on its goal, gets a range all the same).
+        const double beyond =
+            std::max({options_.epsilon * std::max(std::abs(elo), std::abs(ehi)),
+                      options_.margin * (ehi - elo), tau, 0.1 * std::abs(change)});
+        const Range post{std::max(elo - beyond, domains_[f].lo),
+                         std::min(ehi + beyond, domains_[f].hi)};
+        if (Condition* pre = find_condition(act.pre, static_cast<int>(f)))
+          if (!give_way(pre->range, post, change > 0)) continue;
+        act.post.push_back(Condition{static_cast<int>(f), post});
+        record(act.name, "post", static_cast<int>(f), Range{NAN, NAN}, post, samples.front().end[f],
+               demos_[samples.front().demo].id,
+               "learned from the robot's primitive (the demonstrations showed no change)");
+      }
+      std::sort(act.post.begin(), act.post.end(),
+                [](const Condition& x, const Condition& y) { return x.feature < y.feature; });
+    }
   }
 
   void adapt_posts(const Replay& r) {

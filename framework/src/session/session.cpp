@@ -239,9 +239,11 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
     }
     for (const auto& s : m.rehearsal.stopped) spdlog::warn("rehearsal stopped: {}", s);
     for (const auto& c : m.rehearsal.changes)
-      spdlog::info("rehearsal: {} {} {} [{}, {}] -> [{}, {}] ({}; the robot's value {} in {})",
+      spdlog::info("rehearsal: {} {} {} {} -> [{}, {}] ({}; the robot's value {} in {})",
                    c.action.empty() ? "goal" : c.action, c.side, c.feature,
-                   format_double(c.before.lo), format_double(c.before.hi),
+                   std::isnan(c.before.lo)
+                       ? std::string("none")
+                       : "[" + format_double(c.before.lo) + ", " + format_double(c.before.hi) + "]",
                    format_double(c.after.lo), format_double(c.after.hi), c.why,
                    format_double(c.value), c.demo);
     // Alg. 1's adjacency step again, as after every change of the ranges.
