@@ -105,25 +105,27 @@ NodeId Backchainer::make_subtree(BehaviorTree& t, const TaskModel& m, int action
     // feature on its way (the trash lifted off the table), and a's done
     // side must not turn false under it, or the tick falls back into a's
     // pre-condition that no longer holds (a finished chain re-entered).
-    // For the goal, whose check no action runs after, a kept range mostly
-    // inside the goal's counts too (at least half of it): the drop of the
-    // ball is done with the ball at its spot, not whenever the hand passes
-    // at a drop's distance from the ball on its way to the ball.
+    // For the goal, whose check no action runs after, any kept range the
+    // goal's overlaps counts, checked with the hull of the two: the drop of
+    // the ball is done with the ball where the drop keeps it (near its spot),
+    // not whenever the hand passes at a drop's distance from the ball on its
+    // way to the ball; the hull still holds wherever the goal does, so a
+    // reached goal never re-runs the drop.
     const bool selected = a.pre.size() < m.features.size();
     const bool for_goal = t.node(t.node(guard).children.back()).kind != NodeKind::Action;
-    const auto mostly_inside = [](const Range& kept, const Range& g) {
-      const double common = std::min(kept.hi, g.hi) - std::max(kept.lo, g.lo);
-      return common > 0 && common >= 0.5 * (kept.hi - kept.lo);
-    };
     for (const auto& c : a.pre) {
       if (!selected) break;
       if (find_condition(a.post, c.feature)) continue;
       for (NodeId k : t.node(guard).children) {
         const BtNode& g = t.node(k);
-        if (g.kind == NodeKind::RangeCondition && g.condition.feature == c.feature &&
-            (inside(c.range, g.condition.range) ||
-             (for_goal && mostly_inside(c.range, g.condition.range)))) {
+        if (g.kind != NodeKind::RangeCondition || g.condition.feature != c.feature) continue;
+        if (inside(c.range, g.condition.range)) {
           left.push_back(Condition{c.feature, g.condition.range});
+          break;
+        }
+        if (for_goal && c.range.overlaps(g.condition.range)) {
+          left.push_back(Condition{c.feature, Range{std::min(c.range.lo, g.condition.range.lo),
+                                                    std::max(c.range.hi, g.condition.range.hi)}});
           break;
         }
       }

@@ -577,7 +577,11 @@ TEST_CASE("the goal's last achiever is done only where the goal needs what it ke
                ActionModel{"place", {{0, closed}, {1, near}}, {{2, Range{0.0, 0.01}}}},
                ActionModel{"drop", {{0, closed}, {2, Range{0.0, 0.08}}}, {{0, open}, {1, away}}}};
   m.starts = {{{0, open}, {1, Range{0.4, 0.5}}, {2, Range{0.5, 0.6}}}};
-  m.goal = {{2, Range{0.0, 0.07}}, {0, open}, {1, away}};
+  // The goal's spot as wide as most of the drop's range, or far narrower
+  // (people who place exactly, a drop learned from wider placements).
+  const double spot = GENERATE(0.07, 0.02);
+  INFO("goal xy in [0, " << spot << "]");
+  m.goal = {{2, Range{0.0, spot}}, {0, open}, {1, away}};
   m.sequences = {{"reach", "grasp", "place", "drop"}};
   const BehaviorTree t = Backchainer().build(m);
   bool found = false;
