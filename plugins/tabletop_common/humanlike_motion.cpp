@@ -157,7 +157,14 @@ class HumanlikeMotion : public HandMotion {
       straight(tcp_, shifted, 0.3);
       held = close_to(object, held_aperture(object));
     }
-    if (!held) change_aperture(2.0 * profile_.fingertip_pad + 0.005, 0.2);  // closed on nothing
+    if (!held) {
+      change_aperture(2.0 * profile_.fingertip_pad + 0.005, 0.2);  // closed on nothing
+      // Closed beside the object: the hand is not where it can grasp, so the
+      // next try homes in on the object again. Else a hand that started
+      // above the object (no reach to show again) closed on the same empty
+      // spot twice more and carried nothing.
+      reached_ = -1;
+    }
     return held;
   }
 

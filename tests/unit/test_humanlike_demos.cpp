@@ -237,6 +237,27 @@ TEST_CASE("missing and extra actions are absent from or present in the labels",
   for (const auto& r : above.cohort(above.request(5, 1)))
     CHECK(action_sequence(*r.labels) ==
           std::vector<std::string>{"grasp_trash", "move_to_trashcan", "release_trash"});
+  // A hand that starts above the trash and misses: no reach to show again,
+  // the hand homes in on the trash anew and the second grasp holds it (it
+  // used to close on the same empty spot and carry nothing).
+  Rig above_missed(
+      "{humanlike: {participant: {missed_grasp_rate: 1, "
+      "start_above_first_target: true}, " +
+      kTrackingOff + "}}");
+  const Eigen::Vector3d can =
+      above_missed.model->objects()[above_missed.model->index("trashcan")].initial.position;
+  // (A hand that starts with the trash already between its fingers closes
+  // on it at once: no miss. The others miss.)
+  int missed_from_above = 0;
+  for (const auto& r : above_missed.cohort(above_missed.request(5, 6))) {
+    const Segmentation& s = *r.labels;
+    INFO(r.id());
+    CHECK((at(r, s.back().last, "trash") - can).head<2>().norm() < 0.08);  // in the can
+    if (action_sequence(s).front() != "grasp_trash" || s[1].action != "grasp_trash") continue;
+    ++missed_from_above;
+    CHECK((at(r, s[0].last, "trash") - at(r, 0, "trash")).norm() < 1e-6);  // missed
+  }
+  CHECK(missed_from_above > 0);
   // A re-grasp stays one Grasp-Trash: the fingers open again within it.
   Rig regrasp(
       "{humanlike: {participant: {regrasp_rate: 1, start_above_first_target: false, "
