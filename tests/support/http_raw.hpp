@@ -96,10 +96,11 @@ inline Answer parse_answer(const std::string& text) {
 }
 
 /// One request as written: `headers` verbatim (Host and Content-Length
-/// added only if absent and `add_defaults`).
+/// added only if absent and `add_defaults`); waits `wait_ms` at most for
+/// the answer.
 inline Answer http(int port, const std::string& method, const std::string& path,
                    std::map<std::string, std::string> headers = {}, const std::string& body = "",
-                   bool add_defaults = true) {
+                   bool add_defaults = true, int wait_ms = 10000) {
   if (add_defaults) {
     headers.emplace("Host", "127.0.0.1:" + std::to_string(port));
     if (!body.empty() || method == "POST")
@@ -110,7 +111,7 @@ inline Answer http(int port, const std::string& method, const std::string& path,
   text += "Connection: close\r\n\r\n" + body;
   Socket s(port);
   if (!s.ok() || !s.send(text)) return {};
-  return parse_answer(s.receive(10000));
+  return parse_answer(s.receive(wait_ms));
 }
 
 }  // namespace ilbert::test

@@ -24,17 +24,26 @@ RobotProcess::RobotProcess(const std::filesystem::path& pipeline, const std::str
   }
   close(fds[1]);
   out_ = fds[0];
-  // Its first stdout line: "listening on ENDPOINT".
+  // A constructor that throws runs no destructor: end the child here, or it
+  // would live on (and bind later, into a folder the test has removed).
+  auto fail = [this](const std::string& why) {
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+    close(out_);
+    throw std::runtime_error(why);
+  };
+  // Its first stdout line: "listening on ENDPOINT". 120 s only bounds a hang:
+  // a sanitized process on a loaded machine may take tens of seconds to start.
   std::string line;
   char c = 0;
   while (line.find('\n') == std::string::npos) {
     pollfd p{out_, POLLIN, 0};
-    if (poll(&p, 1, 30000) <= 0 || read(out_, &c, 1) != 1)
-      throw std::runtime_error("serve-backend did not start listening: '" + line + "'");
+    if (poll(&p, 1, 120000) <= 0 || read(out_, &c, 1) != 1)
+      fail("serve-backend did not start listening: '" + line + "'");
     line += c;
   }
   const std::string prefix = "listening on ";
-  if (line.rfind(prefix, 0) != 0) throw std::runtime_error("serve-backend said '" + line + "'");
+  if (line.rfind(prefix, 0) != 0) fail("serve-backend said '" + line + "'");
   endpoint_ = line.substr(prefix.size(), line.size() - prefix.size() - 1);
 }
 
@@ -63,6 +72,9 @@ Pipeline over_network(Pipeline p, const std::string& address, const YAML::Node& 
   params["address"] = address;
   params["robot"] = stage.params && stage.params.IsMap() ? YAML::Clone(stage.params)
                                                          : YAML::Node(YAML::NodeType::Map);
+  params["request_timeout_ms"] = 10000;
+  params["hello_timeout_ms"] = 30000;
+  params["halt_timeout_ms"] = 10000;
   stage.plugin = "net_backend";
   // reset, not =: the copied Pipeline shares its YAML nodes with `sim`.
   stage.params.reset(merge_yaml(params, extra));

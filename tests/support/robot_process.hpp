@@ -35,8 +35,12 @@ class RobotProcess {
 
 /// `sim` with stages.backend replaced by net_backend at `address`: the old
 /// backend params become net_backend's `robot` params, and so do every
-/// scenario's backend overrides. `extra` is merged over the net_backend
-/// params (timeouts).
+/// scenario's backend overrides. Its deadlines are generous (10 s a request
+/// and a halt, 30 s the hello): they only bound a hang. Under a sanitizer on
+/// a loaded machine a reply sent at once may arrive a second later, and a
+/// late reply is a fault (the product's defaults, 1 s and 0.3 s, are for a
+/// robot). `extra` is merged over these params (a test of a fault sets the
+/// deadline it waits out).
 Pipeline over_network(Pipeline sim, const std::string& address,
                       const YAML::Node& extra = YAML::Node(YAML::NodeType::Map));
 

@@ -2,6 +2,7 @@
 
 #include "ilbert/bt_export.hpp"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <array>
@@ -13,6 +14,19 @@
 namespace ilbert::test {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+/// CPU time of this process's reaped children (the shell std::system runs
+/// and, through it, the command).
+double children_cpu_seconds() {
+  rusage u{};
+  ::getrusage(RUSAGE_CHILDREN, &u);
+  auto seconds = [](const timeval& t) { return t.tv_sec + t.tv_usec / 1e6; };
+  return seconds(u.ru_utime) + seconds(u.ru_stime);
+}
+
+}  // namespace
 
 TempDir::TempDir(const std::string& tag) {
   static std::mt19937_64 rng{std::random_device{}()};
@@ -37,8 +51,10 @@ CommandResult run_cli(const std::string& args, const std::string& env) {
   TempDir tmp("cli");
   const std::string cmd = env + " " + ILBERT_CLI + " " + args + " >" + (tmp / "out").string() +
                           " 2>" + (tmp / "err").string() + " </dev/null";
+  const double before = children_cpu_seconds();
   int rc = std::system(cmd.c_str());
   CommandResult r;
+  r.cpu_seconds = children_cpu_seconds() - before;
   r.exit_code = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
   r.out = read_text(tmp / "out");
   r.err = read_text(tmp / "err");

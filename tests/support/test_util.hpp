@@ -26,10 +26,15 @@ struct CommandResult {
   int exit_code = -1;
   std::string out;  // stdout
   std::string err;  // stderr
+  /// CPU time (user + system) the command and its children used. "It
+  /// answers fast" is checked on this, not on the wall clock: on a loaded
+  /// machine a process may wait seconds for a core without doing more work.
+  double cpu_seconds = 0.0;
 };
 
 /// Runs build/bin/ilbert with `args` (a shell-quoted string), optionally with
-/// extra environment assignments ("ILBERT_PLUGIN_PATH=... ").
+/// extra environment assignments ("ILBERT_PLUGIN_PATH=... "). Not from two
+/// threads at once: cpu_seconds counts every child reaped meanwhile.
 CommandResult run_cli(const std::string& args, const std::string& env = {});
 
 /// Writes `text` to `path` (creating folders).

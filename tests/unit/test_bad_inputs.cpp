@@ -1,10 +1,11 @@
 // The bad-input corpus: every folder under tests/data/bad_inputs/KIND/CASE
 // is one hostile input with its expectation in expect.yaml (see the README
 // there). A new folder is picked up without editing this file. Each must
-// answer within 2 s with its exit code and a one-line message naming a file.
+// answer within 2 s of CPU time (an alias bomb or a huge size would cost far
+// more; the wall clock would also count the waits of a loaded machine) with
+// its exit code and a one-line message naming a file.
 #include <yaml-cpp/yaml.h>
 #include <catch2/catch.hpp>
-#include <chrono>
 #include <regex>
 
 #include "support/test_util.hpp"
@@ -62,13 +63,10 @@ TEST_CASE("every case of the bad-input corpus answers fast with its exit code an
         fill_missing(gen / what, work / what);
       }
       const std::string args = substitute(expect["run"].as<std::string>(), tmp.path());
-      const auto start = std::chrono::steady_clock::now();
       auto r = test::run_cli(args, "cd " + work.string() + " &&");
-      const double seconds =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       INFO("ilbert " << args << "\nstderr: " << r.err);
       CHECK(r.exit_code == expect["exit"].as<int>());
-      CHECK(seconds < 2.0);
+      CHECK(r.cpu_seconds < 2.0);
       const std::string first = r.err.substr(0, r.err.find('\n'));
       CHECK_THAT(first, Catch::Contains(expect["message"].as<std::string>()));
       CHECK_THAT(first, Catch::Contains(expect["file"].as<std::string>()));

@@ -2,6 +2,7 @@
 // taken once (a second one for the same question is refused), a stale id
 // changes nothing, and closing the channel ends a waiting question.
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <thread>
 
 #include "ilbert/dialogue.hpp"
@@ -11,8 +12,11 @@ using namespace ilbert;
 
 namespace {
 
+/// The question the teacher thread raises. 60 s only bound a question never
+/// raised: a loaded machine may keep that thread from a core for a while.
 PendingQuestion wait_pending(DialogueChannel& c) {
-  for (int i = 0; i < 2000; ++i) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
     if (auto p = c.pending()) return *p;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }

@@ -8,7 +8,6 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
-#include <chrono>
 #include <fstream>
 
 #include "ilbert/error.hpp"
@@ -125,11 +124,12 @@ TEST_CASE("a PNG frame claiming a huge size is refused from its header", "[env][
     std::ofstream(tmp / "rec" / kind / "000000.png", std::ios::binary)
         .write(reinterpret_cast<const char*>(header), sizeof header);
   }
-  const auto start = std::chrono::steady_clock::now();
+  // CPU time, not the wall clock: decoding 20000x20000 would cost far more,
+  // while a loaded machine only makes the command wait.
   auto r = test::run_cli(
       "extract " + (test::source_dir() / "pipelines/trash_disposal_rgbd.yaml").string() +
       " --recording " + (tmp / "rec").string() + " --out " + (tmp / "out").string());
-  CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(2));
+  CHECK(r.cpu_seconds < 2.0);
   CHECK_THAT(r.err, Catch::Contains("000000.png: colour frame is 20000x20000 (PNG header)"));
 }
 

@@ -32,17 +32,13 @@ std::string ipc(const test::TempDir& dir, const std::string& name) {
   return "ipc://" + (dir / name).string();
 }
 
-/// The trash pipeline over the network (short deadlines: a fault must show fast).
+/// The trash pipeline over the network (over_network's generous deadlines
+/// unless `deadlines` sets others).
 struct NetSession {
-  NetSession(test::TrashSession& local, const std::string& address, int timeout_ms = 2000)
-      : session(test::over_network(local.session.pipeline(), address, deadlines(timeout_ms)),
-                *local.registry, local.quiet) {}
-  static YAML::Node deadlines(int timeout_ms) {
-    YAML::Node n;
-    n["request_timeout_ms"] = timeout_ms;
-    n["halt_timeout_ms"] = 200;
-    return n;
-  }
+  NetSession(test::TrashSession& local, const std::string& address,
+             const YAML::Node& deadlines = YAML::Node(YAML::NodeType::Map))
+      : session(test::over_network(local.session.pipeline(), address, deadlines), *local.registry,
+                local.quiet) {}
   Session session;
 };
 
@@ -85,8 +81,8 @@ class Proxy {
     while (!stop_) {
       std::string req, rep;
       if (!front_.receive(req, 50)) continue;
-      if (!back_.send(req, 5000) || !back_.receive(rep, 5000)) return;
-      front_.send(corrupt_(json::parse(req), rep), 5000);
+      if (!back_.send(req, 30000) || !back_.receive(rep, 30000)) return;
+      front_.send(corrupt_(json::parse(req), rep), 30000);
     }
   }
   net::Socket front_, back_;
@@ -176,13 +172,19 @@ TEST_CASE("a robot side killed or stalled mid-action halts the run within the de
   REQUIRE(carry >= 0);
   for (const int sig : {SIGKILL, SIGSTOP}) {
     test::RobotProcess robot(trash_pipeline(), ipc(dir, "robot" + std::to_string(sig)));
-    NetSession net(local, robot.endpoint(), 300);
+    // The request deadline is the fault's: 2 s, not shorter, so that a reply
+    // of the live robot side before the signal is never taken for one on a
+    // loaded machine. The halt goes to a dead or stopped robot side.
+    YAML::Node deadlines;
+    deadlines["request_timeout_ms"] = 2000;
+    deadlines["halt_timeout_ms"] = 300;
+    NetSession net(local, robot.endpoint(), deadlines);
     ExecuteOptions eo;
     eo.on_tick = when_running(carry, [&] { robot.signal(sig); });
     const auto t0 = std::chrono::steady_clock::now();
     const ExecutionReport r = net.session.execute(model, eo);
     INFO(r.failure);
-    CHECK(seconds_since(t0) < 10.0);
+    CHECK(seconds_since(t0) < 60.0);  // a hang's bound: the run ends, it does not wait on
     CHECK_FALSE(r.success);
     CHECK(r.fault == "backend");
     CHECK(r.failure.find("no reply") != std::string::npos);

@@ -50,20 +50,28 @@ bool learn_killed_at(const std::string& point, const fs::path& model) {
     const std::string url = info["url"];
     const int port = std::stoi(url.substr(url.rfind(':') + 1));
     const std::string token = info["token"];
-    const auto a =
-        test::http(port, "POST", "/api/learn",
-                   {{"X-Ilbert-Token", token}, {"Content-Type", "application/json"}}, "{}");
+    // A learn under a sanitizer on a loaded machine may take a minute; the
+    // answer (or the hang-up of a server killed at its point) is waited for.
+    const auto a = test::http(port, "POST", "/api/learn",
+                              {{"X-Ilbert-Token", token}, {"Content-Type", "application/json"}},
+                              "{}", true, 300000);
     INFO(a.body);
     if (a.status != 0) CHECK(a.status == 200);  // answered: not killed, learned
   }
-  // Killed by its fault point, or stopped now (SIGTERM, then SIGKILL).
+  // Killed by its fault point, or stopped now: SIGTERM after 3 s (a killed
+  // server is reaped by then), SIGKILL only if it has not ended 60 s later
+  // (a hang's bound; such a kill counts as no kill below).
   int status = 0;
-  for (int i = 0; i < 100 && waitpid(pid, &status, WNOHANG) == 0; ++i) {
-    if (i == 10) ::kill(pid, SIGTERM);
-    if (i == 80) ::kill(pid, SIGKILL);
+  const auto t0 = std::chrono::steady_clock::now();
+  bool termed = false, forced = false;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    const auto waited = std::chrono::steady_clock::now() - t0;
+    if (!termed && waited > std::chrono::seconds(3)) termed = ::kill(pid, SIGTERM) == 0;
+    if (!forced && waited > std::chrono::seconds(63)) forced = ::kill(pid, SIGKILL) == 0;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  const bool killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+  // By its fault point: not by this loop's SIGKILL.
+  const bool killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL && !forced;
   return killed;
 }
 

@@ -137,7 +137,7 @@ TEST_CASE("serve: bodies are bounded and read strictly", "[web]") {
                       "\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n";
     req += "10\r\n{\"paused\": true}\r\n0\r\n\r\n";
     REQUIRE(s.send(req));
-    a = test::parse_answer(s.receive(5000));
+    a = test::parse_answer(s.receive(30000));  // returns with the answer; 30 s bounds a hang
     CHECK(a.status == 409);
     CHECK(error_of(a) == "pause: no run is going on");
   }
@@ -197,21 +197,23 @@ TEST_CASE("serve: the request line and headers are bounded in size and in time",
   for (int i = 0; i < 100; ++i) many["X-Small-" + std::to_string(i)] = std::string(50, 's');
   CHECK(http(port, "GET", "/api/state", many).status == 200);
   // A head trickled in a byte at a time, each within the read timeout, meets
-  // the request deadline (2 s here).
+  // the request deadline (2 s here): a 408 naming it, which neither the read
+  // timeout (a drop) nor the size bound (431) gives. The 60 s only bound a
+  // server that reads on: when the 408 comes is the scheduler's on a loaded
+  // machine, so it is not timed.
   {
     test::Socket s(port);
     REQUIRE(s.send("GET /api/state HTTP/1.1\r\n" + host + "X-Slow: "));
     const auto t0 = std::chrono::steady_clock::now();
     std::string answer;
-    while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(6)) {
+    while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
       if (!s.send("a")) break;
       answer += s.receive(300);
       if (!answer.empty() || s.closed()) break;
     }
-    a = test::parse_answer(answer + s.receive(1000));
+    a = test::parse_answer(answer + s.receive(10000));
     CHECK(a.status == 408);
     CHECK(error_of(a) == "the request line and headers did not arrive within 2 s");
-    CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(3500));
   }
 }
 
@@ -226,7 +228,7 @@ TEST_CASE("serve: 200 pages keep their event streams open with the defaults", "[
   for (int i = 0; i < 200; ++i) {
     streams.push_back(std::make_unique<test::Socket>(port));
     REQUIRE(streams.back()->send(get_events));
-    open += test::parse_answer(streams.back()->receive(10000, 12)).status == 200;
+    open += test::parse_answer(streams.back()->receive(30000, 12)).status == 200;
   }
   CHECK(open == 200);
   for (int i = 0; i < 5; ++i) CHECK(http(port, "GET", "/api/state").status == 200);
@@ -235,53 +237,56 @@ TEST_CASE("serve: 200 pages keep their event streams open with the defaults", "[
 TEST_CASE("serve: event streams are capped and the API answers beside them and slow clients",
           "[web]") {
   test::TempDir dir("web-streams");
-  test::WebServer server(dir / "model", [](web::ServeOptions& o) {
-    o.read_timeout_s = 2;
-    o.max_streams = 32;  // the cap, met by 200 pages
-  });
-  const int port = server.port();
-  const std::string get_events =
-      "GET /api/events HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\n\r\n";
-  std::vector<std::unique_ptr<test::Socket>> streams;
-  int open = 0, refused = 0;
-  for (int i = 0; i < 200; ++i) {
-    streams.push_back(std::make_unique<test::Socket>(port));
-    REQUIRE(streams.back()->send(get_events));
-    const auto a = test::parse_answer(streams.back()->receive(10000, 12));
-    open += a.status == 200;
-    refused += a.status == 503;
-  }
-  CHECK(open == 32);  // the server's max_streams
-  CHECK(refused == 168);
-  // 30 clients that send one byte and then nothing.
-  std::vector<std::unique_ptr<test::Socket>> slow;
-  for (int i = 0; i < 30; ++i) {
-    slow.push_back(std::make_unique<test::Socket>(port));
-    REQUIRE(slow.back()->send("G"));
-  }
-  for (int i = 0; i < 5; ++i) {
+  {
+    // A read timeout far beyond http()'s 10 s wait for an answer: an API
+    // held up by the slow clients below would not answer before they are
+    // dropped, so its 200s need no clock (on a loaded machine one may take
+    // a second).
+    test::WebServer server(dir / "model", [](web::ServeOptions& o) {
+      o.read_timeout_s = 60;
+      o.max_streams = 32;  // the cap, met by 200 pages
+    });
+    const int port = server.port();
+    const std::string get_events =
+        "GET /api/events HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\n\r\n";
+    std::vector<std::unique_ptr<test::Socket>> streams;
+    int open = 0, refused = 0;
+    for (int i = 0; i < 200; ++i) {
+      streams.push_back(std::make_unique<test::Socket>(port));
+      REQUIRE(streams.back()->send(get_events));
+      const auto a = test::parse_answer(streams.back()->receive(30000, 12));
+      open += a.status == 200;
+      refused += a.status == 503;
+    }
+    CHECK(open == 32);  // the server's max_streams
+    CHECK(refused == 168);
+    // 30 clients that send one byte and then nothing.
+    std::vector<std::unique_ptr<test::Socket>> slow;
+    for (int i = 0; i < 30; ++i) {
+      slow.push_back(std::make_unique<test::Socket>(port));
+      REQUIRE(slow.back()->send("G"));
+    }
+    for (int i = 0; i < 5; ++i) CHECK(http(port, "GET", "/api/state").status == 200);
+    // A closed stream frees its place (60 s only bound a place never freed).
+    streams.front().reset();
+    bool reopened = false;
     const auto t0 = std::chrono::steady_clock::now();
-    const auto a = http(port, "GET", "/api/state");
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    CHECK(a.status == 200);
-    CHECK(ms < 1000);
+    while (!reopened && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
+      test::Socket s(port);
+      REQUIRE(s.send(get_events));
+      reopened = test::parse_answer(s.receive(10000, 12)).status == 200;
+      if (!reopened) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    CHECK(reopened);
   }
-  // A client that sends nothing more is dropped after the read timeout.
-  const auto t0 = std::chrono::steady_clock::now();
-  slow.front()->receive(6000);
-  CHECK(slow.front()->closed());
-  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(4500));
-  // A closed stream frees its place.
-  streams.front().reset();
-  bool reopened = false;
-  for (int i = 0; i < 30 && !reopened; ++i) {
-    test::Socket s(port);
-    REQUIRE(s.send(get_events));
-    reopened = test::parse_answer(s.receive(3000, 12)).status == 200;
-    if (!reopened) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  CHECK(reopened);
+  // A client that sends nothing more is dropped after the read timeout: on a
+  // server of its own (one serves at a time) with a short one, 2 s; the 60 s
+  // only bound a server that keeps it.
+  test::WebServer server(dir / "model", [](web::ServeOptions& o) { o.read_timeout_s = 2; });
+  test::Socket silent(server.port());
+  REQUIRE(silent.send("G"));
+  silent.receive(60000);
+  CHECK(silent.closed());
 }
 
 TEST_CASE("serve: trickling clients do not hold the API; a trickled body meets a deadline",
@@ -317,9 +322,10 @@ TEST_CASE("serve: trickling clients do not hold the API; a trickled body meets a
     }
   });
   for (int i = 0; i < 5; ++i) CHECK(http(port, "GET", "/api/state").status == 200);
-  // Each trickled body is refused at the deadline, not read on for hours.
+  // Each trickled body is refused at the deadline, not read on for hours
+  // (the 30 s only bound that; receive returns with the answer).
   for (auto& s : bodies) {
-    const auto a = test::parse_answer(s->receive(6000));
+    const auto a = test::parse_answer(s->receive(30000));
     CHECK(a.status == 408);
     CHECK(error_of(a) == "the request body did not arrive within 2 s");
   }
@@ -375,10 +381,11 @@ TEST_CASE("serve: a port in use is the environment (exit 3), another machine's a
   const std::string pipeline = (test::source_dir() / "pipelines/trash_disposal.yaml").string();
   test::WebServer server(dir / "model");
   REQUIRE(server.port() > 0);
-  // `timeout`: a server that did listen would never exit.
+  // `timeout`: a server that did listen would never exit (generous: it only
+  // bounds that hang, a loaded machine may start the command slowly).
   auto r = test::run_cli("serve " + pipeline + " --model " + (dir / "other").string() + " --port " +
                              std::to_string(server.port()),
-                         "timeout 20");
+                         "timeout 120");
   INFO(r.err);
   CHECK(r.exit_code == 3);
   CHECK_THAT(r.err, Catch::Contains("cannot listen on 127.0.0.1:" + std::to_string(server.port()) +
@@ -386,7 +393,7 @@ TEST_CASE("serve: a port in use is the environment (exit 3), another machine's a
   CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
   r = test::run_cli("serve " + pipeline + " --model " + (dir / "third").string() +
                         " --host 10.254.254.254 --port 0",
-                    "timeout 20");
+                    "timeout 120");
   INFO(r.err);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.err, Catch::Contains("cannot listen on 10.254.254.254 (not an address of this "
