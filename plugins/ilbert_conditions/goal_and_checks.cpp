@@ -228,10 +228,17 @@ void ConditionLearning::check_goal_at_start(const std::vector<Demonstration>& de
               " = " + number(x) + " in [" + number(c.range.lo) + ", " + number(c.range.hi) + "]";
     }
     if (!all) continue;
+    // G keeps only what every demonstration changes: one that left the
+    // objects where they were (a grasp that never held) leaves G with the
+    // hand alone. With goal: final_state already set, do not suggest it.
     const std::string message =
         "the goal already holds at the start of the demonstration (" + held +
-        "): the tree would succeed before doing anything; add a feature the task changes, use "
-        "the learner's goal: final_state, or goal_at_start: warn";
+        "): the tree would succeed before doing anything; if a demonstration left the objects "
+        "where they were, record it again; else add a feature the task changes" +
+        (params_.goal == GoalMode::FinalState ? std::string(", ")
+                                              : std::string(", use the learner's goal: "
+                                                            "final_state, ")) +
+        "or set goal_at_start: warn";
     if (params_.goal_at_start == GoalAtStart::Error)
       throw InputError(SourceLocation{d.id, 0, 0}, message);
     warnings_.push_back(LearnWarning{d.id, message});

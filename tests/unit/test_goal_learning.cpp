@@ -98,6 +98,10 @@ TEST_CASE("goal: last_action on a place task holds at the start and is an error 
     CHECK(e.where().file == "d1");
     CHECK_THAT(e.message(),
                Catch::Contains("goal already holds at the start") && Catch::Contains("fingers = "));
+    // The way out it names: the final state's G (not yet set here), or a
+    // demonstration that moved nothing recorded again.
+    CHECK_THAT(e.message(), Catch::Contains("use the learner's goal: final_state") &&
+                                Catch::Contains("record it again"));
   }
   LearnerParams warn = params(GoalMode::LastAction, PreFeatures::All);
   warn.goal_at_start = GoalAtStart::Warn;
