@@ -124,8 +124,7 @@ NodeId Backchainer::make_subtree(BehaviorTree& t, const TaskModel& m, int action
           break;
         }
         if (for_goal && c.range.overlaps(g.condition.range)) {
-          left.push_back(Condition{c.feature, Range{std::min(c.range.lo, g.condition.range.lo),
-                                                    std::max(c.range.hi, g.condition.range.hi)}});
+          left.push_back(Condition{c.feature, hull(c.range, g.condition.range)});
           break;
         }
       }

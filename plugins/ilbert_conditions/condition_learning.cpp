@@ -25,10 +25,6 @@ bool same_name_ci(const std::string& a, const std::string& b) {
          });
 }
 
-Range hull(const Range& a, const Range& b) {
-  return Range{std::min(a.lo, b.lo), std::max(a.hi, b.hi)};
-}
-
 }  // namespace
 
 // PreFeatures::HandAndConsistent: a hand-to-object distance whose start
@@ -332,7 +328,7 @@ TaskModel ConditionLearning::learn_pass(const std::vector<Demonstration>& demos)
           if (bhi[b] < blo[b]) continue;  // binding not shown
           fr.in_pre = true;
           agree = agree && bhi[b] - blo[b] <= spread;
-          cluster = Range{std::min(cluster.lo, blo[b]), std::max(cluster.hi, bhi[b])};
+          cluster = hull(cluster, Range{blo[b], bhi[b]});
         }
         // The hand at the object: a person's hand stops a few centimetres
         // apart from one grasp to the next (beyond tau), but always next to

@@ -90,8 +90,7 @@ void ConditionLearning::learn_goal(const std::vector<Demonstration>& demos,
     ConditionSet shared;
     for (const Condition& c : model.goal)
       if (const Condition* o = find_condition(last->post, c.feature))
-        shared.push_back(Condition{c.feature, Range{std::min(c.range.lo, o->range.lo),
-                                                    std::max(c.range.hi, o->range.hi)}});
+        shared.push_back(Condition{c.feature, hull(c.range, o->range)});
     model.goal = std::move(shared);
   }
   if (params_.goal == GoalMode::FinalState) {
@@ -202,7 +201,7 @@ ConditionSet ConditionLearning::final_state_goal(const std::vector<Demonstration
     for (const auto& seq : model.sequences)
       for (auto a = seq.rbegin(); a != seq.rend(); ++a)
         if (const Condition* c = find_condition(model.find_action(*a)->post, f)) {
-          g = Range{std::min(g.lo, c->range.lo), std::max(g.hi, c->range.hi)};
+          g = hull(g, c->range);
           break;
         }
     goal.push_back(Condition{f, g});

@@ -1,6 +1,7 @@
 // Continuous condition ranges (paper eq. 2).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -19,6 +20,11 @@ struct Range {
   bool overlaps(const Range& o) const { return lo <= o.hi && o.lo <= hi; }
   bool operator==(const Range&) const = default;
 };
+
+/// The smallest range holding both `a` and `b`.
+inline Range hull(const Range& a, const Range& b) {
+  return Range{std::min(a.lo, b.lo), std::max(a.hi, b.hi)};
+}
 
 /// One feature constrained to a range: a leaf RangeCondition of the tree.
 /// `feature` indexes the pipeline's feature list (FeatureSeries columns).

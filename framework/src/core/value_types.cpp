@@ -82,7 +82,7 @@ double default_timeout(const ActionModel& action) {
 Range guard_range(const ActionModel& action, const Condition& pre) {
   const Condition* post = find_condition(action.post, pre.feature);
   if (!post) return pre.range;
-  return Range{std::min(pre.range.lo, post->range.lo), std::max(pre.range.hi, post->range.hi)};
+  return hull(pre.range, post->range);
 }
 
 int TaskModel::action_index(const std::string& name) const {

@@ -342,7 +342,7 @@ class Rehearsal {
           if (!x_before || x.feature != c.feature) return;
           if (!(old->range.lo >= x_before->range.lo && old->range.hi <= x_before->range.hi)) return;
           const Range was = x.range;
-          x.range = Range{std::min(x.range.lo, c.range.lo), std::max(x.range.hi, c.range.hi)};
+          x.range = hull(x.range, c.range);
           if (!(x.range == was))
             record(action, side, x.feature, was, x.range, std::nan(""), demos_.front().id,
                    "holds " + model_.actions[a].name + "'s post");
