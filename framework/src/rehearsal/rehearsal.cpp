@@ -337,7 +337,7 @@ class Rehearsal {
       for (const auto& c : model_.actions[a].post) {
         const Condition* old = find_condition(before.actions[a].post, c.feature);
         if (!old || old->range == c.range) continue;
-        auto hull = [&](Condition& x, const Condition* x_before, const std::string& action,
+        auto widen_to = [&](Condition& x, const Condition* x_before, const std::string& action,
                         const std::string& side) {
           if (!x_before || x.feature != c.feature) return;
           if (!(old->range.lo >= x_before->range.lo && old->range.hi <= x_before->range.hi)) return;
@@ -348,14 +348,14 @@ class Rehearsal {
                    "holds " + model_.actions[a].name + "'s post");
         };
         for (std::size_t g = 0; g < model_.goal.size(); ++g)
-          hull(model_.goal[g], find_condition(before.goal, model_.goal[g].feature), "", "goal");
+          widen_to(model_.goal[g], find_condition(before.goal, model_.goal[g].feature), "", "goal");
         for (std::size_t b = 0; b < model_.actions.size(); ++b) {
           if (b == a) continue;
           ActionModel& next = model_.actions[b];
           for (auto& p : next.pre) {
             const Condition* p_before = find_condition(before.actions[b].pre, p.feature);
             const Range was = p.range;
-            hull(p, p_before, next.name, "pre");
+            widen_to(p, p_before, next.name, "pre");
             // The pre range grew towards next's own post range: that gives way.
             if (Condition* post = find_condition(next.post, p.feature); post && !(p.range == was))
               give_way(post->range, p.range, below(post->range, was));
