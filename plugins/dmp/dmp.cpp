@@ -38,6 +38,51 @@ std::vector<double> to_list(const Eigen::Ref<const Eigen::VectorXd>& v) {
 
 }  // namespace
 
+MotionSample without_pauses(const MotionSample& smp, const DmpParams& p) {
+  const long n = smp.points.rows();
+  if (n < 3 || !(smp.fps > 0) || !(p.pause_speed > 0) || !(p.pause_s > 0)) return smp;
+  const double dt = 1.0 / smp.fps;
+  const bool aperture = smp.points.col(3).allFinite();
+  const int dims = aperture ? 4 : 3;
+  // Tremor and tracking jitter are averaged out first.
+  Eigen::MatrixXd y(n, dims);
+  for (int d = 0; d < dims; ++d) y.col(d) = smoothed(smp.points.col(d), p.smooth);
+  // Still: over a window of pause_s / 2 neither the hand nor the fingers
+  // moved faster than pause_speed.
+  const long h = std::max(1L, std::lround(p.pause_s / 4.0 / dt));
+  std::vector<char> still(static_cast<std::size_t>(n));
+  for (long k = 0; k < n; ++k) {
+    const long a = std::max(0L, k - h), b = std::min(n - 1, k + h);
+    const double span = (b - a) * dt;
+    const double hand = (y.row(b).head<3>() - y.row(a).head<3>()).norm() / span;
+    const double fingers = aperture ? std::abs(y(b, 3) - y(a, 3)) / span : 0.0;
+    still[static_cast<std::size_t>(k)] = hand < p.pause_speed && fingers < p.pause_speed;
+  }
+  // A pause: a run of still frames of at least pause_s that stays within
+  // the distance a window's motion at pause_speed covers (a slow drift is
+  // motion, not a pause). Its frames but the first are left out, so the
+  // frames on both sides of it lie that close together.
+  const double radius = p.pause_speed * p.pause_s / 2.0;
+  const long min_frames = std::max(2L, std::lround(p.pause_s / dt));
+  std::vector<long> keep;
+  for (long k = 0; k < n;) {
+    long end = k + 1;
+    if (still[static_cast<std::size_t>(k)])
+      while (end < n && still[static_cast<std::size_t>(end)] &&
+             (y.row(end) - y.row(k)).cwiseAbs().maxCoeff() <= radius)
+        ++end;
+    keep.push_back(k);
+    if (end - k < min_frames)
+      for (long j = k + 1; j < end; ++j) keep.push_back(j);
+    k = end;
+  }
+  if (keep.back() != n - 1) keep.push_back(n - 1);
+  if (static_cast<long>(keep.size()) == n) return smp;
+  MotionSample out{smp.demo, smp.fps, Eigen::Matrix<double, Eigen::Dynamic, 4>(keep.size(), 4)};
+  for (std::size_t j = 0; j < keep.size(); ++j) out.points.row(j) = smp.points.row(keep[j]);
+  return out;
+}
+
 Dmp::Dmp(const DmpParams& p) : params(p) {
   const int n = std::max(2, p.basis);
   params.basis = n;
@@ -66,7 +111,8 @@ void Dmp::add(const std::vector<MotionSample>& samples) {
   }
   double tau_sum = tau * segments;
   Eigen::Vector4d start_sum = start * segments, goal_sum = goal * segments;
-  for (const auto& smp : samples) {
+  for (const auto& shown : samples) {
+    const MotionSample smp = without_pauses(shown, params);
     const long n = smp.points.rows();
     const double dt = 1.0 / smp.fps;
     const double T = (n - 1) * dt;
@@ -152,21 +198,59 @@ std::vector<Waypoint> Dmp::rollout(const Eigen::Vector4d& x0_in, const Eigen::Ve
     else
       x0[3] = start[3];
   }
+  return integrate(State{x0, Eigen::Vector4d::Zero(), 1.0}, x0, g, 0.0, limits);
+}
+
+std::vector<Waypoint> Dmp::plan(const Eigen::Vector4d& from, const MotionLimits& limits) const {
+  // The learned motion itself, from the learned start, sampled as a rollout
+  // samples it: where along it is the hand now?
+  const double run_tau = std::max(tau, 1e-3);
+  const double dt = std::min(params.step_s, run_tau / 50.0);
+  Eigen::Vector4d g = goal, x0 = start;
+  if (!aperture) g[3] = x0[3] = 0.0;
+  State st{x0, Eigen::Vector4d::Zero(), 1.0}, nearest = st;
+  double t = 0.0, t_nearest = 0.0;
+  double best = (from.head<3>() - x0.head<3>()).norm();
+  while (t < run_tau) {
+    step(st, x0, g, run_tau, dt);
+    t += dt;
+    if (const double dist = (from.head<3>() - st.x.head<3>()).norm(); dist < best) {
+      best = dist;
+      nearest = st;
+      t_nearest = t;
+    }
+  }
+  if (t_nearest == 0.0) return rollout(from, g, limits);
+  // Resumed there: the motion from here on, displaced by where the hand is
+  // (the transformation system of the learned start moved by the same).
+  State resumed = nearest;
+  resumed.x.head<3>() = from.head<3>();
+  Eigen::Vector4d x0_moved = x0;
+  x0_moved.head<3>() += from.head<3>() - nearest.x.head<3>();
+  if (aperture && std::isfinite(from[3])) {
+    resumed.x[3] = from[3];
+    x0_moved[3] += from[3] - nearest.x[3];
+  }
+  return integrate(resumed, x0_moved, g, t_nearest, limits);
+}
+
+std::vector<Waypoint> Dmp::integrate(State st, const Eigen::Vector4d& x0, const Eigen::Vector4d& g,
+                                     double t0, const MotionLimits& limits) const {
   const double run_tau = std::max(tau, 1e-3);
   const double dt = std::min(params.step_s, run_tau / 50.0);
   const double every = std::max(params.waypoint_s, dt);
-  State st{x0, Eigen::Vector4d::Zero(), 1.0};
   std::vector<Waypoint> out;
   auto emit = [&](double t, const Eigen::Vector4d& x) {
     out.push_back(Waypoint{t, x.head<3>(), aperture ? x[3] : std::nan("")});
   };
-  emit(0.0, x0);
+  emit(0.0, st.x);
   double t = 0.0, next = every;
-  const double cap = 2.0 * run_tau;
+  // The phase runs out at run_tau after its start (t0 of it already gone).
+  const double rest = std::max(0.0, run_tau - t0), cap = rest + run_tau;
   while (t < cap) {
     step(st, x0, g, run_tau, dt);
     t += dt;
-    const bool converged = t >= run_tau && (st.x - g).cwiseAbs().maxCoeff() < params.goal_tolerance;
+    const bool converged = t >= rest && (st.x - g).cwiseAbs().maxCoeff() < params.goal_tolerance;
     if (converged) break;
     if (t + 1e-12 >= next) {
       emit(t, st.x);

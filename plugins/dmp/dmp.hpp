@@ -34,6 +34,13 @@ struct DmpParams {
   // A rollout continues past tau until this close to g (metres, and metres of
   // aperture), at most until 2 tau; the last waypoint is g itself.
   double goal_tolerance = 1e-3;
+  // A person's pause: at least pause_s seconds over which neither the hand
+  // nor the fingers move faster than pause_speed (m/s, measured over
+  // pause_s/2 so that tremor and tracking jitter do not count as motion).
+  // Such frames are left out before fitting: the robot moves as the person
+  // moved, not as long as they hesitated.
+  double pause_speed = 0.03;
+  double pause_s = 0.25;
   double stiffness() const { return damping * damping / 4.0; }
 };
 
@@ -66,6 +73,13 @@ struct Dmp {
   /// f(s) of every dimension.
   Eigen::Vector4d forcing(double s) const;
 
+  /// The motion from the hand's `start` to the learned goal, resumed where
+  /// the learned motion passes closest to `start` (a restarted action goes on
+  /// from where it was halted instead of replaying the whole motion; a start
+  /// nearest the learned start begins at the beginning), time-scaled to
+  /// `limits`. See rollout.
+  std::vector<Waypoint> plan(const Eigen::Vector4d& start, const MotionLimits& limits) const;
+
   /// The motion from `x0` to `g` at the learned tau, then time-scaled to
   /// `limits` (the DMP is invariant under tau: scaling the times of the
   /// waypoints is scaling tau). Integrated past tau until within
@@ -74,10 +88,25 @@ struct Dmp {
                                 const MotionLimits& limits) const;
 
   YAML::Node to_yaml() const;
+
+ private:
+  // Integrates from `state` (phase state.s, elapsed phase time t0) until the
+  // phase has run out and x is within goal_tolerance of g (at most 2 tau
+  // after the start of the phase); the first waypoint is state.x at t = 0,
+  // the last g.
+  std::vector<Waypoint> integrate(State state, const Eigen::Vector4d& x0, const Eigen::Vector4d& g,
+                                  double t0, const MotionLimits& limits) const;
+
+ public:
   /// Throws InputError (at `where`) if `node` is not a DMP of kFormat.
   static Dmp from_yaml(const YAML::Node& node, const DmpParams& params,
                        const SourceLocation& where);
 };
+
+/// `sample` without its pauses (DmpParams::pause_speed, pause_s): the frames
+/// of each pause but its first are left out, so the time runs only while the
+/// hand or the fingers move. The first and last frames stay.
+MotionSample without_pauses(const MotionSample& sample, const DmpParams& params);
 
 /// The factor (>= 1) by which the waypoints' times must grow so that no
 /// pair of them exceeds `limits` (speed, acceleration, aperture speed).

@@ -18,7 +18,9 @@ const Params<dmp::DmpParams>& dmp_params() {
       .add("smooth", &P::smooth, "Centred moving average (frames) of a demonstrated segment before it is differentiated: tracking jitter would dominate its acceleration.").min(1)
       .add("step_s", &P::step_s, "Integration step of a rollout, seconds.").above(0).max(0.05)
       .add("waypoint_s", &P::waypoint_s, "Time between two waypoints of a planned motion, seconds (before time scaling).").above(0).max(0.5)
-      .add("goal_tolerance", &P::goal_tolerance, "A rollout goes on past the demonstrated duration (at most to twice it) until this close to the goal, metres; its last waypoint is the goal.").above(0).max(0.05);
+      .add("goal_tolerance", &P::goal_tolerance, "A rollout goes on past the demonstrated duration (at most to twice it) until this close to the goal, metres; its last waypoint is the goal.").above(0).max(0.05)
+      .add("pause_speed", &P::pause_speed, "A person's pause: the hand and the fingers slower than this (m/s, over pause_s/2) for at least pause_s; its frames are left out before fitting, so the robot does not replay the hesitation. 0: every frame is fitted.").min(0).max(1)
+      .add("pause_s", &P::pause_s, "Shortest pause left out, seconds.").above(0).max(10);
   // clang-format on
   return p;
 }
@@ -43,7 +45,7 @@ class DmpMotionLearner : public MotionLearner {
   std::vector<Waypoint> plan(const YAML::Node& params, const Eigen::Vector4d& start,
                              const MotionLimits& limits) const override {
     const dmp::Dmp d = dmp::Dmp::from_yaml(params, p_, where_);
-    return d.rollout(start, d.goal, limits);
+    return d.plan(start, limits);
   }
 
  private:

@@ -237,9 +237,18 @@ bool RunningPrimitive::follow(Scene& scene, double dt) {
   const double step = top * dt;
   scene.set_tcp(d.norm() <= step ? ref : Eigen::Vector3d(scene.tcp() + d * (step / d.norm())));
   bool fingers_there = true;
-  const bool carrying = scene.held() >= 0 && spec_->kind == PrimitiveKind::MoveTo;
-  if (std::isfinite(gap) && !carrying) {
+  // A move's primitive never acts on the gripper, and neither does its
+  // learned motion: the fingers stay as the last grasp or release left them.
+  // A person's reach closes the hand where the segment is cut, before the
+  // grasp (a robot would arrive half shut), and a carry's fingers would let
+  // the object slip.
+  const bool fingers_stay = spec_->kind == PrimitiveKind::MoveTo;
+  if (std::isfinite(gap) && !fingers_stay) {
     gap = std::clamp(gap, g.min_gap, g.stroke);  // a person's hand opens wider than the gripper
+    // A grasp's fingers open as the person's did on the way and close as its
+    // primitive closes, at its grasp point: a person's fingers close where
+    // their own hand reaches around the object, not where the gripper's do.
+    if (spec_->kind == PrimitiveKind::Grasp) gap = std::max(gap, scene.gap());
     double next = gap;
     const double max_step = g.finger_speed * dt;
     next = std::clamp(next, scene.gap() - max_step, scene.gap() + max_step);
@@ -314,11 +323,11 @@ Status RunningPrimitive::advance(Scene& scene, double dt) {
   if (status_ != Status::Running) return status_;
   elapsed_ += dt;
   const GripperConfig& g = scene.model().gripper();
-  if (path_ && !approached_) {
-    // Along the learned motion first; then a move is done, a grasp closes
-    // and a release lets go as below.
-    approached_ = follow(scene, dt);
-    if (approached_ && spec_->kind == PrimitiveKind::MoveTo) status_ = Status::Success;
+  if (path_ && !followed_) {
+    // Along the learned motion first; then a move is done, a grasp
+    // approaches its grasp point and closes, and a release lets go as below.
+    followed_ = follow(scene, dt);
+    if (followed_ && spec_->kind == PrimitiveKind::MoveTo) status_ = Status::Success;
     if (status_ == Status::Running && elapsed_ > spec_->timeout_s) status_ = Status::Failure;
     return status_;
   }

@@ -84,9 +84,10 @@ class RunningPrimitive {
   RunningPrimitive(const PrimitiveSpec& spec, Scene& scene);
   /// The primitive moving along `path` instead of its own straight path:
   /// the TCP tracks the path's reference (within max_speed, or the spec's
-  /// speed), the fingers its gaps (within finger_speed; not while a move
-  /// carries an object, which would slip out); at the path's end a grasp
-  /// closes and a release opens as their primitives do.
+  /// speed), the fingers its gaps (within finger_speed; not in a move, whose
+  /// primitive leaves the gripper alone, and in a grasp only as they open);
+  /// at the path's end a grasp approaches its grasp point (with `approach`)
+  /// and closes, and a release opens, as their primitives do.
   RunningPrimitive(const PrimitiveSpec& spec, Scene& scene, FollowedPath path);
   /// Advances the gripper by dt seconds; returns the status afterwards.
   Status advance(Scene& scene, double dt);
@@ -109,6 +110,7 @@ class RunningPrimitive {
   double travelled_ = 0.0;
   double speed_ = 0.0;
   bool approached_ = false;
+  bool followed_ = false;  // the learned motion's path is behind
   std::optional<FollowedPath> path_;
   Eigen::Vector3d frame_at_ = Eigen::Vector3d::Zero();  // the frame's position followed
 };

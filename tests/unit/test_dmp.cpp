@@ -209,5 +209,92 @@ TEST_CASE("a DMP without an aperture leaves the fingers alone; bad params are re
   CHECK_THROWS_AS(d.add({one}), InputError);
 }
 
+// A reach that stops half-way for `pause` seconds (the hand still, with a
+// tremor of 0.8 mm), then goes on: two min-jerk halves of 1 s each.
+MotionSample paused_reach(double pause, std::mt19937& rng) {
+  std::normal_distribution<double> tremor(0.0, 0.0008);
+  const Eigen::Vector3d mid = 0.5 * (kStart + kGoal) + Eigen::Vector3d(0, 0, 0.05);
+  const int half = 30, still = static_cast<int>(std::lround(pause * 30));
+  MotionSample s;
+  s.demo = "paused";
+  s.fps = 30;
+  s.points.resize(2 * half + still + 1, 4);
+  int k = 0;
+  auto put = [&](const Eigen::Vector3d& p, double a) {
+    s.points.row(k++) << p.x(), p.y(), p.z(), a;
+  };
+  for (int j = 0; j <= half; ++j) put(kStart + min_jerk(j / double(half)) * (mid - kStart), 0.14);
+  for (int j = 0; j < still; ++j)
+    put(mid + Eigen::Vector3d(tremor(rng), tremor(rng), tremor(rng)), 0.14);
+  for (int j = 1; j <= half; ++j) put(mid + min_jerk(j / double(half)) * (kGoal - mid), 0.14);
+  return s;
+}
+
+TEST_CASE("a DMP leaves a person's pause out: the robot moves as they moved, not as long",
+          "[dmp]") {
+  std::mt19937 rng(3);
+  const MotionSample shown = paused_reach(1.0, rng);
+  const MotionSample moved = dmp::without_pauses(shown, {});
+  // The pause's frames but about one are gone; the ends stay.
+  CHECK(moved.points.rows() <= shown.points.rows() - 25);
+  CHECK(moved.points.rows() >=
+        55);  // two min-jerk halves of 31 frames, their slow ends at the pause aside
+  CHECK((moved.points.row(0) - shown.points.row(0)).norm() == 0.0);
+  CHECK((moved.points.bottomRows(1) - shown.points.bottomRows(1)).norm() == 0.0);
+  // No two neighbouring frames left lie further apart than the hand moves.
+  for (long k = 1; k < moved.points.rows(); ++k)
+    CHECK((moved.points.row(k) - moved.points.row(k - 1)).head<3>().norm() < 0.02);
+  Dmp d;
+  d.add({shown});
+  CHECK(d.tau < 2.3);  // 2 s of motion; with the pause 3 s
+  dmp::DmpParams every_frame;
+  every_frame.pause_speed = 0.0;
+  Dmp slow(every_frame);
+  slow.add({shown});
+  CHECK(slow.tau == Approx(3.0));
+  // A motion without a pause keeps every frame: the min-jerk ends are slow
+  // but short, and a steady slow motion is motion.
+  const MotionSample reach_only =
+      sample_of(2.0, 30, [](double u) { return reach(u, kStart, kGoal); });
+  CHECK(dmp::without_pauses(reach_only, {}).points.rows() == reach_only.points.rows());
+  const MotionSample creep = sample_of(4.0, 30, [](double u) {
+    return Eigen::Vector4d(0.1 * u, 0.0, 0.0, 0.1);  // 2.5 cm/s for 4 s
+  });
+  CHECK(dmp::without_pauses(creep, {}).points.rows() == creep.points.rows());
+}
+
+TEST_CASE("a DMP planned from a point along it goes on from there, not from the start", "[dmp]") {
+  const MotionSample demo = sample_of(2.0, 30, [](double u) { return reach(u, kStart, kGoal); });
+  Dmp d;
+  d.add({demo});
+  // From the learned start: the whole motion.
+  const auto whole = d.plan(d.start, {});
+  CHECK(whole.back().t == Approx(d.tau).margin(0.25 * d.tau));
+  // Halted at 60 % of the way and started again from there (a reactive tree
+  // restarting the action): the rest of the motion, along the shown path.
+  Eigen::Vector4d halted = reach(0.6, kStart, kGoal);
+  const auto rest = d.plan(halted, {});
+  REQUIRE(rest.size() > 2);
+  CHECK((rest.front().position - halted.head<3>()).norm() == 0.0);
+  CHECK((rest.back().position - d.goal.head<3>()).norm() == 0.0);
+  CHECK(rest.back().t < 0.6 * whole.back().t);
+  auto farthest = [&](const std::vector<Waypoint>& path) {
+    double off = 0.0;
+    for (const auto& w : path) {
+      double nearest = 1e9;
+      for (int k = 0; k < demo.points.rows(); ++k)
+        nearest = std::min(nearest, (w.position - demo.points.row(k).head<3>().transpose()).norm());
+      off = std::max(off, nearest);
+    }
+    return off;
+  };
+  INFO("farthest from the shown path " << farthest(rest) * 1000 << " mm");
+  CHECK(farthest(rest) < 0.01);
+  // The rollout from there, by contrast, replays the whole motion's time:
+  // what a restarted action did before.
+  const auto replay = d.rollout(halted, d.goal, {});
+  CHECK(replay.back().t > 0.9 * whole.back().t);
+}
+
 }  // namespace
 }  // namespace ilbert

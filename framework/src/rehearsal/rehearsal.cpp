@@ -338,7 +338,7 @@ class Rehearsal {
         const Condition* old = find_condition(before.actions[a].post, c.feature);
         if (!old || old->range == c.range) continue;
         auto widen_to = [&](Condition& x, const Condition* x_before, const std::string& action,
-                        const std::string& side) {
+                            const std::string& side) {
           if (!x_before || x.feature != c.feature) return;
           if (!(old->range.lo >= x_before->range.lo && old->range.hi <= x_before->range.hi)) return;
           const Range was = x.range;
