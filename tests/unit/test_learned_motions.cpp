@@ -215,3 +215,56 @@ TEST_CASE("extra demonstrations update the motions of the actions they show; und
   CHECK(undone == original);
   CHECK(test::read_text(dir / "model/motions.yaml").find("move_to_lid") == std::string::npos);
 }
+
+TEST_CASE("a carry's learned motion moves the carried object: the robot puts it where people did",
+          "[motion]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session mixed(mixed_pipeline(*registry), *registry, quiet);
+  test::TempDir dir("motions_carried");
+  DemoRequest req;
+  req.out_dir = dir / "recordings";
+  req.demos_per_participant = 3;
+  req.seed = 1;
+  req.profile = "humanlike";
+  const std::vector<Demonstration> demos = mixed.prepare_all(mixed.make_demos(req));
+  const LearnedModel m = mixed.learn(demos);
+  REQUIRE(m.motions.size() == 2);
+  CHECK(m.motions[0].held.empty());     // the reach carries nothing
+  CHECK(m.motions[1].held == "trash");  // the carry carries the trash
+  CHECK(carried_entity(mixed.pipeline(), demos, "move_to_trashcan") == "trash");
+  CHECK(carried_entity(mixed.pipeline(), demos, "move_to_trash").empty());
+
+  // Where the people's carries ended: the trash's height above the can.
+  const Pipeline& p = mixed.pipeline();
+  const int z = p.feature_index("dis_z_trash_trashcan");
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& d : demos)
+    for (const auto& seg : d.segments)
+      if (seg.action == "move_to_trashcan") {
+        sum += d.features.values(seg.last, z);
+        ++n;
+      }
+  REQUIRE(n == 3);
+  const double people = sum / n;
+  // The robot ends its carry with the trash there too, though it holds the
+  // trash at its own grasp point, not at a person's hand's offset: a motion
+  // of the hand would put the trash where the hand's offset says.
+  ExecutionReport report;
+  const double robot = release_height(mixed, m, 1, &report);
+  INFO(report.failure);
+  CHECK(report.success);
+  INFO("release height: robot " << robot << ", people " << people);
+  CHECK(std::abs(robot - people) < 0.005);
+
+  // motions.yaml says whose motion it is; a name that is no entity is refused.
+  save_model(m, dir / "model");
+  const std::string text = test::read_text(dir / "model/motions.yaml");
+  CHECK(text.find("held: trash") != std::string::npos);
+  CHECK(load_model(dir / "model", p).motions[1].held == "trash");
+  test::write_text(dir / "model/motions.yaml",
+                   std::regex_replace(text, std::regex("held: trash"), "held: bucket"));
+  CHECK_THROWS_WITH(load_model(dir / "model", p),
+                    Catch::Contains("motions.yaml:") && Catch::Contains("'bucket'"));
+}

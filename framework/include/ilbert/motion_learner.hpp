@@ -19,7 +19,8 @@
 namespace ilbert {
 
 /// One demonstrated occurrence of an action. Row k of `points` is frame k of
-/// the segment: the hand landmark's x y z relative to the frame entity, and
+/// the segment: the hand landmark's (or the carried object's,
+/// LearnedMotion::held) x y z relative to the frame entity, and
 /// the finger aperture (NaN in every row if the pipeline has no finger
 /// landmarks). Gaps of the tracking are already filled in.
 struct MotionSample {
@@ -34,6 +35,11 @@ struct LearnedMotion {
   std::string name;    // the action's name, or the skill's for its bindings
   std::string plugin;  // the motion learner that learned it and plans it
   int segments = 0;    // demonstrated occurrences it was learned from
+  /// Whose motion it is: empty, the hand's; else the entity the hand carries
+  /// in every demonstrated segment (a skill's role as "{role}"), so that the
+  /// robot puts the object where the people put it, whatever the offset of
+  /// their hand from it (motions.hpp, plan_motion).
+  std::string held;
   /// The plugin's own parameters (a DMP's weights ...), saved as they are.
   /// Treated as immutable once learned: a change makes a new node.
   YAML::Node params;

@@ -22,12 +22,21 @@ using MotionLearners = std::map<std::string, std::shared_ptr<const MotionLearner
 
 /// The segments of `demo` showing an action with motion key `key`
 /// (ActionSpec::motion_key), each relative to its binding's frame entity:
-/// per frame the hand landmark minus the frame entity's median position over
-/// the segment (the start of the segment for an action without a frame),
-/// and the finger aperture. Frames where the hand is not tracked are filled
-/// in linearly; a segment with fewer than 2 tracked frames is left out.
+/// per frame the hand landmark (or the `held` entity, LearnedMotion::held,
+/// resolved by the action's binding) minus the frame entity's median
+/// position over the segment (the start of the segment for an action without
+/// a frame), and the finger aperture. Frames where it is not tracked are
+/// filled in linearly; a segment with fewer than 2 tracked frames is left out.
 std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonstration& demo,
-                                         const std::string& key);
+                                         const std::string& key, const std::string& held = "");
+
+/// What the hand carries in every segment of `demos` showing motion key
+/// `key`, as LearnedMotion::held names it; empty if it carries nothing in
+/// one of them or not the same. Carried: of the entities other than the
+/// hand's landmarks and the frame, the one that travels furthest (over
+/// 2 cm) while its offset from the hand varies by under a quarter of that.
+std::string carried_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
+                           const std::string& key);
 
 /// The motions of every pipeline action with a `motion:` that `demos` show,
 /// one per motion key, learned by its plugin in `learners`. `previous` (the
@@ -44,7 +53,9 @@ const LearnedMotion* find_motion(const std::vector<LearnedMotion>& motions,
                                  const ActionSpec& action);
 
 /// The trajectory action `action` would follow now: its motion planned from
-/// the hand's pose on `backend` relative to the frame entity, time-scaled to
+/// the hand's pose on `backend` relative to the frame entity (a carried
+/// object's motion from the object's pose, and the hand kept at the offset
+/// the robot holds it at now), time-scaled to
 /// backend.motion_limits(), in the frame's coordinates (world coordinates
 /// for an action without a frame). Throws ExecutionFault (backend) if the
 /// hand or frame is not observed.

@@ -35,10 +35,81 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The entity `held` (LearnedMotion::held) names for `action`, or -1.
+int held_entity(const Pipeline& pipeline, const ActionSpec& action, const std::string& held) {
+  if (held.empty()) return -1;
+  if (held.size() > 2 && held.front() == '{' && held.back() == '}') {
+    const std::string role = held.substr(1, held.size() - 2);
+    for (const auto& [r, e] : action.binding)
+      if (r == role) return pipeline.entity_index(e);
+    return -1;
+  }
+  return pipeline.entity_index(held);
+}
+
+// The entity the hand carries over frames [first, last] of `track`, or -1
+// (carried_entity's rule).
+int carried_in(const Pipeline& pipeline, const PoseTrack& track, int first, int last, int hand,
+               int frame) {
+  constexpr double kMinTravel = 0.02;  // metres: beyond any tracking jitter
+  int best = -1;
+  double best_travel = kMinTravel;
+  for (int e = 0; e < static_cast<int>(pipeline.entities.size()); ++e) {
+    if (pipeline.entities[static_cast<std::size_t>(e)].hand || e == frame) continue;
+    std::vector<Eigen::Vector3d> offsets, at;
+    for (int f = first; f <= last; ++f) {
+      const Pose o = track.pose(f, e), h = track.pose(f, hand);
+      if (!o.valid() || !h.valid()) continue;
+      offsets.push_back(o.position - h.position);
+      at.push_back(o.position);
+    }
+    if (offsets.size() < 2) continue;
+    const double travel = (at.back() - at.front()).norm();
+    double spread = 0.0;
+    for (const auto& o : offsets) spread = std::max(spread, (o - offsets.front()).norm());
+    if (travel > best_travel && spread < travel / 4.0) {
+      best = e;
+      best_travel = travel;
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
+std::string carried_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
+                           const std::string& key) {
+  const int hand = pipeline.motion_hand();
+  if (hand < 0) return "";
+  std::string held;
+  bool any = false;
+  for (const auto& demo : demos) {
+    for (const auto& seg : demo.segments) {
+      const int a = pipeline.action_index(seg.action);
+      if (a < 0) continue;
+      const ActionSpec& action = pipeline.actions[static_cast<std::size_t>(a)];
+      if (action.motion.empty() || action.motion_key() != key) continue;
+      const int first = std::max(0, seg.first), last = std::min(demo.track.frames() - 1, seg.last);
+      if (last - first < 1) continue;
+      const int frame =
+          action.motion_frame.empty() ? -1 : pipeline.entity_index(action.motion_frame);
+      const int e = carried_in(pipeline, demo.track, first, last, hand, frame);
+      if (e < 0) return "";
+      // A skill's binding carries its role's entity: the role is what the
+      // bindings share.
+      std::string label = pipeline.entities[static_cast<std::size_t>(e)].name;
+      for (const auto& [role, entity] : action.binding)
+        if (entity == label) label = "{" + role + "}";
+      if (any && label != held) return "";
+      held = label;
+      any = true;
+    }
+  }
+  return held;
+}
+
 std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonstration& demo,
-                                         const std::string& key) {
+                                         const std::string& key, const std::string& held) {
   std::vector<MotionSample> out;
   const int hand = pipeline.motion_hand();
   const auto [thumb, index] = pipeline.motion_fingers();
@@ -52,12 +123,17 @@ std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonst
     const int first = std::max(0, seg.first), last = std::min(track.frames() - 1, seg.last);
     const long n = last - first + 1;
     if (n < 2) continue;
+    int moved = hand;
+    if (!held.empty()) {
+      moved = held_entity(pipeline, action, held);
+      if (moved < 0) continue;
+    }
     Eigen::Matrix<double, Eigen::Dynamic, 4> pts(n, 4);
     bool tracked = true;
     for (int d = 0; d < 3 && tracked; ++d) {
       Eigen::VectorXd col(n);
       for (long k = 0; k < n; ++k)
-        col[k] = track.pose(first + static_cast<int>(k), hand).position[d];
+        col[k] = track.pose(first + static_cast<int>(k), moved).position[d];
       tracked = fill_gaps(col);
       pts.col(d) = col;
     }
@@ -103,25 +179,29 @@ std::vector<LearnedMotion> learn_motions(const Pipeline& pipeline,
   for (const auto& action : pipeline.actions) {
     if (action.motion.empty() || !done.insert(action.motion_key()).second) continue;
     const std::string& key = action.motion_key();
-    std::vector<MotionSample> samples;
-    for (const auto& d : demos)
-      for (auto& s : motion_samples(pipeline, d, key)) samples.push_back(std::move(s));
     auto it =
         std::find_if(out.begin(), out.end(), [&](const LearnedMotion& m) { return m.name == key; });
+    const auto learner = learners.find(action.motion);
+    // A key learned by another plugin before starts over with this one; one
+    // learned on keeps whose motion it is.
+    const bool on = it != out.end() && it->plugin == action.motion;
+    const std::string held = on ? it->held : carried_entity(pipeline, demos, key);
+    std::vector<MotionSample> samples;
+    for (const auto& d : demos)
+      for (auto& s : motion_samples(pipeline, d, key, held)) samples.push_back(std::move(s));
     if (samples.empty()) {
       if (it == out.end())
         spdlog::info(
             "no demonstration shows {} with a tracked hand: it keeps its primitive's motion", key);
       continue;
     }
-    const auto learner = learners.find(action.motion);
     if (learner == learners.end() || !learner->second)
       throw LogicError("learn_motions: no motion learner '" + action.motion + "' given");
-    // A key learned by another plugin before starts over with this one.
-    const bool on = it != out.end() && it->plugin == action.motion;
     LearnedMotion m;
     m.name = key;
     m.plugin = action.motion;
+    m.held = held;
+    if (!held.empty()) spdlog::info("{} moves {} as the people moved it", key, held);
     m.segments = static_cast<int>(samples.size()) + (on ? it->segments : 0);
     m.params = learner->second->learn(samples, on ? it->params : YAML::Node());
     if (it != out.end())
@@ -152,21 +232,27 @@ Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
     names.push_back(pipeline.entities[index].name);
   }
   if (!action.motion_frame.empty()) names.push_back(action.motion_frame);
+  const int held = held_entity(pipeline, action, motion.held);
+  if (!motion.held.empty() && held < 0)
+    throw LogicError("plan_motion: " + action.name + " binds no entity to " + motion.held);
+  if (held >= 0) names.push_back(pipeline.entities[static_cast<std::size_t>(held)].name);
   const PoseFrame now = backend.observe(names);
   if (now.poses.size() != names.size())
     throw ExecutionFault(ExecutionFault::Kind::Backend,
                          "the backend reported " + std::to_string(now.poses.size()) +
                              " poses for " + std::to_string(names.size()) + " entities");
   const Pose& h = now.poses.front();
-  const Pose* frame = action.motion_frame.empty() ? nullptr : &now.poses.back();
-  if (!h.valid() || (frame && !frame->valid()))
-    throw ExecutionFault(ExecutionFault::Kind::Backend,
-                         "action " + action.name + " follows a learned motion, and the backend " +
-                             "reports no pose of " +
-                             (h.valid() ? action.motion_frame : names.front()));
-  const Eigen::Vector3d origin = frame ? frame->position : h.position;
+  const std::size_t at_frame = held >= 0 ? names.size() - 2 : names.size() - 1;
+  const Pose* frame = action.motion_frame.empty() ? nullptr : &now.poses[at_frame];
+  const Pose& moved = held >= 0 ? now.poses.back() : h;
+  for (std::size_t k = 0; k < names.size(); ++k)
+    if (!now.poses[k].valid() && (k == 0 || (frame && k == at_frame) || &now.poses[k] == &moved))
+      throw ExecutionFault(ExecutionFault::Kind::Backend,
+                           "action " + action.name + " follows a learned motion, and the " +
+                               "backend reports no pose of " + names[k]);
+  const Eigen::Vector3d origin = frame ? frame->position : moved.position;
   Eigen::Vector4d start;
-  start.head<3>() = h.position - origin;
+  start.head<3>() = moved.position - origin;
   start[3] = thumb >= 0 && now.poses[1].valid() && now.poses[2].valid()
                  ? (now.poses[1].position - now.poses[2].position).norm()
                  : std::nan("");
@@ -176,10 +262,13 @@ Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
   t.frame = action.motion_frame;
   t.hand = names.front();
   t.points = learner.plan(motion.params, start, backend.motion_limits());
-  // Without a frame entity the motion is relative to where the hand started:
-  // in world coordinates from here.
-  if (!frame)
-    for (auto& w : t.points) w.position += origin;
+  // Without a frame entity the motion is relative to where it started: in
+  // world coordinates from here. A carried object's motion becomes the
+  // hand's at the offset the robot holds it at (its own grasp, not a
+  // person's).
+  const Eigen::Vector3d shift =
+      (frame ? Eigen::Vector3d::Zero() : origin) + (h.position - moved.position);
+  for (auto& w : t.points) w.position += shift;
   return t;
 }
 

@@ -122,6 +122,7 @@ json to_json(const RefinementRecord& r, const std::vector<std::string>& features
         out.push_back({{"name", m.name},
                        {"plugin", m.plugin},
                        {"segments", m.segments},
+                       {"held", m.held},
                        {"params", std::string(y.c_str())}});
       }
       return out;
@@ -176,6 +177,7 @@ RefinementRecord from_json(const json& j, const std::vector<std::string>& featur
     for (const auto& m : list)
       out.push_back(LearnedMotion{m.at("name").get<std::string>(),
                                   m.at("plugin").get<std::string>(), m.at("segments").get<int>(),
+                                  m.value("held", ""),
                                   YAML::Load(m.at("params").get<std::string>())});
     return out;
   };

@@ -132,6 +132,7 @@ std::string motions_text(const LearnedModel& m) {
     n["name"] = mo.name;
     n["plugin"] = mo.plugin;
     n["segments"] = mo.segments;
+    if (!mo.held.empty()) n["held"] = mo.held;
     n["params"] = mo.params;
     list.push_back(n);
   }
@@ -164,6 +165,7 @@ std::vector<LearnedMotion> load_motions(const fs::path& mf, const LearnedModel& 
       mo.name = n["name"].as<std::string>();
       mo.plugin = n["plugin"].as<std::string>();
       mo.segments = n["segments"].as<int>();
+      if (n["held"]) mo.held = n["held"].as<std::string>();
       mo.params = n["params"];
       bool known = false;
       for (const auto& a : pipeline.actions) known = known || a.motion_key() == mo.name;
@@ -171,6 +173,16 @@ std::vector<LearnedMotion> load_motions(const fs::path& mf, const LearnedModel& 
         throw InputError(
             location_of(n["name"], file),
             "motion of '" + mo.name + "', which is no action or skill of the pipeline");
+      if (!mo.held.empty()) {
+        bool resolves = pipeline.entity_index(mo.held) >= 0;
+        for (const auto& a : pipeline.actions)
+          for (const auto& [role, entity] : a.binding)
+            resolves = resolves || (a.motion_key() == mo.name && "{" + role + "}" == mo.held);
+        if (!resolves)
+          throw InputError(location_of(n["held"], file),
+                           "motion of '" + mo.name + "' moves '" + mo.held +
+                               "', which is no entity of the pipeline nor a role of the skill");
+      }
       if (!mo.params || mo.segments < 1)
         throw InputError(location_of(n, file),
                          "motion of '" + mo.name + "' has no params or no segments");
