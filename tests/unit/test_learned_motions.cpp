@@ -268,3 +268,83 @@ TEST_CASE("a carry's learned motion moves the carried object: the robot puts it 
   CHECK_THROWS_WITH(load_model(dir / "model", p),
                     Catch::Contains("motions.yaml:") && Catch::Contains("'bucket'"));
 }
+
+namespace {
+
+// The thumb-index distance the simulated robot reports.
+double fingers(const Backend& b) {
+  const PoseFrame f = b.observe({"hand.thumb", "hand.index"});
+  return (f.poses[0].position - f.poses[1].position).norm();
+}
+
+// Runs `action` along `t` until it ends (at most 20 s of simulated time).
+Status follow_to_end(Backend& b, int action, const Trajectory& t) {
+  Status st = b.start_following(action, t);
+  for (int k = 0; k < 600 && st == Status::Running; ++k) {
+    b.step(1.0 / 30.0);
+    st = b.update(action);
+  }
+  return st;
+}
+
+// A straight path of the wrist, relative to `frame`, from `from` to `to`
+// over `seconds`, the aperture going from `a0` through `a_mid` to `a1`.
+Trajectory straight(const std::string& action, const std::string& frame,
+                    const Eigen::Vector3d& from, const Eigen::Vector3d& to, double seconds,
+                    double a0, double a_mid, double a1) {
+  Trajectory t;
+  t.action = action;
+  t.motion = action;
+  t.frame = frame;
+  t.hand = "hand.wrist";
+  for (int k = 0; k <= 30; ++k) {
+    const double u = k / 30.0;
+    const double a = u < 0.5 ? a0 + (a_mid - a0) * 2 * u : a_mid + (a1 - a_mid) * (2 * u - 1);
+    t.points.push_back(Waypoint{seconds * u, from + u * (to - from), a});
+  }
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("the simulator follows a learned aperture only where the primitive acts on the gripper",
+          "[motion]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session s(load_pipeline(trash_file(), registry.get()), *registry, quiet);
+  const Pipeline& p = s.pipeline();
+  auto backend = s.make_backend("");
+  backend->reset(1);
+  REQUIRE(backend->can_follow());
+  const auto rel = [&](const std::string& frame) {
+    const PoseFrame f = backend->observe({"hand.wrist", frame});
+    return Eigen::Vector3d(f.poses[0].position - f.poses[1].position);
+  };
+  const double open = fingers(*backend);
+  // A reach whose shown aperture closes at the end (the segmenter's cut
+  // into the grasp): the fingers stay as they were.
+  const int reach = p.action_index("move_to_trash");
+  const Eigen::Vector3d above(0.0, 0.0, 0.12);
+  CHECK(follow_to_end(*backend, reach,
+                      straight("move_to_trash", "trash", rel("trash"), above, 2.0, open, open,
+                               0.03)) == Status::Success);
+  CHECK(fingers(*backend) == Approx(open).margin(1e-9));
+  CHECK((rel("trash") - above).norm() < 0.01);
+  // A grasp whose person closed 3 cm beside where the gripper grips (their
+  // hand's own offset) and closed on the way: the fingers never close on
+  // the way, the primitive approaches its grasp point and takes the trash.
+  const int grasp = p.action_index("grasp_trash");
+  const Eigen::Vector3d beside = above + Eigen::Vector3d(0.03, 0.0, -0.02);
+  CHECK(follow_to_end(*backend, grasp,
+                      straight("grasp_trash", "trash", rel("trash"), beside, 1.0, open, open,
+                               0.02)) == Status::Success);
+  CHECK(fingers(*backend) < open - 0.02);  // closed on the trash
+  // It holds the trash: a carry moves it.
+  const PoseFrame before = backend->observe({"trash"});
+  const int carry = p.action_index("move_to_trashcan");
+  CHECK(follow_to_end(*backend, carry,
+                      straight("move_to_trashcan", "trashcan", rel("trashcan"),
+                               Eigen::Vector3d(0.0, 0.0, 0.45), 3.0, 0.0, 0.0, 0.0)) ==
+        Status::Success);
+  CHECK((backend->observe({"trash"}).poses[0].position - before.poses[0].position).norm() > 0.1);
+}
