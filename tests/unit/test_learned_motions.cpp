@@ -348,3 +348,36 @@ TEST_CASE("the simulator follows a learned aperture only where the primitive act
         Status::Success);
   CHECK((backend->observe({"trash"}).poses[0].position - before.poses[0].position).norm() > 0.1);
 }
+
+TEST_CASE("without a teacher a learned motion may take three times its planned duration",
+          "[motion][fault]") {
+  // A robot three times slower than the shipped one: the reach, following
+  // the people's motion at 0.08 m/s, takes longer than the default that 3
+  // times its demonstrations' duration gives.
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  test::TempDir dir("motions_timeout");
+  fs::copy(test::source_dir() / "pipelines/worlds", dir / "worlds", fs::copy_options::recursive);
+  const fs::path world = dir / "worlds/tabletop_trash.yaml";
+  test::write_text(world, std::regex_replace(test::read_text(world), std::regex("max_speed: 0.25"),
+                                             "max_speed: 0.08"));
+  test::write_text(dir / "trash_disposal.yaml", test::read_text(trash_file()));
+  Pipeline p = load_pipeline(dir / "trash_disposal.yaml", registry.get());
+  set_motion(p, p.actions[static_cast<std::size_t>(p.action_index("move_to_trash"))], "learned");
+  Session s(std::move(p), *registry, quiet);
+  const LearnedModel m = learn(s, dir / "recordings", 1);
+  const ActionModel* reach = m.model.find_action("move_to_trash");
+  REQUIRE(reach);
+  auto backend = s.make_backend("");
+  backend->reset(1);
+  const Trajectory planned = plan_motion(
+      s.pipeline(),
+      s.pipeline().actions[static_cast<std::size_t>(s.pipeline().action_index("move_to_trash"))],
+      m.motions.front(), *s.motion_learners().at("dmp"), *backend);
+  INFO("planned " << planned.duration() << " s, default timeout " << default_timeout(*reach));
+  REQUIRE(planned.duration() > default_timeout(*reach));
+  const ExecutionReport r = s.execute(m, ExecuteOptions{});
+  INFO(r.failure);
+  CHECK(r.failure.find("action move_to_trash ran") == std::string::npos);
+  CHECK(r.success);
+}

@@ -4,6 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -26,13 +27,16 @@ Status BackendRunner::start(int action) {
     streak_action_ = action;
     streak_starts_ = 0;
     streak_spent_ = 0.0;
+    streak_planned_ = 0.0;
   }
   ++streak_starts_;
   streak_running_ = true;
   const int b = to_backend_.at(action);
-  const Status s = motions_ && motion_learners_
-                       ? start_action(backend_, b, pipeline_, *motions_, *motion_learners_)
-                       : backend_.start(b);
+  double planned = 0.0;
+  const Status s = motions_ && motion_learners_ ? start_action(backend_, b, pipeline_, *motions_,
+                                                               *motion_learners_, &planned)
+                                                : backend_.start(b);
+  streak_planned_ = std::max(streak_planned_, planned);
   if (s != Status::Running) ended(action);
   return s;
 }
@@ -56,7 +60,7 @@ Status BackendRunner::update(int action) {
   }
   if (default_timeouts_ && !spec.timeout && action == streak_action_) {
     const ActionModel& am = model_.actions.at(action);
-    const double limit = default_timeout(am);
+    const double limit = std::max(default_timeout(am), 3.0 * streak_planned_);
     const double total = streak_spent_ + ran;
     if (limit > 0 && total > limit) {
       halt(action);
@@ -66,8 +70,12 @@ Status BackendRunner::update(int action) {
               " s over " + std::to_string(streak_starts_) +
               " starts without another action starting; its default timeout is " +
               format_double(limit) + " s (3 times its longest demonstration, " +
-              format_double(std::round(am.demonstrated_s * 100) / 100) +
-              " s, at least 10 s; a `timeout` of the action sets another); halted");
+              format_double(std::round(am.demonstrated_s * 100) / 100) + " s" +
+              (streak_planned_ > 0
+                   ? ", or its planned motion, " +
+                         format_double(std::round(streak_planned_ * 100) / 100) + " s,"
+                   : ",") +
+              " at least 10 s; a `timeout` of the action sets another); halted");
     }
   }
   const Status s = backend_.update(to_backend_.at(action));

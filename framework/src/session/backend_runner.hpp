@@ -26,8 +26,11 @@ class BackendRunner final : public ActionRunner {
   /// After a model change (actions added): the new mapping.
   void remap(std::vector<int> to_backend) { to_backend_ = std::move(to_backend); }
   /// A run without a teacher: an action whose pipeline action has no
-  /// `timeout` may run default_timeout() seconds in total over its restarts
-  /// until another action starts (a streak); past that it is halted and the
+  /// `timeout` may run default_timeout() seconds (or three times the longest
+  /// learned motion it was started along: a robot following a person's
+  /// motion at its own speed limits takes longer than the person) in total
+  /// over its restarts until another action starts (a streak); past that it
+  /// is halted and the
   /// run stops (ExecutionFault, Kind::Timeout) instead of restarting until
   /// max_ticks.
   void use_default_timeouts() { default_timeouts_ = true; }
@@ -53,6 +56,7 @@ class BackendRunner final : public ActionRunner {
   int streak_action_ = -1;
   int streak_starts_ = 0;
   double streak_spent_ = 0.0;
+  double streak_planned_ = 0.0;  // the longest learned motion it started along, s
   bool streak_running_ = false;
   /// Books the time of the streak's run that ended (or was halted) now.
   void ended(int action);
