@@ -44,7 +44,7 @@ void reset_peak() { std::ofstream("/proc/self/clear_refs") << "5"; }
 
 /// The trash pipeline served on a free port from a fresh model folder, as
 /// both benchmarks serve it; stopped and cleaned up when it goes out of
-/// scope. `no_delay`: ServeOptions::no_delay.
+/// scope. `no_delay`, `keep_alive`: ServeOptions'.
 struct ServedTrash {
   std::unique_ptr<PluginRegistry> registry = PluginRegistry::discover();
   NoProgress quiet;
@@ -56,7 +56,7 @@ struct ServedTrash {
   std::string token;
   std::thread server;
 
-  explicit ServedTrash(bool no_delay = true) {
+  explicit ServedTrash(bool no_delay = true, bool keep_alive = true) {
     const std::filesystem::path source(ILBERT_SOURCE_DIR);
     session = std::make_unique<Session>(
         load_pipeline(source / "pipelines/trash_disposal.yaml", registry.get()), *registry, quiet);
@@ -68,6 +68,7 @@ struct ServedTrash {
     o.model_dir = dir / "model";
     o.assets = source / "framework/web/assets";
     o.no_delay = no_delay;
+    o.keep_alive = keep_alive;
     o.on_listening = [&](const std::string& url, const std::string& t) {
       std::lock_guard lock(mu);
       token = t;
@@ -167,9 +168,14 @@ BENCHMARK(BM_WebStateUnderLoad)->Unit(benchmark::kMillisecond)->Iterations(50);
 // one after another on an idle server (issue 27: 41-48 ms were added on a
 // kept-alive connection, the pattern of Nagle's algorithm against the
 // client's delayed ACK; both hops now set TCP_NODELAY). Target: each
-// answered within 10 ms (worst_ms); state_kb is the answer's size. Arg 0:
-// without TCP_NODELAY, what it saves, in the same run.
+// answered within 10 ms (worst_ms) on a reused connection; state_kb is the
+// answer's size. First arg: TCP_NODELAY (0: without, what it saves, in the
+// same run). Second: 1 = every request on one kept-alive connection (the
+// page's fetches), 0 = a new connection for each; on the server without
+// keep-alive (its state before issue 27) the reused case is not possible
+// (reused counts the requests that found their connection open).
 void BM_WebStateIdle(benchmark::State& state) {
+  const bool reuse = state.range(1) != 0;
   ServedTrash served(state.range(0) != 0);
   const int port = served.port;
   const std::string& token = served.token;
@@ -183,9 +189,19 @@ void BM_WebStateIdle(benchmark::State& state) {
   learned = learned && test::http(port, "POST", "/api/learn", page, "{}").status == 200;
   if (!learned) state.SkipWithError("could not learn a model through the API");
   double worst = 0, bytes = 0;
+  int reused = 0;
+  std::unique_ptr<test::Socket> conn;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    const auto a = test::http(port, "GET", "/api/state");
+    test::Answer a;
+    if (reuse) {
+      const bool open = conn && !conn->closed();
+      if (!open) conn = std::make_unique<test::Socket>(port);
+      a = test::request_on(*conn, port, "GET", "/api/state");
+      reused += open;
+    } else {
+      a = test::http(port, "GET", "/api/state");
+    }
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     worst = std::max(worst, ms);
@@ -194,7 +210,15 @@ void BM_WebStateIdle(benchmark::State& state) {
   }
   state.counters["worst_ms"] = worst;
   state.counters["state_kb"] = bytes / 1024.0;
+  if (reuse) state.counters["reused"] = reused;
 }
-BENCHMARK(BM_WebStateIdle)->Unit(benchmark::kMillisecond)->Iterations(200)->Arg(1)->Arg(0);
+BENCHMARK(BM_WebStateIdle)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(200)
+    ->ArgNames({"nodelay", "reuse"})
+    ->Args({1, 1})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Args({0, 0});
 
 }  // namespace

@@ -24,7 +24,7 @@ add_dependencies(ilbert_unit_tests ilbert_cli)
 # whole runs, studies and servers (Catch2's -# tags every case with its file),
 # `unit` every other file (a new one lands there). One process each, cases in
 # a fixed random order.
-set(ilbert_end_to_end_files test_camera_rgbd test_study test_study_tasks test_refinement
+set(ilbert_end_to_end_files test_camera_rgbd test_web_capture test_study test_study_tasks test_refinement
   test_web_server test_all_pipelines test_net_backend)
 set(ilbert_end_to_end_in "")
 set(ilbert_end_to_end_out "~[.]")  # exclusions alone would match the hidden cases
@@ -84,7 +84,7 @@ endif()
 # runner with Playwright driving Debian's Chromium; `make test` installs both
 # (make web-setup) before ctest runs.
 add_test(NAME web_browser
-  COMMAND node --test --test-concurrency=1 scenario.test.mjs security.test.mjs live.test.mjs
+  COMMAND node --test --test-concurrency=1 scenario.test.mjs security.test.mjs live.test.mjs load.test.mjs
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/web)
 # Serial: the latency and frame-rate figures it prints are the page's, not
 # those of a machine busy with the other tests.

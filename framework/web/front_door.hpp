@@ -4,8 +4,10 @@
 // of header lines: one client sending them at full speed grew the server
 // by 1.4 GB in 8 s) -- at most FrontDoorOptions::max_head bytes, all of
 // them within head_timeout_s, none missing for read_timeout_s -- and only
-// then relays the connection, bytes as they are, to cpp-httplib listening
-// on a loopback port of its own.
+// then relays the request, bytes as they are, to cpp-httplib listening on a
+// loopback port of its own (a new connection behind for every request, so
+// the library never reads one request's leftovers as the next; a plain
+// request answered with a success keeps the client's connection open).
 #pragma once
 
 #include <atomic>
@@ -23,6 +25,11 @@ struct FrontDoorOptions {
   int write_timeout_s = 10;           // a client that takes nothing of the answer this long: closed
   std::size_t max_connections = 128;  // relayed at once; more are closed at once
   bool no_delay = true;               // TCP_NODELAY on both hops (false: the benchmark's before)
+  /// A plain request answered with a success leaves its connection open
+  /// for the next (each with the same bounds; idle for read_timeout_s:
+  /// closed); false: one request per connection (the benchmark's before).
+  bool keep_alive = true;
+  int max_requests = 100;  // per connection
 };
 
 /// A listening TCP socket on `host`:`port` (0: any free port), its port in
@@ -45,6 +52,14 @@ class FrontDoor {
 
  private:
   void serve_connection(int client);
+  /// One request of `client` (its first bytes may be in `next`, which gets
+  /// those of the request after it); false if the connection ended.
+  /// `reuse`: the connection carries another request.
+  bool serve_request(int client, std::string& next, int served, bool& reuse);
+  /// Relays one request to `inner` and its answer back; true if the
+  /// connection may carry another.
+  bool relay(int client, int inner, std::string& to_inner, std::size_t body_left,
+             std::string& next, bool keep, int served);
 
   const int listen_fd_;
   const int inner_port_;

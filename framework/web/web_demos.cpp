@@ -1,6 +1,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <memory>
 #include <fstream>
 #include <optional>
 #include <set>
@@ -70,8 +71,9 @@ json WebSession::start_demo(const std::string& profile) {
     throw HttpError(400, "the pipeline has no demo source (stages.demos)");
   drop_pending_demo();
   // The demonstration is asked of the demo source now, so a request it
-  // refuses (an unknown profile) is refused at Start; Stop adds it. Until
-  // then its folder is marked and left out of the list and of learning.
+  // refuses (an unknown profile, a camera that is not there) is refused at
+  // Start; Stop adds it. Until then its folder is marked and left out of
+  // the list and of learning.
   const fs::path dir = next_demo_dir();
   DemoRequest req;
   req.out_dir = dir;
@@ -83,8 +85,12 @@ json WebSession::start_demo(const std::string& profile) {
   write_file_atomic(dir / kPendingMark, profile + "\n");
   std::vector<fs::path> made;
   try {
-    made = session_.make_demos(req);
+    // A source that films records from now until Stop; the others make
+    // their demonstration at once.
+    take_ = session_.demo_source().start_take(req);
+    if (!take_) made = session_.make_demos(req);
   } catch (const InputError& e) {
+    take_.reset();
     std::error_code ec;
     fs::remove_all(dir, ec);
     throw HttpError(400, e.what());
@@ -92,7 +98,8 @@ json WebSession::start_demo(const std::string& profile) {
   // A source of recordings already on disk yields those, not a new one:
   // Stop says so.
   const std::string inside = (dir / "").string();
-  if (made.empty() || made.front().string().compare(0, inside.size(), inside) != 0) {
+  if (!take_ &&
+      (made.empty() || made.front().string().compare(0, inside.size(), inside) != 0)) {
     std::error_code ec;
     fs::remove_all(dir, ec);
   } else {
@@ -106,30 +113,81 @@ json WebSession::start_demo(const std::string& profile) {
 
 json WebSession::stop_demo() {
   json made;
+  std::unique_ptr<LiveTake> take;
+  fs::path dir;
+  std::string profile;
+  std::uint64_t seed = 0;
   {
     std::lock_guard lock(mu_);
     require_idle("demonstrate");
     if (!recording_profile_)
       throw HttpError(409, "no demonstration is being recorded (press Start)");
-    const std::string profile = *recording_profile_;
+    profile = *recording_profile_;
     recording_profile_.reset();
     if (pending_demo_.empty())
       throw HttpError(409,
                       "the pipeline's demo source does not record new demonstrations: pick a "
                       "recording from the pipeline's folder");
-    const fs::path dir = pending_demo_;
+    dir = pending_demo_;
+    seed = pending_seed_;
     pending_demo_.clear();
-    write_file_atomic(dir / "source.json",
-                      json{{"profile", profile}, {"seed", pending_seed_}}.dump() + "\n");
+    take = std::move(take_);
+  }
+  json source{{"profile", profile}, {"seed", seed}};
+  if (take) {
+    // Outside the lock: a camera that hangs holds this request (a few
+    // seconds at most), never the pages' reads.
+    try {
+      take->finish();
+    } catch (const InputError& e) {
+      take.reset();
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+      hub_.publish("demos", "{}");
+      throw HttpError(400, e.what());
+    }
+    const LiveTake::Status st = take->status();
+    source = {{"camera", true}, {"frames", st.frames}, {"seconds", st.seconds}};
+  }
+  {
+    std::lock_guard lock(mu_);
+    write_file_atomic(dir / "source.json", source.dump() + "\n");
     std::error_code ec;
     fs::remove(dir / kPendingMark, ec);
-    made = demo_json(dir);
+    try {
+      made = demo_json(dir);
+    } catch (const InputError& e) {
+      // Kept and listed with its error (as any demonstration that cannot be
+      // read), so the person sees why it will not be learned from.
+      hub_.publish("demos", "{}");
+      throw HttpError(400, e.what());
+    }
   }
   hub_.publish("demos", "{}");
   return made;
 }
 
+json WebSession::take_status() {
+  std::lock_guard lock(mu_);
+  return take_json_locked();
+}
+
+json WebSession::take_json_locked() const {
+  if (!take_) return nullptr;
+  const LiveTake::Status st = take_->status();
+  json j{{"frames", st.frames}, {"seconds", st.seconds}, {"ended", st.ended}};
+  if (!st.error.empty()) j["error"] = st.error;
+  return j;
+}
+
+std::string WebSession::take_preview() {
+  std::lock_guard lock(mu_);
+  if (!take_) throw HttpError(404, "no demonstration is being recorded from a camera");
+  return take_->preview_jpeg(kPreviewWidth);
+}
+
 void WebSession::drop_pending_demo() {
+  take_.reset();  // stops the camera before its folder goes
   std::error_code ec;
   if (!pending_demo_.empty()) fs::remove_all(pending_demo_, ec);
   pending_demo_.clear();

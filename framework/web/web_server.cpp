@@ -198,9 +198,11 @@ void serve(Session& session, ServeOptions o) {
   });
   svr.set_read_timeout(o.read_timeout_s, 0);
   svr.set_write_timeout(10, 0);
-  // One request per connection: a connection answered before its body was
-  // read (a refusal, a body over the limit) is closed, never read on as the
-  // next request; and no idle connection holds a thread.
+  // One request per connection behind the front door: it opens a new one
+  // for every request, so a connection answered before its body was read (a
+  // refusal, a body over the limit) is closed, never read on as the next
+  // request, and no idle connection holds one of the library's threads. The
+  // client's connection may carry more (the front door's keep-alive).
   svr.set_keep_alive_max_count(1);
 
   GuardConfig guard;
@@ -238,6 +240,21 @@ void serve(Session& session, ServeOptions o) {
   svr.Get("/api/recordings",
           api([&](const httplib::Request&) { return web.available_recordings(); }));
   svr.Get("/api/history", api([&](const httplib::Request&) { return web.history(); }));
+  svr.Get("/api/demos/take", api([&](const httplib::Request&) { return web.take_status(); }));
+  // The live take's latest frame, polled by the Demonstrate page (204
+  // before the first frame).
+  svr.Get("/api/demos/preview", [&](const httplib::Request&, httplib::Response& res) {
+    try {
+      const std::string jpeg = web.take_preview();
+      res.set_header("Cache-Control", "no-store");
+      if (jpeg.empty())
+        res.status = 204;
+      else
+        res.set_content(jpeg, "image/jpeg");
+    } catch (const HttpError& e) {
+      send_json(res, {{"error", e.what()}}, e.status());
+    }
+  });
   svr.Post("/api/demos/add", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"recording"});
              b.require("recording");
@@ -380,6 +397,7 @@ void serve(Session& session, ServeOptions o) {
   door_options.head_timeout_s = o.request_timeout_s;
   door_options.max_connections = max_threads;
   door_options.no_delay = o.no_delay;
+  door_options.keep_alive = o.keep_alive;
   FrontDoor door(public_fd, inner_port, door_options);
   std::thread door_thread([&door] { door.run(); });
   struct DoorCloser {  // however serve() ends

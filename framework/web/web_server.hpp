@@ -36,6 +36,10 @@ struct ServeOptions {
   /// TCP_NODELAY on every socket (docs/web.md); false only to measure
   /// what it saves (BM_WebStateIdle).
   bool no_delay = true;
+  /// A connection carries more than one request (front_door.hpp: plain
+  /// requests answered with a success); false only to measure what it
+  /// saves (BM_WebStateIdle).
+  bool keep_alive = true;
   /// Called once listening, with the address to open (token included).
   std::function<void(const std::string& url, const std::string& token)> on_listening;
 };

@@ -258,6 +258,7 @@ json WebSession::run_state_locked() const {
           {"seed", current_.seed},
           {"speed", current_.speed},
           {"recording", recording_profile_ ? json(*recording_profile_) : json(nullptr)},
+          {"take", take_json_locked()},
           {"last", last_run_},
           {"tick", tick_json_}};
 }

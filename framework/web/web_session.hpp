@@ -9,6 +9,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -16,6 +17,7 @@
 #include <thread>
 
 #include "event_hub.hpp"
+#include "ilbert/demo_source.hpp"
 #include "ilbert/dialogue.hpp"
 #include "ilbert/folder_lock.hpp"
 #include "ilbert/refinement.hpp"
@@ -47,6 +49,12 @@ class WebSession {
   json demos();
   json start_demo(const std::string& profile);
   json stop_demo();
+  /// The live take between Start and Stop (a demo source that films): its
+  /// frames so far, whether its source ended, its error; null if none.
+  json take_status();
+  /// Its latest frame as a JPEG (404 if there is no live take; empty before
+  /// the first frame).
+  std::string take_preview();
   json remove_demo(const std::string& id);
   /// Recordings on disk under the pipeline's folder (paths relative to it),
   /// and adding one of them to the demonstrations.
@@ -85,6 +93,8 @@ class WebSession {
   json question_words_locked(const PendingQuestion& pq) const;
   json demo_json(const std::filesystem::path& dir);
   json run_state_locked() const;
+  json take_json_locked() const;
+  static constexpr int kPreviewWidth = 480;  // pixels: a preview, not the recording
   std::filesystem::path demos_dir() const { return model_dir_ / "recordings"; }
   std::filesystem::path next_demo_dir() const;
   /// A demonstration between Start and Stop (marked kPendingMark).
@@ -108,6 +118,7 @@ class WebSession {
   std::map<std::string, json> demo_cache_;        // id -> its JSON (segmentation)
   std::optional<std::string> recording_profile_;  // Start pressed, Stop not yet
   std::filesystem::path pending_demo_;            // its folder (empty: none made)
+  std::unique_ptr<LiveTake> take_;                // filming into it (a camera source)
   std::uint64_t pending_seed_ = 0;
   std::thread runner_;
   bool running_ = false;

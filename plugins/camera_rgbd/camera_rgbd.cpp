@@ -2,20 +2,20 @@
 // "Recording live"). Each take is one recording folder: colour frames, depth
 // frames (uint16 mm, registered to colour; 0 = no return when there is no
 // depth stream), meta.yaml with the camera block from the params, and the
-// take's labels.csv if one is given. A take ends when the source ends, after
-// max_frames, or on Ctrl-C (SIGINT), which ends the take, not the program.
+// take's labels.csv if one is given. A take of `ilbert record` ends when the
+// source ends, after max_frames, or on Ctrl-C (SIGINT), which ends the take,
+// not the program; a live take (the web page's Start) ends at its Stop.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 
+#include "camera_stream.hpp"
 #include "ilbert/demo_source.hpp"
-#include "ilbert/files.hpp"
 #include "ilbert/params.hpp"
-#include "ilbert/recording.hpp"
+#include "live_take.hpp"
 
 namespace ilbert {
 
@@ -38,12 +38,6 @@ struct StopOnSigint {
 
 bool all_digits(const std::string& s) {
   return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
-}
-
-std::string frame_name(const fs::path& dir, const char* kind, int frame) {
-  char name[32];
-  std::snprintf(name, sizeof name, "%06d.png", frame);
-  return (dir / kind / name).string();
 }
 
 struct Settings {
@@ -83,38 +77,48 @@ const Params<Settings>& settings_params() {
 class CameraRgbd final : public DemoSource {
  public:
   void configure(const YAML::Node& params, const PluginContext& context) override {
-    where_ = context.where;
     base_ = context.base_dir;
+    config_.where = context.where;
     if (context.pipeline) {
-      task_ = context.pipeline->task;
-      entities_ = context.pipeline->entity_names();
+      config_.task = context.pipeline->task;
+      config_.entities = context.pipeline->entity_names();
     }
     const Settings s = settings_params().read(params, context.where);
-    color_ = s.color;
-    depth_ = s.depth;
-    fps_ = s.fps;
-    max_frames_ = s.max_frames;
-    participant_ = s.participant;
-    labels_ = s.labels;
-    camera_ = s.camera;
-    camera_.orientation.normalize();
-    if (color_ == "openni2" && !depth_.empty())
-      throw InputError(where_, "camera_rgbd: openni2 gives colour and depth; leave depth empty");
-    if (!labels_.empty() && !fs::is_regular_file(resolve(labels_)))
-      throw InputError(where_, "camera_rgbd: labels file not found: " + labels_);
+    config_.color_name = s.color;
+    config_.color = resolve(s.color);
+    config_.depth = s.depth.empty() ? s.depth : resolve(s.depth);
+    config_.fps = s.fps;
+    config_.max_frames = s.max_frames;
+    config_.participant = s.participant;
+    config_.camera = s.camera;
+    config_.camera.orientation.normalize();
+    if (s.color == "openni2" && !s.depth.empty())
+      throw InputError(config_.where,
+                       "camera_rgbd: openni2 gives colour and depth; leave depth empty");
+    if (!s.labels.empty()) {
+      config_.labels = resolve(s.labels);
+      if (!fs::is_regular_file(config_.labels))
+        throw InputError(config_.where, "camera_rgbd: labels file not found: " + s.labels);
+    }
   }
 
   std::vector<fs::path> produce(const DemoRequest& request, Progress& progress) override {
     if (request.out_dir.empty())
-      throw InputError(where_, "camera_rgbd: the request has no output folder");
+      throw InputError(config_.where, "camera_rgbd: the request has no output folder");
     std::vector<fs::path> out;
     const int takes = std::max(1, request.demos_per_participant);
     for (int k = 1; k <= takes; ++k) {
-      out.push_back(
-          record_take(request.out_dir / (participant_ + "_d" + std::to_string(k)), k, progress));
+      out.push_back(record_take(
+          request.out_dir / (config_.participant + "_d" + std::to_string(k)), k, progress));
       spdlog::info("camera_rgbd: take {} of {} done", k, takes);
     }
     return out;
+  }
+
+  std::unique_ptr<LiveTake> start_take(const DemoRequest& request) override {
+    if (request.out_dir.empty())
+      throw InputError(config_.where, "camera_rgbd: the request has no output folder");
+    return camera::start_live_take(config_, request.out_dir / (config_.participant + "_d1"));
   }
 
  private:
@@ -123,98 +127,26 @@ class CameraRgbd final : public DemoSource {
     return (base_ / source).string();
   }
 
-  cv::VideoCapture open(const std::string& source, const char* what) const {
-    cv::VideoCapture cap;
-    if (source == "openni2") {
-      cap.open(cv::CAP_OPENNI2);
-      if (cap.isOpened()) cap.set(cv::CAP_PROP_OPENNI_REGISTRATION, 1);  // depth onto colour
-    } else if (all_digits(source)) {
-      cap.open(std::stoi(source));
-    } else {
-      cap.open(resolve(source));
-    }
-    if (!cap.isOpened())
-      throw InputError(
-          where_, std::string("camera_rgbd: cannot open the ") + what + " source '" + source + "'");
-    return cap;
-  }
-
-  /// One take into `dir`; returns it.
+  /// One take into `dir`, as fast as the source gives frames; returns it.
   fs::path record_take(const fs::path& dir, int demo, Progress& progress) {
-    cv::VideoCapture color = open(color_, "colour");
-    // A printf pattern is a 16-bit PNG sequence, read with imread:
-    // VideoCapture's image-sequence reader would convert it to 8 bits.
-    const bool depth_files = depth_.find('%') != std::string::npos;
-    cv::VideoCapture depth;
-    if (!depth_.empty() && !depth_files) {
-      depth = open(depth_, "depth");
-      depth.set(cv::CAP_PROP_CONVERT_RGB, 0);
-    }
-    const bool openni = color_ == "openni2";
-    fs::create_directories(dir / "color");
-    fs::create_directories(dir / "depth");
-    const std::vector<int> png{cv::IMWRITE_PNG_COMPRESSION, 1};
+    camera::CameraStream stream(config_);
     StopOnSigint sigint;
     int frames = 0;
     cv::Mat c, d;
-    while ((max_frames_ == 0 || frames < max_frames_) && !g_stop_take) {
-      if (openni) {
-        if (!color.grab() || !color.retrieve(c, cv::CAP_OPENNI_BGR_IMAGE) ||
-            !color.retrieve(d, cv::CAP_OPENNI_DEPTH_MAP))
-          break;
-      } else {
-        if (!color.read(c) || c.empty()) break;
-        if (depth_files) {
-          char name[512];
-          std::snprintf(name, sizeof name, resolve(depth_).c_str(), frames);
-          d = cv::imread(name, cv::IMREAD_UNCHANGED);
-          if (d.empty()) break;
-        } else if (!depth_.empty() && (!depth.read(d) || d.empty())) {
-          break;
-        }
-      }
-      if (c.cols != camera_.width || c.rows != camera_.height)
-        throw InputError(where_, "camera_rgbd: the colour source gives " + std::to_string(c.cols) +
-                                     "x" + std::to_string(c.rows) + " frames, camera says " +
-                                     std::to_string(camera_.width) + "x" +
-                                     std::to_string(camera_.height));
-      if (d.empty()) d = cv::Mat(c.rows, c.cols, CV_16UC1, cv::Scalar(0));  // no depth: no return
-      if (d.type() != CV_16UC1 || d.size() != c.size())
-        throw InputError(where_,
-                         "camera_rgbd: depth frames must be uint16 millimetres of the "
-                         "colour frames' size (a 16-bit PNG sequence, or openni2)");
-      cv::imwrite(frame_name(dir, "color", frames), c, png);
-      cv::imwrite(frame_name(dir, "depth", frames), d, png);
+    while ((config_.max_frames == 0 || frames < config_.max_frames) && !g_stop_take) {
+      if (!stream.read(c, d)) break;
+      if (!camera::write_frame(dir, frames, c, d))
+        throw EnvironmentError("camera_rgbd: cannot write frame " + std::to_string(frames) +
+                               " into " + dir.string());
       ++frames;
-      progress.update("frames recorded", frames, max_frames_);
-      d.release();
+      progress.update("frames recorded", frames, config_.max_frames);
     }
-    if (frames == 0)
-      throw InputError(where_, "camera_rgbd: the colour source '" + color_ + "' gave no frame");
-    Recording rec;
-    rec.meta.task = task_;
-    rec.meta.participant = participant_;
-    rec.meta.demo = demo;
-    rec.meta.fps = fps_;
-    rec.meta.frames = frames;
-    rec.meta.entities = entities_;
-    rec.meta.camera = camera_;
-    rec.save(dir);
-    if (!labels_.empty()) {
-      fs::copy_file(resolve(labels_), dir / "labels.csv", fs::copy_options::overwrite_existing);
-      Recording::load(dir);  // the labels must fit this take: errors name the file and line
-    }
+    camera::finish_recording(config_, dir, demo, frames);
     return dir;
   }
 
-  SourceLocation where_;
   fs::path base_;
-  std::string task_;
-  std::vector<std::string> entities_;
-  std::string color_, depth_, participant_, labels_;
-  double fps_ = 30.0;
-  int max_frames_ = 0;
-  CameraIntrinsics camera_;
+  camera::CameraConfig config_;
 };
 
 }  // namespace ilbert

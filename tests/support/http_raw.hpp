@@ -114,4 +114,19 @@ inline Answer http(int port, const std::string& method, const std::string& path,
   return parse_answer(s.receive(wait_ms));
 }
 
+/// One request on an open connection `s` (kept alive: no "Connection:
+/// close"), Host and Content-Length added; the answer, read to its length.
+inline Answer request_on(Socket& s, int port, const std::string& method, const std::string& path,
+                         std::map<std::string, std::string> headers = {},
+                         const std::string& body = "", int wait_ms = 10000) {
+  headers.emplace("Host", "127.0.0.1:" + std::to_string(port));
+  if (!body.empty() || method == "POST")
+    headers.emplace("Content-Length", std::to_string(body.size()));
+  std::string text = method + " " + path + " HTTP/1.1\r\n";
+  for (const auto& [k, v] : headers) text += k + ": " + v + "\r\n";
+  text += "\r\n" + body;
+  if (!s.ok() || !s.send(text)) return {};
+  return parse_answer(s.receive(wait_ms));
+}
+
 }  // namespace ilbert::test

@@ -16,11 +16,14 @@
 
 namespace ilbert::test {
 
-/// `ilbert serve` of the trash pipeline on a free loopback port, in a thread.
+/// `ilbert serve` of the trash pipeline (or of `pipeline`) on a free
+/// loopback port, in a thread.
 class WebServer {
  public:
   explicit WebServer(const std::filesystem::path& model_dir,
-                     const std::function<void(web::ServeOptions&)>& tweak = {}) {
+                     const std::function<void(web::ServeOptions&)>& tweak = {},
+                     const std::filesystem::path& pipeline = {})
+      : trash_(pipeline.empty() ? source_dir() / "pipelines/trash_disposal.yaml" : pipeline) {
     options_.host = "127.0.0.1";
     options_.port = 0;
     options_.model_dir = model_dir;

@@ -217,6 +217,96 @@ TEST_CASE("serve: the request line and headers are bounded in size and in time",
   }
 }
 
+TEST_CASE("serve: a connection carries more than one plain request, with the same bounds",
+          "[web]") {
+  test::TempDir dir("web-keep-alive");
+  test::WebServer server(dir / "model", [](web::ServeOptions& o) {
+    o.request_timeout_s = 2;
+    o.read_timeout_s = 1;
+  });
+  const int port = server.port();
+  const std::string host = "Host: 127.0.0.1:" + std::to_string(port) + "\r\n";
+  const std::string get_state = "GET /api/state HTTP/1.1\r\n" + host + "\r\n";
+  auto page = server.page_headers();
+  {
+    // GETs and a change, one after another on one connection.
+    test::Socket s(port);
+    for (int i = 0; i < 3; ++i) {
+      const auto a = test::request_on(s, port, "GET", "/api/state");
+      CHECK(a.status == 200);
+      CHECK_THAT(a.head, Catch::Contains("Connection: keep-alive"));
+      CHECK_FALSE(s.closed());
+    }
+    auto a = test::request_on(s, port, "POST", "/api/demos/start", page, "{\"profile\": \"\"}");
+    CHECK(a.status == 200);
+    CHECK_FALSE(s.closed());
+    // Two requests in one write (pipelined): the body ends at its length,
+    // the next request is the next request.
+    REQUIRE(s.send("POST /api/demos/start HTTP/1.1\r\n" + host + "X-Ilbert-Token: " +
+                   server.token() +
+                   "\r\nContent-Type: application/json\r\nContent-Length: 15\r\n\r\n"
+                   "{\"profile\": \"\"}" +
+                   get_state));
+    std::string both = s.receive(10000);
+    CHECK(test::parse_answer(both).status == 200);
+    const auto second = both.find("HTTP/1.1 ", 1);
+    if (second == std::string::npos) both += s.receive(10000);
+    REQUIRE(both.find("HTTP/1.1 ", 1) != std::string::npos);
+    a = test::parse_answer(both.substr(both.find("HTTP/1.1 ", 1)));
+    CHECK(a.status == 200);
+    CHECK_THAT(a.body, Catch::Contains("\"pipeline\""));
+    // An idle kept-alive connection is closed after the read timeout.
+    const auto t0 = std::chrono::steady_clock::now();
+    s.receive(30000);
+    CHECK(s.closed());
+    CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20));
+  }
+  {
+    // A refusal ends the connection: the body it did not read is never
+    // read as the next request.
+    test::Socket s(port);
+    REQUIRE(test::request_on(s, port, "GET", "/api/state").status == 200);
+    auto a = test::request_on(s, port, "POST", "/api/undo", {{"Content-Type", "text/plain"}},
+                              "GET /api/state HTTP/1.1\r\n" + host + "\r\n");
+    CHECK(a.status == 403);
+    CHECK_THAT(a.head, Catch::Contains("Connection: close"));
+    s.receive(5000);
+    CHECK(s.closed());
+    // So does an answer that is no success (the route read the body, but
+    // the rule is simple), and a client that asks for it.
+    test::Socket t(port);
+    a = test::request_on(t, port, "POST", "/api/run", page, "{\"speed\": 1e400}");
+    CHECK(a.status == 400);
+    t.receive(5000);
+    CHECK(t.closed());
+    test::Socket u(port);
+    a = test::request_on(u, port, "GET", "/api/state", {{"Connection", "close"}});
+    CHECK(a.status == 200);
+    u.receive(5000);
+    CHECK(u.closed());
+  }
+  {
+    // The second request's head has the first's bounds: over 16 KiB is
+    // 431, a trickled one 408 at the deadline.
+    test::Socket s(port);
+    REQUIRE(test::request_on(s, port, "GET", "/api/state").status == 200);
+    auto a = test::request_on(s, port, "GET", "/api/state?" + std::string(20000, 'q'));
+    CHECK(a.status == 431);
+    test::Socket t(port);
+    REQUIRE(test::request_on(t, port, "GET", "/api/state").status == 200);
+    REQUIRE(t.send("GET /api/state HTTP/1.1\r\n" + host + "X-Slow: "));
+    std::string answer;
+    const auto t0 = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
+      if (!t.send("a")) break;
+      answer += t.receive(300);
+      if (!answer.empty() || t.closed()) break;
+    }
+    a = test::parse_answer(answer + t.receive(10000));
+    CHECK(a.status == 408);
+  }
+}
+
 TEST_CASE("serve: 200 pages keep their event streams open with the defaults", "[web]") {
   test::TempDir dir("web-streams-200");
   test::WebServer server(dir / "model");

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -29,6 +30,33 @@ struct DemoRequest {
   std::vector<Pose> start_poses;
 };
 
+/// A take recorded live between a Start and a Stop (a camera filming the
+/// person; the web page's Demonstrate). The frames are captured on the
+/// source's own thread from the moment start_take returns; every method may
+/// be called from any thread.
+class LiveTake {
+ public:
+  /// A take destroyed before finish() stops capturing; its folder stays as
+  /// it is (the caller removes it).
+  virtual ~LiveTake() = default;
+
+  struct Status {
+    int frames = 0;      // captured so far
+    double seconds = 0;  // since the first frame, at the source's rate
+    bool ended = false;  // the source ended (or max_frames): finish() still writes it
+    std::string error;   // the camera failed: one line; finish() throws it
+  };
+  virtual Status status() const = 0;
+  /// The latest colour frame as a JPEG at most `max_width` pixels wide (a
+  /// preview, not the recording); empty before the first frame.
+  virtual std::string preview_jpeg(int max_width) const = 0;
+  /// Ends the take and writes the recording; returns its folder. Returns
+  /// within a few seconds even if the camera hangs. Throws InputError with
+  /// one line when the take holds no usable recording (no frame, the camera
+  /// failed, labels that do not fit).
+  virtual std::filesystem::path finish() = 0;
+};
+
 class DemoSource : public Plugin {
  public:
   static constexpr PluginKind kKind = PluginKind::DemoSource;
@@ -36,6 +64,14 @@ class DemoSource : public Plugin {
   /// bytes. Throws InputError on a bad request (unknown profile ...).
   virtual std::vector<std::filesystem::path> produce(const DemoRequest& request,
                                                      Progress& progress) = 0;
+  /// A source that films (a camera) starts one take into `request.out_dir`
+  /// that runs until LiveTake::finish(); throws InputError (one line) when
+  /// it cannot start (no camera). The default, null, is a source without
+  /// live takes: produce() makes its demonstrations.
+  virtual std::unique_ptr<LiveTake> start_take(const DemoRequest& request) {
+    (void)request;
+    return nullptr;
+  }
 };
 
 /// Extra demonstrations for growing a tree (paper §3.3.3), from the state the

@@ -29,13 +29,14 @@
 namespace ilbert {
 
 /// Bumped whenever a public interface or value type changes layout.
+// 9: DemoSource::start_take, LiveTake (live capture from the web page).
 // 8: FeatureSpec::says, ActionSpec::label (words for people, docs/web.md).
 // 7: IlbertPluginManifest::params_defaults (the params declaration's defaults).
 // 6: motion learners (PluginKind::MotionLearner), Backend::can_follow,
 //    start_following, motion_limits.
 // 5: BtNode::read_at, BtNode::subtree, TickReport::visited,
 //    TickReport::failed_decorators.
-inline constexpr std::uint32_t kAbiVersion = 8;
+inline constexpr std::uint32_t kAbiVersion = 9;
 
 enum class PluginKind {
   DemoSource,

@@ -5,7 +5,7 @@
 
 const S = {
   pipeline: null, model: null, demos: [], run: null, question: null,
-  tick: null, tickDirty: false, history: [], recording: null,
+  tick: null, tickDirty: false, history: [], recording: null, take: null,
   extraSequence: [], page: 'demonstrate', answering: false, questionSeq: 0,
   online: false, synced: false, everLost: false,
 };
@@ -160,7 +160,8 @@ function renderDemos() {
       span.style.background = actionColor(s.action);
       tl.append(span);
     }
-    const src = !d.source ? '' : d.source.recording ? d.source.recording : `${d.source.profile || 'default'} #${d.source.seed}`;
+    const src = !d.source ? '' : d.source.recording ? d.source.recording
+      : d.source.camera ? `from the camera, ${(+d.source.seconds).toFixed(1)} s` : `${d.source.profile || 'default'} #${d.source.seed}`;
     list.append(el('li', { 'data-demo': d.id }, el('div', { class: 'demo-row' },
       el('span', { class: 'name' }, `${d.id} `, el('span', { class: 'muted small' }, d.error ? d.error : `${src}${d.frames ? `, ${d.frames} frames` : ''}`)),
       tl,
@@ -205,7 +206,7 @@ function renderDemonstrateControls() {
   const recording = S.recording !== null && S.recording !== undefined;
   $('demo-start').disabled = recording || (running && !q);
   $('demo-stop').disabled = !recording || (q && !S.extraSequence.length);
-  $('demo-status').textContent = recording ? 'Recording… press Stop when done.' : '';
+  if (!S.take) $('demo-status').textContent = recording ? 'Recording… press Stop when done.' : '';
   $('learn').disabled = !!running || !S.demos.length;
   renderReachable();
 }
@@ -218,7 +219,7 @@ async function demoStart() {
     return;
   }
   const r = await act(() => api('/api/demos/start', { profile }));
-  if (r) { S.recording = r.recording; renderDemonstrateControls(); }
+  if (r) { S.recording = r.recording; followTake(r.take); renderDemonstrateControls(); }
 }
 
 async function demoStop() {
@@ -231,11 +232,55 @@ async function demoStop() {
     renderDemonstrateControls();
     return;
   }
-  $('demo-status').textContent = 'Recording…';
+  const live = !!S.take;
+  followTake(null);
+  $('demo-status').textContent = live ? 'Saving the take and finding the actions in it…' : 'Recording…';
   const r = await act(() => api('/api/demos/stop', {}));
   S.recording = null;
+  $('demo-status').textContent = '';
   renderDemonstrateControls();
-  if (r) await loadDemos();
+  await loadDemos();
+}
+
+// A take from the camera (a demo source that films): between Start and Stop
+// the page asks for the take's state and its latest frame a few times a
+// second. `take` is the server's (null: none).
+const TAKE_POLL_MS = 250;
+let takeTimer = null;
+function followTake(take) {
+  S.take = take || null;
+  clearTimeout(takeTimer);
+  takeTimer = null;
+  $('demo-live').hidden = !S.take;
+  if (!S.take) { $('demo-preview').removeAttribute('src'); return; }
+  renderTake();
+  takeTimer = setTimeout(pollTake, TAKE_POLL_MS);
+}
+
+async function pollTake() {
+  takeTimer = null;
+  let t;
+  try { t = await api('/api/demos/take'); } catch (e) { t = S.take; }  // offline: the page says so
+  if (!S.take) return;  // Stop was pressed meanwhile
+  if (!t) { followTake(null); S.recording = null; renderDemonstrateControls(); return; }
+  S.take = t;
+  renderTake();
+  takeTimer = setTimeout(pollTake, TAKE_POLL_MS);
+}
+
+function renderTake() {
+  const t = S.take;
+  const img = $('demo-preview');
+  // A new frame only: the same address would be fetched again for nothing.
+  if (t.frames > 0 && img.dataset.frames !== String(t.frames)) {
+    img.dataset.frames = String(t.frames);
+    img.src = `/api/demos/preview?frame=${t.frames}`;
+  }
+  const time = `${t.seconds.toFixed(1)} s (${t.frames} frames)`;
+  $('demo-status').textContent = t.error ? `The camera failed: ${t.error}. Press Stop and record again.`
+    : t.ended ? `The camera’s video ended after ${time}: press Stop to keep the take.`
+      : t.frames ? `Recording from the camera: ${time}. Press Stop when done.` : 'Waiting for the camera’s first frame…';
+  window.ilbertMetrics.takeFrames = t.frames;
 }
 
 async function loadRecordings() {
@@ -705,6 +750,7 @@ async function loadState() {
   S.demos = s.demos;
   S.run = s.run;
   S.recording = s.run.recording;
+  followTake(s.run.take);
   if (seq === S.questionSeq) S.question = s.question || null;
   if (s.run.tick) { S.tick = s.run.tick; S.tickDirty = true; }
   if (!S.question && S.page === 'dialogue') $('answer-status').textContent = '';
@@ -727,6 +773,18 @@ async function loadState() {
   setOnline(S.online);
   if (S.page === 'history') loadHistory();
   loadRecordings();
+  markStateDrawn();
+}
+
+// The first frame with the server's state on screen: a mark the browser
+// test reads (from navigation start; docs/web.md, "state drawn").
+function markStateDrawn() {
+  if (window.ilbertMetrics.stateDrawnMs !== undefined) return;
+  window.ilbertMetrics.stateDrawnMs = null;
+  requestAnimationFrame(() => {
+    performance.mark('ilbert-state-drawn');
+    window.ilbertMetrics.stateDrawnMs = performance.now();
+  });
 }
 
 function init() {
