@@ -84,7 +84,7 @@ endif()
 # runner with Playwright driving Debian's Chromium; `make test` installs both
 # (make web-setup) before ctest runs.
 add_test(NAME web_browser
-  COMMAND node --test --test-concurrency=1 scenario.test.mjs security.test.mjs live.test.mjs load.test.mjs
+  COMMAND node --test --test-concurrency=1 scenario.test.mjs security.test.mjs live.test.mjs load.test.mjs capture.test.mjs
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/web)
 # Serial: the latency and frame-rate figures it prints are the page's, not
 # those of a machine busy with the other tests.

@@ -327,8 +327,7 @@ bool FrontDoor::serve_request(int client, std::string& next, int served, bool& r
   }
   if ((end == std::string::npos ? head.size() : end + 4) > options_.max_head) {
     refuse(client, 431, "Request Header Fields Too Large",
-           "the request line and headers are over " + std::to_string(options_.max_head) +
-               " bytes");
+           "the request line and headers are over " + std::to_string(options_.max_head) + " bytes");
     return false;
   }
 

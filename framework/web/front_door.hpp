@@ -58,8 +58,8 @@ class FrontDoor {
   bool serve_request(int client, std::string& next, int served, bool& reuse);
   /// Relays one request to `inner` and its answer back; true if the
   /// connection may carry another.
-  bool relay(int client, int inner, std::string& to_inner, std::size_t body_left,
-             std::string& next, bool keep, int served);
+  bool relay(int client, int inner, std::string& to_inner, std::size_t body_left, std::string& next,
+             bool keep, int served);
 
   const int listen_fd_;
   const int inner_port_;

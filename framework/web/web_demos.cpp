@@ -1,8 +1,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <memory>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <set>
 
@@ -98,8 +98,7 @@ json WebSession::start_demo(const std::string& profile) {
   // A source of recordings already on disk yields those, not a new one:
   // Stop says so.
   const std::string inside = (dir / "").string();
-  if (!take_ &&
-      (made.empty() || made.front().string().compare(0, inside.size(), inside) != 0)) {
+  if (!take_ && (made.empty() || made.front().string().compare(0, inside.size(), inside) != 0)) {
     std::error_code ec;
     fs::remove_all(dir, ec);
   } else {

@@ -108,8 +108,8 @@ class CameraRgbd final : public DemoSource {
     std::vector<fs::path> out;
     const int takes = std::max(1, request.demos_per_participant);
     for (int k = 1; k <= takes; ++k) {
-      out.push_back(record_take(
-          request.out_dir / (config_.participant + "_d" + std::to_string(k)), k, progress));
+      out.push_back(record_take(request.out_dir / (config_.participant + "_d" + std::to_string(k)),
+                                k, progress));
       spdlog::info("camera_rgbd: take {} of {} done", k, takes);
     }
     return out;

@@ -58,8 +58,8 @@ void capture(const std::shared_ptr<Shared>& s) {
       }
       if (!s->stream->read(c, d)) {
         if (s->config.device())
-          error = "camera_rgbd: the camera '" + s->config.color_name + "' stopped sending frames after " +
-                  std::to_string(frames) + " (unplugged?)";
+          error = "camera_rgbd: the camera '" + s->config.color_name +
+                  "' stopped sending frames after " + std::to_string(frames) + " (unplugged?)";
         ended = true;
         break;
       }

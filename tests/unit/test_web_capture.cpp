@@ -4,12 +4,12 @@
 // image sequence played at its frame rate, as a camera sends them); the
 // take goes through the server's HTTP API, is extracted, segmented and
 // listed like any demonstration, and `learn` accepts the folder.
+#include <yaml-cpp/yaml.h>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
-#include <yaml-cpp/yaml.h>
 
 #include "ilbert/recording.hpp"
 #include "support/test_util.hpp"
@@ -66,15 +66,16 @@ json poll_take(int port, const std::function<bool(const json&)>& done) {
 
 }  // namespace
 
-TEST_CASE("serve: Start and Stop record a take from a camera, with a live preview, that learn "
-          "accepts",
-          "[web][camera_rgbd]") {
+TEST_CASE(
+    "serve: Start and Stop record a take from a camera, with a live preview, that learn "
+    "accepts",
+    "[web][camera_rgbd]") {
   test::TempDir dir("web-capture");
   // A demonstration rendered by synthetic_rgbd at 640x360.
   YAML::Node render = YAML::LoadFile(
       (test::source_dir() / "pipelines/trash_disposal_rgbd.yaml").string())["stages"]["demos"];
   render["params"]["camera"]["scale"] = 0.5;
-  const fs::path render_yaml = rgbd_pipeline(dir, "render.yaml", render);
+  const fs::path render_yaml = rgbd_pipeline(dir.path(), "render.yaml", render);
   const auto made = test::run_cli("--json demos " + render_yaml.string() + " --out " +
                                   (dir / "rendered").string() + " --participants 1 --seed 3");
   INFO(made.err);
@@ -102,7 +103,7 @@ TEST_CASE("serve: Start and Stop record a take from a camera, with a live previe
   camera["params"]["labels"] = (rendered.front() / "labels.csv").string();
   camera["params"]["camera"] = camera_block(*shown.meta.camera);
   camera["params"]["fps"] = shown.meta.fps;
-  const fs::path pipeline = rgbd_pipeline(dir, "camera.yaml", camera);
+  const fs::path pipeline = rgbd_pipeline(dir.path(), "camera.yaml", camera);
   test::WebServer server(dir / "model", {}, pipeline);
   REQUIRE(server.port() > 0);
   const int port = server.port();
@@ -159,7 +160,8 @@ TEST_CASE("serve: Start and Stop record a take from a camera, with a live previe
   CHECK_FALSE(listed[0].contains("error"));
 
   // The recording is an ordinary one: the colour frames are the camera's.
-  const auto recs = find_recordings(dir / "model" / "recordings");
+  const fs::path folder = dir / "model" / "recordings" / demo["id"].get<std::string>();
+  const auto recs = find_recordings(folder);
   REQUIRE(recs.size() == 1);
   const Recording rec = Recording::load(recs.front());
   CHECK(rec.meta.frames == taken);
@@ -174,8 +176,7 @@ TEST_CASE("serve: Start and Stop record a take from a camera, with a live previe
   INFO(a.body);
   CHECK(a.status == 200);
   const auto learn = test::run_cli("--json learn " + pipeline.string() + " --demos " +
-                                   (dir / "model" / "recordings").string() + " --out " +
-                                   (dir / "learned").string());
+                                   folder.string() + " --out " + (dir / "learned").string());
   INFO(learn.err);
   CHECK(learn.exit_code == 0);
   CHECK(fs::exists(dir / "learned" / "bt.xml"));
@@ -184,13 +185,16 @@ TEST_CASE("serve: Start and Stop record a take from a camera, with a live previe
 TEST_CASE("serve: a camera that cannot be opened or fails during a take is one line to the page",
           "[web][camera_rgbd]") {
   test::TempDir dir("web-capture-fail");
-  // Tiny frames: the fifth comes in another size, as a camera that broke.
+  // Tiny frames; the sixth depth frame comes as 8 bits, as from a depth
+  // camera that broke.
   fs::create_directories(dir / "cam");
+  fs::create_directories(dir / "depth");
   for (int f = 0; f < 40; ++f) {
-    const cv::Mat frame(f == 5 ? 24 : 48, f == 5 ? 32 : 64, CV_8UC3, cv::Scalar(40, 80, 120));
     char name[32];
     std::snprintf(name, sizeof name, "%06d.png", f);
-    cv::imwrite((dir / "cam" / name).string(), frame);
+    cv::imwrite((dir / "cam" / name).string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar(40, 80, 120)));
+    cv::imwrite((dir / "depth" / name).string(),
+                cv::Mat(48, 64, f == 5 ? CV_8UC1 : CV_16UC1, cv::Scalar(900)));
   }
   CameraIntrinsics cam;
   cam.width = 64;
@@ -201,11 +205,12 @@ TEST_CASE("serve: a camera that cannot be opened or fails during a take is one l
   YAML::Node broken;
   broken["plugin"] = "camera_rgbd";
   broken["params"]["color"] = (dir / "cam" / "%06d.png").string();
+  broken["params"]["depth"] = (dir / "depth" / "%06d.png").string();
   broken["params"]["camera"] = camera_block(cam);
 
   SECTION("no camera: Start says so") {
     broken["params"]["color"] = (dir / "nothing" / "%06d.png").string();
-    test::WebServer server(dir / "model", {}, rgbd_pipeline(dir, "none.yaml", broken));
+    test::WebServer server(dir / "model", {}, rgbd_pipeline(dir.path(), "none.yaml", broken));
     const auto a = http(server.port(), "POST", "/api/demos/start", server.page_headers(), "{}");
     CHECK(a.status == 400);
     const std::string error = body_of(a)["error"];
@@ -216,13 +221,13 @@ TEST_CASE("serve: a camera that cannot be opened or fails during a take is one l
           409);
   }
   SECTION("a camera that fails mid-take: the take's state says why, Stop refuses it") {
-    test::WebServer server(dir / "model", {}, rgbd_pipeline(dir, "broken.yaml", broken));
+    test::WebServer server(dir / "model", {}, rgbd_pipeline(dir.path(), "broken.yaml", broken));
     const int port = server.port();
     REQUIRE(http(port, "POST", "/api/demos/start", server.page_headers(), "{}").status == 200);
     const json t = poll_take(port, [](const json& t) { return t.contains("error"); });
     REQUIRE(t.contains("error"));
     const std::string error = t["error"];
-    CHECK_THAT(error, Catch::Contains("32x24 frames, camera says 64x48"));
+    CHECK_THAT(error, Catch::Contains("depth frames must be uint16 millimetres"));
     CHECK(error.find('\n') == std::string::npos);
     CHECK(t["frames"].get<int>() == 5);
     const auto a = http(port, "POST", "/api/demos/stop", server.page_headers(), "{}");

@@ -242,8 +242,8 @@ TEST_CASE("serve: a connection carries more than one plain request, with the sam
     CHECK_FALSE(s.closed());
     // Two requests in one write (pipelined): the body ends at its length,
     // the next request is the next request.
-    REQUIRE(s.send("POST /api/demos/start HTTP/1.1\r\n" + host + "X-Ilbert-Token: " +
-                   server.token() +
+    REQUIRE(s.send("POST /api/demos/start HTTP/1.1\r\n" + host +
+                   "X-Ilbert-Token: " + server.token() +
                    "\r\nContent-Type: application/json\r\nContent-Length: 15\r\n\r\n"
                    "{\"profile\": \"\"}" +
                    get_state));
