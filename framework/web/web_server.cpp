@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -145,6 +146,23 @@ std::optional<fs::path> asset_file(const fs::path& root, const std::string& url_
   if (file.string().compare(0, r.size(), r) != 0) return std::nullopt;
   if (!fs::is_regular_file(file, ec)) return std::nullopt;
   return file;
+}
+
+std::string read_asset(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream data;
+  data << in.rdbuf();
+  return data.str();
+}
+
+/// The files index.html names by their content (`app.js?v=TAG`).
+constexpr const char* kTaggedAssets[] = {"app.js", "app.css"};
+
+/// A short name of a file's bytes (not a secret: it only tells versions apart).
+std::string content_tag(const fs::path& file) {
+  char tag[17];
+  std::snprintf(tag, sizeof tag, "%016zx", std::hash<std::string>{}(read_asset(file)));
+  return tag;
 }
 
 }  // namespace
@@ -352,17 +370,26 @@ void serve(Session& session, ServeOptions o) {
       res.set_content("not found\n", "text/plain");
       return;
     }
-    std::ifstream in(*file, std::ios::binary);
-    std::ostringstream data;
-    data << in.rdbuf();
-    std::string body = data.str();
+    std::string body = read_asset(*file);
     // The page's proof that it is the page: the token, read by its script
     // (a page of another site cannot read this answer).
     const std::string slot = "<meta name=\"ilbert-token\" content=\"\">";
     const auto at = file->filename() == "index.html" ? body.find(slot) : std::string::npos;
     if (at != std::string::npos) {
       body.replace(at, slot.size(), "<meta name=\"ilbert-token\" content=\"" + token + "\">");
+      // The page names its script and style by their content: a browser
+      // keeps them and a reload fetches neither (the page is drawn one
+      // round trip sooner), and a changed file has another name.
+      for (const char* name : kTaggedAssets) {
+        const std::string plain = std::string("\"") + name + "\"";
+        const auto ref = body.find(plain);
+        if (ref != std::string::npos)
+          body.replace(ref, plain.size(),
+                       std::string("\"") + name + "?v=" + content_tag(assets / name) + "\"");
+      }
       res.set_header("Cache-Control", "no-store");
+    } else if (req.has_param("v") && req.get_param_value("v") == content_tag(*file)) {
+      res.set_header("Cache-Control", "public, max-age=31536000, immutable");
     } else {
       res.set_header("Cache-Control", "no-cache");
     }

@@ -45,14 +45,17 @@ test('Start and Stop record from the camera with a live preview', { timeout: 300
   const meta = fs.readFileSync(path.join(rec, 'meta.yaml'), 'utf8');
   const frames = Number(/^frames: (\d+)$/m.exec(meta)[1]);
   const camera = /^camera:\n((?: {2}.*\n?)+)/m.exec(meta)[1].trimEnd().split('\n').map((l) => '      ' + l.trim()).join('\n');
-  const actions = fs.readFileSync(path.join(rec, 'labels.csv'), 'utf8').trim().split('\n').slice(1).map((l) => l.split(',')[2]);
-  // The person stands still after the task until they press Stop.
-  for (let f = frames; f < frames + 90; ++f)
-    for (const kind of ['color', 'depth'])
-      fs.linkSync(path.join(rec, kind, `${String(frames - 1).padStart(6, '0')}.png`), path.join(rec, kind, `${String(f).padStart(6, '0')}.png`));
+  // The take is the first two actions of the demonstration (a short test;
+  // the whole task, learned from, is tests/unit/test_web_capture.cpp's):
+  // its annotation is theirs, and the person presses Stop after them.
+  const rows = fs.readFileSync(path.join(rec, 'labels.csv'), 'utf8').trim().split('\n');
+  fs.writeFileSync(path.join(dir, 'take_labels.csv'), rows.slice(0, 3).join('\n') + '\n');
+  const shown = rows.slice(1, 3).map((l) => l.split(','));
+  const needed = Number(shown[1][1]) + 1;
+  assert.ok(needed < frames);
   fs.writeFileSync(path.join(dir, 'camera.yaml'), rgbdPipeline({
     camera: `      color: ${path.join(rec, 'color', '%06d.png')}\n      depth: ${path.join(rec, 'depth', '%06d.png')}\n` +
-      `      labels: ${path.join(rec, 'labels.csv')}\n      fps: 30\n      camera:\n${camera.replace(/^ {6}/gm, '        ')}\n`,
+      `      labels: ${path.join(dir, 'take_labels.csv')}\n      fps: 30\n      camera:\n${camera.replace(/^ {6}/gm, '        ')}\n`,
   }));
 
   const server = await startServer(path.join(dir, 'model'), [], path.join(dir, 'camera.yaml'));
@@ -75,16 +78,20 @@ test('Start and Stop record from the camera with a live preview', { timeout: 300
     assert.match(await page.locator('#demo-status').textContent(), /^Recording from the camera: [0-9.]+ s \([0-9]+ frames\)/);
     assert.ok(await page.locator('#demo-stop').isEnabled());
     assert.equal(await page.locator('#demo-list li[data-demo]').count(), 0, 'nothing listed before Stop');
-    await page.waitForFunction((n) => window.ilbertMetrics.takeFrames >= n / 2, frames, { timeout: 60000 });
+    await page.waitForFunction((n) => window.ilbertMetrics.takeFrames >= n / 2, needed, { timeout: 60000 });
     await screenshot(page, 'demonstrate-camera');
-    // The task is shown: Stop.
-    await page.waitForFunction((n) => window.ilbertMetrics.takeFrames >= n, frames, { timeout: 60000 });
+    // The actions are shown: Stop.
+    await page.waitForFunction((n) => window.ilbertMetrics.takeFrames >= n, needed, { timeout: 60000 });
     await page.click('#demo-stop');
     await page.waitForSelector('#demo-list li[data-demo] .timeline span', { timeout: 120000 });
-    console.log(`camera take of ${frames} frames: Start to listed ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+    const taken = Number(/, ([0-9]+) frames/.exec(await page.locator('#demo-list li[data-demo] .name').textContent())[1]);
+    console.log(`camera take of ${taken} frames: Start to listed ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+    assert.ok(taken >= needed && taken < frames, 'ended by Stop');
     assert.ok(await page.locator('#demo-live').isHidden(), 'the preview goes with the take');
     const titles = await page.locator('#demo-list li[data-demo] .timeline span').evaluateAll((s) => s.map((x) => x.title));
-    assert.equal(titles.length, actions.length, 'one segment per action shown');
+    assert.equal(titles.length, 2, 'one segment per action shown');
+    assert.match(titles[0], /^Move to the trash: frames 0–/);
+    assert.match(titles[1], /^Grasp the trash: frames /);
     assert.match(await page.locator('#demo-list li[data-demo] .name').textContent(), /from the camera, [0-9.]+ s/);
     assert.ok(await page.locator('#learn').isEnabled());
   } finally {

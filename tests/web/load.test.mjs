@@ -1,7 +1,8 @@
 // How soon the page shows the server's state (issue 27: "state drawn within
 // 150 ms of load"): from navigation start to the first animation frame
 // after the page drew /api/state (the mark 'ilbert-state-drawn' the page
-// sets), over fresh loads of the Run page of a learned model. The figure is
+// sets), over fresh loads of the Run page of a learned model (the first
+// load, which finds nothing in the browser's cache, is printed apart). The figure is
 // printed and recorded in docs/web.md and docs/performance.md; the test
 // asserts only a hang bound, since the machine running it is shared.
 import assert from 'node:assert/strict';
@@ -23,6 +24,7 @@ test('the state is drawn soon after load', { timeout: 180000 }, async () => {
   const { page } = browser;
   try {
     const drawn = [], state = [];
+    let cold = null;
     // The first load warms the browser's cache of the page's files, as any
     // visit after the first finds them.
     for (let i = 0; i <= LOADS; ++i) {
@@ -38,13 +40,13 @@ test('the state is drawn soon after load', { timeout: 180000 }, async () => {
         return r ? r.responseEnd : null;
       });
       assert.ok(await page.locator('#tree li').count() > 1, 'the tree is drawn');
-      if (i === 0) continue;
+      if (i === 0) { cold = ms; continue; }
       drawn.push(ms);
       if (req !== null) state.push(req);
     }
     const fmt = (x) => x.toFixed(0);
     console.log(`state drawn after load over ${LOADS} loads: median ${fmt(median(drawn))} ms, p90 ${fmt(percentile(drawn, 0.9))} ms, ` +
-      `max ${fmt(Math.max(...drawn))} ms; /api/state answered at median ${fmt(median(state))} ms`);
+      `max ${fmt(Math.max(...drawn))} ms; /api/state answered at median ${fmt(median(state))} ms; the first load (nothing cached) ${fmt(cold)} ms`);
     assert.ok(median(drawn) < 5000, `state drawn ${median(drawn)} ms after load: the page hangs`);
   } finally {
     await browser.close();

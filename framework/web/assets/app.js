@@ -678,7 +678,13 @@ async function streamState(up) {
     wasOffline = false;
     try { await refreshToken(); } catch (e) { /* the stream's next break says so */ }
     await loadState();
-  } else if (S.pipeline) S.synced = true;
+  } else if (S.pipeline) {
+    S.synced = true;
+    // The state was read before the stream opened (the page preloads it):
+    // what happened in between is read again, behind the first drawing.
+    if (!S.streamSeen) loadState();
+  }
+  S.streamSeen = true;
   setOnline(S.online);
 }
 
