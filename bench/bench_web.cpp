@@ -199,6 +199,8 @@ void BM_WebStateIdle(benchmark::State& state) {
       if (!open) conn = std::make_unique<test::Socket>(port);
       a = test::request_on(*conn, port, "GET", "/api/state");
       reused += open;
+      // The server's last answer on a connection says so (after 100).
+      if (a.head.find("Connection: close") != std::string::npos) conn.reset();
     } else {
       a = test::http(port, "GET", "/api/state");
     }

@@ -142,7 +142,6 @@ json WebSession::stop_demo() {
       take.reset();
       std::error_code ec;
       fs::remove_all(dir, ec);
-      hub_.publish("demos", "{}");
       throw HttpError(400, e.what());
     }
     const LiveTake::Status st = take->status();
@@ -157,8 +156,7 @@ json WebSession::stop_demo() {
       made = demo_json(dir);
     } catch (const InputError& e) {
       // Kept and listed with its error (as any demonstration that cannot be
-      // read), so the person sees why it will not be learned from.
-      hub_.publish("demos", "{}");
+      // read) once the page reads the list again.
       throw HttpError(400, e.what());
     }
   }

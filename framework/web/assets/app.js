@@ -239,7 +239,7 @@ async function demoStop() {
   S.recording = null;
   $('demo-status').textContent = '';
   renderDemonstrateControls();
-  await loadDemos();
+  if (r) await loadDemos();
 }
 
 // A take from the camera (a demo source that films): between Start and Stop
