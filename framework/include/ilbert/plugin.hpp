@@ -29,7 +29,8 @@
 namespace ilbert {
 
 /// Bumped whenever a public interface or value type changes layout.
-// 9: LearnedMotion::held (the motion of a carried object).
+// 9: LearnedMotion::held (the motion of a carried object); DemoSource::
+//    start_take, LiveTake (live capture from the web page).
 // 8: FeatureSpec::says, ActionSpec::label (words for people, docs/web.md).
 // 7: IlbertPluginManifest::params_defaults (the params declaration's defaults).
 // 6: motion learners (PluginKind::MotionLearner), Backend::can_follow,
