@@ -93,13 +93,13 @@ void BM_DmpStep(benchmark::State& state) {
 }
 BENCHMARK(BM_DmpStep);
 
-// A whole plan: rollout to convergence and time scaling, what an action's
-// start costs.
+// A whole plan: where along the learned motion the hand is, the rollout to
+// convergence and time scaling, what an action's start costs.
 void BM_DmpPlan(benchmark::State& state) {
   const dmp::Dmp d = reach_dmp();
   const MotionLimits limits{0.25, 1.0, 0.2};
   for (auto _ : state) {
-    auto w = d.rollout(d.start, d.goal, limits);
+    auto w = d.plan(d.start, limits);
     benchmark::DoNotOptimize(w.data());
   }
 }

@@ -201,7 +201,6 @@ std::vector<LearnedMotion> learn_motions(const Pipeline& pipeline,
     m.name = key;
     m.plugin = action.motion;
     m.held = held;
-    if (!held.empty()) spdlog::info("{} moves {} as the people moved it", key, held);
     m.segments = static_cast<int>(samples.size()) + (on ? it->segments : 0);
     m.params = learner->second->learn(samples, on ? it->params : YAML::Node());
     if (it != out.end())
