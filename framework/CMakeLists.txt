@@ -36,6 +36,7 @@ if(NOT (ILBERT_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang"))
 endif()
 set_target_properties(ilbert_kernel PROPERTIES EXPORT_NAME kernel)
 
+add_subdirectory(scene)
 add_subdirectory(web)
 add_subdirectory(robot)
 

@@ -324,6 +324,18 @@ void serve(Session& session, ServeOptions o) {
         },
         [&streams](bool) { streams.fetch_sub(1); });
   });
+  // The scene as a picture (scene_view.hpp), rendered on this thread, once
+  // per state; `?tick=` only makes each address new.
+  svr.Get("/api/scene.png", [&](const httplib::Request&, httplib::Response& res) {
+    try {
+      const SceneView::Picture picture = web.scene_picture();
+      res.set_header("Cache-Control", "no-store");
+      res.set_header("X-Ilbert-Tick", std::to_string(picture.tick));
+      res.set_content(picture.png, "image/png");
+    } catch (const HttpError& e) {
+      send_json(res, {{"error", e.what()}}, e.status());
+    }
+  });
   svr.Get("/api/.*", [](const httplib::Request&, httplib::Response& res) {
     send_json(res, {{"error", "no such API"}}, 404);
   });

@@ -127,6 +127,8 @@ WebSession::WebSession(Session& session, fs::path model_dir, EventHub& hub, Fold
       words_(session.pipeline()),
       lock_(std::move(lock)) {
   period_s_ = 1.0 / session_.pipeline().execution.tick_hz;
+  if (const World* world = session_.world())
+    scene_view_ = std::make_unique<SceneView>(*world, session_.pipeline(), words_);
   std::error_code ec;
   sweep_staging(model_dir_);  // left by a server killed during a learn; the lock is ours
   // A demonstration Start made and no Stop added (the server was stopped).
@@ -286,8 +288,9 @@ void WebSession::publish_model_if_changed() {
 // ---------------------------------------------------------------------------
 // Runs
 
-json WebSession::scene_json(const Backend& backend) const {
+json WebSession::scene_json(const Backend& backend, PoseFrame* frame) const {
   const PoseFrame f = backend.observe(entities_);
+  if (frame) *frame = f;
   json entities = json::array();
   for (std::size_t i = 0; i < f.poses.size() && i < entities_.size(); ++i) {
     const Pose& p = f.poses[i];
@@ -325,7 +328,7 @@ void WebSession::run_thread(RunRequest request) {
     ExecuteOptions eo;
     eo.scenario = request.scenario;
     eo.seed = request.seed;
-    eo.on_step = [this](const Backend& b) { step_scene_ = scene_json(b); };
+    eo.on_step = [this](const Backend& b) { step_scene_ = scene_json(b, &step_frame_); };
     eo.on_tick = [this](const TickReport& r, const std::vector<double>& v) { on_tick(r, v); };
     next_tick_ = std::chrono::steady_clock::now();
     RefinementReport r = refiner.execute(eo);
@@ -373,6 +376,7 @@ void WebSession::on_tick(const TickReport& r, const std::vector<double>& values)
          {"scene", std::move(step_scene_)}};
   for (double v : values) t["values"].push_back(number(v));
   t["ms"] = wall_ms();
+  if (scene_view_) scene_view_->update(r.tick, step_frame_);
   {
     std::lock_guard lock(mu_);
     last_failed_node_ = r.failed_condition;
@@ -426,13 +430,20 @@ json WebSession::reset(const RunRequest& request) {
   backend->reset(request.seed);
   current_ = request;
   last_run_ = nullptr;
+  PoseFrame frame;
   tick_json_ = {{"tick", 0},      {"status", "IDLE"},        {"running", -1},
-                {"failed", -1},   {"values", json::array()}, {"scene", scene_json(*backend)},
+                {"failed", -1},   {"values", json::array()}, {"scene", scene_json(*backend, &frame)},
                 {"ms", wall_ms()}};
+  if (scene_view_) scene_view_->update(0, frame);
   hub_.publish_tick(tick_json_.dump());
   json s = run_state_locked();
   hub_.publish("run", s.dump());
   return s;
+}
+
+SceneView::Picture WebSession::scene_picture() {
+  if (!scene_view_) throw HttpError(404, "scene: the pipeline has no world to draw");
+  return scene_view_->picture();
 }
 
 // ---------------------------------------------------------------------------

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "event_hub.hpp"
+#include "scene_view.hpp"
 #include "ilbert/dialogue.hpp"
 #include "ilbert/folder_lock.hpp"
 #include "ilbert/refinement.hpp"
@@ -68,6 +69,10 @@ class WebSession {
 
   const std::filesystem::path& model_dir() const { return model_dir_; }
 
+  /// The latest state as a labelled picture (GET /api/scene.png); 404 if the
+  /// pipeline has no world to draw.
+  SceneView::Picture scene_picture();
+
  private:
   struct RunStopped {};
   void require_idle(const char* what);
@@ -79,7 +84,8 @@ class WebSession {
   void snapshot_model();
   /// Tells the pages the model (and so the history) changed.
   void publish_model(const json& snapshot);
-  json scene_json(const Backend& backend) const;
+  /// The scene of a tick; `frame` (if given) gets the poses it was made of.
+  json scene_json(const Backend& backend, PoseFrame* frame = nullptr) const;
   /// The open question in words (mu_ held): the features outside their
   /// learned range, from the failed node or the action's post-condition.
   json question_words_locked(const PendingQuestion& pq) const;
@@ -102,6 +108,8 @@ class WebSession {
   std::vector<std::string> entities_;
   Words words_;
   FolderLock lock_;
+  std::unique_ptr<SceneView> scene_view_;  // null: the pipeline has no world
+  PoseFrame step_frame_;                   // the poses of step_scene_ (run thread only)
 
   std::mutex mu_;  // everything below but the run's atomics
   std::optional<ModelStore> store_;

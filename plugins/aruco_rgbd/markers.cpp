@@ -116,17 +116,6 @@ MarkerSet read_marker_set(const std::string& dictionary, const YAML::Node& marke
   return set;
 }
 
-PinholeCamera::PinholeCamera(const CameraIntrinsics& intrinsics) : in_(intrinsics) {
-  world_T_camera_ = Eigen::Isometry3d::Identity();
-  world_T_camera_.linear() = intrinsics.orientation.normalized().toRotationMatrix();
-  world_T_camera_.translation() = intrinsics.position;
-  camera_T_world_ = world_T_camera_.inverse();
-}
-
-cv::Matx33d PinholeCamera::matrix() const {
-  return {in_.fx, 0, in_.cx, 0, in_.fy, in_.cy, 0, 0, 1};
-}
-
 CameraIntrinsics overhead_kinect_camera() {
   CameraIntrinsics c;
   c.width = 1280;

@@ -12,6 +12,7 @@
 #include "ilbert/error.hpp"
 #include "ilbert/params.hpp"
 #include "ilbert/recording.hpp"
+#include "ilbert/scene_renderer.hpp"
 #include "ilbert/world.hpp"
 
 namespace ilbert::rgbd {
@@ -68,37 +69,8 @@ void add_marker_params(Params<T>& p, std::string T::*dictionary, ParamNode T::*m
   // clang-format on
 }
 
-/// A recording's colour camera: intrinsics and world_T_camera.
-class PinholeCamera {
- public:
-  explicit PinholeCamera(const CameraIntrinsics& intrinsics);
-
-  const CameraIntrinsics& intrinsics() const { return in_; }
-  int width() const { return in_.width; }
-  int height() const { return in_.height; }
-  cv::Matx33d matrix() const;
-
-  Eigen::Vector3d to_camera(const Eigen::Vector3d& world) const { return camera_T_world_ * world; }
-  Eigen::Vector3d to_world(const Eigen::Vector3d& camera) const { return world_T_camera_ * camera; }
-  const Eigen::Isometry3d& world_T_camera() const { return world_T_camera_; }
-  /// Pixel of a camera-frame point (z > 0 assumed).
-  Eigen::Vector2d project_camera(const Eigen::Vector3d& p) const {
-    return {in_.fx * p.x() / p.z() + in_.cx, in_.fy * p.y() / p.z() + in_.cy};
-  }
-  /// Camera-frame point at pixel (u, v) and depth z (metres, along the axis).
-  Eigen::Vector3d back_project(double u, double v, double z) const {
-    return {(u - in_.cx) * z / in_.fx, (v - in_.cy) * z / in_.fy, z};
-  }
-  /// Unit ray through pixel (u, v), camera frame.
-  Eigen::Vector3d ray(double u, double v) const {
-    return Eigen::Vector3d((u - in_.cx) / in_.fx, (v - in_.cy) / in_.fy, 1.0).normalized();
-  }
-
- private:
-  CameraIntrinsics in_;
-  Eigen::Isometry3d world_T_camera_;
-  Eigen::Isometry3d camera_T_world_;
-};
+/// A recording's colour camera (the framework's, ilbert/scene_renderer.hpp).
+using ilbert::PinholeCamera;
 
 /// The synthetic scenes' camera (synthetic_rgbd's defaults): an Azure Kinect
 /// colour camera at 1280x720 (fx = fy = 605) 85 cm above the table at

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <thread>
 #include <vector>
 
@@ -89,7 +90,8 @@ TEST_CASE("serve: a Host that is not this server is refused, reads and streams i
   test::WebServer server(dir / "model");
   const int port = server.port();
   const std::string p = ":" + std::to_string(port);
-  for (const std::string path : {"/api/state", "/api/history", "/api/events", "/", "/app.js"}) {
+  for (const std::string path :
+       {"/api/state", "/api/history", "/api/events", "/api/scene.png", "/", "/app.js"}) {
     INFO(path);
     for (const std::string host :
          {"attacker.example" + p, std::string("attacker.example"), std::string("127.0.0.1:1"),
@@ -104,6 +106,32 @@ TEST_CASE("serve: a Host that is not this server is refused, reads and streams i
   CHECK(none.status == 403);
   for (const std::string host : {"127.0.0.1" + p, "localhost" + p, "LOCALHOST" + p, "[::1]" + p})
     CHECK(http(port, "GET", "/api/state", {{"Host", host}}).status == 200);
+}
+
+TEST_CASE("serve: the scene picture is the simulator's state, a PNG that follows a reset",
+          "[web][scene]") {
+  test::TempDir dir("web-scene");
+  test::WebServer server(dir / "model");
+  const int port = server.port();
+  auto decode = [](const test::Answer& a) {
+    return cv::imdecode(std::vector<uchar>(a.body.begin(), a.body.end()), cv::IMREAD_COLOR);
+  };
+  auto first = http(port, "GET", "/api/scene.png?tick=0");
+  REQUIRE(first.status == 200);
+  CHECK_THAT(first.head, Catch::Contains("image/png"));
+  CHECK_THAT(first.head, Catch::Contains("no-store"));
+  const cv::Mat start = decode(first);
+  REQUIRE(start.cols == 480);
+  REQUIRE(start.rows == 360);
+  // Two start states (the trash placed anew by the seed): two pictures.
+  REQUIRE(http(port, "POST", "/api/reset", server.page_headers(), R"({"seed": 1})").status == 200);
+  const cv::Mat one = decode(http(port, "GET", "/api/scene.png?tick=0&n=1"));
+  REQUIRE(http(port, "POST", "/api/reset", server.page_headers(), R"({"seed": 2})").status == 200);
+  const cv::Mat two = decode(http(port, "GET", "/api/scene.png?tick=0&n=2"));
+  REQUIRE(one.size() == two.size());
+  cv::Mat diff;
+  cv::absdiff(one, two, diff);
+  CHECK(cv::countNonZero(diff.reshape(1)) > 100);
 }
 
 TEST_CASE("serve: bodies are bounded and read strictly", "[web]") {

@@ -302,44 +302,29 @@ function follow(id) {
   if (r.left < p.left || r.right > p.right) panel.scrollLeft += r.left - p.left - 16;
 }
 
-let sceneBounds = null;
-function drawScene(scene, c = $('scene')) {
-  const g = c.getContext('2d');
-  g.clearRect(0, 0, c.width, c.height);
-  if (!scene || !scene.entities) return;
-  const pts = scene.entities.filter((e) => e[1] !== null && e[2] !== null);
-  if (!pts.length) return;
-  if (!sceneBounds) {
-    const xs = pts.map((p) => p[1]), ys = pts.map((p) => p[2]);
-    sceneBounds = { x0: Math.min(...xs) - 0.25, x1: Math.max(...xs) + 0.25, y0: Math.min(...ys) - 0.25, y1: Math.max(...ys) + 0.25 };
-  }
-  const b = sceneBounds;
-  for (const p of pts) {  // grow, never shrink: the picture does not jump
-    b.x0 = Math.min(b.x0, p[1] - 0.05); b.x1 = Math.max(b.x1, p[1] + 0.05);
-    b.y0 = Math.min(b.y0, p[2] - 0.05); b.y1 = Math.max(b.y1, p[2] + 0.05);
-  }
-  const s = Math.min(c.width / (b.x1 - b.x0), c.height / (b.y1 - b.y0));
-  const X = (x) => (x - b.x0) * s, Y = (y) => c.height - (y - b.y0) * s;
-  g.strokeStyle = '#e3e3dc';
-  for (let x = Math.ceil(b.x0 * 10) / 10; x < b.x1; x += 0.1) { g.beginPath(); g.moveTo(X(x), 0); g.lineTo(X(x), c.height); g.stroke(); }
-  for (let y = Math.ceil(b.y0 * 10) / 10; y < b.y1; y += 0.1) { g.beginPath(); g.moveTo(0, Y(y)); g.lineTo(c.width, Y(y)); g.stroke(); }
-  g.font = '11px sans-serif';
-  const labels = [];  // stacked where entities overlap (the lid on the can)
-  for (const [name, x, y, z] of pts) {
-    const hand = name.startsWith('hand');
-    g.fillStyle = hand ? '#c62828' : '#1f5fbf';
-    g.beginPath();
-    g.arc(X(x), Y(y), hand ? 3 : 7, 0, 2 * Math.PI);
-    g.fill();
-    if (!hand || name.endsWith('wrist')) {
-      g.fillStyle = '#222';
-      let ly = Y(y) - 4;
-      while (labels.some(([lx, py]) => Math.abs(lx - X(x)) < 80 && Math.abs(py - ly) < 12)) ly += 12;
-      labels.push([X(x), ly]);
-      g.fillText(`${hand ? 'hand' : name.replace(/_/g, ' ')}, ${Math.round(z * 100)} cm high`, X(x) + 8, ly);
-    }
-  }
-  if (c.id === 'scene') renderFacts($('facts'), scene);
+// ---------------------------------------------------------------- scene picture
+
+// The simulator's state as a camera sees it (GET /api/scene.png: rendered by
+// the server, entities labelled), on the Run page and beside the question.
+// One request at a time per picture, the next only once the last has loaded
+// and the state has moved on, at most five a second: the server renders each
+// state once, and a page that is behind skips states rather than queue them.
+const scenePictures = {};
+let sceneRequests = 0;
+function refreshScenePicture() {
+  const id = S.page === 'run' ? 'scene-picture' : S.page === 'dialogue' && S.question ? 'question-picture' : null;
+  if (!id) return;
+  const p = scenePictures[id] || (scenePictures[id] = { loading: false, shown: null, next: 0 });
+  const t = S.tick;
+  const want = t ? `${t.ms}:${t.tick}` : 'start';  // a reset's tick 0 is another state
+  const now = performance.now();
+  if (p.loading || p.shown === want || now < p.next) return;
+  p.loading = true;
+  p.next = now + 200;
+  const img = $(id);
+  img.onload = () => { p.loading = false; p.shown = want; img.dataset.tick = t ? t.tick : 0; };
+  img.onerror = () => { p.loading = false; p.next = performance.now() + 2000; };  // offline: try again later
+  img.src = `/api/scene.png?tick=${t ? t.tick : 0}&n=${++sceneRequests}`;
 }
 
 /// "What the robot sees", in words; the simulator's facts one click away.
@@ -391,6 +376,7 @@ function drawFeatures(t) {
 
 function drawTick() {
   requestAnimationFrame(drawTick);
+  refreshScenePicture();
   if (!S.tickDirty || S.page !== 'run') return;
   S.tickDirty = false;
   const t = S.tick;
@@ -398,7 +384,7 @@ function drawTick() {
   drawnRunning = mark(t.running, 'running', drawnRunning);
   drawnFailed = mark(t.status === 'FAILURE' ? t.failed : -1, 'failed', drawnFailed);
   follow(drawnFailed >= 0 ? drawnFailed : drawnRunning);
-  drawScene(t.scene);
+  renderFacts($('facts'), t.scene);
   drawFeatures(t);
   renderRunStatus();
   // Frames drawn because a tick came (not for a page switch), and how far
@@ -461,8 +447,7 @@ function renderQuestion() {
   const failing = $('failing');
   failing.replaceChildren(...(w.failing || []).map(rangePicture).filter((x) => x));
   renderFacts($('question-sees'), S.tick && S.tick.scene);
-  // The scene beside the question: no page switch to look at it.
-  drawScene(S.tick && S.tick.scene, $('question-scene'));
+  // The scene beside the question (refreshScenePicture): no page switch to look at it.
   const box = $('answers');
   box.replaceChildren();
   // Yes and No look alike: the page does not nudge towards either.
@@ -742,10 +727,10 @@ function init() {
     $('learn-status').textContent = m ? `Learned ${m.actions.length} actions, a tree of ${m.tree.nodes.length} nodes.` : '';
     if (m) { S.model = m; renderTree(); }
   });
-  $('run-start').addEventListener('click', () => act(async () => { sceneBounds = null; S.run = await api('/api/run', runRequest()); renderRunStatus(); }));
+  $('run-start').addEventListener('click', () => act(async () => { S.run = await api('/api/run', runRequest()); renderRunStatus(); }));
   $('run-pause').addEventListener('click', () => act(async () => { S.run = await api('/api/pause', { paused: !(S.run && S.run.paused) }); renderRunStatus(); }));
   $('run-stop').addEventListener('click', () => act(async () => { S.run = await api('/api/stop', {}); renderRunStatus(); }));
-  $('run-reset').addEventListener('click', () => act(async () => { sceneBounds = null; S.run = await api('/api/reset', runRequest()); renderRunStatus(); }));
+  $('run-reset').addEventListener('click', () => act(async () => { S.run = await api('/api/reset', runRequest()); renderRunStatus(); }));
   $('undo').addEventListener('click', async () => {
     const m = await act(() => api('/api/undo', {}));
     $('undo-status').textContent = m ? `Undone; the model is at revision ${m.revision}.` : '';
