@@ -43,28 +43,39 @@ Eigen::AlignedBox3d scene_extent(const World& world, double lift) {
       for (int c = 0; c < 8; ++c) {
         const Eigen::Vector3d corner(c & 1 ? half.x() : -half.x(), c & 2 ? half.y() : -half.y(),
                                      c & 4 ? half.z() : -half.z());
-        box.extend(e.initial.position + shift + r * (s.offset + corner));
+        const Eigen::Vector3d p = e.initial.position + shift + r * (s.offset + corner);
+        box.extend(p);
+        // What moves may be carried: lifted too (not the whole table's
+        // height above it, which would only frame empty air).
+        if (!e.fixture) box.extend(p + Eigen::Vector3d(0, 0, lift));
       }
   }
-  if (box.isEmpty()) box = Eigen::AlignedBox3d(Eigen::Vector3d(-0.5, -0.5, 0), Eigen::Vector3d(0.5, 0.5, 0));
-  box.max().z() += lift;
+  if (box.isEmpty())
+    box = Eigen::AlignedBox3d(Eigen::Vector3d(-0.5, -0.5, 0), Eigen::Vector3d(0.5, 0.5, lift));
   return box;
 }
 
 namespace {
 
-// Whether every corner of `box` lies inside the image, `margin` from its edges.
-bool frames(const CameraIntrinsics& in, const Eigen::AlignedBox3d& box, double margin) {
+// The image box the corners of `box` project to (principal point at 0, 0),
+// or an empty one if a corner is behind the camera.
+Eigen::AlignedBox2d projected(const CameraIntrinsics& in, const Eigen::AlignedBox3d& box) {
   const PinholeCamera camera(in);
+  Eigen::AlignedBox2d out;
   for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3d p = camera.to_camera(box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
-    if (p.z() < 0.05) return false;
-    const Eigen::Vector2d px = camera.project_camera(p);
-    if (px.x() < margin * in.width || px.x() > (1 - margin) * in.width ||
-        px.y() < margin * in.height || px.y() > (1 - margin) * in.height)
-      return false;
+    const Eigen::Vector3d p =
+        camera.to_camera(box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+    if (p.z() < 0.05) return {};
+    out.extend(camera.project_camera(p));
   }
-  return true;
+  return out;
+}
+
+// Whether the projection of `box` fits inside the image, `margin` from its edges.
+bool fits(const CameraIntrinsics& in, const Eigen::AlignedBox3d& box, double margin) {
+  const Eigen::AlignedBox2d b = projected(in, box);
+  return !b.isEmpty() && b.sizes().x() <= (1 - 2 * margin) * in.width &&
+         b.sizes().y() <= (1 - 2 * margin) * in.height;
 }
 
 }  // namespace
@@ -78,8 +89,7 @@ CameraIntrinsics overview_camera(const World& world, int width, int height, doub
   // A 60 degree horizontal field of view: a person's view of a table, not a
   // fish eye; the distance does the framing.
   in.fx = in.fy = width / 2.0 / std::tan(30.0 * M_PI / 180.0);
-  in.cx = (width - 1) / 2.0;
-  in.cy = (height - 1) / 2.0;
+  in.cx = in.cy = 0;  // set last: the extent's projection centred in the image
   const double pitch = pitch_deg * M_PI / 180.0;
   // Looking along +x (away from the robot) and down: image right = world -y,
   // as the robot sees the table; what is near is at the bottom.
@@ -90,20 +100,26 @@ CameraIntrinsics overview_camera(const World& world, int width, int height, doub
   r << right, down, forward;
   in.orientation = Eigen::Quaterniond(r).normalized();
   const Eigen::Vector3d target = box.center();
-  // The nearest distance that frames the whole extent: bisection (framing
-  // only improves as the camera backs off along its axis).
+  // The nearest distance at which the extent fits (bisection: its image
+  // only shrinks as the camera backs off along its axis), then the principal
+  // point that centres it: the near edge of the table projects wider than
+  // the far one, so the target's own pixel is not the middle of the picture.
   double lo = 0.05, hi = 1.0;
   auto at = [&](double distance) {
     CameraIntrinsics c = in;
     c.position = target - distance * forward;
     return c;
   };
-  while (!frames(at(hi), box, margin) && hi < 1e4) hi *= 2;
+  while (!fits(at(hi), box, margin) && hi < 1e4) hi *= 2;
   for (int i = 0; i < 50; ++i) {
     const double mid = (lo + hi) / 2;
-    (frames(at(mid), box, margin) ? hi : lo) = mid;
+    (fits(at(mid), box, margin) ? hi : lo) = mid;
   }
-  return at(hi);
+  CameraIntrinsics out = at(hi);
+  const Eigen::Vector2d middle = projected(out, box).center();
+  out.cx = (width - 1) / 2.0 - middle.x();
+  out.cy = (height - 1) / 2.0 - middle.y();
+  return out;
 }
 
 }  // namespace ilbert

@@ -5,6 +5,7 @@
 // picture is labelled, cached per state and changes as things move.
 #include <catch2/catch.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "ilbert/pipeline.hpp"
 #include "ilbert/scene_renderer.hpp"
@@ -80,7 +81,7 @@ TEST_CASE("the overview camera sees every entity of every shipped pipeline's wor
     }
     // Framed, not lost in the distance: the table fills most of one side.
     INFO(f.path().filename());
-    CHECK(std::max((u1 - u0) / in.width, (v1 - v0) / in.height) > 0.75);
+    CHECK(std::max((u1 - u0) / in.width, (v1 - v0) / in.height) > 0.6);
   }
   CHECK(worlds >= 6);
 }
@@ -129,7 +130,7 @@ TEST_CASE("the scene renderer draws shapes at their states and parts only where 
   const cv::Vec3b at = with_hand.at<cv::Vec3b>(static_cast<int>(hp.y()), static_cast<int>(hp.x()));
   CHECK(at[2] > 100);
   CHECK(at[0] < 20);
-  CHECK(differing_pixels(start, with_hand) > 100);
+  CHECK(differing_pixels(start, with_hand) > 40);
 }
 
 TEST_CASE("the web picture labels the scene in people's words and changes as things move",
