@@ -1,6 +1,7 @@
 // The pinhole camera and the overview camera framed on a world's extent.
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "ilbert/scene_renderer.hpp"
 
@@ -17,8 +18,12 @@ cv::Matx33d PinholeCamera::matrix() const {
   return {in_.fx, 0, in_.cx, 0, in_.fy, in_.cy, 0, 0, 1};
 }
 
-Eigen::AlignedBox3d scene_extent(const World& world, double lift) {
-  Eigen::AlignedBox3d box;
+namespace {
+
+// The corners of every shaped entity's box, at both ends of its
+// randomisation range, and those of what is not a fixture also `lift` higher.
+std::vector<Eigen::Vector3d> extent_points(const World& world, double lift) {
+  std::vector<Eigen::Vector3d> points;
   for (const auto& e : world.entities) {
     if (!e.shape || !e.initial.valid()) continue;
     const Shape& s = *e.shape;
@@ -44,36 +49,45 @@ Eigen::AlignedBox3d scene_extent(const World& world, double lift) {
         const Eigen::Vector3d corner(c & 1 ? half.x() : -half.x(), c & 2 ? half.y() : -half.y(),
                                      c & 4 ? half.z() : -half.z());
         const Eigen::Vector3d p = e.initial.position + shift + r * (s.offset + corner);
-        box.extend(p);
+        points.push_back(p);
         // What moves may be carried: lifted too (not the whole table's
         // height above it, which would only frame empty air).
-        if (!e.fixture) box.extend(p + Eigen::Vector3d(0, 0, lift));
+        if (!e.fixture) points.push_back(p + Eigen::Vector3d(0, 0, lift));
       }
   }
-  if (box.isEmpty())
-    box = Eigen::AlignedBox3d(Eigen::Vector3d(-0.5, -0.5, 0), Eigen::Vector3d(0.5, 0.5, lift));
+  if (points.empty())
+    for (int c = 0; c < 8; ++c)
+      points.emplace_back(c & 1 ? 0.5 : -0.5, c & 2 ? 0.5 : -0.5, c & 4 ? lift : 0.0);
+  return points;
+}
+
+}  // namespace
+
+Eigen::AlignedBox3d scene_extent(const World& world, double lift) {
+  Eigen::AlignedBox3d box;
+  for (const auto& p : extent_points(world, lift)) box.extend(p);
   return box;
 }
 
 namespace {
 
-// The image box the corners of `box` project to (principal point at 0, 0),
-// or an empty one if a corner is behind the camera.
-Eigen::AlignedBox2d projected(const CameraIntrinsics& in, const Eigen::AlignedBox3d& box) {
+// The image box `points` project to, or an empty one if one of them is
+// behind the camera. (The points, not their bounding box: its corners high
+// above the table's near edge would frame empty air.)
+Eigen::AlignedBox2d projected(const CameraIntrinsics& in, const std::vector<Eigen::Vector3d>& points) {
   const PinholeCamera camera(in);
   Eigen::AlignedBox2d out;
-  for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3d p =
-        camera.to_camera(box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+  for (const auto& w : points) {
+    const Eigen::Vector3d p = camera.to_camera(w);
     if (p.z() < 0.05) return {};
     out.extend(camera.project_camera(p));
   }
   return out;
 }
 
-// Whether the projection of `box` fits inside the image, `margin` from its edges.
-bool fits(const CameraIntrinsics& in, const Eigen::AlignedBox3d& box, double margin) {
-  const Eigen::AlignedBox2d b = projected(in, box);
+// Whether the projection of `points` fits inside the image, `margin` from its edges.
+bool fits(const CameraIntrinsics& in, const std::vector<Eigen::Vector3d>& points, double margin) {
+  const Eigen::AlignedBox2d b = projected(in, points);
   return !b.isEmpty() && b.sizes().x() <= (1 - 2 * margin) * in.width &&
          b.sizes().y() <= (1 - 2 * margin) * in.height;
 }
@@ -82,7 +96,9 @@ bool fits(const CameraIntrinsics& in, const Eigen::AlignedBox3d& box, double mar
 
 CameraIntrinsics overview_camera(const World& world, int width, int height, double pitch_deg,
                                  double margin) {
-  const Eigen::AlignedBox3d box = scene_extent(world);
+  const std::vector<Eigen::Vector3d> points = extent_points(world, 0.15);
+  Eigen::AlignedBox3d box;
+  for (const auto& p : points) box.extend(p);
   CameraIntrinsics in;
   in.width = width;
   in.height = height;
@@ -110,13 +126,13 @@ CameraIntrinsics overview_camera(const World& world, int width, int height, doub
     c.position = target - distance * forward;
     return c;
   };
-  while (!fits(at(hi), box, margin) && hi < 1e4) hi *= 2;
+  while (!fits(at(hi), points, margin) && hi < 1e4) hi *= 2;
   for (int i = 0; i < 50; ++i) {
     const double mid = (lo + hi) / 2;
-    (fits(at(mid), box, margin) ? hi : lo) = mid;
+    (fits(at(mid), points, margin) ? hi : lo) = mid;
   }
   CameraIntrinsics out = at(hi);
-  const Eigen::Vector2d middle = projected(out, box).center();
+  const Eigen::Vector2d middle = projected(out, points).center();
   out.cx = (width - 1) / 2.0 - middle.x();
   out.cy = (height - 1) / 2.0 - middle.y();
   return out;

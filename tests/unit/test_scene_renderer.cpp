@@ -81,7 +81,7 @@ TEST_CASE("the overview camera sees every entity of every shipped pipeline's wor
     }
     // Framed, not lost in the distance: the table fills most of one side.
     INFO(f.path().filename());
-    CHECK(std::max((u1 - u0) / in.width, (v1 - v0) / in.height) > 0.6);
+    CHECK(std::max((u1 - u0) / in.width, (v1 - v0) / in.height) > 0.8);
   }
   CHECK(worlds >= 6);
 }

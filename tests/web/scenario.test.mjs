@@ -8,7 +8,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { test } from 'node:test';
 
-import { decide, launchBrowser, median, notPlain, percentile, screenshot, startServer, styleDifference, tempDir } from './support.mjs';
+import { decide, launchBrowser, median, notPlain, percentile, pictureDifference, screenshot, startServer, styleDifference, tempDir, waitForPicture } from './support.mjs';
 
 async function waitFor(fn, what, timeoutMs = 60000) {
   const end = Date.now() + timeoutMs;
@@ -72,6 +72,9 @@ async function answerUntilEnd(page, shots) {
         assert.deepEqual(await styleDifference(page, `[data-answer="${q.suggestion}"]`, `[data-answer="${other}"]`), [], 'the guess is not the default');
       }
     }
+    // The picture of the scene beside the question: the state the robot is stuck in.
+    const picture = await waitForPicture(page, 'question-picture', (g) => g.tick === s.run.tick.tick, 'the picture beside the question');
+    assert.ok(picture.shown, 'the picture of the scene is beside the question');
     // The identifiers are one click away.
     await page.click('#question-details button.details');
     assert.ok((await page.locator('#question-details').innerText()).includes(q.text), 'details show the engine\'s sentence');
@@ -80,6 +83,8 @@ async function answerUntilEnd(page, shots) {
       // The Run page marks the failing condition in the tree.
       await page.click('#nav-run');
       await page.waitForSelector('#tree li.failed');
+      const onRun = await waitForPicture(page, 'scene-picture', (g) => g.tick === s.run.tick.tick, 'the picture on the Run page');
+      assert.ok(onRun.shown, 'the picture of the scene is on the Run page');
       sawFailedMark = true;
       if (shots) await screenshot(page, 'run-failing');
       await page.click('#nav-dialogue');
@@ -200,6 +205,12 @@ test('demonstrate, learn, run lid_on_can and answer by clicking', { timeout: 420
         assert.equal((await state(page)).run.tick.tick, at, 'no tick while paused');
         await page.click('#run-pause');
         await page.waitForFunction((t) => fetch('/api/state').then((r) => r.json()).then((s) => s.run.tick.tick > t + 3), at);
+        // The picture follows the robot: two of its ticks half a second apart differ.
+        const a = await waitForPicture(page, 'scene-picture', (g) => g.tick > at + 3, 'a picture of the rerun');
+        const b = await waitForPicture(page, 'scene-picture', (g) => g.tick >= a.tick + 15, 'a picture 15 ticks later');
+        const moved = await pictureDifference(page, a, b);
+        console.log(`scene picture: ticks ${a.tick} and ${b.tick} differ in ${moved} of ${a.width * a.height} pixels`);
+        assert.ok(moved > 50, `the picture of the scene follows the robot (${moved} pixels changed)`);
       }
       // The tree follows the robot: sampled every 100 ms, the running (or
       // failing) node's box inside the tree panel's visible area.

@@ -195,3 +195,45 @@ export async function styleDifference(page, a, b) {
     return props.filter((p) => sx.getPropertyValue(p) !== sy.getPropertyValue(p)).map((p) => `${p}: ${sx.getPropertyValue(p)} vs ${sy.getPropertyValue(p)}`);
   }, [a, b]);
 }
+
+// The picture of the scene (docs/web.md): decoded in the page through a canvas.
+
+/// The picture `id` shows now, decoded in the page (kept there by index), or
+/// null while none has loaded.
+export function grabPicture(page, id) {
+  return page.evaluate((id) => {
+    const img = document.getElementById(id);
+    if (!img || !img.complete || !img.naturalWidth || img.dataset.tick === undefined) return null;
+    const c = document.createElement('canvas');
+    c.width = img.naturalWidth;
+    c.height = img.naturalHeight;
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    const data = g.getImageData(0, 0, c.width, c.height).data;
+    window.grabbed = window.grabbed || [];
+    window.grabbed.push(data);
+    const r = img.getBoundingClientRect();
+    return { index: window.grabbed.length - 1, tick: Number(img.dataset.tick), width: c.width, height: c.height, shown: r.width > 100 && r.height > 75 };
+  }, id);
+}
+
+/// Pixels that differ between two grabbed pictures.
+export function pictureDifference(page, a, b) {
+  return page.evaluate(([i, j]) => {
+    const x = window.grabbed[i], y = window.grabbed[j];
+    let n = 0;
+    for (let k = 0; k < x.length; k += 4) if (x[k] !== y[k] || x[k + 1] !== y[k + 1] || x[k + 2] !== y[k + 2]) n++;
+    return n;
+  }, [a.index, b.index]);
+}
+
+/// Waits until the picture `id` shows what `accept` takes.
+export async function waitForPicture(page, id, accept, what) {
+  const end = Date.now() + 60000;
+  for (;;) {
+    const g = await grabPicture(page, id);
+    if (g && accept(g)) return g;
+    if (Date.now() > end) throw new Error(`timed out waiting for ${what} (the last picture shows tick ${g && g.tick})`);
+    await new Promise((r) => setTimeout(r, 50));
+  }
+}

@@ -127,11 +127,12 @@ class SceneRenderer {
 /// what is not a fixture also `lift` higher (objects carried above the table).
 Eigen::AlignedBox3d scene_extent(const World& world, double lift = 0.15);
 
-/// A fixed camera that sees all of scene_extent(world): from behind the
+/// A fixed camera that sees every corner scene_extent(world) is made of
+/// (not the box's own corners, which would frame air): from behind the
 /// robot's side of the table (world -x, image right = world -y), looking down
 /// at `pitch_deg` below the horizon, at `width` x `height` pixels, as close
-/// as keeps every corner of the extent `margin` (a fraction of the image)
-/// inside the image, the extent centred (the principal point moved, not the
+/// as keeps each of them `margin` (a fraction of the image) inside the
+/// image, centred (the principal point moved, not the
 /// camera turned). Derived from the world alone, never from a task.
 CameraIntrinsics overview_camera(const World& world, int width, int height,
                                  double pitch_deg = 50.0, double margin = 0.04);
