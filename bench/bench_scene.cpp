@@ -15,9 +15,8 @@ using namespace ilbert;
 namespace {
 
 struct TrashScene {
-  Pipeline pipeline =
-      load_pipeline(std::filesystem::path(ILBERT_SOURCE_DIR) / "pipelines/trash_disposal.yaml",
-                    nullptr);
+  Pipeline pipeline = load_pipeline(
+      std::filesystem::path(ILBERT_SOURCE_DIR) / "pipelines/trash_disposal.yaml", nullptr);
   World world = World::load(pipeline.world);
   web::Words words{pipeline};
   web::SceneView view{world, pipeline, words};

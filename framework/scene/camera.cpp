@@ -74,7 +74,8 @@ namespace {
 // The image box `points` project to, or an empty one if one of them is
 // behind the camera. (The points, not their bounding box: its corners high
 // above the table's near edge would frame empty air.)
-Eigen::AlignedBox2d projected(const CameraIntrinsics& in, const std::vector<Eigen::Vector3d>& points) {
+Eigen::AlignedBox2d projected(const CameraIntrinsics& in,
+                              const std::vector<Eigen::Vector3d>& points) {
   const PinholeCamera camera(in);
   Eigen::AlignedBox2d out;
   for (const auto& w : points) {

@@ -215,8 +215,8 @@ struct SceneRenderer::Impl {
   RenderSettings settings;
   std::vector<Primitive> primitives;
   std::vector<std::vector<cv::Mat>> textures;  // per decal: its levels, ascending
-  std::vector<Eigen::Vector3d> rays;  // per pixel, unit, world frame
-  std::vector<float> ray_z;           // per pixel: camera-frame z of the unit ray
+  std::vector<Eigen::Vector3d> rays;           // per pixel, unit, world frame
+  std::vector<float> ray_z;                    // per pixel: camera-frame z of the unit ray
   Eigen::Vector3d light = Eigen::Vector3d(0.3, 0.2, 1.0).normalized();
 
   // The still layer: the primitives no state moves (fixtures, entities
@@ -312,7 +312,7 @@ SceneRenderer::SceneRenderer(SceneRenderer&&) noexcept = default;
 const CameraIntrinsics& SceneRenderer::camera() const { return impl_->camera.intrinsics(); }
 
 void SceneRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng, cv::Mat& color,
-                          cv::Mat& depth_mm) const {
+                           cv::Mat& depth_mm) const {
   const Impl& m = *impl_;
   const int w = m.camera.width(), h = m.camera.height();
   const Eigen::Vector3d eye = m.camera.world_T_camera().translation();
@@ -484,8 +484,7 @@ void SceneRenderer::render(const std::vector<EntityState>& states, cv::RNG& rng,
         const std::size_t i = static_cast<std::size_t>(v) * w + u;
         // The streak this surface point draws while the shutter is open.
         const Eigen::Vector3d p =
-            eye +
-            (tbuf(v, u) + (placed[k].p->kind == Kind::Decal ? kDecalBias : 0.0)) * m.rays[i];
+            eye + (tbuf(v, u) + (placed[k].p->kind == Kind::Decal ? kDecalBias : 0.0)) * m.rays[i];
         const Eigen::Vector3d a = m.camera.to_camera(p - placed[k].velocity * (e / 2));
         const Eigen::Vector3d b = m.camera.to_camera(p + placed[k].velocity * (e / 2));
         if (a.z() <= 0.01 || b.z() <= 0.01) continue;

@@ -119,8 +119,8 @@ std::vector<SceneView::Label> SceneView::labels(const std::vector<EntityState>& 
       continue;
     }
     const Shape& s = *e.shape;
-    const double footprint = s.kind == Shape::Kind::Box ? s.size.x() * s.size.y()
-                                                        : 4 * s.radius * s.radius;
+    const double footprint =
+        s.kind == Shape::Kind::Box ? s.size.x() * s.size.y() : 4 * s.radius * s.radius;
     if (footprint > 0.25 * area) continue;
     const bool inside = std::any_of(placed.begin(), placed.end(), [&](const Eigen::Vector3d& p) {
       return (p - e.initial.position).head<2>().norm() < 0.04;
@@ -157,7 +157,8 @@ SceneView::Picture SceneView::picture() {
     const Eigen::Vector3d pc = camera.to_camera(l.anchor);
     if (pc.z() < 0.05) continue;
     const Eigen::Vector2d px = camera.project_camera(pc);
-    const cv::Point at(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y())));
+    const cv::Point at(static_cast<int>(std::lround(px.x())),
+                       static_cast<int>(std::lround(px.y())));
     int base = 0;
     const cv::Size size = cv::getTextSize(l.text, font, scale, 1, &base);
     cv::Rect tag(at.x + 6, at.y - size.height - 10, size.width + 6, size.height + base + 4);

@@ -431,9 +431,10 @@ json WebSession::reset(const RunRequest& request) {
   current_ = request;
   last_run_ = nullptr;
   PoseFrame frame;
-  tick_json_ = {{"tick", 0},      {"status", "IDLE"},        {"running", -1},
-                {"failed", -1},   {"values", json::array()}, {"scene", scene_json(*backend, &frame)},
-                {"ms", wall_ms()}};
+  tick_json_ = {
+      {"tick", 0},      {"status", "IDLE"},        {"running", -1},
+      {"failed", -1},   {"values", json::array()}, {"scene", scene_json(*backend, &frame)},
+      {"ms", wall_ms()}};
   if (scene_view_) scene_view_->update(0, frame);
   hub_.publish_tick(tick_json_.dump());
   json s = run_state_locked();

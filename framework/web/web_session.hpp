@@ -16,11 +16,11 @@
 #include <thread>
 
 #include "event_hub.hpp"
-#include "scene_view.hpp"
 #include "ilbert/dialogue.hpp"
 #include "ilbert/folder_lock.hpp"
 #include "ilbert/refinement.hpp"
 #include "ilbert/session.hpp"
+#include "scene_view.hpp"
 #include "words.hpp"
 
 namespace ilbert::web {

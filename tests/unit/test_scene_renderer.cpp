@@ -53,19 +53,19 @@ TEST_CASE("the overview camera sees every entity of every shipped pipeline's wor
     double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
     for (const auto& e : world.entities) {
       if (!e.shape) continue;
-      const Eigen::Vector3d half = e.shape->kind == Shape::Kind::Box
-                                       ? Eigen::Vector3d(e.shape->size / 2)
-                                       : Eigen::Vector3d(e.shape->radius, e.shape->radius,
-                                                         e.shape->kind == Shape::Kind::Sphere
-                                                             ? e.shape->radius
-                                                             : e.shape->height / 2);
+      const Eigen::Vector3d half =
+          e.shape->kind == Shape::Kind::Box
+              ? Eigen::Vector3d(e.shape->size / 2)
+              : Eigen::Vector3d(
+                    e.shape->radius, e.shape->radius,
+                    e.shape->kind == Shape::Kind::Sphere ? e.shape->radius : e.shape->height / 2);
       // Every corner of its shape, wherever a reset may put it.
       for (const Eigen::Vector3d& shift : {e.randomize_lo, e.randomize_hi})
         for (int c = 0; c < 8; ++c) {
           const Eigen::Vector3d corner(c & 1 ? half.x() : -half.x(), c & 2 ? half.y() : -half.y(),
                                        c & 4 ? half.z() : -half.z());
-          const Eigen::Vector3d pc = camera.to_camera(e.initial.position + shift +
-                                                      e.initial.orientation * (e.shape->offset + corner));
+          const Eigen::Vector3d pc = camera.to_camera(
+              e.initial.position + shift + e.initial.orientation * (e.shape->offset + corner));
           INFO(f.path().filename() << ": " << e.name << " corner " << c);
           REQUIRE(pc.z() > 0);
           const Eigen::Vector2d px = camera.project_camera(pc);
@@ -175,8 +175,8 @@ TEST_CASE("the web picture labels the scene in people's words and changes as thi
   const web::SceneView::Picture again = view.picture();
   CHECK(again.version == first.version);  // the same state: the cached bytes
   CHECK(again.png == first.png);
-  const cv::Mat a = cv::imdecode(std::vector<uchar>(first.png.begin(), first.png.end()),
-                                 cv::IMREAD_COLOR);
+  const cv::Mat a =
+      cv::imdecode(std::vector<uchar>(first.png.begin(), first.png.end()), cv::IMREAD_COLOR);
   REQUIRE(a.cols == 480);
   REQUIRE(a.rows == 360);
 
@@ -189,7 +189,7 @@ TEST_CASE("the web picture labels the scene in people's words and changes as thi
   const web::SceneView::Picture second = view.picture();
   CHECK(second.tick == 2);
   CHECK(second.version > first.version);
-  const cv::Mat b = cv::imdecode(std::vector<uchar>(second.png.begin(), second.png.end()),
-                                 cv::IMREAD_COLOR);
+  const cv::Mat b =
+      cv::imdecode(std::vector<uchar>(second.png.begin(), second.png.end()), cv::IMREAD_COLOR);
   CHECK(differing_pixels(a, b) > 200);
 }

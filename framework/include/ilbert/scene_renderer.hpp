@@ -134,7 +134,7 @@ Eigen::AlignedBox3d scene_extent(const World& world, double lift = 0.15);
 /// as keeps each of them `margin` (a fraction of the image) inside the
 /// image, centred (the principal point moved, not the
 /// camera turned). Derived from the world alone, never from a task.
-CameraIntrinsics overview_camera(const World& world, int width, int height,
-                                 double pitch_deg = 50.0, double margin = 0.04);
+CameraIntrinsics overview_camera(const World& world, int width, int height, double pitch_deg = 50.0,
+                                 double margin = 0.04);
 
 }  // namespace ilbert
