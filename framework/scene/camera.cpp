@@ -21,9 +21,10 @@ cv::Matx33d PinholeCamera::matrix() const {
 namespace {
 
 // The corners of every shaped entity's box, at both ends of its
-// randomisation range, and those of what is not a fixture also `lift` higher.
+// randomisation range, and those of what is not a fixture also carried:
+// `lift` above the top of the tallest thing (it is carried over that).
 std::vector<Eigen::Vector3d> extent_points(const World& world, double lift) {
-  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector3d> points, movable;
   for (const auto& e : world.entities) {
     if (!e.shape || !e.initial.valid()) continue;
     const Shape& s = *e.shape;
@@ -50,11 +51,13 @@ std::vector<Eigen::Vector3d> extent_points(const World& world, double lift) {
                                      c & 4 ? half.z() : -half.z());
         const Eigen::Vector3d p = e.initial.position + shift + r * (s.offset + corner);
         points.push_back(p);
-        // What moves may be carried: lifted too (not the whole table's
-        // height above it, which would only frame empty air).
-        if (!e.fixture) points.push_back(p + Eigen::Vector3d(0, 0, lift));
+        if (!e.fixture) movable.push_back(p);
       }
   }
+  // Only what moves is lifted: the whole table lifted would frame empty air.
+  double top = -1e9;
+  for (const auto& p : points) top = std::max(top, p.z());
+  for (const auto& p : movable) points.emplace_back(p.x(), p.y(), top + lift);
   if (points.empty())
     for (int c = 0; c < 8; ++c)
       points.emplace_back(c & 1 ? 0.5 : -0.5, c & 2 ? 0.5 : -0.5, c & 4 ? lift : 0.0);
@@ -96,8 +99,8 @@ bool fits(const CameraIntrinsics& in, const std::vector<Eigen::Vector3d>& points
 }  // namespace
 
 CameraIntrinsics overview_camera(const World& world, int width, int height, double pitch_deg,
-                                 double margin) {
-  const std::vector<Eigen::Vector3d> points = extent_points(world, 0.15);
+                                 double margin, double lift) {
+  const std::vector<Eigen::Vector3d> points = extent_points(world, lift);
   Eigen::AlignedBox3d box;
   for (const auto& p : points) box.extend(p);
   CameraIntrinsics in;

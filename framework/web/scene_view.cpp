@@ -58,15 +58,18 @@ std::string label_text(const std::string& words) {
 
 }  // namespace
 
-SceneView::SceneView(const World& world, const Pipeline& pipeline, const Words& words, int width,
-                     int height)
-    : world_(world),
-      words_(words),
-      entities_(pipeline.entity_names()),
-      renderer_(world, overview_camera(world, width, height), picture_settings(),
-                hand_parts(world, pipeline)) {
+SceneView::SceneView(const World& world, const Pipeline& pipeline, const Words& words)
+    : world_(world), words_(words), entities_(pipeline.entity_names()) {
   for (const auto& e : pipeline.entities)
     if (e.hand) hand_.push_back(e.name);
+  views_.push_back({SceneRenderer(world, overview_camera(world, 480, 360, 50.0), picture_settings(),
+                                  hand_parts(world, pipeline)),
+                    {},
+                    false});
+  views_.push_back({SceneRenderer(world, overview_camera(world, 480, 200, 12.0), picture_settings(),
+                                  hand_parts(world, pipeline)),
+                    {},
+                    false});
 }
 
 void SceneView::update(long tick, const PoseFrame& frame) {
@@ -133,7 +136,7 @@ std::vector<SceneView::Label> SceneView::labels(const std::vector<EntityState>& 
   return out;
 }
 
-SceneView::Picture SceneView::picture() {
+SceneView::Picture SceneView::picture(View which) {
   std::vector<EntityState> states;
   long tick, version;
   {
@@ -143,13 +146,14 @@ SceneView::Picture SceneView::picture() {
     version = version_;
   }
   std::lock_guard lock(picture_mu_);
-  if (cached_valid_ && cached_.version == version) return cached_;
+  Drawn& view = views_[static_cast<int>(which)];
+  if (view.valid && view.cached.version == version) return view.cached;
   cv::Mat color, depth;
   cv::RNG rng(1);  // no noise: the generator is not read
-  renderer_.render(states, rng, color, depth);
+  view.renderer.render(states, rng, color, depth);
   // Labels: a dot on the thing, its name on a white tag beside it, tags
   // moved down where they would overlap (the lid on the can).
-  const PinholeCamera camera(renderer_.camera());
+  const PinholeCamera camera(view.renderer.camera());
   std::vector<cv::Rect> tags;
   const int font = cv::FONT_HERSHEY_SIMPLEX;
   const double scale = 0.42;
@@ -182,9 +186,9 @@ SceneView::Picture SceneView::picture() {
   std::vector<uchar> png;
   // Fast compression: the picture is made for one look, many times a second.
   cv::imencode(".png", color, png, {cv::IMWRITE_PNG_COMPRESSION, 1});
-  cached_ = Picture{std::string(png.begin(), png.end()), tick, version};
-  cached_valid_ = true;
-  return cached_;
+  view.cached = Picture{std::string(png.begin(), png.end()), tick, version};
+  view.valid = true;
+  return view.cached;
 }
 
 }  // namespace ilbert::web

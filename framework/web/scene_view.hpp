@@ -21,9 +21,12 @@ namespace ilbert::web {
 
 class SceneView {
  public:
-  /// Renders `world` at `width` x `height` (noise, blur and clutter off).
-  SceneView(const World& world, const Pipeline& pipeline, const Words& words, int width = 480,
-            int height = 360);
+  /// The overview (50 degrees down, 480x360) and the side view where heights
+  /// show (12 degrees down, 480x200): both from the robot's side of the table.
+  enum class View { Overview, Side };
+
+  /// Renders `world` in both views (noise, blur and clutter off).
+  SceneView(const World& world, const Pipeline& pipeline, const Words& words);
 
   /// The entities' poses at `tick` (pipeline entities, any order): the state
   /// the next picture shows. Cheap; called on the run's thread.
@@ -36,7 +39,7 @@ class SceneView {
   };
   /// The latest state as a labelled PNG, rendered only if it changed since
   /// the last picture (every page asking for one tick gets the same bytes).
-  Picture picture();
+  Picture picture(View view = View::Overview);
 
   /// Where each label goes: entity name, its words, and the world point its
   /// label points at (the top of its shape), for the states given.
@@ -46,22 +49,27 @@ class SceneView {
   };
   std::vector<Label> labels(const std::vector<EntityState>& states) const;
 
-  const CameraIntrinsics& camera() const { return renderer_.camera(); }
+  const CameraIntrinsics& camera(View view = View::Overview) const {
+    return views_[static_cast<int>(view)].renderer.camera();
+  }
 
  private:
   const World& world_;
   const Words& words_;
   std::vector<std::string> entities_;  // pipeline order
   std::vector<std::string> hand_;      // pipeline hand landmarks
-  SceneRenderer renderer_;
+  struct Drawn {
+    SceneRenderer renderer;
+    Picture cached;
+    bool valid = false;
+  };
+  std::vector<Drawn> views_;  // by View
 
   std::mutex state_mu_;  // the latest state (short holds only)
   std::vector<EntityState> states_;
   long tick_ = 0, version_ = 0;
 
-  std::mutex picture_mu_;  // one render at a time; the cache
-  Picture cached_;
-  bool cached_valid_ = false;
+  std::mutex picture_mu_;  // one render at a time; the caches
 };
 
 }  // namespace ilbert::web

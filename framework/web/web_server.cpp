@@ -325,10 +325,15 @@ void serve(Session& session, ServeOptions o) {
         [&streams](bool) { streams.fetch_sub(1); });
   });
   // The scene as a picture (scene_view.hpp), rendered on this thread, once
-  // per state; `?tick=` only makes each address new.
-  svr.Get("/api/scene.png", [&](const httplib::Request&, httplib::Response& res) {
+  // per state; `?view=side` the side view; `?tick=` only makes each address new.
+  svr.Get("/api/scene.png", [&](const httplib::Request& req, httplib::Response& res) {
     try {
-      const SceneView::Picture picture = web.scene_picture();
+      const std::string view = req.get_param_value("view");
+      if (!view.empty() && view != "side" && view != "overview")
+        throw HttpError(400,
+                        "scene: view is 'overview' or 'side', not '" + view.substr(0, 40) + "'");
+      const SceneView::Picture picture =
+          web.scene_picture(view == "side" ? SceneView::View::Side : SceneView::View::Overview);
       res.set_header("Cache-Control", "no-store");
       res.set_header("X-Ilbert-Tick", std::to_string(picture.tick));
       res.set_content(picture.png, "image/png");

@@ -442,9 +442,9 @@ json WebSession::reset(const RunRequest& request) {
   return s;
 }
 
-SceneView::Picture WebSession::scene_picture() {
+SceneView::Picture WebSession::scene_picture(SceneView::View view) {
   if (!scene_view_) throw HttpError(404, "scene: the pipeline has no world to draw");
-  return scene_view_->picture();
+  return scene_view_->picture(view);
 }
 
 // ---------------------------------------------------------------------------

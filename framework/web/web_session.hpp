@@ -69,9 +69,10 @@ class WebSession {
 
   const std::filesystem::path& model_dir() const { return model_dir_; }
 
-  /// The latest state as a labelled picture (GET /api/scene.png); 404 if the
+  /// The latest state as a labelled picture (GET /api/scene.png, the side
+  /// view with ?view=side); 404 if the
   /// pipeline has no world to draw.
-  SceneView::Picture scene_picture();
+  SceneView::Picture scene_picture(SceneView::View view);
 
  private:
   struct RunStopped {};

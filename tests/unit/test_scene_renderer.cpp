@@ -192,4 +192,18 @@ TEST_CASE("the web picture labels the scene in people's words and changes as thi
   const cv::Mat b =
       cv::imdecode(std::vector<uchar>(second.png.begin(), second.png.end()), cv::IMREAD_COLOR);
   CHECK(differing_pixels(a, b) > 200);
+
+  // The side view: wide and low; the trash lifted shows there too.
+  view.update(3, frame);
+  const auto side_lifted = view.picture(web::SceneView::View::Side);
+  frame.poses[static_cast<std::size_t>(trash)].position = {0.45, 0.25, 0.05};
+  view.update(4, frame);
+  const auto side_down = view.picture(web::SceneView::View::Side);
+  const cv::Mat c = cv::imdecode(std::vector<uchar>(side_lifted.png.begin(), side_lifted.png.end()),
+                                 cv::IMREAD_COLOR);
+  const cv::Mat d = cv::imdecode(std::vector<uchar>(side_down.png.begin(), side_down.png.end()),
+                                 cv::IMREAD_COLOR);
+  REQUIRE(c.cols == 480);
+  REQUIRE(c.rows == 200);
+  CHECK(differing_pixels(c, d) > 100);
 }

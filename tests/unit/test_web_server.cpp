@@ -132,6 +132,13 @@ TEST_CASE("serve: the scene picture is the simulator's state, a PNG that follows
   cv::Mat diff;
   cv::absdiff(one, two, diff);
   CHECK(cv::countNonZero(diff.reshape(1)) > 100);
+  // The side view, and no other.
+  const cv::Mat side = decode(http(port, "GET", "/api/scene.png?view=side"));
+  CHECK(side.cols == 480);
+  CHECK(side.rows == 200);
+  auto bad = http(port, "GET", "/api/scene.png?view=top");
+  CHECK(bad.status == 400);
+  CHECK_THAT(bad.body, Catch::Contains("view is 'overview' or 'side'"));
 }
 
 TEST_CASE("serve: bodies are bounded and read strictly", "[web]") {

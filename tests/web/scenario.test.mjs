@@ -75,6 +75,8 @@ async function answerUntilEnd(page, shots) {
     // The picture of the scene beside the question: the state the robot is stuck in.
     const picture = await waitForPicture(page, 'question-picture', (g) => g.tick === s.run.tick.tick, 'the picture beside the question');
     assert.ok(picture.shown, 'the picture of the scene is beside the question');
+    const side = await waitForPicture(page, 'question-side', (g) => g.tick === s.run.tick.tick, 'the side view beside the question');
+    assert.ok(side.shown && side.width === 480 && side.height === 200, 'the side view is beside the question');
     // The identifiers are one click away.
     await page.click('#question-details button.details');
     assert.ok((await page.locator('#question-details').innerText()).includes(q.text), 'details show the engine\'s sentence');

@@ -124,17 +124,18 @@ class SceneRenderer {
 
 /// What an overview camera must see of `world`: every shaped entity's box at
 /// its initial pose and across its randomisation range, and the boxes of
-/// what is not a fixture also `lift` higher (objects carried above the table).
-Eigen::AlignedBox3d scene_extent(const World& world, double lift = 0.15);
+/// what is not a fixture also carried, `lift` above the top of the tallest
+/// shape (objects are carried over everything).
+Eigen::AlignedBox3d scene_extent(const World& world, double lift = 0.2);
 
 /// A fixed camera that sees every corner scene_extent(world) is made of
 /// (not the box's own corners, which would frame air): from behind the
 /// robot's side of the table (world -x, image right = world -y), looking down
 /// at `pitch_deg` below the horizon, at `width` x `height` pixels, as close
 /// as keeps each of them `margin` (a fraction of the image) inside the
-/// image, centred (the principal point moved, not the
+/// image (`lift` as for scene_extent), centred (the principal point moved, not the
 /// camera turned). Derived from the world alone, never from a task.
 CameraIntrinsics overview_camera(const World& world, int width, int height, double pitch_deg = 50.0,
-                                 double margin = 0.04);
+                                 double margin = 0.04, double lift = 0.2);
 
 }  // namespace ilbert

@@ -312,8 +312,10 @@ function follow(id) {
 const scenePictures = {};
 let sceneRequests = 0;
 function refreshScenePicture() {
-  const id = S.page === 'run' ? 'scene-picture' : S.page === 'dialogue' && S.question ? 'question-picture' : null;
-  if (!id) return;
+  const ids = S.page === 'run' ? ['scene-picture', 'scene-side'] : S.page === 'dialogue' && S.question ? ['question-picture', 'question-side'] : [];
+  for (const id of ids) refreshPicture(id, id.endsWith('-side') ? 'side' : 'overview');
+}
+function refreshPicture(id, view) {
   const p = scenePictures[id] || (scenePictures[id] = { loading: false, shown: null, next: 0 });
   const t = S.tick;
   const want = t ? `${t.ms}:${t.tick}` : 'start';  // a reset's tick 0 is another state
@@ -324,7 +326,7 @@ function refreshScenePicture() {
   const img = $(id);
   img.onload = () => { p.loading = false; p.shown = want; img.dataset.tick = t ? t.tick : 0; };
   img.onerror = () => { p.loading = false; p.next = performance.now() + 2000; };  // offline: try again later
-  img.src = `/api/scene.png?tick=${t ? t.tick : 0}&n=${++sceneRequests}`;
+  img.src = `/api/scene.png?view=${view}&tick=${t ? t.tick : 0}&n=${++sceneRequests}`;
 }
 
 /// "What the robot sees", in words; the simulator's facts one click away.
