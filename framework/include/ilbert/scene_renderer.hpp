@@ -126,7 +126,7 @@ class SceneRenderer {
 /// its initial pose and across its randomisation range, and the boxes of
 /// what is not a fixture also carried, `lift` above the top of the tallest
 /// shape (objects are carried over everything).
-Eigen::AlignedBox3d scene_extent(const World& world, double lift = 0.2);
+Eigen::AlignedBox3d scene_extent(const World& world, double lift = 0.3);
 
 /// A fixed camera that sees every corner scene_extent(world) is made of
 /// (not the box's own corners, which would frame air): from behind the
@@ -136,6 +136,6 @@ Eigen::AlignedBox3d scene_extent(const World& world, double lift = 0.2);
 /// image (`lift` as for scene_extent), centred (the principal point moved, not the
 /// camera turned). Derived from the world alone, never from a task.
 CameraIntrinsics overview_camera(const World& world, int width, int height, double pitch_deg = 50.0,
-                                 double margin = 0.04, double lift = 0.2);
+                                 double margin = 0.04, double lift = 0.3);
 
 }  // namespace ilbert
