@@ -62,6 +62,9 @@ SceneView::SceneView(const World& world, const Pipeline& pipeline, const Words& 
     : world_(world), words_(words), entities_(pipeline.entity_names()) {
   for (const auto& e : pipeline.entities)
     if (e.hand) hand_.push_back(e.name);
+  // The hand is labelled once: at its wrist, or else its first landmark.
+  for (const auto& h : hand_)
+    if (hand_label_.empty() || h.find("wrist") != std::string::npos) hand_label_ = h;
   views_.push_back({SceneRenderer(world, overview_camera(world, 480, 360, 50.0), picture_settings(),
                                   hand_parts(world, pipeline)),
                     {},
@@ -106,7 +109,7 @@ std::vector<SceneView::Label> SceneView::labels(const std::vector<EntityState>& 
   // The pipeline's objects, and the hand once (at its wrist, or its first landmark).
   for (const auto& name : entities_) {
     const bool hand = std::find(hand_.begin(), hand_.end(), name) != hand_.end();
-    if (hand && name != hand_.front() && name.find("wrist") == std::string::npos) continue;
+    if (hand && name != hand_label_) continue;
     Label l{name, label_text(hand ? words_.entity("hand") : words_.entity(name)), {}};
     if (where(name, l.anchor)) out.push_back(l);
   }

@@ -58,6 +58,7 @@ class SceneView {
   const Words& words_;
   std::vector<std::string> entities_;  // pipeline order
   std::vector<std::string> hand_;      // pipeline hand landmarks
+  std::string hand_label_;             // the one the hand's label points at
   struct Drawn {
     SceneRenderer renderer;
     Picture cached;
