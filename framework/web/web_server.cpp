@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -147,6 +148,23 @@ std::optional<fs::path> asset_file(const fs::path& root, const std::string& url_
   return file;
 }
 
+std::string read_asset(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream data;
+  data << in.rdbuf();
+  return data.str();
+}
+
+/// The files index.html names by their content (`app.js?v=TAG`).
+constexpr const char* kTaggedAssets[] = {"app.js", "app.css"};
+
+/// A short name of a file's bytes (not a secret: it only tells versions apart).
+std::string content_tag(const fs::path& file) {
+  char tag[17];
+  std::snprintf(tag, sizeof tag, "%016zx", std::hash<std::string>{}(read_asset(file)));
+  return tag;
+}
+
 }  // namespace
 
 fs::path default_asset_dir() {
@@ -198,9 +216,11 @@ void serve(Session& session, ServeOptions o) {
   });
   svr.set_read_timeout(o.read_timeout_s, 0);
   svr.set_write_timeout(10, 0);
-  // One request per connection: a connection answered before its body was
-  // read (a refusal, a body over the limit) is closed, never read on as the
-  // next request; and no idle connection holds a thread.
+  // One request per connection behind the front door: it opens a new one
+  // for every request, so a connection answered before its body was read (a
+  // refusal, a body over the limit) is closed, never read on as the next
+  // request, and no idle connection holds one of the library's threads. The
+  // client's connection may carry more (the front door's keep-alive).
   svr.set_keep_alive_max_count(1);
 
   GuardConfig guard;
@@ -238,6 +258,21 @@ void serve(Session& session, ServeOptions o) {
   svr.Get("/api/recordings",
           api([&](const httplib::Request&) { return web.available_recordings(); }));
   svr.Get("/api/history", api([&](const httplib::Request&) { return web.history(); }));
+  svr.Get("/api/demos/take", api([&](const httplib::Request&) { return web.take_status(); }));
+  // The live take's latest frame, polled by the Demonstrate page (204
+  // before the first frame).
+  svr.Get("/api/demos/preview", [&](const httplib::Request&, httplib::Response& res) {
+    try {
+      const std::string jpeg = web.take_preview();
+      res.set_header("Cache-Control", "no-store");
+      if (jpeg.empty())
+        res.status = 204;
+      else
+        res.set_content(jpeg, "image/jpeg");
+    } catch (const HttpError& e) {
+      send_json(res, {{"error", e.what()}}, e.status());
+    }
+  });
   svr.Post("/api/demos/add", api_post(body_limits, [&](const httplib::Request& req) {
              JsonBody b(req.body, {"recording"});
              b.require("recording");
@@ -352,17 +387,26 @@ void serve(Session& session, ServeOptions o) {
       res.set_content("not found\n", "text/plain");
       return;
     }
-    std::ifstream in(*file, std::ios::binary);
-    std::ostringstream data;
-    data << in.rdbuf();
-    std::string body = data.str();
+    std::string body = read_asset(*file);
     // The page's proof that it is the page: the token, read by its script
     // (a page of another site cannot read this answer).
     const std::string slot = "<meta name=\"ilbert-token\" content=\"\">";
     const auto at = file->filename() == "index.html" ? body.find(slot) : std::string::npos;
     if (at != std::string::npos) {
       body.replace(at, slot.size(), "<meta name=\"ilbert-token\" content=\"" + token + "\">");
+      // The page names its script and style by their content: a browser
+      // keeps them and a reload fetches neither (the page is drawn one
+      // round trip sooner), and a changed file has another name.
+      for (const char* name : kTaggedAssets) {
+        const std::string plain = std::string("\"") + name + "\"";
+        const auto ref = body.find(plain);
+        if (ref != std::string::npos)
+          body.replace(ref, plain.size(),
+                       std::string("\"") + name + "?v=" + content_tag(assets / name) + "\"");
+      }
       res.set_header("Cache-Control", "no-store");
+    } else if (req.has_param("v") && req.get_param_value("v") == content_tag(*file)) {
+      res.set_header("Cache-Control", "public, max-age=31536000, immutable");
     } else {
       res.set_header("Cache-Control", "no-cache");
     }
@@ -397,6 +441,7 @@ void serve(Session& session, ServeOptions o) {
   door_options.head_timeout_s = o.request_timeout_s;
   door_options.max_connections = max_threads;
   door_options.no_delay = o.no_delay;
+  door_options.keep_alive = o.keep_alive;
   FrontDoor door(public_fd, inner_port, door_options);
   std::thread door_thread([&door] { door.run(); });
   struct DoorCloser {  // however serve() ends

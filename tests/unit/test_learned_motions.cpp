@@ -215,3 +215,169 @@ TEST_CASE("extra demonstrations update the motions of the actions they show; und
   CHECK(undone == original);
   CHECK(test::read_text(dir / "model/motions.yaml").find("move_to_lid") == std::string::npos);
 }
+
+TEST_CASE("a carry's learned motion moves the carried object: the robot puts it where people did",
+          "[motion]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session mixed(mixed_pipeline(*registry), *registry, quiet);
+  test::TempDir dir("motions_carried");
+  DemoRequest req;
+  req.out_dir = dir / "recordings";
+  req.demos_per_participant = 3;
+  req.seed = 1;
+  req.profile = "humanlike";
+  const std::vector<Demonstration> demos = mixed.prepare_all(mixed.make_demos(req));
+  const LearnedModel m = mixed.learn(demos);
+  REQUIRE(m.motions.size() == 2);
+  CHECK(m.motions[0].held.empty());     // the reach carries nothing
+  CHECK(m.motions[1].held == "trash");  // the carry carries the trash
+  CHECK(carried_entity(mixed.pipeline(), demos, "move_to_trashcan") == "trash");
+  CHECK(carried_entity(mixed.pipeline(), demos, "move_to_trash").empty());
+
+  // Where the people's carries ended: the trash's height above the can.
+  const Pipeline& p = mixed.pipeline();
+  const int z = p.feature_index("dis_z_trash_trashcan");
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& d : demos)
+    for (const auto& seg : d.segments)
+      if (seg.action == "move_to_trashcan") {
+        sum += d.features.values(seg.last, z);
+        ++n;
+      }
+  REQUIRE(n == 3);
+  const double people = sum / n;
+  // The robot ends its carry with the trash there too, though it holds the
+  // trash at its own grasp point, not at a person's hand's offset: a motion
+  // of the hand would put the trash where the hand's offset says.
+  ExecutionReport report;
+  const double robot = release_height(mixed, m, 1, &report);
+  INFO(report.failure);
+  CHECK(report.success);
+  INFO("release height: robot " << robot << ", people " << people);
+  CHECK(std::abs(robot - people) < 0.005);
+
+  // motions.yaml says whose motion it is; a name that is no entity is refused.
+  save_model(m, dir / "model");
+  const std::string text = test::read_text(dir / "model/motions.yaml");
+  CHECK(text.find("held: trash") != std::string::npos);
+  CHECK(load_model(dir / "model", p).motions[1].held == "trash");
+  test::write_text(dir / "model/motions.yaml",
+                   std::regex_replace(text, std::regex("held: trash"), "held: bucket"));
+  CHECK_THROWS_WITH(load_model(dir / "model", p),
+                    Catch::Contains("motions.yaml:") && Catch::Contains("'bucket'"));
+}
+
+namespace {
+
+// The thumb-index distance the simulated robot reports.
+double fingers(const Backend& b) {
+  const PoseFrame f = b.observe({"hand.thumb", "hand.index"});
+  return (f.poses[0].position - f.poses[1].position).norm();
+}
+
+// Runs `action` along `t` until it ends (at most 20 s of simulated time).
+Status follow_to_end(Backend& b, int action, const Trajectory& t) {
+  Status st = b.start_following(action, t);
+  for (int k = 0; k < 600 && st == Status::Running; ++k) {
+    b.step(1.0 / 30.0);
+    st = b.update(action);
+  }
+  return st;
+}
+
+// A straight path of the wrist, relative to `frame`, from `from` to `to`
+// over `seconds`, the aperture going from `a0` through `a_mid` to `a1`.
+Trajectory straight(const std::string& action, const std::string& frame,
+                    const Eigen::Vector3d& from, const Eigen::Vector3d& to, double seconds,
+                    double a0, double a_mid, double a1) {
+  Trajectory t;
+  t.action = action;
+  t.motion = action;
+  t.frame = frame;
+  t.hand = "hand.wrist";
+  for (int k = 0; k <= 30; ++k) {
+    const double u = k / 30.0;
+    const double a = u < 0.5 ? a0 + (a_mid - a0) * 2 * u : a_mid + (a1 - a_mid) * (2 * u - 1);
+    t.points.push_back(Waypoint{seconds * u, from + u * (to - from), a});
+  }
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("the simulator follows a learned aperture only where the primitive acts on the gripper",
+          "[motion]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session s(load_pipeline(trash_file(), registry.get()), *registry, quiet);
+  const Pipeline& p = s.pipeline();
+  auto backend = s.make_backend("");
+  backend->reset(1);
+  REQUIRE(backend->can_follow());
+  const auto rel = [&](const std::string& frame) {
+    const PoseFrame f = backend->observe({"hand.wrist", frame});
+    return Eigen::Vector3d(f.poses[0].position - f.poses[1].position);
+  };
+  const double open = fingers(*backend);
+  // A reach whose shown aperture closes at the end (the segmenter's cut
+  // into the grasp): the fingers stay as they were.
+  const int reach = p.action_index("move_to_trash");
+  const Eigen::Vector3d above(0.0, 0.0, 0.12);
+  CHECK(follow_to_end(*backend, reach,
+                      straight("move_to_trash", "trash", rel("trash"), above, 2.0, open, open,
+                               0.03)) == Status::Success);
+  CHECK(fingers(*backend) == Approx(open).margin(1e-9));
+  CHECK((rel("trash") - above).norm() < 0.01);
+  // A grasp whose person closed 3 cm beside where the gripper grips (their
+  // hand's own offset) and closed on the way: the fingers never close on
+  // the way, the primitive approaches its grasp point and takes the trash.
+  const int grasp = p.action_index("grasp_trash");
+  const Eigen::Vector3d beside = above + Eigen::Vector3d(0.03, 0.0, -0.02);
+  CHECK(follow_to_end(*backend, grasp,
+                      straight("grasp_trash", "trash", rel("trash"), beside, 1.0, open, open,
+                               0.02)) == Status::Success);
+  CHECK(fingers(*backend) < open - 0.02);  // closed on the trash
+  // It holds the trash: a carry moves it.
+  const PoseFrame before = backend->observe({"trash"});
+  const int carry = p.action_index("move_to_trashcan");
+  CHECK(follow_to_end(*backend, carry,
+                      straight("move_to_trashcan", "trashcan", rel("trashcan"),
+                               Eigen::Vector3d(0.0, 0.0, 0.45), 3.0, 0.0, 0.0, 0.0)) ==
+        Status::Success);
+  CHECK((backend->observe({"trash"}).poses[0].position - before.poses[0].position).norm() > 0.1);
+}
+
+TEST_CASE("without a teacher a learned motion may take three times its planned duration",
+          "[motion][fault]") {
+  // A robot three times slower than the shipped one: the reach, following
+  // the people's motion at 0.08 m/s, takes longer than the default that 3
+  // times its demonstrations' duration gives.
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  test::TempDir dir("motions_timeout");
+  fs::copy(test::source_dir() / "pipelines/worlds", dir / "worlds", fs::copy_options::recursive);
+  const fs::path world = dir / "worlds/tabletop_trash.yaml";
+  test::write_text(world, std::regex_replace(test::read_text(world), std::regex("max_speed: 0.25"),
+                                             "max_speed: 0.08"));
+  test::write_text(dir / "trash_disposal.yaml", test::read_text(trash_file()));
+  Pipeline p = load_pipeline(dir / "trash_disposal.yaml", registry.get());
+  set_motion(p, p.actions[static_cast<std::size_t>(p.action_index("move_to_trash"))], "learned");
+  Session s(std::move(p), *registry, quiet);
+  const LearnedModel m = learn(s, dir / "recordings", 1);
+  const ActionModel* reach = m.model.find_action("move_to_trash");
+  REQUIRE(reach);
+  auto backend = s.make_backend("");
+  backend->reset(1);
+  const Trajectory planned = plan_motion(
+      s.pipeline(),
+      s.pipeline().actions[static_cast<std::size_t>(s.pipeline().action_index("move_to_trash"))],
+      m.motions.front(), *s.motion_learners().at("dmp"), *backend);
+  INFO("planned " << planned.duration() << " s, default timeout " << default_timeout(*reach));
+  REQUIRE(planned.duration() > default_timeout(*reach));
+  const ExecutionReport r = s.execute(m, ExecuteOptions{});
+  INFO(r.failure);
+  CHECK(r.failure.find("action move_to_trash ran") == std::string::npos);
+  CHECK(r.success);
+}
