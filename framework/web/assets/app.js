@@ -357,6 +357,7 @@ function follow(id) {
 const scenePictures = {};
 let sceneRequests = 0;
 function refreshScenePicture() {
+  if (!S.synced) return;  // the state first: a picture never delays it
   const ids = S.page === 'run' ? ['scene-picture', 'scene-side'] : S.page === 'dialogue' && S.question ? ['question-picture', 'question-side'] : [];
   for (const id of ids) refreshPicture(id, id.endsWith('-side') ? 'side' : 'overview');
 }
