@@ -26,8 +26,12 @@ cv::VideoCapture open(const std::string& source, const char* what, const CameraC
     if (cap.isOpened()) cap.set(cv::CAP_PROP_OPENNI_REGISTRATION, 1);  // depth onto colour
   } else if (all_digits(source)) {
     cap.open(std::stoi(source));
+  } else if (source.find('%') != std::string::npos) {
+    // A printf pattern is an image sequence: its own reader, never a probe
+    // of every backend (some enumerate USB devices, and leak doing so).
+    cap.open(source, cv::CAP_IMAGES);
   } else {
-    cap.open(source);
+    cap.open(source);  // a video file, a stream URL, a GStreamer pipeline
   }
   if (!cap.isOpened())
     throw InputError(config.where, std::string("camera_rgbd: cannot open the ") + what +
