@@ -7,16 +7,12 @@ import assert from 'node:assert/strict';
 import path from 'node:path';
 import { test } from 'node:test';
 
-import { launchBrowser, post, screenshot, startServer, tempDir } from './support.mjs';
+import { launchBrowser, learnCareful, post, screenshot, startServer, tempDir } from './support.mjs';
 
 test('after a server restart the page shows the true state within 2 s, without reload', { timeout: 180000 }, async () => {
   const modelDir = path.join(tempDir('restart'), 'model');
   let server = await startServer(modelDir);
-  for (let i = 0; i < 3; ++i) {
-    assert.equal((await post(server.base, '/api/demos/start', { profile: 'careful' })).status, 200);
-    assert.equal((await post(server.base, '/api/demos/stop', {})).status, 200);
-  }
-  assert.equal((await post(server.base, '/api/learn', {})).status, 200);
+  await learnCareful(server.base);
   const browser = await launchBrowser();
   const { page } = browser;
   try {
@@ -63,11 +59,7 @@ test('after a server restart the page shows the true state within 2 s, without r
 test('eight tabs of one browser all load and all get the question', { timeout: 180000 }, async () => {
   const modelDir = path.join(tempDir('tabs'), 'model');
   const server = await startServer(modelDir);
-  for (let i = 0; i < 3; ++i) {
-    assert.equal((await post(server.base, '/api/demos/start', { profile: 'careful' })).status, 200);
-    assert.equal((await post(server.base, '/api/demos/stop', {})).status, 200);
-  }
-  assert.equal((await post(server.base, '/api/learn', {})).status, 200);
+  await learnCareful(server.base);
   const browser = await launchBrowser();
   try {
     const pages = [browser.page];

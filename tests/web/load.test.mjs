@@ -9,17 +9,13 @@ import assert from 'node:assert/strict';
 import path from 'node:path';
 import { test } from 'node:test';
 
-import { launchBrowser, median, percentile, post, startServer, tempDir } from './support.mjs';
+import { launchBrowser, learnCareful, median, percentile, startServer, tempDir } from './support.mjs';
 
 const LOADS = 15;
 
 test('the state is drawn soon after load', { timeout: 180000 }, async () => {
   const server = await startServer(path.join(tempDir('load'), 'model'));
-  for (let i = 0; i < 3; ++i) {
-    assert.equal((await post(server.base, '/api/demos/start', { profile: 'careful' })).status, 200);
-    assert.equal((await post(server.base, '/api/demos/stop', {})).status, 200);
-  }
-  assert.equal((await post(server.base, '/api/learn', {})).status, 200);
+  await learnCareful(server.base);
   const browser = await launchBrowser();
   const { page } = browser;
   try {

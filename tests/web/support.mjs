@@ -1,6 +1,7 @@
 // Shared pieces of the browser tests: an `ilbert serve` process on a free
 // loopback port, and Debian's Chromium driven by Playwright (never a
 // downloaded browser).
+import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import http from 'node:http';
@@ -94,6 +95,16 @@ export async function post(base, route, body, headers = {}) {
   for (const [k, v] of Object.entries(all)) if (v === null || v === undefined) delete all[k];
   const res = await fetch(base + route, { method: 'POST', headers: all, body: JSON.stringify(body) });
   return { status: res.status, json: await res.json().catch(() => null) };
+}
+
+// Three careful demonstrations through the Demonstrate page's API, then
+// Learn: a server with a learned model to test the other pages on.
+export async function learnCareful(base) {
+  for (let i = 0; i < 3; ++i) {
+    assert.equal((await post(base, '/api/demos/start', { profile: 'careful' })).status, 200);
+    assert.equal((await post(base, '/api/demos/stop', {})).status, 200);
+  }
+  assert.equal((await post(base, '/api/learn', {})).status, 200);
 }
 
 export function median(xs) {
