@@ -269,6 +269,56 @@ TEST_CASE("a carry's learned motion moves the carried object: the robot puts it 
                     Catch::Contains("motions.yaml:") && Catch::Contains("'bucket'"));
 }
 
+TEST_CASE("a tracking outlier neither loosens a held object nor bends a learned path", "[motion]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Session mixed(mixed_pipeline(*registry), *registry, quiet);
+  test::TempDir dir("motions_outlier");
+  DemoRequest req;
+  req.out_dir = dir / "recordings";
+  req.demos_per_participant = 3;
+  req.seed = 1;
+  req.profile = "humanlike";
+  std::vector<Demonstration> demos = mixed.prepare_all(mixed.make_demos(req));
+  const Pipeline& p = mixed.pipeline();
+  const int wrist = p.entity_index("hand.wrist");
+  REQUIRE(carried_entity(p, demos, "move_to_trashcan") == "trash");
+
+  // One frame in the middle of the first carry and of the first reach sees
+  // the wrist 15 cm off (the humanlike tracking's jumps: 5 cm per axis).
+  Demonstration& d = demos.front();
+  auto middle = [&](const std::string& action) {
+    for (const auto& seg : d.segments)
+      if (seg.action == action) return (seg.first + seg.last) / 2;
+    FAIL("no segment of " << action);
+    return 0;
+  };
+  const int carry = middle("move_to_trashcan"), reach = middle("move_to_trash");
+  for (const int f : {carry, reach}) {
+    Pose w = d.track.pose(f, wrist);
+    REQUIRE(w.valid());
+    w.position += Eigen::Vector3d(0.09, -0.09, 0.08);
+    d.track.set_pose(f, wrist, w);
+  }
+  // The trash still moves with the hand: its offset jumped for one frame.
+  CHECK(carried_entity(p, demos, "move_to_trashcan") == "trash");
+  // The reach learned from the frames around the jump, not from the jump.
+  const auto samples = motion_samples(p, d, "move_to_trash", "");
+  REQUIRE(samples.size() == 1);
+  int first = 0;
+  for (const auto& seg : d.segments)
+    if (seg.action == "move_to_trash") first = seg.first;
+  const auto& pts = samples.front().points;
+  const long k = reach - first;
+  REQUIRE(k > 0);
+  REQUIRE(k + 1 < pts.rows());
+  const Eigen::Vector3d around =
+      (pts.row(k - 1).head<3>() + pts.row(k + 1).head<3>()).transpose() / 2.0;
+  INFO("the path at the outlier is " << (pts.row(k).head<3>().transpose() - around).norm()
+                                     << " m off its neighbours");
+  CHECK((pts.row(k).head<3>().transpose() - around).norm() < 0.01);
+}
+
 namespace {
 
 // The thumb-index distance the simulated robot reports.

@@ -35,6 +35,43 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// Positions of entity `e` over frames [first, last] of `track`, one row per
+// frame: NaN where the tracker lost it, and where one frame is further than
+// kJump from the per-axis median of the tracked frames within kHalf of it (a
+// tracking outlier: a landmark seen centimetres off for a frame or two). The
+// median of a smooth motion is its middle frame, even a fast one; a sharp
+// turn of 10 m/s^2 departs from it by under 6 mm at 30 frames per second.
+// One such frame made a held block look loose (its offset from the wrist
+// jumped 12 cm), so the carry was planned as the hand's.
+Eigen::Matrix<double, Eigen::Dynamic, 3> tracked_positions(const PoseTrack& track, int e, int first,
+                                                           int last) {
+  constexpr int kHalf = 2;        // frames either side
+  constexpr double kJump = 0.02;  // metres: beyond jitter, within any real jump
+  const long n = last - first + 1;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> seen(n, 3);
+  for (long k = 0; k < n; ++k) {
+    const Pose p = track.pose(first + static_cast<int>(k), e);
+    seen.row(k) = p.valid() ? Eigen::RowVector3d(p.position.transpose())
+                            : Eigen::RowVector3d::Constant(std::nan(""));
+  }
+  Eigen::Matrix<double, Eigen::Dynamic, 3> out = seen;
+  std::vector<double> window;
+  for (long k = 0; k < n; ++k) {
+    if (!seen.row(k).allFinite()) continue;
+    Eigen::RowVector3d mid;
+    bool enough = true;
+    for (int d = 0; d < 3 && enough; ++d) {
+      window.clear();
+      for (long j = std::max(0L, k - kHalf); j <= std::min(n - 1, k + kHalf); ++j)
+        if (std::isfinite(seen(j, d))) window.push_back(seen(j, d));
+      enough = window.size() >= 3;
+      if (enough) mid[d] = median(window);
+    }
+    if (enough && (seen.row(k) - mid).norm() > kJump) out.row(k).setConstant(std::nan(""));
+  }
+  return out;
+}
+
 // The entity `held` (LearnedMotion::held) names for `action`, or -1.
 int held_entity(const Pipeline& pipeline, const ActionSpec& action, const std::string& held) {
   if (held.empty()) return -1;
@@ -54,19 +91,20 @@ int carried_in(const Pipeline& pipeline, const PoseTrack& track, int first, int 
   constexpr double kMinTravel = 0.02;  // metres: beyond any tracking jitter
   int best = -1;
   double best_travel = kMinTravel;
+  const auto h = tracked_positions(track, hand, first, last);
   for (int e = 0; e < static_cast<int>(pipeline.entities.size()); ++e) {
     if (pipeline.entities[static_cast<std::size_t>(e)].hand || e == frame) continue;
+    const auto o = tracked_positions(track, e, first, last);
     std::vector<Eigen::Vector3d> offsets, at;
-    for (int f = first; f <= last; ++f) {
-      const Pose o = track.pose(f, e), h = track.pose(f, hand);
-      if (!o.valid() || !h.valid()) continue;
-      offsets.push_back(o.position - h.position);
-      at.push_back(o.position);
+    for (long k = 0; k < o.rows(); ++k) {
+      if (!o.row(k).allFinite() || !h.row(k).allFinite()) continue;
+      offsets.push_back((o.row(k) - h.row(k)).transpose());
+      at.push_back(o.row(k).transpose());
     }
     if (offsets.size() < 2) continue;
     const double travel = (at.back() - at.front()).norm();
     double spread = 0.0;
-    for (const auto& o : offsets) spread = std::max(spread, (o - offsets.front()).norm());
+    for (const auto& x : offsets) spread = std::max(spread, (x - offsets.front()).norm());
     if (travel > best_travel && spread < travel / 4.0) {
       best = e;
       best_travel = travel;
@@ -129,11 +167,10 @@ std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonst
       if (moved < 0) continue;
     }
     Eigen::Matrix<double, Eigen::Dynamic, 4> pts(n, 4);
+    const auto at = tracked_positions(track, moved, first, last);
     bool tracked = true;
     for (int d = 0; d < 3 && tracked; ++d) {
-      Eigen::VectorXd col(n);
-      for (long k = 0; k < n; ++k)
-        col[k] = track.pose(first + static_cast<int>(k), moved).position[d];
+      Eigen::VectorXd col = at.col(d);
       tracked = fill_gaps(col);
       pts.col(d) = col;
     }
@@ -157,11 +194,11 @@ std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonst
     for (int d = 0; d < 3; ++d) pts.col(d).array() -= origin[d];
     Eigen::VectorXd aperture = Eigen::VectorXd::Constant(n, std::nan(""));
     if (thumb >= 0 && index >= 0) {
-      for (long k = 0; k < n; ++k) {
-        const Pose p = track.pose(first + static_cast<int>(k), thumb);
-        const Pose q = track.pose(first + static_cast<int>(k), index);
-        if (p.valid() && q.valid()) aperture[k] = (p.position - q.position).norm();
-      }
+      const auto p = tracked_positions(track, thumb, first, last);
+      const auto q = tracked_positions(track, index, first, last);
+      for (long k = 0; k < n; ++k)
+        if (p.row(k).allFinite() && q.row(k).allFinite())
+          aperture[k] = (p.row(k) - q.row(k)).norm();
       if (!fill_gaps(aperture)) aperture.setConstant(std::nan(""));
     }
     pts.col(3) = aperture;
