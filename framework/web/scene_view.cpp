@@ -56,6 +56,42 @@ std::string label_text(const std::string& words) {
   return s;
 }
 
+// The planned path of the hand: an orange line through the waypoints (in
+// the target's frame, placed where the target is now, as the backend
+// follows it), a ring where it ends, and its action named in a corner.
+void draw_motion(cv::Mat& color, const PinholeCamera& camera, const Trajectory& motion,
+                 const std::vector<EntityState>& states, const Words& words) {
+  if (motion.points.size() < 2) return;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  if (!motion.frame.empty()) {
+    const auto it = std::find_if(states.begin(), states.end(),
+                                 [&](const EntityState& s) { return s.name == motion.frame; });
+    if (it == states.end() || !it->visible) return;  // the path is where its target is
+    origin = it->position;
+  }
+  const cv::Scalar orange(0, 140, 255);  // BGR
+  std::vector<cv::Point> line;
+  for (const auto& w : motion.points) {
+    const Eigen::Vector3d pc = camera.to_camera(origin + w.position);
+    if (pc.z() < 0.05) continue;
+    const Eigen::Vector2d px = camera.project_camera(pc);
+    line.emplace_back(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y())));
+  }
+  if (line.size() < 2) return;
+  cv::polylines(color, line, false, orange, 2, cv::LINE_AA);
+  cv::circle(color, line.back(), 5, orange, 2, cv::LINE_AA);
+  const std::string text = label_text("path: " + words.action(motion.action));
+  const int font = cv::FONT_HERSHEY_SIMPLEX;
+  int base = 0;
+  const cv::Size size = cv::getTextSize(text, font, 0.42, 1, &base);
+  const cv::Rect tag(4, color.rows - size.height - base - 8, size.width + 6,
+                     size.height + base + 4);
+  cv::rectangle(color, tag, cv::Scalar(250, 250, 250), cv::FILLED);
+  cv::rectangle(color, tag, orange, 1);
+  cv::putText(color, text, cv::Point(tag.x + 3, tag.y + size.height + 2), font, 0.42,
+              cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
+}
+
 }  // namespace
 
 SceneView::SceneView(const World& world, const Pipeline& pipeline, const Words& words)
@@ -88,6 +124,13 @@ void SceneView::update(long tick, const PoseFrame& frame) {
   std::lock_guard lock(state_mu_);
   states_ = std::move(states);
   tick_ = tick;
+  ++version_;
+}
+
+void SceneView::set_motion(const Trajectory& motion) {
+  std::lock_guard lock(state_mu_);
+  if (motion.points.empty() && motion_.points.empty()) return;  // nothing drawn either way
+  motion_ = motion;
   ++version_;
 }
 
@@ -141,10 +184,12 @@ std::vector<SceneView::Label> SceneView::labels(const std::vector<EntityState>& 
 
 SceneView::Picture SceneView::picture(View which) {
   std::vector<EntityState> states;
+  Trajectory motion;
   long tick, version;
   {
     std::lock_guard lock(state_mu_);
     states = states_;
+    motion = motion_;
     tick = tick_;
     version = version_;
   }
@@ -154,9 +199,10 @@ SceneView::Picture SceneView::picture(View which) {
   cv::Mat color, depth;
   cv::RNG rng(1);  // no noise: the generator is not read
   view.renderer.render(states, rng, color, depth);
+  const PinholeCamera camera(view.renderer.camera());
+  draw_motion(color, camera, motion, states, words_);
   // Labels: a dot on the thing, its name on a white tag beside it, tags
   // moved down where they would overlap (the lid on the can).
-  const PinholeCamera camera(view.renderer.camera());
   std::vector<cv::Rect> tags;
   const int font = cv::FONT_HERSHEY_SIMPLEX;
   const double scale = 0.42;

@@ -14,6 +14,7 @@
 #include "ilbert/pipeline.hpp"
 #include "ilbert/pose_track.hpp"
 #include "ilbert/scene_renderer.hpp"
+#include "ilbert/trajectory.hpp"
 #include "ilbert/world.hpp"
 #include "words.hpp"
 
@@ -31,6 +32,12 @@ class SceneView {
   /// The entities' poses at `tick` (pipeline entities, any order): the state
   /// the next picture shows. Cheap; called on the run's thread.
   void update(long tick, const PoseFrame& frame);
+
+  /// The learned motion the running action follows (ExecuteOptions::
+  /// on_motion), drawn over both views as the hand's path ahead, in the
+  /// frame of its target where the target is now; no points (a primitive,
+  /// or no action running): none drawn. Called on the run's thread.
+  void set_motion(const Trajectory& motion);
 
   struct Picture {
     std::string png;
@@ -68,6 +75,7 @@ class SceneView {
 
   std::mutex state_mu_;  // the latest state (short holds only)
   std::vector<EntityState> states_;
+  Trajectory motion_;
   long tick_ = 0, version_ = 0;
 
   std::mutex picture_mu_;  // one render at a time; the caches

@@ -331,6 +331,9 @@ void WebSession::run_thread(RunRequest request) {
     eo.seed = request.seed;
     eo.on_step = [this](const Backend& b) { step_scene_ = scene_json(b, &step_frame_); };
     eo.on_tick = [this](const TickReport& r, const std::vector<double>& v) { on_tick(r, v); };
+    eo.on_motion = [this](const Trajectory& t) {
+      if (scene_view_) scene_view_->set_motion(t);
+    };
     next_tick_ = std::chrono::steady_clock::now();
     RefinementReport r = refiner.execute(eo);
     ended = {{"outcome", r.execution.success ? "success" : "failed"},
@@ -377,7 +380,10 @@ void WebSession::on_tick(const TickReport& r, const std::vector<double>& values)
          {"scene", std::move(step_scene_)}};
   for (double v : values) t["values"].push_back(number(v));
   t["ms"] = wall_ms();
-  if (scene_view_) scene_view_->update(r.tick, step_frame_);
+  if (scene_view_) {
+    if (r.running_action < 0) scene_view_->set_motion(Trajectory{});  // the path ended with it
+    scene_view_->update(r.tick, step_frame_);
+  }
   {
     std::lock_guard lock(mu_);
     last_failed_node_ = r.failed_condition;
@@ -436,7 +442,10 @@ json WebSession::reset(const RunRequest& request) {
       {"tick", 0},      {"status", "IDLE"},        {"running", -1},
       {"failed", -1},   {"values", json::array()}, {"scene", scene_json(*backend, &frame)},
       {"ms", wall_ms()}};
-  if (scene_view_) scene_view_->update(0, frame);
+  if (scene_view_) {
+    scene_view_->set_motion(Trajectory{});
+    scene_view_->update(0, frame);
+  }
   hub_.publish_tick(tick_json_.dump());
   json s = run_state_locked();
   hub_.publish("run", s.dump());

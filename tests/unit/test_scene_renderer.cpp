@@ -207,3 +207,75 @@ TEST_CASE("the web picture labels the scene in people's words and changes as thi
   REQUIRE(c.rows == 200);
   CHECK(differing_pixels(c, d) > 100);
 }
+
+namespace {
+
+// Pixels of the planned path's orange (BGR 0, 140, 255), and their centroid.
+long orange_pixels(const web::SceneView::Picture& p, cv::Point2d* centroid = nullptr) {
+  const cv::Mat m = cv::imdecode(std::vector<uchar>(p.png.begin(), p.png.end()), cv::IMREAD_COLOR);
+  cv::Mat mask;
+  cv::inRange(m, cv::Scalar(0, 110, 225), cv::Scalar(40, 170, 255), mask);
+  if (centroid) {
+    const cv::Moments mo = cv::moments(mask, true);
+    *centroid = mo.m00 > 0 ? cv::Point2d(mo.m10 / mo.m00, mo.m01 / mo.m00) : cv::Point2d(-1, -1);
+  }
+  return cv::countNonZero(mask);
+}
+
+}  // namespace
+
+TEST_CASE("the web picture draws the running action's planned motion where its target is",
+          "[scene][web]") {
+  const Pipeline pipeline =
+      load_pipeline(test::source_dir() / "pipelines/trash_disposal.yaml", nullptr);
+  const World world = World::load(pipeline.world);
+  const web::Words words(pipeline);
+  web::SceneView view(world, pipeline, words);
+  PoseFrame frame;
+  frame.entities = pipeline.entity_names();
+  for (const auto& name : frame.entities) {
+    Pose p;
+    if (const WorldEntity* e = world.find(name)) p = e->initial;
+    if (name.rfind("hand", 0) == 0) p.position = {0.3, 0.3, 0.3};
+    frame.poses.push_back(p);
+  }
+  view.update(1, frame);
+  const long none = orange_pixels(view.picture());
+
+  // A reach to the trash: from 25 cm above and behind it down to 5 cm above.
+  Trajectory reach;
+  reach.action = "move_to_trash";
+  reach.frame = "trash";
+  for (int k = 0; k <= 20; ++k) {
+    Waypoint w;
+    w.t = 0.1 * k;
+    const double s = k / 20.0;
+    w.position = Eigen::Vector3d(-0.15 * (1 - s), 0.1 * (1 - s), 0.05 + 0.2 * (1 - s));
+    reach.points.push_back(w);
+  }
+  const long before = view.picture().version;
+  view.set_motion(reach);
+  const auto drawn = view.picture();
+  CHECK(drawn.version > before);  // a new picture, not the cached one
+  cv::Point2d at;
+  const long path = orange_pixels(drawn, &at);
+  CHECK(path > none + 150);
+  CHECK(orange_pixels(view.picture(web::SceneView::View::Side)) > 50);
+
+  // The trash moves 20 cm: the path moves with it, as the robot follows it.
+  const int trash = pipeline.entity_index("trash");
+  frame.poses[static_cast<std::size_t>(trash)].position += Eigen::Vector3d(0.0, -0.2, 0.0);
+  view.update(2, frame);
+  cv::Point2d moved;
+  CHECK(orange_pixels(view.picture(), &moved) > none + 150);
+  CHECK(cv::norm(moved - at) > 20);
+
+  // No action running (or a primitive): no path.
+  view.set_motion(Trajectory{});
+  CHECK(orange_pixels(view.picture()) == none);
+  // A target out of sight: no path drawn where it is not.
+  view.set_motion(reach);
+  frame.poses[static_cast<std::size_t>(trash)].position.setConstant(std::nan(""));
+  view.update(3, frame);
+  CHECK(orange_pixels(view.picture()) <= none);
+}

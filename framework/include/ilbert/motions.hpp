@@ -65,11 +65,11 @@ Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
 
 /// Starts pipeline action `b` on `backend`: along its learned motion when it
 /// has one (in `motions`, with its learner in `learners`) and the backend
-/// can follow, else its primitive. `planned_s` (if given) is set to the
-/// planned motion's duration, 0 for a primitive. Throws LogicError if the
-/// motion's learner is missing.
+/// can follow, else its primitive. `planned` (if given) is set to the
+/// motion it follows, with no points for a primitive. Throws LogicError if
+/// the motion's learner is missing.
 Status start_action(Backend& backend, int b, const Pipeline& pipeline,
                     const std::vector<LearnedMotion>& motions, const MotionLearners& learners,
-                    double* planned_s = nullptr);
+                    Trajectory* planned = nullptr);
 
 }  // namespace ilbert

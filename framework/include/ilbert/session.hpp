@@ -92,6 +92,10 @@ struct ExecuteOptions {
   /// Every tick, just before on_tick, the backend as observed (a live view
   /// reads its poses and facts; may be empty).
   std::function<void(const Backend&)> on_step;
+  /// Each action's start: the learned motion it follows, in the frame of
+  /// its target entity (Trajectory), or no points where it runs its
+  /// primitive (a live view draws the path ahead; may be empty).
+  std::function<void(const Trajectory&)> on_motion;
 };
 
 struct ExecutionReport {

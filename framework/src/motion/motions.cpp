@@ -310,9 +310,9 @@ Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
 
 Status start_action(Backend& backend, int b, const Pipeline& pipeline,
                     const std::vector<LearnedMotion>& motions, const MotionLearners& learners,
-                    double* planned_s) {
-  if (planned_s) *planned_s = 0.0;
+                    Trajectory* planned) {
   const ActionSpec& action = pipeline.actions.at(static_cast<std::size_t>(b));
+  if (planned) *planned = Trajectory{action.name, "", "", "", {}};
   const LearnedMotion* m = find_motion(motions, action);
   if (!m) return backend.start(b);
   const auto learner = learners.find(m->plugin);
@@ -333,8 +333,9 @@ Status start_action(Backend& backend, int b, const Pipeline& pipeline,
   const Trajectory t = plan_motion(pipeline, action, *m, *learner->second, backend);
   spdlog::info("{} follows its learned motion: {} waypoints over {:.2f} s", action.name,
                t.points.size(), t.duration());
-  if (planned_s) *planned_s = t.duration();
-  return backend.start_following(b, t);
+  const Status s = backend.start_following(b, t);
+  if (planned) *planned = t;
+  return s;
 }
 
 }  // namespace ilbert

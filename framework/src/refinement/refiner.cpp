@@ -197,6 +197,7 @@ RefinementReport Refiner::execute(const ExecuteOptions& options) {
     session_.attach_motions(run.model);
     run.runner->use_motions(&run.model.motions, &run.model.motion_learners);
   }
+  if (options.on_motion) run.runner->on_motion(options.on_motion);
   run.rebuild_executor();
   run.values.assign(run.world->features.size(), 0.0);
   run.motion.assign(run.values.size(), 0.0);

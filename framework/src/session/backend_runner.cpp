@@ -32,11 +32,12 @@ Status BackendRunner::start(int action) {
   ++streak_starts_;
   streak_running_ = true;
   const int b = to_backend_.at(action);
-  double planned = 0.0;
+  Trajectory planned{model_.actions.at(action).name, "", "", "", {}};
   const Status s = motions_ && motion_learners_ ? start_action(backend_, b, pipeline_, *motions_,
                                                                *motion_learners_, &planned)
                                                 : backend_.start(b);
-  streak_planned_ = std::max(streak_planned_, planned);
+  streak_planned_ = std::max(streak_planned_, planned.duration());
+  if (on_motion_) on_motion_(planned);
   if (s != Status::Running) ended(action);
   return s;
 }
@@ -241,6 +242,7 @@ ExecutionReport tick_tree(const Pipeline& pipeline, const World* world_file,
   BackendRunner runner(backend, world.to_backend, model.model, pipeline, report);
   runner.use_default_timeouts();  // no teacher here to resolve an action that never succeeds
   runner.use_motions(&model.motions, &model.motion_learners);
+  if (hooks && hooks->on_motion) runner.on_motion(hooks->on_motion);
   // A failed root with no action running means the world only changes by
   // itself (an object still falling): wait this long before calling it stuck.
   const long settle_ticks = world.settle_ticks();

@@ -40,6 +40,9 @@ class BackendRunner final : public ActionRunner {
     motions_ = motions;
     motion_learners_ = learners;
   }
+  /// Called at each action's start with the motion it follows (no points:
+  /// its primitive's own); ExecuteOptions::on_motion.
+  void on_motion(std::function<void(const Trajectory&)> f) { on_motion_ = std::move(f); }
 
  private:
   Backend& backend_;
@@ -51,6 +54,7 @@ class BackendRunner final : public ActionRunner {
   bool default_timeouts_ = false;
   const std::vector<LearnedMotion>* motions_ = nullptr;
   const MotionLearners* motion_learners_ = nullptr;
+  std::function<void(const Trajectory&)> on_motion_;
   // The streak: the action started last and its starts since another action
   // started; the seconds its ended runs took; whether one runs now.
   int streak_action_ = -1;
