@@ -248,7 +248,10 @@ bool RunningPrimitive::follow(Scene& scene, double dt) {
     // A grasp's fingers open as the person's did on the way and close as its
     // primitive closes, at its grasp point: a person's fingers close where
     // their own hand reaches around the object, not where the gripper's do.
-    if (spec_->kind == PrimitiveKind::Grasp) gap = std::max(gap, scene.gap());
+    // A release's open as the person's did and never close again (a person
+    // may let go with the hand barely open and half close it after); at the
+    // path's end it opens as its primitive does.
+    gap = std::max(gap, scene.gap());
     double next = gap;
     const double max_step = g.finger_speed * dt;
     next = std::clamp(next, scene.gap() - max_step, scene.gap() + max_step);
@@ -361,12 +364,10 @@ Status RunningPrimitive::advance(Scene& scene, double dt) {
       break;
     }
     case PrimitiveKind::Release: {
-      double open = spec_->gap > 0 ? spec_->gap : g.stroke;
-      // After a learned motion: as wide as the people opened, and wider only
-      // while the object still hangs in the fingers.
-      if (path_ && std::isfinite(path_->gap.back()))
-        open =
-            scene.held() >= 0 ? g.stroke : std::min(open, std::max(path_->gap.back(), scene.gap()));
+      // After a learned motion too: the gripper's open width is the robot's,
+      // not a person's hand's (one that let go barely open left the gripper
+      // half shut, and the next reach's open-hand condition failed).
+      const double open = spec_->gap > 0 ? spec_->gap : g.stroke;
       scene.set_gap(std::min(open, scene.gap() + g.finger_speed * dt));
       if (scene.gap() >= open - 1e-9 && (!spec_->wait_for_rest || !scene.any_falling()))
         status_ = Status::Success;

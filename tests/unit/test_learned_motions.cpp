@@ -4,7 +4,11 @@
 // reference in bt.xml, and refinement's extra demonstrations updating the
 // motions (undo restores them).
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <thread>
 #include <regex>
 
 #include "ilbert/motions.hpp"
@@ -12,6 +16,7 @@
 #include "support/robot_process.hpp"
 #include "support/test_util.hpp"
 #include "support/trash_session.hpp"
+#include "support/web_rig.hpp"
 
 using namespace ilbert;
 namespace fs = std::filesystem;
@@ -397,6 +402,19 @@ TEST_CASE("the simulator follows a learned aperture only where the primitive act
                                Eigen::Vector3d(0.0, 0.0, 0.45), 3.0, 0.0, 0.0, 0.0)) ==
         Status::Success);
   CHECK((backend->observe({"trash"}).poses[0].position - before.poses[0].position).norm() > 0.1);
+  // A release whose person let go with the hand barely open and half closed
+  // it after: the fingers never close again, and the gripper ends as open as
+  // its release primitive leaves it (the robot's open width, not the
+  // person's), the trash let go.
+  const int release = p.action_index("release_trash");
+  const double closed = fingers(*backend);
+  const Eigen::Vector3d wrist = backend->observe({"hand.wrist"}).poses[0].position;
+  CHECK(follow_to_end(*backend, release,
+                      straight("release_trash", "", wrist, wrist + Eigen::Vector3d(0, 0, 0.02), 1.0,
+                               closed, closed + 0.02, closed + 0.005)) == Status::Success);
+  CHECK(fingers(*backend) == Approx(open).margin(1e-6));
+  const auto facts = backend->facts();
+  CHECK(std::find(facts.begin(), facts.end(), "held:trash") == facts.end());
 }
 
 TEST_CASE("without a teacher a learned motion may take three times its planned duration",
@@ -430,4 +448,48 @@ TEST_CASE("without a teacher a learned motion may take three times its planned d
   INFO(r.failure);
   CHECK(r.failure.find("action move_to_trash ran") == std::string::npos);
   CHECK(r.success);
+}
+
+TEST_CASE("serve: while an action follows its learned motion the picture draws its path",
+          "[motion][web]") {
+  test::TempDir dir("motions_web");
+  const std::string text = std::regex_replace(test::read_text(trash_file()),
+                                              std::regex("(  - name: move_to_trash\\n)"),
+                                              "$1    motion: learned\n");
+  const fs::path file = dir / "trash_disposal.yaml";
+  test::write_text(file, text);
+  fs::copy(test::source_dir() / "pipelines/worlds", dir / "worlds", fs::copy_options::recursive);
+  REQUIRE(test::run_cli("demos '" + file.string() + "' --seed 1 --out '" + (dir / "demos").string() +
+                        "'")
+              .exit_code == 0);
+  const auto learned = test::run_cli("learn '" + file.string() + "' --demos '" +
+                                     (dir / "demos").string() + "' --out '" +
+                                     (dir / "model").string() + "'");
+  INFO(learned.err);
+  REQUIRE(learned.exit_code == 0);
+  REQUIRE(fs::exists(dir / "model/motions.yaml"));
+
+  test::WebServer server(dir / "model", {}, file);
+  const int port = server.port();
+  REQUIRE(port > 0);
+  auto orange = [&] {
+    const auto a = test::http(port, "GET", "/api/scene.png");
+    const cv::Mat m =
+        cv::imdecode(std::vector<uchar>(a.body.begin(), a.body.end()), cv::IMREAD_COLOR);
+    cv::Mat mask;
+    cv::inRange(m, cv::Scalar(0, 110, 225), cv::Scalar(40, 170, 255), mask);
+    return cv::countNonZero(mask);
+  };
+  const long before = orange();
+  REQUIRE(test::http(port, "POST", "/api/run", server.page_headers(),
+                     R"({"seed": 1, "speed": 2})")
+              .status == 200);
+  // The reach comes first and follows its learned motion: its path shows.
+  long most = 0;
+  for (int k = 0; k < 100 && most < before + 150; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    most = std::max<long>(most, orange());
+  }
+  CHECK(most > before + 150);
+  test::http(port, "POST", "/api/stop", server.page_headers(), "{}");
 }

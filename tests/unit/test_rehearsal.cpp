@@ -9,6 +9,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <regex>
 #include <sstream>
 
 #include "ilbert/features.hpp"
@@ -230,4 +231,86 @@ TEST_CASE("no range may widen beyond what the world's workspace makes plausible"
   c.kind = "containment";
   CHECK(feature_domain(c, &world) == Range{0.0, 1.0});
   CHECK(feature_domain(d, nullptr).hi == std::numeric_limits<double>::infinity());
+}
+
+namespace {
+
+// tower.yaml with every action on its learned motion, beside the shipped world.
+fs::path tower_with_learned_motions(const test::TempDir& dir) {
+  const fs::path src = test::source_dir() / "pipelines";
+  fs::create_directories(dir / "worlds");
+  fs::copy_file(src / "worlds" / "tabletop_tower.yaml", dir / "worlds" / "tabletop_tower.yaml");
+  const std::string text =
+      std::regex_replace(test::read_text(src / "tower.yaml"),
+                         std::regex("  - \\{name: ([a-z_]+), primitive"),
+                         "  - {name: $1, motion: learned, primitive");
+  REQUIRE(text.find("motion: learned") != std::string::npos);
+  test::write_text(dir / "tower.yaml", text);
+  return dir / "tower.yaml";
+}
+
+nlohmann::json learned_rehearsal(const test::TempDir& dir, const fs::path& pipeline, int seed) {
+  const std::string demos = (dir / ("demos" + std::to_string(seed))).string();
+  REQUIRE(test::run_cli("demos '" + pipeline.string() + "' --profile humanlike --seed " +
+                        std::to_string(seed) + " --out '" + demos + "'")
+              .exit_code == 0);
+  const auto r = test::run_cli("learn '" + pipeline.string() + "' --json --demos '" + demos +
+                               "' --out '" + (dir / ("model" + std::to_string(seed))).string() +
+                               "'");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  return nlohmann::json::parse(r.out)["rehearsal"];
+}
+
+}  // namespace
+
+TEST_CASE("a post-condition is cut back only on what the action drives to an end of its own",
+          "[rehearsal][motion]") {
+  test::TempDir dir("rehearsal_cut");
+  const fs::path tower = tower_with_learned_motions(dir);
+  // Seed 3: the learned reach to B ends at the same distance from B in
+  // every replay (it is cut there, the robot's end inside), but its
+  // distance to C is wherever C stands: that range is never cut.
+  const auto r = learned_rehearsal(dir, tower, 3);
+  bool reach_cut = false;
+  for (const auto& c : r["adapted"]) {
+    const std::string why = c["why"];
+    if (why.find("ends where the robot's primitive ends") == std::string::npos) continue;
+    INFO(c.dump());
+    CHECK(!(c["action"] == "move_to_b" && c["feature"] == "dis_hand_c"));
+    const double v = c["robot_value"];
+    CHECK(v >= double(c["after"][0]));
+    CHECK(v <= double(c["after"][1]));
+    if (c["action"] == "move_to_b" && c["feature"] == "dis_hand_b") reach_cut = true;
+  }
+  CHECK(reach_cut);
+}
+
+TEST_CASE("a release that people showed barely opening takes the robot's opening as its post",
+          "[rehearsal][motion]") {
+  test::TempDir dir("rehearsal_hand_post");
+  const fs::path tower = tower_with_learned_motions(dir);
+  // Seed 18: this participant lets go of B with the hand barely open and
+  // half closes it again; the learner finds no change of the fingers in
+  // Release-B (it has post-conditions on the blocks). The robot's release
+  // opens its gripper in every replay: the finger distance joins its post,
+  // and its pre-condition gives way.
+  const auto r = learned_rehearsal(dir, tower, 18);
+  bool learned = false;
+  for (const auto& c : r["adapted"]) {
+    if (c["action"] != "release_b" || c["feature"] != "dis_fingers" || c["side"] != "post")
+      continue;
+    INFO(c.dump());
+    if (!c["before"].is_null()) continue;
+    learned = true;
+    CHECK(double(c["after"][0]) > 0.11);  // the gripper open, not a half-open hand
+  }
+  CHECK(learned);
+  const YAML::Node model = YAML::LoadFile((dir / "model18" / "conditions.yaml").string());
+  for (const auto& a : model["actions"])
+    if (a["name"].as<std::string>() == "release_b") {
+      REQUIRE(a["post"]["dis_fingers"]);
+      REQUIRE(a["pre"]["dis_fingers"]);
+      CHECK(a["pre"]["dis_fingers"][1].as<double>() < a["post"]["dis_fingers"][0].as<double>());
+    }
 }

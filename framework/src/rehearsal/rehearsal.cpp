@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 #include <tuple>
 
 #include "ilbert/bt_export.hpp"
@@ -206,12 +207,23 @@ class Rehearsal {
   // consistent change, on the robot's values), the ends agreeing within a
   // third of the change, the change beyond tau(f) where the pipeline sets
   // one. Two replays at least: one cannot show agreement.
+  //
+  // An action with post-conditions takes such a change only on a feature of
+  // the hand alone (the finger distance: its operands all `hand:`
+  // entities), where what the robot does is the robot's own: a person who
+  // lets go with the hand barely open shows a release that does not open,
+  // the robot's opens its gripper. Without that post-condition the tree
+  // halted the release as soon as the object landed, the fingers half open,
+  // and the next reach's open-hand condition failed.
   void learn_missing_posts(const Replay& r) {
     for (std::size_t a = 0; a < model_.actions.size(); ++a) {
       ActionModel& act = model_.actions[a];
       const auto& samples = r.per_action[a];
-      if (!act.post.empty() || samples.size() < 2) continue;
+      if (samples.size() < 2) continue;
+      const bool any_post = !act.post.empty();
       for (std::size_t f = 0; f < model_.features.size(); ++f) {
+        if (any_post && (find_condition(act.post, static_cast<int>(f)) || !of_the_hand(f)))
+          continue;
         double slo = INFINITY, shi = -INFINITY, elo = INFINITY, ehi = -INFINITY, change = 0;
         bool measured = true;
         for (const auto& s : samples) {
@@ -248,6 +260,17 @@ class Rehearsal {
     }
   }
 
+  // The feature's operands are all the hand's landmarks.
+  bool of_the_hand(std::size_t f) const {
+    const int i = pipeline_.feature_index(model_.features[f]);
+    if (i < 0) return false;
+    const auto& spec = pipeline_.features[static_cast<std::size_t>(i)];
+    if (spec.operands.empty()) return false;
+    for (const int e : spec.operands)
+      if (e < 0 || !pipeline_.entities[static_cast<std::size_t>(e)].hand) return false;
+    return true;
+  }
+
   void adapt_posts(const Replay& r) {
     for (std::size_t a = 0; a < model_.actions.size(); ++a) {
       ActionModel& act = model_.actions[a];
@@ -265,12 +288,34 @@ class Rehearsal {
   // is done (the closing fingers pass the person's closed hand before they
   // touch the object: the grasp would be halted holding nothing). The side
   // of such a range that the robot's motion comes from ends just past where
-  // the robot's primitive ends.
+  // the robot's primitive ends, on every feature the action drives to an end
+  // of its own: one where its replays end together (within a third of their
+  // change). A feature the motion only passes by ends where the replay's
+  // start happened to put it (the hand's distance to another block on the
+  // way) and is left alone: cut, it held for that start only, and at any
+  // other the action's done check never held again. With one replay every
+  // feature that changed counts. A cut never passes a replay's end: each
+  // replay's end still holds the post-condition.
   void end_where_the_robot_ends(const Replay& r) {
     for (std::size_t a = 0; a < model_.actions.size(); ++a) {
       ActionModel& act = model_.actions[a];
-      if (act.post.empty()) continue;
-      for (const auto& s : r.per_action[a]) {
+      const auto& samples = r.per_action[a];
+      if (act.post.empty() || samples.empty()) continue;
+      std::map<int, Range> ends;  // the features it drives -> its replays' ends
+      for (const auto& c : act.post) {
+        const std::size_t f = static_cast<std::size_t>(c.feature);
+        Range e{INFINITY, -INFINITY};
+        double change = 0;
+        bool measured = true;
+        for (const auto& s : samples) {
+          const double x = s.during.front()[f], v = s.end[f];
+          if (!std::isfinite(x) || !std::isfinite(v)) measured = false;
+          e = Range{std::min(e.lo, v), std::max(e.hi, v)};
+          change += std::abs(v - x) / static_cast<double>(samples.size());
+        }
+        if (measured && (samples.size() < 2 || e.width() <= change / 3)) ends[c.feature] = e;
+      }
+      for (const auto& s : samples) {
         for (int round = 0; round < 8; ++round) {
           std::size_t early = s.during.size();
           for (std::size_t k = 0; k + 1 < s.during.size(); ++k)
@@ -281,14 +326,18 @@ class Rehearsal {
           if (early == s.during.size()) break;
           bool cut = false;
           for (auto& c : act.post) {
+            const auto driven = ends.find(c.feature);
+            if (driven == ends.end()) continue;
             const std::size_t f = static_cast<std::size_t>(c.feature);
             const double x = s.during[early][f], e = s.end[f];
             if (std::isnan(x) || std::isnan(e) || std::abs(x - e) <= 1e-9 * (1 + std::abs(e)))
               continue;
-            const double bound = e + 0.1 * (x - e);
+            // Just past this replay's end, and past every other replay's.
+            const double bound = x > e ? std::max(e + 0.1 * (x - e), driven->second.hi)
+                                       : std::min(e + 0.1 * (x - e), driven->second.lo);
             const Range was = c.range;
-            if (x > e && c.range.hi > bound && bound >= c.range.lo) c.range.hi = bound;
-            if (x < e && c.range.lo < bound && bound <= c.range.hi) c.range.lo = bound;
+            if (x > e && x > bound && c.range.hi > bound && bound >= c.range.lo) c.range.hi = bound;
+            if (x < e && x < bound && c.range.lo < bound && bound <= c.range.hi) c.range.lo = bound;
             if (!(c.range == was)) {
               cut = true;
               record(act.name, "post", c.feature, was, c.range, e, demos_[s.demo].id,
