@@ -8,8 +8,8 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <thread>
 #include <regex>
+#include <thread>
 
 #include "ilbert/motions.hpp"
 #include "ilbert/refinement.hpp"
@@ -453,18 +453,18 @@ TEST_CASE("without a teacher a learned motion may take three times its planned d
 TEST_CASE("serve: while an action follows its learned motion the picture draws its path",
           "[motion][web]") {
   test::TempDir dir("motions_web");
-  const std::string text = std::regex_replace(test::read_text(trash_file()),
-                                              std::regex("(  - name: move_to_trash\\n)"),
-                                              "$1    motion: learned\n");
+  const std::string text =
+      std::regex_replace(test::read_text(trash_file()), std::regex("(  - name: move_to_trash\\n)"),
+                         "$1    motion: learned\n");
   const fs::path file = dir / "trash_disposal.yaml";
   test::write_text(file, text);
   fs::copy(test::source_dir() / "pipelines/worlds", dir / "worlds", fs::copy_options::recursive);
-  REQUIRE(test::run_cli("demos '" + file.string() + "' --seed 1 --out '" + (dir / "demos").string() +
-                        "'")
+  REQUIRE(test::run_cli("demos '" + file.string() + "' --seed 1 --out '" +
+                        (dir / "demos").string() + "'")
               .exit_code == 0);
-  const auto learned = test::run_cli("learn '" + file.string() + "' --demos '" +
-                                     (dir / "demos").string() + "' --out '" +
-                                     (dir / "model").string() + "'");
+  const auto learned =
+      test::run_cli("learn '" + file.string() + "' --demos '" + (dir / "demos").string() +
+                    "' --out '" + (dir / "model").string() + "'");
   INFO(learned.err);
   REQUIRE(learned.exit_code == 0);
   REQUIRE(fs::exists(dir / "model/motions.yaml"));
@@ -481,8 +481,7 @@ TEST_CASE("serve: while an action follows its learned motion the picture draws i
     return cv::countNonZero(mask);
   };
   const long before = orange();
-  REQUIRE(test::http(port, "POST", "/api/run", server.page_headers(),
-                     R"({"seed": 1, "speed": 2})")
+  REQUIRE(test::http(port, "POST", "/api/run", server.page_headers(), R"({"seed": 1, "speed": 2})")
               .status == 200);
   // The reach comes first and follows its learned motion: its path shows.
   long most = 0;

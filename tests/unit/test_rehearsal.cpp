@@ -240,10 +240,9 @@ fs::path tower_with_learned_motions(const test::TempDir& dir) {
   const fs::path src = test::source_dir() / "pipelines";
   fs::create_directories(dir / "worlds");
   fs::copy_file(src / "worlds" / "tabletop_tower.yaml", dir / "worlds" / "tabletop_tower.yaml");
-  const std::string text =
-      std::regex_replace(test::read_text(src / "tower.yaml"),
-                         std::regex("  - \\{name: ([a-z_]+), primitive"),
-                         "  - {name: $1, motion: learned, primitive");
+  const std::string text = std::regex_replace(test::read_text(src / "tower.yaml"),
+                                              std::regex("  - \\{name: ([a-z_]+), primitive"),
+                                              "  - {name: $1, motion: learned, primitive");
   REQUIRE(text.find("motion: learned") != std::string::npos);
   test::write_text(dir / "tower.yaml", text);
   return dir / "tower.yaml";
@@ -254,9 +253,9 @@ nlohmann::json learned_rehearsal(const test::TempDir& dir, const fs::path& pipel
   REQUIRE(test::run_cli("demos '" + pipeline.string() + "' --profile humanlike --seed " +
                         std::to_string(seed) + " --out '" + demos + "'")
               .exit_code == 0);
-  const auto r = test::run_cli("learn '" + pipeline.string() + "' --json --demos '" + demos +
-                               "' --out '" + (dir / ("model" + std::to_string(seed))).string() +
-                               "'");
+  const auto r =
+      test::run_cli("learn '" + pipeline.string() + "' --json --demos '" + demos + "' --out '" +
+                    (dir / ("model" + std::to_string(seed))).string() + "'");
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   return nlohmann::json::parse(r.out)["rehearsal"];
