@@ -496,6 +496,35 @@ TEST_CASE("a confused simulated user mixes up Move-to-Trash and Move-to-Trashcan
   }
 }
 
+TEST_CASE("a guard admits its action's post range and an overshoot of it by its own width",
+          "[refinement]") {
+  ActionModel release;
+  release.name = "release";
+  // The hand's distance to the block grows from holding it to letting go.
+  release.pre = {Condition{0, Range{0.08, 0.10}}, Condition{1, Range{0.0, 1.0}}};
+  release.post = {Condition{0, Range{0.11, 0.13}}};
+  const Range up = guard_range(release, release.pre[0]);
+  CHECK(up.lo == Approx(0.08));
+  CHECK(up.hi == Approx(0.15));
+  // A feature without a post-condition: the pre range alone.
+  CHECK(guard_range(release, release.pre[1]) == Range{0.0, 1.0});
+  // Decreasing towards the post (a reach): the overshoot is below it.
+  ActionModel reach;
+  reach.pre = {Condition{0, Range{0.2, 0.5}}};
+  reach.post = {Condition{0, Range{0.08, 0.10}}};
+  const Range g = guard_range(reach, reach.pre[0]);
+  CHECK(g.lo == Approx(0.06));
+  CHECK(g.hi == Approx(0.5));
+  // Overlapping ranges: the post's far side reaches out the same way.
+  reach.post = {Condition{0, Range{0.15, 0.25}}};
+  const Range o = guard_range(reach, reach.pre[0]);
+  CHECK(o.lo == Approx(0.05));
+  CHECK(o.hi == Approx(0.5));
+  // A post range inside the pre range: the pre range.
+  reach.post = {Condition{0, Range{0.3, 0.4}}};
+  CHECK(guard_range(reach, reach.pre[0]) == Range{0.2, 0.5});
+}
+
 TEST_CASE("after a change the tree's guards are the planner's guard_range, not the bare pre",
           "[refinement]") {
   Rig rig;

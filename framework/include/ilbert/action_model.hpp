@@ -27,10 +27,13 @@ struct ActionModel {
 
 /// The range an action's guard checks on `pre.feature` while it decides to
 /// run and while it runs: its pre-condition and, for a feature the action
-/// changes (one in F_post(a)), the hull of its pre- and post-condition. A
-/// robot's features do not reach their post-ranges together; with the
-/// separated ranges of Alg. 1 alone the first feature to arrive would make
-/// the guard fail and halt the action short of its end (docs/algorithms.md).
+/// changes (one in F_post(a)), the hull of its pre- and post-condition,
+/// reaching past the post range on its far side (the side the post range
+/// lies towards from the pre range) by the post range's own width (an
+/// overshoot). A robot's features do not reach their post-ranges
+/// together; with the separated ranges of Alg. 1 alone the first feature to
+/// arrive would make the guard fail and halt the action short of its end
+/// (docs/algorithms.md).
 Range guard_range(const ActionModel& action, const Condition& pre);
 
 /// How long an action of a run without a teacher may run in total since it

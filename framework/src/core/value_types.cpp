@@ -82,7 +82,17 @@ double default_timeout(const ActionModel& action) {
 Range guard_range(const ActionModel& action, const Condition& pre) {
   const Condition* post = find_condition(action.post, pre.feature);
   if (!post) return pre.range;
-  return hull(pre.range, post->range);
+  Range g = hull(pre.range, post->range);
+  // Past the post range, on the far side from the pre range, by up to its
+  // own width: an overshoot of the action's effect is no sign that the
+  // action does not apply (a released block falls from the gripper's
+  // opening further than from a person's hand; the hand's distance to it
+  // passed the people's by a millimetre and the release was halted).
+  const double w = post->range.width();
+  const double towards = (post->range.lo + post->range.hi) - (pre.range.lo + pre.range.hi);
+  if (towards > 0 && post->range.hi > pre.range.hi) g.hi = post->range.hi + w;
+  if (towards < 0 && post->range.lo < pre.range.lo) g.lo = post->range.lo - w;
+  return g;
 }
 
 int TaskModel::action_index(const std::string& name) const {
