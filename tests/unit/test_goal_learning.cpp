@@ -155,11 +155,12 @@ TEST_CASE("pre_features: consistent leaves out what each occurrence starts diffe
 
 TEST_CASE("the replay check warns where every occurrence's trend leaves its own guard",
           "[conditions][replay]") {
-  // dis_hand_other's valid range ends at 0.19 m: carry's values above it are
-  // outliers, so its guard stops there while every demonstration's hand
-  // passes 0.19 m on the way: a replay would be halted.
+  // dis_hand_other's valid range ends at 0.17 m: carry's values above it are
+  // outliers, so its guard stops at 0.18 m (its post range and the overshoot
+  // guard_range allows past it) while every demonstration's hand passes
+  // 0.19 m on the way: a replay would be halted.
   auto features = place_features();
-  features[3].valid = Range{0.0, 0.19};
+  features[3].valid = Range{0.0, 0.17};
   ConditionLearning l(params(GoalMode::FinalState, PreFeatures::All), features);
   l.learn(place_demos());
   bool found = false;

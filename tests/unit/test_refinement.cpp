@@ -496,7 +496,7 @@ TEST_CASE("a confused simulated user mixes up Move-to-Trash and Move-to-Trashcan
   }
 }
 
-TEST_CASE("a guard admits its action's post range and an overshoot of it by its own width",
+TEST_CASE("a guard admits its action's post range and an overshoot of it by Alg. 3's margin",
           "[refinement]") {
   ActionModel release;
   release.name = "release";
@@ -505,21 +505,25 @@ TEST_CASE("a guard admits its action's post range and an overshoot of it by its 
   release.post = {Condition{0, Range{0.11, 0.13}}};
   const Range up = guard_range(release, release.pre[0]);
   CHECK(up.lo == Approx(0.08));
-  CHECK(up.hi == Approx(0.15));
+  CHECK(up.hi == Approx(0.143));  // 0.13 + 0.1 * 0.13
   // A feature without a post-condition: the pre range alone.
   CHECK(guard_range(release, release.pre[1]) == Range{0.0, 1.0});
-  // Decreasing towards the post (a reach): the overshoot is below it.
+  // Decreasing towards the post (a reach): the overshoot is below it, at
+  // most the post range's width.
   ActionModel reach;
   reach.pre = {Condition{0, Range{0.2, 0.5}}};
-  reach.post = {Condition{0, Range{0.08, 0.10}}};
+  reach.post = {Condition{0, Range{0.08, 0.081}}};
   const Range g = guard_range(reach, reach.pre[0]);
-  CHECK(g.lo == Approx(0.06));
+  CHECK(g.lo == Approx(0.079));
   CHECK(g.hi == Approx(0.5));
   // Overlapping ranges: the post's far side reaches out the same way.
   reach.post = {Condition{0, Range{0.15, 0.25}}};
   const Range o = guard_range(reach, reach.pre[0]);
-  CHECK(o.lo == Approx(0.05));
+  CHECK(o.lo == Approx(0.135));
   CHECK(o.hi == Approx(0.5));
+  // Never below 0 from ranges of a distance.
+  reach.post = {Condition{0, Range{0.0, 0.05}}};
+  CHECK(guard_range(reach, reach.pre[0]).lo == 0.0);
   // A post range inside the pre range: the pre range.
   reach.post = {Condition{0, Range{0.3, 0.4}}};
   CHECK(guard_range(reach, reach.pre[0]) == Range{0.2, 0.5});
@@ -555,7 +559,7 @@ TEST_CASE("after a change the tree's guards are the planner's guard_range, not t
 TEST_CASE("'the task is done' adapts the goal; a confirmed action's guard follows its motion",
           "[refinement]") {
   Rig rig;
-  int done = 0, followed = 0, seeds = 0;
+  int done = 0, succeeded = 0, followed = 0, seeds = 0;
   for (std::uint64_t seed = 1; seed <= 4; ++seed) {
     test::TempDir dir("done");
     rig.learn(dir.path(), seed);
@@ -563,7 +567,13 @@ TEST_CASE("'the task is done' adapts the goal; a confirmed action's guard follow
     const RefinementReport high = rig.refine(dir / "model", "release_height", seed);
     CHECK(high.execution.success);
     CHECK(high.execution.status == Status::Success);  // the tree, not only the ground truth
-    for (const auto& r : high.records) done += r.resolution == "adapt_goal";
+    bool ended_done = false, ended_succeeded = false;
+    for (const auto& r : high.records) {
+      ended_done = ended_done || r.resolution == "adapt_goal";
+      ended_succeeded = ended_succeeded || r.resolution == "adapt_post";
+    }
+    done += ended_done;
+    succeeded += !ended_done && ended_succeeded;
 
     test::TempDir far("follow");
     rig.learn(far.path(), seed);
@@ -579,7 +589,11 @@ TEST_CASE("'the task is done' adapts the goal; a confirmed action's guard follow
     }
     ++seeds;
   }
-  CHECK(done == seeds);  // every release_height run ended by "the task is done"
+  // Every release_height run ended by "the task is done" or, before the
+  // goal was asked about, by "yes, the release succeeded" (which fixes the
+  // release's post-condition, and the goal then holds): most by the first.
+  CHECK(done + succeeded == seeds);
+  CHECK(done >= seeds / 2);
   CHECK(followed >= 2);  // the hand passing the lid on the way out was followed
 }
 

@@ -29,8 +29,9 @@ struct ActionModel {
 /// run and while it runs: its pre-condition and, for a feature the action
 /// changes (one in F_post(a)), the hull of its pre- and post-condition,
 /// reaching past the post range on its far side (the side the post range
-/// lies towards from the pre range) by the post range's own width (an
-/// overshoot). A robot's features do not reach their post-ranges
+/// lies towards from the pre range) by Alg. 3's margin, 0.1 |v|, or the post
+/// range's width where less (an overshoot; never below 0 from a range of
+/// non-negative values). A robot's features do not reach their post-ranges
 /// together; with the separated ranges of Alg. 1 alone the first feature to
 /// arrive would make the guard fail and halt the action short of its end
 /// (docs/algorithms.md).

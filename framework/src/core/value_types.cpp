@@ -83,15 +83,22 @@ Range guard_range(const ActionModel& action, const Condition& pre) {
   const Condition* post = find_condition(action.post, pre.feature);
   if (!post) return pre.range;
   Range g = hull(pre.range, post->range);
-  // Past the post range, on the far side from the pre range, by up to its
-  // own width: an overshoot of the action's effect is no sign that the
+  // Past the post range, on the far side from the pre range, by Alg. 3's
+  // margin epsilon |v| (its default 0.1) or the post range's width where
+  // that is less: an overshoot of the action's effect is no sign that the
   // action does not apply (a released block falls from the gripper's
   // opening further than from a person's hand; the hand's distance to it
   // passed the people's by a millimetre and the release was halted).
-  const double w = post->range.width();
-  const double towards = (post->range.lo + post->range.hi) - (pre.range.lo + pre.range.hi);
-  if (towards > 0 && post->range.hi > pre.range.hi) g.hi = post->range.hi + w;
-  if (towards < 0 && post->range.lo < pre.range.lo) g.lo = post->range.lo - w;
+  constexpr double kEpsilon = 0.1;
+  const Range& q = post->range;
+  const double towards = (q.lo + q.hi) - (pre.range.lo + pre.range.hi);
+  if (towards > 0 && q.hi > pre.range.hi)
+    g.hi = q.hi + std::min(q.width(), kEpsilon * std::abs(q.hi));
+  // Never below 0 from ranges that hold no negative value (a distance).
+  if (towards < 0 && q.lo < pre.range.lo) {
+    g.lo = q.lo - std::min(q.width(), kEpsilon * std::abs(q.lo));
+    if (q.lo >= 0) g.lo = std::max(0.0, g.lo);
+  }
   return g;
 }
 

@@ -27,7 +27,7 @@
                     <RangeCondition feature="dis_xy_trashcan_lid" lo="0.9424268688708572" hi="0.9574268688708572"/>
                     <RangeCondition feature="dis_xy_trash_trashcan" lo="0.349070298982214" hi="0.6493938283385013"/>
                     <RangeCondition feature="dis_z_trash_trashcan" lo="-0.09740980000999999" hi="-0.08240980001"/>
-                    <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.4266373895579922"/>
+                    <RangeCondition feature="dis_hand_trash" lo="0.08558499928896332" hi="0.4266373895579922"/>
                     <RangeCondition feature="dis_fingers" lo="0.13694544003162457" hi="0.14213891495140085"/>
                     <RangeCondition feature="dis_hand_lid" lo="0.33435423674062525" hi="0.616031117553127"/>
                     <Timeout msec="60000" _description="a person would stop it after a minute">
@@ -42,7 +42,7 @@
                     <RangeCondition feature="dis_xy_trash_trashcan" lo="0.349070298982214" hi="0.6493938283385013"/>
                     <RangeCondition feature="dis_z_trash_trashcan" lo="-0.09742522446666665" hi="-0.08240980001"/>
                     <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.11683125642809417"/>
-                    <RangeCondition feature="dis_fingers" lo="0.05077515934476256" hi="0.14213891495140085"/>
+                    <RangeCondition feature="dis_fingers" lo="0.04577515934476256" hi="0.14213891495140085"/>
                     <RangeCondition feature="dis_hand_lid" lo="0.3323560771026218" hi="0.6178439152942424"/>
                     <RetryUntilSuccessful num_attempts="3">
                       <grasp_trash/>
@@ -52,10 +52,10 @@
                 <ReactiveSequence name="move_to_trashcan_pre">
                   <RangeCondition feature="dis_xy_trashcan_lid" lo="0.9424145322967367" hi="0.9576890123673208"/>
                   <RangeCondition feature="dis_xy_trash_trashcan" lo="0" hi="0.6493938283385013"/>
-                  <RangeCondition feature="dis_z_trash_trashcan" lo="-0.09742522446666665" hi="0.345295415"/>
+                  <RangeCondition feature="dis_z_trash_trashcan" lo="-0.09742522446666665" hi="0.360295415"/>
                   <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.11683125642809417"/>
                   <RangeCondition feature="dis_fingers" lo="0.05077515934476256" hi="0.05771821662932862"/>
-                  <RangeCondition feature="dis_hand_lid" lo="0.3323560771026218" hi="1.1178051894748584"/>
+                  <RangeCondition feature="dis_hand_lid" lo="0.3323560771026218" hi="1.1328051894748583"/>
                   <Repeat num_cycles="1">
                     <SequenceWithMemory>
                       <move_to_trashcan/>
@@ -65,12 +65,12 @@
               </Sequence>
             </ReactiveFallback>
             <ReactiveSequence name="release_trash_pre">
-              <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.49948325075367045"/>
-              <RangeCondition feature="dis_fingers" lo="0.05077515934476256" hi="0.14241050356461885"/>
+              <RangeCondition feature="dis_hand_trash" lo="0.09509444365440368" hi="0.5144832507536705"/>
+              <RangeCondition feature="dis_fingers" lo="0.05077515934476256" hi="0.14741050356461885"/>
               <RangeCondition feature="dis_hand_lid" lo="1.0986848877244582" hi="1.1178051894748584"/>
               <RangeCondition feature="dis_xy_trashcan_lid" lo="0.9424145322967367" hi="0.9576890123673208"/>
               <RangeCondition feature="dis_xy_trash_trashcan" lo="0" hi="0.015"/>
-              <RangeCondition feature="dis_z_trash_trashcan" lo="-0.058218897799999995" hi="0.345295415"/>
+              <RangeCondition feature="dis_z_trash_trashcan" lo="-0.06404078758" hi="0.345295415"/>
               <ForceSuccess>
                 <release_trash/>
               </ForceSuccess>
