@@ -34,13 +34,18 @@ Pipeline mixed_pipeline(const PluginRegistry& registry) {
   return p;
 }
 
-LearnedModel learn(Session& s, const fs::path& dir, std::uint64_t seed) {
+/// Three humanlike demonstrations of one participant, recorded in `dir`.
+std::vector<Demonstration> humanlike_demos(Session& s, const fs::path& dir, std::uint64_t seed) {
   DemoRequest req;
   req.out_dir = dir;
   req.demos_per_participant = 3;
   req.seed = seed;
   req.profile = "humanlike";
-  return s.learn(s.prepare_all(s.make_demos(req)));
+  return s.prepare_all(s.make_demos(req));
+}
+
+LearnedModel learn(Session& s, const fs::path& dir, std::uint64_t seed) {
+  return s.learn(humanlike_demos(s, dir, seed));
 }
 
 /// dis_z_trash_trashcan when release_trash first runs: where the carry ended.
@@ -227,12 +232,7 @@ TEST_CASE("a carry's learned motion moves the carried object: the robot puts it 
   NoProgress quiet;
   Session mixed(mixed_pipeline(*registry), *registry, quiet);
   test::TempDir dir("motions_carried");
-  DemoRequest req;
-  req.out_dir = dir / "recordings";
-  req.demos_per_participant = 3;
-  req.seed = 1;
-  req.profile = "humanlike";
-  const std::vector<Demonstration> demos = mixed.prepare_all(mixed.make_demos(req));
+  const std::vector<Demonstration> demos = humanlike_demos(mixed, dir / "recordings", 1);
   const LearnedModel m = mixed.learn(demos);
   REQUIRE(m.motions.size() == 2);
   CHECK(m.motions[0].held.empty());     // the reach carries nothing
@@ -279,12 +279,7 @@ TEST_CASE("a tracking outlier neither loosens a held object nor bends a learned 
   NoProgress quiet;
   Session mixed(mixed_pipeline(*registry), *registry, quiet);
   test::TempDir dir("motions_outlier");
-  DemoRequest req;
-  req.out_dir = dir / "recordings";
-  req.demos_per_participant = 3;
-  req.seed = 1;
-  req.profile = "humanlike";
-  std::vector<Demonstration> demos = mixed.prepare_all(mixed.make_demos(req));
+  std::vector<Demonstration> demos = humanlike_demos(mixed, dir / "recordings", 1);
   const Pipeline& p = mixed.pipeline();
   const int wrist = p.entity_index("hand.wrist");
   REQUIRE(carried_entity(p, demos, "move_to_trashcan") == "trash");

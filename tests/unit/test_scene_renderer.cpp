@@ -38,6 +38,20 @@ long differing_pixels(const cv::Mat& a, const cv::Mat& b) {
   return cv::countNonZero(grey);
 }
 
+// Every entity of the pipeline where the world starts it, the hand at
+// (0.3, 0.3, 0.3).
+PoseFrame start_frame(const Pipeline& pipeline, const World& world) {
+  PoseFrame frame;
+  frame.entities = pipeline.entity_names();
+  for (const auto& name : frame.entities) {
+    Pose p;
+    if (const WorldEntity* e = world.find(name)) p = e->initial;
+    if (name.rfind("hand", 0) == 0) p.position = {0.3, 0.3, 0.3};
+    frame.poses.push_back(p);
+  }
+  return frame;
+}
+
 }  // namespace
 
 TEST_CASE("the overview camera sees every entity of every shipped pipeline's world", "[scene]") {
@@ -143,14 +157,7 @@ TEST_CASE("the web picture labels the scene in people's words and changes as thi
 
   // Labels: the task's objects, the hand, the mat; not the table nor the
   // bin's inner floor.
-  PoseFrame frame;
-  frame.entities = pipeline.entity_names();
-  for (const auto& name : frame.entities) {
-    Pose p;
-    if (const WorldEntity* e = world.find(name)) p = e->initial;
-    if (name.rfind("hand", 0) == 0) p.position = {0.3, 0.3, 0.3};
-    frame.poses.push_back(p);
-  }
+  PoseFrame frame = start_frame(pipeline, world);
   std::vector<EntityState> states;
   for (std::size_t i = 0; i < frame.entities.size(); ++i) {
     EntityState s;
@@ -231,14 +238,7 @@ TEST_CASE("the web picture draws the running action's planned motion where its t
   const World world = World::load(pipeline.world);
   const web::Words words(pipeline);
   web::SceneView view(world, pipeline, words);
-  PoseFrame frame;
-  frame.entities = pipeline.entity_names();
-  for (const auto& name : frame.entities) {
-    Pose p;
-    if (const WorldEntity* e = world.find(name)) p = e->initial;
-    if (name.rfind("hand", 0) == 0) p.position = {0.3, 0.3, 0.3};
-    frame.poses.push_back(p);
-  }
+  PoseFrame frame = start_frame(pipeline, world);
   view.update(1, frame);
   const long none = orange_pixels(view.picture());
 
