@@ -51,9 +51,11 @@ test('two browsers answer the same question: one is applied, the other gets 409'
       return new Promise((resolve) => setTimeout(() => { button.click(); resolve('clicked'); }, when - Date.now()));
     }, at)));
     assert.deepEqual(clicked, ['clicked', 'clicked']);
+    // Each page's outcome as it said it: the next question, which may come
+    // at once, clears the line on the page.
     const texts = await Promise.all([a, b].map(async ({ page }) => {
-      await page.waitForFunction(() => /Answered|another page/i.test(document.getElementById('answer-status').textContent));
-      return page.locator('#answer-status').textContent();
+      await page.waitForFunction((id) => window.ilbertMetrics.answers.some((r) => r.id === id), q.id);
+      return page.evaluate((id) => window.ilbertMetrics.answers.find((r) => r.id === id).text, q.id);
     }));
     assert.equal(texts.filter((t) => /^Answered/.test(t)).length, 1, texts.join(' | '));
     assert.equal(texts.filter((t) => /Another page answered/.test(t)).length, 1, texts.join(' | '));

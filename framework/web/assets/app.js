@@ -10,7 +10,7 @@ const S = {
   online: false, synced: false, everLost: false,
 };
 // Figures the browser test reads (docs/web.md).
-window.ilbertMetrics = { questionLatencyMs: [], ticksReceived: 0, framesDrawn: 0, tickLagMs: [] };
+window.ilbertMetrics = { questionLatencyMs: [], ticksReceived: 0, framesDrawn: 0, tickLagMs: [], answers: [] };
 
 const $ = (id) => document.getElementById(id);
 function el(tag, attrs, ...children) {
@@ -550,23 +550,31 @@ function renderReachable() {
   $('offline').hidden = ok || !S.everLost;
 }
 
+// The answer's outcome, on the page until the next question clears it, and
+// in the page's metrics, where a test reads it however soon that question
+// comes.
+function answerOutcome(q, text) {
+  $('answer-status').textContent = text;
+  window.ilbertMetrics.answers.push({ id: q.id, text });
+}
+
 async function sendAnswer(q, reply) {
   if (S.answering || !S.online || !S.synced) return false;
   // Only the question the server holds now can be answered.
   if (!S.question || S.question.id !== q.id) {
-    $('answer-status').textContent = 'Another page answered this question first.';
+    answerOutcome(q, 'Another page answered this question first.');
     return false;
   }
   S.answering = true;
   $('answer-status').textContent = 'Sending…';
   try {
     await api('/api/answer', Object.assign({ id: q.id }, reply));
-    $('answer-status').textContent = 'Answered; the robot continues.';
+    answerOutcome(q, 'Answered; the robot continues.');
     if (S.question && S.question.id === q.id) { S.question = null; renderQuestion(); }
     if (!S.question) showPage('run');  // watch the robot go on
     return true;
   } catch (e) {
-    $('answer-status').textContent = e.status === 409 ? 'Another page answered this question first.' : e.message;
+    answerOutcome(q, e.status === 409 ? 'Another page answered this question first.' : e.message);
     return false;
   } finally {
     S.answering = false;
