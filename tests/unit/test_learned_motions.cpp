@@ -487,3 +487,93 @@ TEST_CASE("serve: while an action follows its learned motion the picture draws i
   CHECK(most > before + 150);
   test::http(port, "POST", "/api/stop", server.page_headers(), "{}");
 }
+
+namespace {
+
+// Runs pipeline action `action`'s primitive until it ends.
+Status run_primitive(Backend& b, int action) {
+  Status st = b.start(action);
+  for (int k = 0; k < 600 && st == Status::Running; ++k) {
+    b.step(1.0 / 30.0);
+    st = b.update(action);
+  }
+  return st;
+}
+
+double distance(const Backend& b, const std::string& x, const std::string& y) {
+  const PoseFrame f = b.observe({x, y});
+  return (f.poses[0].position - f.poses[1].position).norm();
+}
+
+}  // namespace
+
+TEST_CASE("a release's learned motion follows what it lets go, however far the gripper dropped it",
+          "[motion]") {
+  auto registry = PluginRegistry::discover();
+  NoProgress quiet;
+  Pipeline tower = load_pipeline(test::source_dir() / "pipelines/tower.yaml", registry.get());
+  REQUIRE(use_learned_motions(tower) == 8);
+  Session s(std::move(tower), *registry, quiet);
+  const Pipeline& p = s.pipeline();
+  test::TempDir dir("motions_release");
+  const std::vector<Demonstration> demos = humanlike_demos(s, dir / "recordings", 1);
+  // What the carry before it carried: a release has no target of its own.
+  CHECK(released_entity(p, demos, "release_b") == "block_b");
+  CHECK(released_entity(p, demos, "release_c") == "block_c");
+  CHECK(released_entity(p, demos, "move_to_c").empty());  // relative to its target
+  const std::vector<LearnedMotion> motions = learn_motions(p, demos, s.motion_learners());
+  const auto motion = [&](const std::string& name) {
+    const auto it = std::find_if(motions.begin(), motions.end(),
+                                 [&](const LearnedMotion& m) { return m.name == name; });
+    REQUIRE(it != motions.end());
+    return *it;
+  };
+  const LearnedMotion release = motion("release_b");
+  CHECK(release.follows == "block_b");
+  CHECK(release.held.empty());
+  CHECK(motion("carry_b_onto_a").held == "block_b");
+  CHECK(motion("carry_b_onto_a").follows.empty());  // it carries; it lets nothing go
+
+  // The robot lets B go from where its carry ended, or 3 cm higher: the
+  // block falls 3 cm further. Following the block, the hand ends at the
+  // same distance from it; relative to where the hand started, 3 cm further.
+  const int carry = p.action_index("carry_b_onto_a"), drop = p.action_index("release_b");
+  const auto hand_to_block_after = [&](const LearnedMotion& m, double higher) {
+    auto backend = s.make_backend("");
+    backend->reset(1);
+    for (const char* a : {"move_to_b", "grasp_b", "carry_b_onto_a"})
+      REQUIRE(run_primitive(*backend, p.action_index(a)) == Status::Success);
+    const Eigen::Vector3d wrist = backend->observe({"hand.wrist"}).poses[0].position;
+    REQUIRE(follow_to_end(*backend, carry,
+                          straight("carry_b_onto_a", "", wrist,
+                                   wrist + Eigen::Vector3d(0, 0, higher), 0.5, 0.0, 0.0, 0.0)) ==
+            Status::Success);
+    const Trajectory t = plan_motion(p, p.actions[static_cast<std::size_t>(drop)], m,
+                                     *s.motion_learners().at("dmp"), *backend);
+    CHECK(t.frame == (m.follows.empty() ? "" : "block_b"));
+    CHECK(follow_to_end(*backend, drop, t) == Status::Success);
+    for (int k = 0; k < 30; ++k) backend->step(1.0 / 30.0);  // B settles on A
+    CHECK(distance(*backend, "block_b", "block_a") < 0.07);  // it stands on A
+    return distance(*backend, "hand.wrist", "block_b");
+  };
+  const double low = hand_to_block_after(release, 0.0), high = hand_to_block_after(release, 0.03);
+  INFO("following B: " << low << " m and " << high << " m from it");
+  CHECK(std::abs(high - low) < 0.005);
+  LearnedMotion unfollowed = release;
+  unfollowed.follows.clear();
+  const double low0 = hand_to_block_after(unfollowed, 0.0);
+  const double high0 = hand_to_block_after(unfollowed, 0.03);
+  INFO("from where the hand started: " << low0 << " m and " << high0 << " m from it");
+  CHECK(high0 - low0 > 0.02);
+
+  // motions.yaml says whom it follows; a name that is no entity is refused.
+  LearnedModel m = s.learn(demos);
+  save_model(m, dir / "model");
+  const std::string text = test::read_text(dir / "model/motions.yaml");
+  CHECK(text.find("follows: block_b") != std::string::npos);
+  CHECK(load_model(dir / "model", p).motions[3].follows == "block_b");
+  test::write_text(dir / "model/motions.yaml",
+                   std::regex_replace(text, std::regex("follows: block_b"), "follows: block_x"));
+  CHECK_THROWS_WITH(load_model(dir / "model", p),
+                    Catch::Contains("motions.yaml:") && Catch::Contains("follows 'block_x'"));
+}

@@ -313,3 +313,40 @@ TEST_CASE("a release that people showed barely opening takes the robot's opening
       CHECK(a["pre"]["dis_fingers"][1].as<double>() < a["post"]["dis_fingers"][0].as<double>());
     }
 }
+
+TEST_CASE("a post range overlapping its pre range takes what the robot's motion passes beyond both",
+          "[rehearsal]") {
+  test::TempDir dir("rehearsal_overlap");
+  // Seed 3 of clear_table: people let the block go with the hand opened by
+  // 2 cm or less, so the drop's post range on the finger distance overlaps
+  // its pre range. The robot's drop opens its gripper to 14 cm, past both:
+  // the post range takes it (the guard then admits it) and the pre range
+  // keeps the grasp widths it starts from. Before, neither could grow (the
+  // other would have had to give way entirely), and the guard halted every
+  // drop half open: 15 finger changes over the 20 humanlike seeds.
+  const auto r = learned_rehearsal(dir, test::source_dir() / "pipelines/clear_table.yaml", 3);
+  bool widened = false;
+  for (const auto& c : r["adapted"]) {
+    if (c["action"] != "drop(object=block)" || c["feature"] != "dis_fingers") continue;
+    INFO(c.dump());
+    REQUIRE(c["side"] == "post");
+    REQUIRE(!c["before"].is_null());
+    widened = true;
+    CHECK(double(c["before"][1]) < 0.08);  // the people's opening
+    CHECK(double(c["after"][0]) == double(c["before"][0]));
+    CHECK(double(c["after"][1]) > 0.14);  // the gripper's
+  }
+  CHECK(widened);
+  const YAML::Node model = YAML::LoadFile((dir / "model3" / "conditions.yaml").string());
+  bool found = false;
+  for (const auto& a : model["actions"])
+    if (a["name"].as<std::string>() == "drop(object=block)") {
+      found = true;
+      const auto pre = a["pre"]["dis_fingers"], post = a["post"]["dis_fingers"];
+      REQUIRE(pre);
+      REQUIRE(post);
+      CHECK(pre[1].as<double>() > post[0].as<double>());  // they still overlap
+      CHECK(pre[1].as<double>() < 0.08);                  // the pre range did not grow
+    }
+  CHECK(found);
+}

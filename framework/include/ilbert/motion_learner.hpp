@@ -40,6 +40,14 @@ struct LearnedMotion {
   /// robot puts the object where the people put it, whatever the offset of
   /// their hand from it (motions.hpp, plan_motion).
   std::string held;
+  /// Whom it follows once it lets go: empty, nobody; else the entity (or
+  /// "{role}") that the segment before it carried in every demonstration, for
+  /// an action without a target that carries nothing itself (a release;
+  /// motions.hpp, released_entity). Its path stays relative to where the
+  /// hand started and moves with that entity once the entity lies on its
+  /// own: the hand ends where the people's did relative to what they let go,
+  /// however far the gripper dropped it.
+  std::string follows;
   /// The plugin's own parameters (a DMP's weights ...), saved as they are.
   /// Treated as immutable once learned: a change makes a new node.
   YAML::Node params;

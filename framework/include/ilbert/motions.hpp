@@ -38,6 +38,14 @@ std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonst
 std::string carried_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
                            const std::string& key);
 
+/// What the hand lets go in every segment of `demos` showing motion key
+/// `key`, as LearnedMotion::follows names it: the entity that the segment
+/// just before each of them carried (carried_entity's rule over that
+/// segment); empty if the action has a frame, if a segment has none before
+/// it, or if one of them carried nothing or not the same.
+std::string released_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
+                            const std::string& key);
+
 /// The motions of every pipeline action with a `motion:` that `demos` show,
 /// one per motion key, learned by its plugin in `learners`. `previous` (the
 /// motions learned so far): a key it holds is learned on from there (the
@@ -57,8 +65,10 @@ const LearnedMotion* find_motion(const std::vector<LearnedMotion>& motions,
 /// object's motion from the object's pose, and the hand kept at the offset
 /// the robot holds it at now), time-scaled to
 /// backend.motion_limits(), in the frame's coordinates (world coordinates
-/// for an action without a frame). Throws ExecutionFault (backend) if the
-/// hand or frame is not observed.
+/// for an action without a frame; for one whose motion follows what it lets
+/// go, LearnedMotion::follows, relative to where that entity is now, which
+/// the trajectory then names as its frame). Throws ExecutionFault (backend)
+/// if the hand, the frame or the followed entity is not observed.
 Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
                        const LearnedMotion& motion, const MotionLearner& learner,
                        const Backend& backend);

@@ -113,6 +113,15 @@ int carried_in(const Pipeline& pipeline, const PoseTrack& track, int first, int 
   return best;
 }
 
+// How LearnedMotion::held and ::follows name entity `e` for `action`: a
+// skill's binding names its role (the role is what the bindings share).
+std::string entity_label(const Pipeline& pipeline, const ActionSpec& action, int e) {
+  std::string label = pipeline.entities[static_cast<std::size_t>(e)].name;
+  for (const auto& [role, entity] : action.binding)
+    if (entity == label) label = "{" + role + "}";
+  return label;
+}
+
 }  // namespace
 
 std::string carried_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
@@ -133,17 +142,46 @@ std::string carried_entity(const Pipeline& pipeline, const std::vector<Demonstra
           action.motion_frame.empty() ? -1 : pipeline.entity_index(action.motion_frame);
       const int e = carried_in(pipeline, demo.track, first, last, hand, frame);
       if (e < 0) return "";
-      // A skill's binding carries its role's entity: the role is what the
-      // bindings share.
-      std::string label = pipeline.entities[static_cast<std::size_t>(e)].name;
-      for (const auto& [role, entity] : action.binding)
-        if (entity == label) label = "{" + role + "}";
+      const std::string label = entity_label(pipeline, action, e);
       if (any && label != held) return "";
       held = label;
       any = true;
     }
   }
   return held;
+}
+
+std::string released_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
+                            const std::string& key) {
+  const int hand = pipeline.motion_hand();
+  if (hand < 0) return "";
+  std::string released;
+  bool any = false;
+  for (const auto& demo : demos) {
+    for (const auto& seg : demo.segments) {
+      const int a = pipeline.action_index(seg.action);
+      if (a < 0) continue;
+      const ActionSpec& action = pipeline.actions[static_cast<std::size_t>(a)];
+      if (action.motion.empty() || action.motion_key() != key) continue;
+      if (!action.motion_frame.empty()) return "";
+      // The segment that starts last before this one: what the hand held
+      // when this one began.
+      const Segment* before = nullptr;
+      for (const auto& s : demo.segments)
+        if (s.first < seg.first && (!before || s.first > before->first)) before = &s;
+      if (!before) return "";
+      const int first = std::max(0, before->first);
+      const int last = std::min(demo.track.frames() - 1, before->last);
+      if (last - first < 1) return "";
+      const int e = carried_in(pipeline, demo.track, first, last, hand, -1);
+      if (e < 0) return "";
+      const std::string label = entity_label(pipeline, action, e);
+      if (any && label != released) return "";
+      released = label;
+      any = true;
+    }
+  }
+  return released;
 }
 
 std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonstration& demo,
@@ -223,6 +261,9 @@ std::vector<LearnedMotion> learn_motions(const Pipeline& pipeline,
     // learned on keeps whose motion it is.
     const bool on = it != out.end() && it->plugin == action.motion;
     const std::string held = on ? it->held : carried_entity(pipeline, demos, key);
+    const std::string follows = on             ? it->follows
+                                : held.empty() ? released_entity(pipeline, demos, key)
+                                               : "";
     std::vector<MotionSample> samples;
     for (const auto& d : demos)
       for (auto& s : motion_samples(pipeline, d, key, held)) samples.push_back(std::move(s));
@@ -238,6 +279,7 @@ std::vector<LearnedMotion> learn_motions(const Pipeline& pipeline,
     m.name = key;
     m.plugin = action.motion;
     m.held = held;
+    m.follows = follows;
     m.segments = static_cast<int>(samples.size()) + (on ? it->segments : 0);
     m.params = learner->second->learn(samples, on ? it->params : YAML::Node());
     if (it != out.end())
@@ -272,6 +314,12 @@ Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
   if (!motion.held.empty() && held < 0)
     throw LogicError("plan_motion: " + action.name + " binds no entity to " + motion.held);
   if (held >= 0) names.push_back(pipeline.entities[static_cast<std::size_t>(held)].name);
+  // What it lets go, when it has no frame of its own (a release).
+  const int follows =
+      action.motion_frame.empty() && held < 0 ? held_entity(pipeline, action, motion.follows) : -1;
+  if (!motion.follows.empty() && action.motion_frame.empty() && held < 0 && follows < 0)
+    throw LogicError("plan_motion: " + action.name + " binds no entity to " + motion.follows);
+  if (follows >= 0) names.push_back(pipeline.entities[static_cast<std::size_t>(follows)].name);
   const PoseFrame now = backend.observe(names);
   if (now.poses.size() != names.size())
     throw ExecutionFault(ExecutionFault::Kind::Backend,
@@ -281,8 +329,10 @@ Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
   const std::size_t at_frame = held >= 0 ? names.size() - 2 : names.size() - 1;
   const Pose* frame = action.motion_frame.empty() ? nullptr : &now.poses[at_frame];
   const Pose& moved = held >= 0 ? now.poses.back() : h;
+  const Pose* released = follows >= 0 ? &now.poses.back() : nullptr;
   for (std::size_t k = 0; k < names.size(); ++k)
-    if (!now.poses[k].valid() && (k == 0 || (frame && k == at_frame) || &now.poses[k] == &moved))
+    if (!now.poses[k].valid() && (k == 0 || (frame && k == at_frame) || &now.poses[k] == &moved ||
+                                  &now.poses[k] == released))
       throw ExecutionFault(ExecutionFault::Kind::Backend,
                            "action " + action.name + " follows a learned motion, and the " +
                                "backend reports no pose of " + names[k]);
@@ -305,6 +355,16 @@ Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
   const Eigen::Vector3d shift =
       (frame ? Eigen::Vector3d::Zero() : origin) + (h.position - moved.position);
   for (auto& w : t.points) w.position += shift;
+  // A release's path, relative to where the hand started, moves with what
+  // it lets go once that lies on its own (the backend tracks a frame entity
+  // it does not hold): the hand ends where the people's did relative to the
+  // object, not relative to a drop the people never made (the gripper let
+  // go higher than a hand that set the block down, the block fell further,
+  // and the hand's distance to it passed the people's by the difference).
+  if (released) {
+    for (auto& w : t.points) w.position -= released->position;
+    t.frame = names.back();
+  }
   return t;
 }
 

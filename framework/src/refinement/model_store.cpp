@@ -123,6 +123,7 @@ json to_json(const RefinementRecord& r, const std::vector<std::string>& features
                        {"plugin", m.plugin},
                        {"segments", m.segments},
                        {"held", m.held},
+                       {"follows", m.follows},
                        {"params", std::string(y.c_str())}});
       }
       return out;
@@ -177,7 +178,7 @@ RefinementRecord from_json(const json& j, const std::vector<std::string>& featur
     for (const auto& m : list)
       out.push_back(LearnedMotion{m.at("name").get<std::string>(),
                                   m.at("plugin").get<std::string>(), m.at("segments").get<int>(),
-                                  m.value("held", ""),
+                                  m.value("held", ""), m.value("follows", ""),
                                   YAML::Load(m.at("params").get<std::string>())});
     return out;
   };

@@ -351,7 +351,13 @@ class Rehearsal {
 
   // While an action runs its guard is checked (guard_range): the robot's
   // values along its own motion must pass it. A value beyond the post range
-  // (the far side from the pre range) belongs to the post range.
+  // (the far side from the pre range) belongs to the post range. Where the
+  // two overlap (the action hardly moves the feature), the far side is the
+  // one the post range's middle lies towards (guard_range's), and the post
+  // range grows without the pre range giving way: it would have to give up
+  // its own start values (a released block falling away from the gripper
+  // for a tick or two passed both, and the pre range could not grow over
+  // the post range either).
   void adapt_pres(const Replay& r) {
     for (std::size_t a = 0; a < model_.actions.size(); ++a) {
       ActionModel& act = model_.actions[a];
@@ -361,10 +367,12 @@ class Rehearsal {
             const double v = frame[static_cast<std::size_t>(c.feature)];
             if (std::isnan(v) || guard_range(act, c).contains(v)) continue;
             Condition* post = find_condition(act.post, c.feature);
-            const bool past_post =
-                post && (below(c.range, post->range) ? v > post->range.hi : v < post->range.lo);
+            const bool apart = post && !post->range.overlaps(c.range);
+            const bool post_above =
+                post && post->range.lo + post->range.hi > c.range.lo + c.range.hi;
+            const bool past_post = post && (post_above ? v > post->range.hi : v < post->range.lo);
             if (past_post)
-              widen(*post, &c.range, v, act.name, "post", s.demo);
+              widen(*post, apart ? &c.range : nullptr, v, act.name, "post", s.demo);
             else
               widen(c, post ? &post->range : nullptr, v, act.name, "pre", s.demo);
           }

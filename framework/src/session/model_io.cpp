@@ -133,6 +133,7 @@ std::string motions_text(const LearnedModel& m) {
     n["plugin"] = mo.plugin;
     n["segments"] = mo.segments;
     if (!mo.held.empty()) n["held"] = mo.held;
+    if (!mo.follows.empty()) n["follows"] = mo.follows;
     n["params"] = mo.params;
     list.push_back(n);
   }
@@ -166,6 +167,7 @@ std::vector<LearnedMotion> load_motions(const fs::path& mf, const LearnedModel& 
       mo.plugin = n["plugin"].as<std::string>();
       mo.segments = n["segments"].as<int>();
       if (n["held"]) mo.held = n["held"].as<std::string>();
+      if (n["follows"]) mo.follows = n["follows"].as<std::string>();
       mo.params = n["params"];
       bool known = false;
       for (const auto& a : pipeline.actions) known = known || a.motion_key() == mo.name;
@@ -173,16 +175,21 @@ std::vector<LearnedMotion> load_motions(const fs::path& mf, const LearnedModel& 
         throw InputError(
             location_of(n["name"], file),
             "motion of '" + mo.name + "', which is no action or skill of the pipeline");
-      if (!mo.held.empty()) {
-        bool resolves = pipeline.entity_index(mo.held) >= 0;
+      // `held:` and `follows:` name an entity, or a role of the skill.
+      const auto check_entity = [&](const char* key, const std::string& name,
+                                    const std::string& what) {
+        if (name.empty()) return;
+        bool resolves = pipeline.entity_index(name) >= 0;
         for (const auto& a : pipeline.actions)
           for (const auto& [role, entity] : a.binding)
-            resolves = resolves || (a.motion_key() == mo.name && "{" + role + "}" == mo.held);
+            resolves = resolves || (a.motion_key() == mo.name && "{" + role + "}" == name);
         if (!resolves)
-          throw InputError(location_of(n["held"], file),
-                           "motion of '" + mo.name + "' moves '" + mo.held +
+          throw InputError(location_of(n[key], file),
+                           "motion of '" + mo.name + "' " + what + " '" + name +
                                "', which is no entity of the pipeline nor a role of the skill");
-      }
+      };
+      check_entity("held", mo.held, "moves");
+      check_entity("follows", mo.follows, "follows");
       if (!mo.params || mo.segments < 1)
         throw InputError(location_of(n, file),
                          "motion of '" + mo.name + "' has no params or no segments");

@@ -221,8 +221,10 @@ LearnedModel Session::learn(const std::vector<Demonstration>& demos) {
     m.motion_learners = motion_learners();
     m.motions = learn_motions(pipeline_, demos, m.motion_learners);
     for (const auto& mo : m.motions)
-      spdlog::info("motion of {} learned by {} from {} segments{}", mo.name, mo.plugin, mo.segments,
-                   mo.held.empty() ? "" : " (of " + mo.held + ", which the hand carries)");
+      spdlog::info("motion of {} learned by {} from {} segments{}{}", mo.name, mo.plugin,
+                   mo.segments,
+                   mo.held.empty() ? "" : " (of " + mo.held + ", which the hand carries)",
+                   mo.follows.empty() ? "" : " (following " + mo.follows + " once let go)");
   }
   PluginPtr<Backend> backend;
   if (pipeline_.execution.rehearse && pipeline_.stage("backend")) {
