@@ -124,11 +124,18 @@ std::string entity_label(const Pipeline& pipeline, const ActionSpec& action, int
 
 }  // namespace
 
-std::string carried_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
-                           const std::string& key) {
-  const int hand = pipeline.motion_hand();
-  if (hand < 0) return "";
-  std::string held;
+namespace {
+
+constexpr int kSkip = -2;  // entity_of: this segment says nothing
+
+// The one label (entity_label) that `entity_of(demo, segment, action)` gives
+// every segment of `demos` showing motion key `key`, or empty if it gives -1
+// for one of them, or not the same for all; a segment it gives kSkip for is
+// left out.
+template <typename EntityOf>
+std::string one_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
+                       const std::string& key, EntityOf entity_of) {
+  std::string out;
   bool any = false;
   for (const auto& demo : demos) {
     for (const auto& seg : demo.segments) {
@@ -136,52 +143,55 @@ std::string carried_entity(const Pipeline& pipeline, const std::vector<Demonstra
       if (a < 0) continue;
       const ActionSpec& action = pipeline.actions[static_cast<std::size_t>(a)];
       if (action.motion.empty() || action.motion_key() != key) continue;
-      const int first = std::max(0, seg.first), last = std::min(demo.track.frames() - 1, seg.last);
-      if (last - first < 1) continue;
-      const int frame =
-          action.motion_frame.empty() ? -1 : pipeline.entity_index(action.motion_frame);
-      const int e = carried_in(pipeline, demo.track, first, last, hand, frame);
+      const int e = entity_of(demo, seg, action);
+      if (e == kSkip) continue;
       if (e < 0) return "";
       const std::string label = entity_label(pipeline, action, e);
-      if (any && label != held) return "";
-      held = label;
+      if (any && label != out) return "";
+      out = label;
       any = true;
     }
   }
-  return held;
+  return out;
+}
+
+}  // namespace
+
+std::string carried_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
+                           const std::string& key) {
+  const int hand = pipeline.motion_hand();
+  if (hand < 0) return "";
+  return one_entity(pipeline, demos, key,
+                    [&](const Demonstration& demo, const Segment& seg, const ActionSpec& action) {
+                      const int first = std::max(0, seg.first);
+                      const int last = std::min(demo.track.frames() - 1, seg.last);
+                      if (last - first < 1) return kSkip;
+                      const int frame = action.motion_frame.empty()
+                                            ? -1
+                                            : pipeline.entity_index(action.motion_frame);
+                      return carried_in(pipeline, demo.track, first, last, hand, frame);
+                    });
 }
 
 std::string released_entity(const Pipeline& pipeline, const std::vector<Demonstration>& demos,
                             const std::string& key) {
   const int hand = pipeline.motion_hand();
   if (hand < 0) return "";
-  std::string released;
-  bool any = false;
-  for (const auto& demo : demos) {
-    for (const auto& seg : demo.segments) {
-      const int a = pipeline.action_index(seg.action);
-      if (a < 0) continue;
-      const ActionSpec& action = pipeline.actions[static_cast<std::size_t>(a)];
-      if (action.motion.empty() || action.motion_key() != key) continue;
-      if (!action.motion_frame.empty()) return "";
-      // The segment that starts last before this one: what the hand held
-      // when this one began.
-      const Segment* before = nullptr;
-      for (const auto& s : demo.segments)
-        if (s.first < seg.first && (!before || s.first > before->first)) before = &s;
-      if (!before) return "";
-      const int first = std::max(0, before->first);
-      const int last = std::min(demo.track.frames() - 1, before->last);
-      if (last - first < 1) return "";
-      const int e = carried_in(pipeline, demo.track, first, last, hand, -1);
-      if (e < 0) return "";
-      const std::string label = entity_label(pipeline, action, e);
-      if (any && label != released) return "";
-      released = label;
-      any = true;
-    }
-  }
-  return released;
+  return one_entity(pipeline, demos, key,
+                    [&](const Demonstration& demo, const Segment& seg, const ActionSpec& action) {
+                      if (!action.motion_frame.empty()) return -1;
+                      // The segment that starts last before this one: what the hand held
+                      // when this one began.
+                      const Segment* before = nullptr;
+                      for (const auto& s : demo.segments)
+                        if (s.first < seg.first && (!before || s.first > before->first))
+                          before = &s;
+                      if (!before) return -1;
+                      const int first = std::max(0, before->first);
+                      const int last = std::min(demo.track.frames() - 1, before->last);
+                      if (last - first < 1) return -1;
+                      return carried_in(pipeline, demo.track, first, last, hand, -1);
+                    });
 }
 
 std::vector<MotionSample> motion_samples(const Pipeline& pipeline, const Demonstration& demo,
