@@ -321,21 +321,32 @@ TEST_CASE("a tracking outlier neither loosens a held object nor bends a learned 
 
 namespace {
 
-// The thumb-index distance the simulated robot reports.
-double fingers(const Backend& b) {
-  const PoseFrame f = b.observe({"hand.thumb", "hand.index"});
+// The distance of entities `x` and `y` on `b`.
+double distance(const Backend& b, const std::string& x, const std::string& y) {
+  const PoseFrame f = b.observe({x, y});
   return (f.poses[0].position - f.poses[1].position).norm();
 }
 
-// Runs `action` along `t` until it ends (at most 20 s of simulated time).
-Status follow_to_end(Backend& b, int action, const Trajectory& t) {
-  Status st = b.start_following(action, t);
+// The thumb-index distance the simulated robot reports.
+double fingers(const Backend& b) { return distance(b, "hand.thumb", "hand.index"); }
+
+// Runs `action`, started with status `st`, until it ends (at most 20 s of
+// simulated time).
+Status run_to_end(Backend& b, int action, Status st) {
   for (int k = 0; k < 600 && st == Status::Running; ++k) {
     b.step(1.0 / 30.0);
     st = b.update(action);
   }
   return st;
 }
+
+// Runs `action` along `t` until it ends.
+Status follow_to_end(Backend& b, int action, const Trajectory& t) {
+  return run_to_end(b, action, b.start_following(action, t));
+}
+
+// Runs pipeline action `action`'s primitive until it ends.
+Status run_primitive(Backend& b, int action) { return run_to_end(b, action, b.start(action)); }
 
 // A straight path of the wrist, relative to `frame`, from `from` to `to`
 // over `seconds`, the aperture going from `a0` through `a_mid` to `a1`.
@@ -487,25 +498,6 @@ TEST_CASE("serve: while an action follows its learned motion the picture draws i
   CHECK(most > before + 150);
   test::http(port, "POST", "/api/stop", server.page_headers(), "{}");
 }
-
-namespace {
-
-// Runs pipeline action `action`'s primitive until it ends.
-Status run_primitive(Backend& b, int action) {
-  Status st = b.start(action);
-  for (int k = 0; k < 600 && st == Status::Running; ++k) {
-    b.step(1.0 / 30.0);
-    st = b.update(action);
-  }
-  return st;
-}
-
-double distance(const Backend& b, const std::string& x, const std::string& y) {
-  const PoseFrame f = b.observe({x, y});
-  return (f.poses[0].position - f.poses[1].position).norm();
-}
-
-}  // namespace
 
 TEST_CASE("a release's learned motion follows what it lets go, however far the gripper dropped it",
           "[motion]") {

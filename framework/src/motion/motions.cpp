@@ -325,9 +325,9 @@ Trajectory plan_motion(const Pipeline& pipeline, const ActionSpec& action,
     throw LogicError("plan_motion: " + action.name + " binds no entity to " + motion.held);
   if (held >= 0) names.push_back(pipeline.entities[static_cast<std::size_t>(held)].name);
   // What it lets go, when it has no frame of its own (a release).
-  const int follows =
-      action.motion_frame.empty() && held < 0 ? held_entity(pipeline, action, motion.follows) : -1;
-  if (!motion.follows.empty() && action.motion_frame.empty() && held < 0 && follows < 0)
+  const bool lets_go = !motion.follows.empty() && action.motion_frame.empty() && held < 0;
+  const int follows = lets_go ? held_entity(pipeline, action, motion.follows) : -1;
+  if (lets_go && follows < 0)
     throw LogicError("plan_motion: " + action.name + " binds no entity to " + motion.follows);
   if (follows >= 0) names.push_back(pipeline.entities[static_cast<std::size_t>(follows)].name);
   const PoseFrame now = backend.observe(names);
